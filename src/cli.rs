@@ -1,0 +1,146 @@
+//! The command line (clap derive). No logic here: [`crate::commands`] turns
+//! these into typed, validated options before any work is done.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+/// Larson (1978): collapse and fragmentation of an isothermal rotating cloud.
+#[derive(Debug, Parser)]
+#[command(name = "larson", version, about, propagate_version = true)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a scene or a custom cloud and print a summary.
+    Run(Box<RunArgs>),
+    /// List the paper's scenes with their parameters and what the paper saw.
+    Scenes(ScenesArgs),
+    /// Benchmarks: the force kernel per pair interaction, whole runs.
+    Bench(BenchArgs),
+}
+
+/// `larson bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// What to time.
+    #[command(subcommand)]
+    pub what: BenchCommand,
+}
+
+/// Benchmarks.
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Nanoseconds per pair interaction of direct gravity at each N.
+    Forces {
+        /// Comma-separated body counts.
+        #[arg(long, value_delimiter = ',', default_values_t = vec![150, 1000, 4000])]
+        n: Vec<usize>,
+        /// Seconds to spend per N.
+        #[arg(long, default_value_t = 1.0)]
+        secs: f64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Wall time of a whole scene run, unrecorded (median of repeats).
+    Run {
+        /// The scene.
+        #[arg(long, default_value = "fig2")]
+        scene: String,
+        /// Repeats.
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// `larson scenes`.
+#[derive(Debug, Args)]
+pub struct ScenesArgs {
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `larson run`. Flags given alongside `--scene` override the scene's values.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct RunArgs {
+    /// A named scene: fig1 … fig6 (fig6a, fig6b). Without it: a custom run (fig2's defaults).
+    #[arg(long)]
+    pub scene: Option<String>,
+    /// Initial conditions from a CSV file `id,mass,x,y,z,vx,vy,vz` (G = 1) instead of the sphere.
+    #[arg(long, value_name = "FILE.csv", conflicts_with_all = ["scene", "n", "beta", "seed"])]
+    pub ic: Option<PathBuf>,
+    /// Number of particles [default: 150].
+    #[arg(long)]
+    pub n: Option<usize>,
+    /// α = E_thermal/|W| [default: 0.25].
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// β = E_rot/|W| [default: 0.30].
+    #[arg(long)]
+    pub beta: Option<f64>,
+    /// Seed of the initial positions [default: 1].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// End time in free-fall times [default: 4.0, or the scene's last snapshot].
+    #[arg(long, value_name = "T_FF")]
+    pub t_end: Option<f64>,
+    /// Interact with the k nearest neighbours [default: 1; fig6: 3].
+    #[arg(long, value_name = "K")]
+    pub neighbours: Option<usize>,
+    /// Viscosity coefficient Q [default: 0.5].
+    #[arg(long)]
+    pub q: Option<f64>,
+    /// Capture radius in R0; 0 disables merging [default: 0.005].
+    #[arg(long)]
+    pub capture_radius: Option<f64>,
+    /// Plummer softening length [default: 0].
+    #[arg(long)]
+    pub softening: Option<f64>,
+    /// Fixed time step in code units instead of the adaptive step.
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Safety factor of the adaptive step [default: 0.05].
+    #[arg(long)]
+    pub eta: Option<f64>,
+    /// Factor between the virial C² and the applied C² [default: 0.60].
+    #[arg(long)]
+    pub pressure_calibration: Option<f64>,
+    /// Particles a merged body needs to count as an object [default: 3].
+    #[arg(long)]
+    pub min_particles: Option<u32>,
+    /// Gravity only: no pressure, no viscosity (for comparison with N-body codes).
+    #[arg(long)]
+    pub gravity_only: bool,
+    /// Switch pressure off.
+    #[arg(long)]
+    pub no_pressure: bool,
+    /// Switch viscosity off.
+    #[arg(long)]
+    pub no_viscosity: bool,
+    /// Switch gravity off.
+    #[arg(long)]
+    pub no_gravity: bool,
+    /// Abort when |energy-budget residual| exceeds this (relative to |E0|).
+    #[arg(long, value_name = "X")]
+    pub max_energy_error: Option<f64>,
+    /// Write the final bodies as CSV in the --ic format.
+    #[arg(long, value_name = "FILE.csv")]
+    pub final_state: Option<PathBuf>,
+    /// Print the summary as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}

@@ -1,0 +1,18 @@
+//! One module per subcommand.
+
+mod bench;
+mod run;
+mod scenes;
+
+use std::process::ExitCode;
+
+use crate::cli::{Cli, Command};
+
+/// Runs the chosen subcommand.
+pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Run(args) => run::run(args),
+        Command::Scenes(args) => scenes::scenes(args),
+        Command::Bench(args) => bench::bench(args),
+    }
+}

@@ -1,0 +1,214 @@
+//! `larson run`: options → validated parameters → the run loop → the summary.
+
+use std::io::IsTerminal;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use larson::initial;
+use larson::integrator::StepSize;
+use larson::run::{self, Ending, RunOptions, Summary};
+use larson::scenes::Scene;
+use larson::{InitialConditions, Params, Simulation};
+
+use crate::cli::RunArgs;
+
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// The validated plan of a run.
+struct Plan {
+    label: String,
+    params: Params,
+    ic: InitialConditions,
+    stop_times_tff: Vec<f64>,
+}
+
+fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
+    let (label, mut params, stop_times_tff) = match &args.scene {
+        Some(name) => {
+            let (scene, seed) = Scene::find(name)?;
+            (name.clone(), scene.params(seed), scene.times_tff.to_vec())
+        }
+        None => ("custom".to_string(), Params::default(), Vec::new()),
+    };
+    let p = &mut params;
+    if let Some(v) = args.n {
+        p.n = v;
+    }
+    if let Some(v) = args.alpha {
+        p.alpha = v;
+    }
+    if let Some(v) = args.beta {
+        p.beta = v;
+    }
+    if let Some(v) = args.seed {
+        p.seed = v;
+    }
+    if let Some(v) = args.t_end {
+        p.t_end_tff = v;
+    }
+    if let Some(v) = args.neighbours {
+        p.neighbours = v;
+    }
+    if let Some(v) = args.q {
+        p.q = v;
+    }
+    if let Some(v) = args.capture_radius {
+        p.capture_radius = v;
+    }
+    if let Some(v) = args.softening {
+        p.softening = v;
+    }
+    if let Some(v) = args.dt {
+        p.step_size = StepSize::Fixed(v);
+    }
+    if let Some(v) = args.eta {
+        p.step_control.eta = v;
+    }
+    if let Some(v) = args.pressure_calibration {
+        p.pressure_calibration = v;
+    }
+    if let Some(v) = args.min_particles {
+        p.min_particles = v;
+    }
+    if args.gravity_only || args.no_pressure {
+        p.forces.pressure = false;
+    }
+    if args.gravity_only || args.no_viscosity {
+        p.forces.viscosity = false;
+    }
+    if args.no_gravity {
+        p.forces.gravity = false;
+    }
+    if let Some(x) = args.max_energy_error {
+        if !(x > 0.0 && x.is_finite()) {
+            anyhow::bail!("--max-energy-error = {x} is not accepted: a finite number > 0");
+        }
+    }
+    params.validate()?;
+    let ic = match &args.ic {
+        Some(path) => InitialConditions::Bodies(initial::read_csv(path)?),
+        None => InitialConditions::Sphere,
+    };
+    let label = match &args.ic {
+        Some(path) => path.display().to_string(),
+        None => label,
+    };
+    Ok(Plan {
+        label,
+        params,
+        ic,
+        stop_times_tff,
+    })
+}
+
+pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
+    let plan = plan(&args)?;
+    if let Some(path) = &args.final_state {
+        check_writable(path)?;
+    }
+    // Ctrl-C: finish the current step, close every output, exit 130.
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+
+    let mut sim = Simulation::new(plan.params.clone(), plan.ic)?;
+    let bar = progress_bar(args.quiet);
+    let t_end = plan.params.t_end_tff;
+    let started = Instant::now();
+    let mut on_step = |s: &Simulation| {
+        if bar.is_hidden() && started.elapsed() > Duration::from_secs(1) && !args.quiet {
+            bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+        bar.set_position((s.time_tff() / t_end * 1000.0) as u64);
+        bar.set_message(format!(
+            "t = {:.2} t_ff, {} objects",
+            s.time_tff(),
+            s.diagnostics().object_count
+        ));
+    };
+    let options = RunOptions {
+        stop_times_tff: plan.stop_times_tff.clone(),
+        max_energy_error: args.max_energy_error,
+        interrupt: Some(&INTERRUPTED),
+        on_step: Some(&mut on_step),
+    };
+    let result = run::run(&mut sim, &mut (), options);
+    bar.finish_and_clear();
+    let summary = result?;
+    if let Some(path) = &args.final_state {
+        initial::write_csv(path, sim.bodies())?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        print_summary(&plan.label, &summary);
+    }
+    Ok(match summary.ending {
+        Ending::Completed => ExitCode::SUCCESS,
+        Ending::Interrupted => {
+            eprintln!(
+                "interrupted at t = {:.3} t_ff: outputs closed",
+                summary.time_tff
+            );
+            ExitCode::from(130)
+        }
+    })
+}
+
+fn check_writable(path: &std::path::Path) -> anyhow::Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => std::path::Path::new("."),
+    };
+    anyhow::ensure!(
+        dir.is_dir(),
+        "{}: the folder {} does not exist",
+        path.display(),
+        dir.display()
+    );
+    Ok(())
+}
+
+fn progress_bar(quiet: bool) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::hidden());
+    if !quiet && std::io::stderr().is_terminal() {
+        if let Ok(style) = ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} [{elapsed}]")
+        {
+            bar.set_style(style);
+        }
+    }
+    bar
+}
+
+fn print_summary(label: &str, s: &Summary) {
+    let p = &s.params;
+    let c = &s.calibration;
+    println!(
+        "{label}: N = {}, alpha = {}, beta = {}, k = {}, seed {} -> t = {:.3} t_ff in {} steps ({:.2} s)",
+        c.n, p.alpha, p.beta, p.neighbours, p.seed, s.time_tff, s.steps, s.wall_secs
+    );
+    println!(
+        "calibration: realised alpha = {:.4}, beta = {:.4}; C^2 = {:.4e} ({} x virial {:.4e}), C/c = {:.3}; {:.2} neighbours per particle at start",
+        c.alpha, c.beta, c.c2, c.pressure_calibration, c.c2_virial, c.c_over_sound_speed, c.mean_neighbours
+    );
+    println!(
+        "objects: {} (at least {} particles); largest share {:.3}; gas particles {}; mergers {}",
+        s.object_count, p.min_particles, s.largest_share, s.gas, s.mergers
+    );
+    if !s.objects.is_empty() {
+        println!(
+            "  {:>5} {:>9} {:>10}   position",
+            "id", "particles", "mass share"
+        );
+        for o in &s.objects {
+            println!(
+                "  {:>5} {:>9} {:>10.4}   ({:+.3}, {:+.3}, {:+.3})",
+                o.id, o.particles, o.mass_share, o.position[0], o.position[1], o.position[2]
+            );
+        }
+    }
+    println!(
+        "energy-budget residual {:+.2e} (max |r| {:.2e}); momentum error {:.1e}; angular-momentum error {:.1e}",
+        s.energy_budget_residual, s.max_energy_budget_residual, s.momentum_error, s.angular_momentum_error
+    );
+}

@@ -1,0 +1,91 @@
+//! Library errors. Each variant names the offending value and what is accepted,
+//! so the binary can print it on one line and exit non-zero.
+
+use std::path::PathBuf;
+
+/// Everything the library can refuse or fail at.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A parameter outside its accepted range.
+    #[error("{name} = {value} is not accepted: {accepted}")]
+    InvalidParameter {
+        /// The parameter's name, as the CLI flag spells it (e.g. `--alpha`).
+        name: &'static str,
+        /// The offending value, as given.
+        value: String,
+        /// The accepted range or set, in words.
+        accepted: String,
+    },
+    /// An unknown scene name.
+    #[error("unknown scene '{0}': accepted are fig1, fig2, fig3, fig4, fig5, fig6 (fig6a, fig6b), see `larson scenes`")]
+    UnknownScene(String),
+    /// A malformed initial-conditions file.
+    #[error("{path}: {message}")]
+    InitialConditions {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, with the row and column where known.
+        message: String,
+    },
+    /// A position or velocity that stopped being finite.
+    #[error("non-finite {quantity} of body {id} at step {step} (t = {time_tff:.4} t_ff): the run is stopped; try a smaller --dt or the adaptive step")]
+    NonFinite {
+        /// The step at which it was found.
+        step: u64,
+        /// Simulated time in free-fall times.
+        time_tff: f64,
+        /// The body's id.
+        id: u32,
+        /// "position" or "velocity".
+        quantity: &'static str,
+    },
+    /// The adaptive step fell below its floor.
+    #[error("time step {dt:.3e} fell below the floor {floor:.1e} at step {step} (t = {time_tff:.4} t_ff): enable merging (--capture-radius) or add --softening")]
+    StepCollapsed {
+        /// The step.
+        step: u64,
+        /// Simulated time in free-fall times.
+        time_tff: f64,
+        /// The step size that was chosen.
+        dt: f64,
+        /// The floor.
+        floor: f64,
+    },
+    /// The energy-budget residual exceeded the user's limit.
+    #[error("energy-budget residual {residual:.3e} exceeds --max-energy-error {limit:.3e} at step {step} (t = {time_tff:.4} t_ff)")]
+    EnergyError {
+        /// The step.
+        step: u64,
+        /// Simulated time in free-fall times.
+        time_tff: f64,
+        /// |residual| / |E0|.
+        residual: f64,
+        /// The limit.
+        limit: f64,
+    },
+    /// An I/O failure, with the file it concerned.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A recorder failed.
+    #[error("recorder: {0}")]
+    Recorder(String),
+}
+
+/// Library result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// Shorthand for [`Error::InvalidParameter`].
+    pub fn invalid(name: &'static str, value: impl ToString, accepted: impl Into<String>) -> Self {
+        Self::InvalidParameter {
+            name,
+            value: value.to_string(),
+            accepted: accepted.into(),
+        }
+    }
+}

@@ -1,0 +1,8 @@
+//! The forces of the scheme, one idea per file: direct gravity between all
+//! pairs, the neighbour rule, and the pressure and viscosity between neighbours.
+
+pub mod gravity;
+pub mod neighbours;
+pub mod pressure;
+
+pub use pressure::PairForce;

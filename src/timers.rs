@@ -1,0 +1,94 @@
+//! Wall time per stage of the step, reported by the benchmark.
+
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+
+/// The named stages of a step, in the order they run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// Choosing the step size.
+    Timestep,
+    /// The neighbour search.
+    Neighbours,
+    /// Pressure and viscosity between neighbour pairs.
+    PairForces,
+    /// Direct gravity.
+    Gravity,
+    /// Kicks and drifts.
+    KickDrift,
+    /// Capture and merging.
+    Merge,
+    /// Energies, momenta, objects.
+    Diagnostics,
+}
+
+/// Accumulated wall time per stage, seconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct StageTimers {
+    /// Choosing the step.
+    pub timestep_secs: f64,
+    /// Neighbour search.
+    pub neighbours_secs: f64,
+    /// Pressure and viscosity.
+    pub pair_forces_secs: f64,
+    /// Gravity.
+    pub gravity_secs: f64,
+    /// Kicks and drifts.
+    pub kick_drift_secs: f64,
+    /// Merging.
+    pub merge_secs: f64,
+    /// Diagnostics.
+    pub diagnostics_secs: f64,
+}
+
+impl StageTimers {
+    /// The current instant.
+    pub fn start(&self) -> Instant {
+        Instant::now()
+    }
+
+    /// Adds the time since `since` to `stage` and returns now.
+    pub fn lap(&mut self, stage: Stage, since: Instant) -> Instant {
+        let now = Instant::now();
+        let secs = now.duration_since(since).as_secs_f64();
+        *self.slot(stage) += secs;
+        now
+    }
+
+    fn slot(&mut self, stage: Stage) -> &mut f64 {
+        match stage {
+            Stage::Timestep => &mut self.timestep_secs,
+            Stage::Neighbours => &mut self.neighbours_secs,
+            Stage::PairForces => &mut self.pair_forces_secs,
+            Stage::Gravity => &mut self.gravity_secs,
+            Stage::KickDrift => &mut self.kick_drift_secs,
+            Stage::Merge => &mut self.merge_secs,
+            Stage::Diagnostics => &mut self.diagnostics_secs,
+        }
+    }
+
+    /// Adds another set of timers.
+    pub fn add(&mut self, other: &StageTimers) {
+        self.timestep_secs += other.timestep_secs;
+        self.neighbours_secs += other.neighbours_secs;
+        self.pair_forces_secs += other.pair_forces_secs;
+        self.gravity_secs += other.gravity_secs;
+        self.kick_drift_secs += other.kick_drift_secs;
+        self.merge_secs += other.merge_secs;
+        self.diagnostics_secs += other.diagnostics_secs;
+    }
+
+    /// Total.
+    pub fn total(&self) -> Duration {
+        Duration::from_secs_f64(
+            self.timestep_secs
+                + self.neighbours_secs
+                + self.pair_forces_secs
+                + self.gravity_secs
+                + self.kick_drift_secs
+                + self.merge_secs
+                + self.diagnostics_secs,
+        )
+    }
+}

@@ -1,0 +1,141 @@
+//! The command line end to end: output, JSON, and refusals of bad input.
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+fn larson() -> Command {
+    Command::cargo_bin("larson").unwrap()
+}
+
+#[test]
+fn run_json_reports_the_summary_fields() {
+    let out = larson()
+        .args([
+            "run", "--scene", "fig1", "--t-end", "0.3", "--json", "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "object_count",
+        "largest_share",
+        "objects",
+        "energy_budget_residual",
+        "momentum_error",
+        "angular_momentum_error",
+        "steps",
+        "wall_secs",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert!(v["steps"].as_u64().unwrap() > 10);
+    assert_eq!(v["calibration"]["n"], 100);
+}
+
+#[test]
+fn run_prints_a_readable_summary_and_writes_the_final_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let state = dir.path().join("final.csv");
+    larson()
+        .args([
+            "run",
+            "--n",
+            "40",
+            "--t-end",
+            "0.2",
+            "--quiet",
+            "--final-state",
+        ])
+        .arg(&state)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("objects:"))
+        .stdout(predicate::str::contains("energy-budget residual"));
+    let text = std::fs::read_to_string(&state).unwrap();
+    assert!(text.starts_with("id,mass,x,y,z,vx,vy,vz"));
+    let particles: u32 = text
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap().parse::<u32>().unwrap())
+        .sum();
+    assert_eq!(particles, 40, "every particle is in the final state");
+    // The final state is a valid initial condition.
+    larson()
+        .args(["run", "--t-end", "0.05", "--quiet", "--ic"])
+        .arg(&state)
+        .assert()
+        .success();
+}
+
+#[test]
+fn scenes_lists_all_six_figures() {
+    let out = larson().arg("scenes").assert().success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    for name in ["fig1", "fig2", "fig3", "fig4", "fig5", "fig6"] {
+        assert!(text.contains(&format!("{name}:")), "{name} missing");
+    }
+    assert!(text.contains("the paper saw"));
+}
+
+/// Each bad value: a one-line error naming the value and what is accepted,
+/// a non-zero exit, no panic, no output file.
+#[test]
+fn bad_input_is_refused_with_a_one_line_error_and_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let nan = dir.path().join("nan.csv");
+    std::fs::write(
+        &nan,
+        "id,mass,x,y,z,vx,vy,vz\n0,0.5,0,0,0,0,0,0\n1,0.5,NaN,0,0,0,0,0\n",
+    )
+    .unwrap();
+    let missing = dir.path().join("missing.csv");
+    std::fs::write(
+        &missing,
+        "id,mass,x,y,z,vx,vy\n0,0.5,0,0,0,0,0\n1,0.5,1,0,0,0,0\n",
+    )
+    .unwrap();
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (vec!["--alpha".into(), "-1".into()], "--alpha = -1"),
+        (vec!["--beta".into(), "1.2".into()], "--beta = 1.2"),
+        (vec!["--n".into(), "1".into()], "--n = 1"),
+        (
+            vec!["--scene".into(), "nope".into()],
+            "unknown scene 'nope'",
+        ),
+        (vec!["--t-end".into(), "0".into()], "--t-end = 0"),
+        (vec!["--ic".into(), nan.display().to_string()], "column 'x'"),
+        (
+            vec!["--ic".into(), missing.display().to_string()],
+            "missing column 'vz'",
+        ),
+    ];
+    for (args, expected) in cases {
+        let state = dir.path().join("out.csv");
+        let out = larson()
+            .arg("run")
+            .args(&args)
+            .arg("--final-state")
+            .arg(&state)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("accepted") || stderr.contains("scene") || stderr.contains("column"),
+            "{stderr}"
+        );
+        assert_eq!(
+            stderr.trim_end().lines().count(),
+            1,
+            "{args:?}: one line, got {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(!state.exists(), "{args:?} left an output file");
+    }
+}

@@ -1,0 +1,21 @@
+//! Shared helpers of the integration tests.
+#![allow(dead_code)]
+
+use larson::recorder::EventLog;
+use larson::run::{self, RunOptions, Summary};
+use larson::scenes::Scene;
+use larson::{InitialConditions, Params, Simulation};
+
+/// The parameters of a named scene.
+pub fn scene(name: &str) -> Params {
+    let (s, seed) = Scene::find(name).unwrap();
+    s.params(seed)
+}
+
+/// Runs to the end, collecting the events.
+pub fn run_to_end(params: Params) -> (Simulation, Summary, EventLog) {
+    let mut sim = Simulation::new(params, InitialConditions::Sphere).unwrap();
+    let mut log = EventLog::default();
+    let summary = run::run(&mut sim, &mut log, RunOptions::default()).unwrap();
+    (sim, summary, log)
+}

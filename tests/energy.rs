@@ -1,0 +1,94 @@
+//! The energy budget K + W + E_merged − W_pressure − W_viscosity = E0.
+//!
+//! The tolerance, derived. Pressure and viscous work are booked exactly from
+//! the kicks and mergers book exactly what they remove, so the residual is the
+//! integration error of gravity alone. Kick-drift-kick leapfrog with a step
+//! that resolves every local time scale by a factor η has a relative energy
+//! error O(η²) of the energy involved. Two kinds of energy are integrated: the
+//! cloud as a whole, |E0|, and each captured pair's binding energy at the
+//! capture radius, at most m_i m_j / r_c (≈ m²/r_c for gas), through its last
+//! close approach. So |residual| ≤ η² (|E0| + Σ_mergers m_i m_j / r_c) / |E0|.
+
+mod common;
+
+use larson::events::Event;
+use larson::params::StepControl;
+use larson::{Params, Simulation};
+
+fn max_residual(params: Params) -> (f64, f64) {
+    struct Worst(f64);
+    impl larson::recorder::Recorder for Worst {
+        fn record(&mut self, sim: &Simulation) -> larson::Result<()> {
+            self.0 = self.0.max(sim.diagnostics().energy_budget_residual.abs());
+            Ok(())
+        }
+    }
+    struct Both(Worst, larson::recorder::EventLog);
+    impl larson::recorder::Recorder for Both {
+        fn record(&mut self, sim: &Simulation) -> larson::Result<()> {
+            self.0.record(sim)?;
+            self.1.record(sim)
+        }
+    }
+    let mut sim = Simulation::new(params.clone(), larson::InitialConditions::Sphere).unwrap();
+    let mut both = Both(Worst(0.0), Default::default());
+    larson::run::run(&mut sim, &mut both, Default::default()).unwrap();
+    let Both(worst, log) = both;
+    // The bound's merger term, from the run's own mergers.
+    let pair_energy: f64 = log
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Merge(m) => Some(m.survivor_mass * m.absorbed_mass / params.capture_radius),
+            _ => None,
+        })
+        .sum();
+    let e0 = sim.calibration().e0.abs();
+    let eta = params.step_control.eta;
+    (worst.0, eta * eta * (e0 + pair_energy) / e0)
+}
+
+#[test]
+fn the_budget_closes_within_the_leapfrog_bound_through_a_full_fig2_run() {
+    let (worst, bound) = max_residual(common::scene("fig2"));
+    assert!(
+        worst <= bound,
+        "max |residual| {worst:.3e} exceeds the derived bound {bound:.3e}"
+    );
+}
+
+#[test]
+fn the_budget_closes_within_the_bound_for_a_cold_fragmenting_cloud() {
+    let (worst, bound) = max_residual(Params {
+        t_end_tff: 3.0,
+        ..common::scene("fig5")
+    });
+    assert!(
+        worst <= bound,
+        "max |residual| {worst:.3e} exceeds the derived bound {bound:.3e}"
+    );
+}
+
+/// The residual is an integration error, not bookkeeping: halving η cuts it
+/// by about the fourth a second-order method promises (gravity only, to
+/// 1.5 t_ff, where the mergers of the run are few).
+#[test]
+fn the_residual_converges_at_second_order_in_eta() {
+    let run = |eta: f64| {
+        let p = Params {
+            t_end_tff: 1.5,
+            step_control: StepControl {
+                eta,
+                ..StepControl::default()
+            },
+            ..common::scene("fig2").gravity_only()
+        };
+        max_residual(p).0
+    };
+    let (coarse, fine) = (run(0.1), run(0.05));
+    let ratio = coarse / fine;
+    assert!(
+        ratio > 3.0,
+        "residual {coarse:.3e} -> {fine:.3e}: ratio {ratio:.2}, expected about 4"
+    );
+}
