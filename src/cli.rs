@@ -23,6 +23,46 @@ pub enum Command {
     Scenes(ScenesArgs),
     /// Benchmarks: the force kernel per pair interaction, whole runs.
     Bench(BenchArgs),
+    /// The fragmentation events a recording holds, in order.
+    Events(EventsArgs),
+    /// The objects and gas a recording holds at a time, and its parameters.
+    Inspect(InspectArgs),
+}
+
+/// Which events.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum EventKind {
+    /// Mergers.
+    Merge,
+    /// Objects formed (a body reaching min-particles).
+    Formed,
+}
+
+/// `larson events`.
+#[derive(Debug, Args)]
+pub struct EventsArgs {
+    /// A recording (.rrd).
+    pub file: PathBuf,
+    /// Only this kind.
+    #[arg(long)]
+    pub kind: Option<EventKind>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `larson inspect`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct InspectArgs {
+    /// A recording (.rrd).
+    pub file: PathBuf,
+    /// Simulated time in t_ff: the last recorded step at or before it [default: the end].
+    #[arg(long, value_name = "T_FF")]
+    pub at: Option<f64>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `larson bench`.
@@ -134,6 +174,15 @@ pub struct RunArgs {
     /// Abort when |energy-budget residual| exceeds this (relative to |E0|).
     #[arg(long, value_name = "X")]
     pub max_energy_error: Option<f64>,
+    /// Record every step to FILE (.rrd: Rerun). May be given twice.
+    #[arg(long, value_name = "FILE")]
+    pub out: Vec<PathBuf>,
+    /// Record every K-th step (and always the first, the last and every step with events).
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    pub log_every: u64,
+    /// Do not record neighbour pairs and acceleration arrows.
+    #[arg(long)]
+    pub no_force_diagnostics: bool,
     /// Write the final bodies as CSV in the --ic format.
     #[arg(long, value_name = "FILE.csv")]
     pub final_state: Option<PathBuf>,

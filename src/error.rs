@@ -71,6 +71,14 @@ pub enum Error {
         /// The underlying error.
         source: std::io::Error,
     },
+    /// A recording that cannot be read (missing, not a recording, corrupted).
+    #[error("{path}: {message}")]
+    Recording {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// A recorder failed.
     #[error("recorder: {0}")]
     Recorder(String),

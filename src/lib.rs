@@ -11,6 +11,7 @@
 pub mod bench;
 pub mod bodies;
 pub mod diagnostics;
+pub mod disc;
 pub mod error;
 pub mod events;
 pub mod field;
@@ -20,6 +21,7 @@ pub mod integrator;
 pub mod merge;
 pub mod objects;
 pub mod params;
+pub mod record;
 pub mod recorder;
 pub mod run;
 pub mod scenes;

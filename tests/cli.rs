@@ -139,3 +139,140 @@ fn bad_input_is_refused_with_a_one_line_error_and_no_output() {
         assert!(!state.exists(), "{args:?} left an output file");
     }
 }
+
+#[test]
+fn a_recorded_run_is_read_back_by_events_and_inspect() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("sub").join("fig2.rrd");
+    let run = larson()
+        .args([
+            "run", "--scene", "fig2", "--t-end", "2.7", "--json", "--quiet", "--out",
+        ])
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+
+    let out = larson()
+        .arg("inspect")
+        .arg(&rrd)
+        .args(["--at", "2.7", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let view: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(view["object_count"], summary["object_count"]);
+    assert_eq!(view["largest_share"], summary["largest_share"]);
+
+    let out = larson()
+        .arg("events")
+        .arg(&rrd)
+        .args(["--json"])
+        .output()
+        .unwrap();
+    let events: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        events.iter().filter(|e| e["kind"] == "merge").count() as u64,
+        summary["mergers"].as_u64().unwrap()
+    );
+    let formed = larson()
+        .arg("events")
+        .arg(&rrd)
+        .args(["--kind", "formed"])
+        .assert()
+        .success();
+    let text = String::from_utf8(formed.get_output().stdout.clone()).unwrap();
+    assert!(text.lines().skip(1).all(|l| l.contains("formed")), "{text}");
+
+    larson()
+        .arg("inspect")
+        .arg(&rrd)
+        .args(["--at", "9"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("--at = 9"));
+    larson()
+        .args(["events", "/nonexistent/x.rrd"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("cannot open"));
+}
+
+#[test]
+fn an_unknown_output_format_is_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.txt");
+    larson()
+        .args(["run", "--t-end", "0.1", "--out"])
+        .arg(&out)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("accepted are FILE.rrd"));
+    assert!(!out.exists());
+}
+
+/// An error mid-run still leaves a complete recording up to that step.
+#[test]
+fn an_aborted_run_leaves_a_complete_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("abort.rrd");
+    larson()
+        .args([
+            "run",
+            "--scene",
+            "fig2",
+            "--max-energy-error",
+            "1e-7",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&rrd)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("exceeds --max-energy-error"));
+    let rec = larson::record::Recording::open(&rrd).unwrap();
+    assert!(rec.complete, "footer written on the error path");
+    assert!(rec.steps.len() > 1);
+}
+
+/// Ctrl-C: the current step finishes, the file is closed, the exit code is 130.
+#[test]
+fn ctrl_c_closes_the_recording_and_exits_130() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("int.rrd");
+    let bin = assert_cmd::cargo::cargo_bin("larson");
+    let child = std::process::Command::new(bin)
+        .args([
+            "run", "--scene", "fig2", "--t-end", "50", "--quiet", "--out",
+        ])
+        .arg(&rrd)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let killed = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rec = larson::record::Recording::open(&rrd).unwrap();
+    assert!(rec.complete, "footer written after Ctrl-C");
+    assert!(rec.steps.len() > 1);
+}

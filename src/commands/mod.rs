@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 mod bench;
+mod readback;
 mod run;
 mod scenes;
 
@@ -14,5 +15,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Run(args) => run::run(args),
         Command::Scenes(args) => scenes::scenes(args),
         Command::Bench(args) => bench::bench(args),
+        Command::Events(args) => readback::events(args),
+        Command::Inspect(args) => readback::inspect(args),
     }
 }

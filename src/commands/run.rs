@@ -8,6 +8,8 @@ use std::time::{Duration, Instant};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use larson::initial;
 use larson::integrator::StepSize;
+use larson::record::{RecordOptions, RerunRecorder};
+use larson::recorder::Recorder;
 use larson::run::{self, Ending, RunOptions, Summary};
 use larson::scenes::Scene;
 use larson::{InitialConditions, Params, Simulation};
@@ -108,10 +110,40 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     if let Some(path) = &args.final_state {
         check_writable(path)?;
     }
+    anyhow::ensure!(
+        args.log_every >= 1,
+        "--log-every = 0 is not accepted: an integer >= 1"
+    );
+    for path in &args.out {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("rrd") => {}
+            _ => anyhow::bail!(
+                "--out {}: unknown format; accepted are FILE.rrd (Rerun)",
+                path.display()
+            ),
+        }
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| {
+                anyhow::anyhow!(
+                    "--out {}: cannot create {}: {e}",
+                    path.display(),
+                    dir.display()
+                )
+            })?;
+        }
+    }
+    let options = RecordOptions {
+        log_every: args.log_every,
+        force_diagnostics: !args.no_force_diagnostics,
+    };
     // Ctrl-C: finish the current step, close every output, exit 130.
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
 
     let mut sim = Simulation::new(plan.params.clone(), plan.ic)?;
+    let mut recorders: Vec<Box<dyn Recorder>> = Vec::new();
+    for path in &args.out {
+        recorders.push(Box::new(RerunRecorder::create(path, &plan.label, options)?));
+    }
     let bar = progress_bar(args.quiet);
     let t_end = plan.params.t_end_tff;
     let started = Instant::now();
@@ -126,13 +158,13 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
             s.diagnostics().object_count
         ));
     };
-    let options = RunOptions {
+    let run_options = RunOptions {
         stop_times_tff: plan.stop_times_tff.clone(),
         max_energy_error: args.max_energy_error,
         interrupt: Some(&INTERRUPTED),
         on_step: Some(&mut on_step),
     };
-    let result = run::run(&mut sim, &mut (), options);
+    let result = run::run(&mut sim, &mut recorders, run_options);
     bar.finish_and_clear();
     let summary = result?;
     if let Some(path) = &args.final_state {
@@ -142,6 +174,9 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
         print_summary(&plan.label, &summary);
+        for path in &args.out {
+            println!("recorded to {}", path.display());
+        }
     }
     Ok(match summary.ending {
         Ending::Completed => ExitCode::SUCCESS,

@@ -32,6 +32,29 @@ pub fn find_pairs(
         return;
     }
     let k = k.min(n - 1);
+    if k == 1 {
+        // The paper's rule: one pass for the nearest, ties to the lower index.
+        for i in 0..n {
+            let xi = bodies.pos[i];
+            let mut best = (f64::INFINITY, u32::MAX);
+            for (j, xj) in bodies.pos.iter().enumerate() {
+                let d2 = xi.distance_squared(*xj);
+                if j != i && d2 < best.0 {
+                    best = (d2, j as u32);
+                }
+            }
+            nearest[i] = best.0.sqrt();
+            let (a, b) = if (i as u32) < best.1 {
+                (i as u32, best.1)
+            } else {
+                (best.1, i as u32)
+            };
+            pairs.push((a, b));
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        return;
+    }
     let cands = &mut scratch.candidates;
     for i in 0..n {
         cands.clear();

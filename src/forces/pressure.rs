@@ -122,7 +122,11 @@ mod tests {
         q: 0.5,
         softening: 0.0,
         neighbours: 1,
-        forces: ForceSwitches { gravity: true, pressure: true, viscosity: true },
+        forces: ForceSwitches {
+            gravity: true,
+            pressure: true,
+            viscosity: true,
+        },
     };
 
     fn pair(mi: f64, mj: f64, vj: f64) -> Bodies {
@@ -142,11 +146,7 @@ mod tests {
     fn equal_masses_feel_c2_over_r_and_q_u2_over_r() {
         let b = pair(0.01, 0.01, -2.0);
         let (mut ap, mut av, mut out) = (vec![DVec3::ZERO; 2], vec![DVec3::ZERO; 2], vec![]);
-        accelerations(&b, &[(0, 1)], &K,
-            &mut ap,
-            &mut av,
-            &mut out,
-        );
+        accelerations(&b, &[(0, 1)], &K, &mut ap, &mut av, &mut out);
         assert!((ap[1].x - 0.3 / 0.5).abs() < 1e-14);
         assert!((ap[0].x + 0.3 / 0.5).abs() < 1e-14);
         assert!((av[1].x - 0.5 * 4.0 / 0.5).abs() < 1e-14);
@@ -156,11 +156,7 @@ mod tests {
     fn receding_pairs_feel_no_viscosity_and_forces_balance_for_unequal_masses() {
         let b = pair(0.2, 0.01, 2.0);
         let (mut ap, mut av, mut out) = (vec![DVec3::ZERO; 2], vec![DVec3::ZERO; 2], vec![]);
-        accelerations(&b, &[(0, 1)], &K,
-            &mut ap,
-            &mut av,
-            &mut out,
-        );
+        accelerations(&b, &[(0, 1)], &K, &mut ap, &mut av, &mut out);
         assert_eq!(av, vec![DVec3::ZERO; 2]);
         let net = 0.2 * ap[0] + 0.01 * ap[1];
         assert!(net.length() < 1e-16);

@@ -1,0 +1,102 @@
+//! `larson events` and `larson inspect`: what a recording holds.
+
+use std::process::ExitCode;
+
+use larson::events::Event;
+use larson::record::Recording;
+
+use crate::cli::{EventKind, EventsArgs, InspectArgs};
+
+fn warn_if_truncated(rec: &Recording) {
+    if !rec.complete {
+        eprintln!(
+            "warning: {}: {}; showing {} steps to t = {:.4} t_ff",
+            rec.path.display(),
+            rec.problem.as_deref().unwrap_or("incomplete"),
+            rec.steps.len(),
+            rec.steps.last().map_or(0.0, |s| s.time_tff)
+        );
+    }
+}
+
+pub fn events(args: EventsArgs) -> anyhow::Result<ExitCode> {
+    let rec = Recording::open(&args.file)?;
+    warn_if_truncated(&rec);
+    let chosen: Vec<&Event> = rec
+        .events
+        .iter()
+        .filter(|e| match args.kind {
+            None => true,
+            Some(EventKind::Merge) => matches!(e, Event::Merge(_)),
+            Some(EventKind::Formed) => matches!(e, Event::Formed(_)),
+        })
+        .collect();
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&chosen)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!(
+        "{:>7} {:>8}  {:<6}  ids and masses",
+        "step", "t/t_ff", "kind"
+    );
+    for e in chosen {
+        let what = match e {
+            Event::Merge(m) => format!(
+                "{} (m = {:.4}) + {} (m = {:.4}) -> {} particles",
+                m.survivor, m.survivor_mass, m.absorbed, m.absorbed_mass, m.particles
+            ),
+            Event::Formed(f) => format!(
+                "{} formed with {} particles (m = {:.4})",
+                f.id, f.particles, f.mass
+            ),
+        };
+        println!(
+            "{:>7} {:>8.4}  {:<6}  {what}",
+            e.step(),
+            e.time_tff(),
+            e.kind()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
+    let rec = Recording::open(&args.file)?;
+    warn_if_truncated(&rec);
+    let at = args
+        .at
+        .unwrap_or_else(|| rec.steps.last().map_or(0.0, |s| s.time_tff));
+    let view = rec.inspect(at)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&view)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    if let Some(p) = &view.params {
+        let (q, c) = (&p.params, &p.calibration);
+        println!(
+            "{}: N = {}, alpha = {}, beta = {}, k = {}, seed {}, Q = {}, r_c = {}, min particles {} (larson {})",
+            p.label, c.n, q.alpha, q.beta, q.neighbours, q.seed, q.q, q.capture_radius, q.min_particles, p.larson_version
+        );
+        println!(
+            "realised alpha = {:.4}, beta = {:.4}; C^2 = {:.4e} (factor {}), C/c = {:.3}; {:.2} neighbours per particle",
+            c.alpha, c.beta, c.c2, c.pressure_calibration, c.c_over_sound_speed, c.mean_neighbours
+        );
+    }
+    println!(
+        "at t = {:.4} t_ff (step {}, requested {:.4}): {} objects, largest share {:.3}; {} gas particles, {} merged bodies",
+        view.time_tff, view.step, view.requested_tff, view.object_count, view.largest_share, view.gas, view.merged_bodies
+    );
+    if !view.objects.is_empty() {
+        println!(
+            "  {:>5} {:>9} {:>10}   position",
+            "id", "particles", "mass share"
+        );
+        for o in &view.objects {
+            println!(
+                "  {:>5} {:>9} {:>10.4}   ({:+.3}, {:+.3}, {:+.3})",
+                o.id, o.particles, o.mass_share, o.position[0], o.position[1], o.position[2]
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

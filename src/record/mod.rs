@@ -1,0 +1,16 @@
+//! Recorders and read-back. The physics core never imports this module.
+//!
+//! - [`paths`]: the entity paths / topics both formats share;
+//! - [`snapshot`]: what a step looks like, independent of any format;
+//! - [`rrd`]: the Rerun recorder; [`read_rrd`]: reading `.rrd` back;
+//! - [`recording`]: a recording read back, for `events`, `inspect` and tests.
+
+pub mod paths;
+pub mod read_rrd;
+pub mod recording;
+pub mod rrd;
+pub mod snapshot;
+
+pub use recording::{Inspection, Recording, StepRecord};
+pub use rrd::RerunRecorder;
+pub use snapshot::RecordOptions;

@@ -1,0 +1,158 @@
+//! A recording read back, whatever its format: the parameters, every recorded
+//! step's bodies, and the events. Used by `larson events`, `larson inspect`
+//! and the tests.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::snapshot::{BodyView, RecordedParams};
+use crate::error::{Error, Result};
+use crate::events::Event;
+
+/// One recorded step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepRecord {
+    /// Step.
+    pub step: u64,
+    /// Simulated time, t_ff.
+    pub time_tff: f64,
+    /// Unmerged gas particles drawn.
+    pub gas: usize,
+    /// Merged bodies drawn (2 or more particles), with radii.
+    pub bodies: Vec<BodyView>,
+    /// Objects (bodies of at least `min_particles`), as the run counted them.
+    pub object_count: usize,
+    /// The largest object's share of the mass, as the run computed it.
+    pub largest_share: f64,
+}
+
+/// A recording read back.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Recording {
+    /// The file.
+    pub path: PathBuf,
+    /// The parameters and calibration, if the recording holds them.
+    pub params: Option<RecordedParams>,
+    /// Recorded steps in order.
+    pub steps: Vec<StepRecord>,
+    /// Events in order.
+    pub events: Vec<Event>,
+    /// False when the file ends without its footer (a killed run); what it
+    /// held up to the break is still here.
+    pub complete: bool,
+    /// What is wrong with an incomplete recording (truncated, corrupted).
+    pub problem: Option<String>,
+}
+
+/// The objects at a time, for `larson inspect`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Inspection {
+    /// Requested time, t_ff.
+    pub requested_tff: f64,
+    /// The step shown: the last recorded at or before the requested time.
+    pub step: u64,
+    /// Its time, t_ff.
+    pub time_tff: f64,
+    /// Object count.
+    pub object_count: usize,
+    /// Largest object's share.
+    pub largest_share: f64,
+    /// The objects, most massive first.
+    pub objects: Vec<BodyView>,
+    /// Unmerged gas particles.
+    pub gas: usize,
+    /// Every merged body (including those below `min_particles`).
+    pub merged_bodies: usize,
+    /// The recorded parameters.
+    pub params: Option<RecordedParams>,
+    /// False when the recording was truncated.
+    pub complete: bool,
+}
+
+impl Recording {
+    /// Opens a `.rrd` or `.mcap` recording, chosen by its first bytes.
+    pub fn open(path: &Path) -> Result<Self> {
+        let fail = |message: String| Error::Recording {
+            path: path.to_path_buf(),
+            message,
+        };
+        let mut head = [0u8; 8];
+        {
+            use std::io::Read;
+            let mut f = std::fs::File::open(path).map_err(|e| fail(format!("cannot open: {e}")))?;
+            let n = f
+                .read(&mut head)
+                .map_err(|e| fail(format!("cannot read: {e}")))?;
+            if n < 4 {
+                return Err(fail(format!(
+                    "{n} bytes: too short to be a recording (.rrd or .mcap)"
+                )));
+            }
+        }
+        let mut rec = if head.starts_with(b"RRF") || head.starts_with(b"RRIO") {
+            super::read_rrd::read(path)?
+        } else {
+            return Err(fail(
+                "not a recording: accepted are Rerun .rrd files and MCAP files written by larson"
+                    .into(),
+            ));
+        };
+        rec.steps.sort_by_key(|s| s.step);
+        if rec.steps.is_empty() {
+            return Err(fail(match &rec.problem {
+                Some(p) => format!("holds no readable step: {p}"),
+                None => "holds no recorded steps (is it a larson recording?)".into(),
+            }));
+        }
+        Ok(rec)
+    }
+
+    /// `min_particles` of the run (3 if the parameters are missing).
+    pub fn min_particles(&self) -> u32 {
+        self.params.as_ref().map_or(3, |p| p.params.min_particles)
+    }
+
+    /// The last step recorded at or before `t_tff` (with 1e-9 slack).
+    pub fn at(&self, t_tff: f64) -> Result<&StepRecord> {
+        let (first, last) = (&self.steps[0], &self.steps[self.steps.len() - 1]);
+        let slack = 1e-9;
+        if !t_tff.is_finite() || t_tff < first.time_tff - slack || t_tff > last.time_tff + slack {
+            return Err(Error::invalid(
+                "--at",
+                t_tff,
+                format!(
+                    "a time within the recording, {:.4} to {:.4} t_ff",
+                    first.time_tff, last.time_tff
+                ),
+            ));
+        }
+        let i = self.steps.partition_point(|s| s.time_tff <= t_tff + slack);
+        Ok(&self.steps[i.max(1) - 1])
+    }
+
+    /// The objects at `t_tff`.
+    pub fn inspect(&self, t_tff: f64) -> Result<Inspection> {
+        let s = self.at(t_tff)?;
+        let min = self.min_particles();
+        let mut objects: Vec<BodyView> = s
+            .bodies
+            .iter()
+            .filter(|b| b.particles >= min)
+            .cloned()
+            .collect();
+        objects.sort_by(|a, b| b.mass_share.total_cmp(&a.mass_share).then(a.id.cmp(&b.id)));
+        Ok(Inspection {
+            requested_tff: t_tff,
+            step: s.step,
+            time_tff: s.time_tff,
+            object_count: s.object_count,
+            largest_share: s.largest_share,
+            objects,
+            gas: s.gas,
+            merged_bodies: s.bodies.len(),
+            params: self.params.clone(),
+            complete: self.complete,
+        })
+    }
+}

@@ -1,0 +1,261 @@
+//! What a recorder draws for one step, built from the simulation without any
+//! recording library, so the Rerun and MCAP recorders show the same thing.
+//!
+//! Gas colour: local density ρ_i = m_i / (4/3 π d_i³) from the nearest-neighbour
+//! distance d_i, on a log scale from ρ0/10 to 10⁵ ρ0 (ρ0 = 3/(4π), the initial
+//! mean density), dark blue → yellow. Arrow lengths: 0.05 R0 × log10(1 + |a|),
+//! |a| in G M / R0², along a (so accelerations from 1 to 10⁴ stay readable).
+//! Body radii: 0.008 R0 × sqrt(particles), so dot area ∝ particle count as in the paper.
+
+use serde::{Deserialize, Serialize};
+
+use crate::diagnostics::Diagnostics;
+use crate::disc::{self, Disc};
+use crate::events::Event;
+use crate::simulation::Simulation;
+
+/// Radius of a gas particle's dot, R0.
+pub const GAS_RADIUS: f64 = 0.008;
+
+/// A merged body as drawn.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BodyView {
+    /// Stable id.
+    pub id: u32,
+    /// Particles it holds.
+    pub particles: u32,
+    /// Share of the total mass.
+    pub mass_share: f64,
+    /// Position.
+    pub position: [f64; 3],
+    /// Drawn radius, GAS_RADIUS × sqrt(particles).
+    pub radius: f64,
+}
+
+/// A neighbour pair as drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairView {
+    /// One end.
+    pub a: [f64; 3],
+    /// The other end.
+    pub b: [f64; 3],
+    /// True while viscosity acts (the pair approaches).
+    pub viscous: bool,
+    /// Pressure + viscous force magnitude.
+    pub force: f64,
+}
+
+/// Everything drawn for a step.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// Step.
+    pub step: u64,
+    /// Time, t_ff.
+    pub time_tff: f64,
+    /// Gas positions.
+    pub gas: Vec<[f64; 3]>,
+    /// Gas colours (RGB) by local density.
+    pub gas_colors: Vec<[u8; 3]>,
+    /// Merged bodies, by id.
+    pub bodies: Vec<BodyView>,
+    /// Neighbour pairs (empty without force diagnostics).
+    pub pairs: Vec<PairView>,
+    /// Arrow origins (all bodies) and the three scaled acceleration fields.
+    pub arrows: Option<Arrows>,
+    /// The disc around the largest body.
+    pub disc: Option<Disc>,
+    /// The step's diagnostics.
+    pub diagnostics: Diagnostics,
+    /// The step's events.
+    pub events: Vec<Event>,
+}
+
+/// Per-body acceleration arrows, lengths log-scaled.
+#[derive(Debug, Clone)]
+pub struct Arrows {
+    /// Origins.
+    pub origins: Vec<[f64; 3]>,
+    /// Gravity.
+    pub gravity: Vec<[f64; 3]>,
+    /// Pressure.
+    pub pressure: Vec<[f64; 3]>,
+    /// Viscosity.
+    pub viscosity: Vec<[f64; 3]>,
+}
+
+fn scaled(a: glam::DVec3) -> [f64; 3] {
+    let m = a.length();
+    if m > 0.0 {
+        (a * (0.05 * (1.0 + m).log10() / m)).to_array()
+    } else {
+        [0.0; 3]
+    }
+}
+
+/// A colour for log10(ρ/ρ0) in [-1, 5].
+pub fn density_color(rho: f64) -> [u8; 3] {
+    let rho0 = 3.0 / (4.0 * std::f64::consts::PI);
+    let s = (((rho / rho0).log10() + 1.0) / 6.0).clamp(0.0, 1.0);
+    // dark blue (40, 30, 120) → teal (30, 160, 150) → yellow (250, 230, 40)
+    let lerp = |a: f64, b: f64, t: f64| (a + (b - a) * t).round() as u8;
+    if s < 0.5 {
+        let t = s / 0.5;
+        [
+            lerp(40.0, 30.0, t),
+            lerp(30.0, 160.0, t),
+            lerp(120.0, 150.0, t),
+        ]
+    } else {
+        let t = (s - 0.5) / 0.5;
+        [
+            lerp(30.0, 250.0, t),
+            lerp(160.0, 230.0, t),
+            lerp(150.0, 40.0, t),
+        ]
+    }
+}
+
+impl Snapshot {
+    /// Builds the snapshot; `force_diagnostics` adds pairs and arrows.
+    pub fn of(sim: &Simulation, force_diagnostics: bool) -> Self {
+        let b = sim.bodies();
+        let field = sim.field();
+        let total = b.total_mass();
+        let mut gas = Vec::new();
+        let mut gas_colors = Vec::new();
+        let mut bodies = Vec::new();
+        for i in 0..b.len() {
+            if b.particles[i] == 1 {
+                gas.push(b.pos[i].to_array());
+                let d = field.nearest.get(i).copied().unwrap_or(f64::INFINITY);
+                let rho = b.mass[i] / (4.0 / 3.0 * std::f64::consts::PI * d.powi(3));
+                gas_colors.push(density_color(rho));
+            } else {
+                bodies.push(BodyView {
+                    id: b.id[i],
+                    particles: b.particles[i],
+                    mass_share: b.mass[i] / total,
+                    position: b.pos[i].to_array(),
+                    radius: GAS_RADIUS * (b.particles[i] as f64).sqrt(),
+                });
+            }
+        }
+        let (pairs, arrows) = if force_diagnostics {
+            let pairs = field
+                .pair_forces
+                .iter()
+                .map(|p| PairView {
+                    a: b.pos[p.i as usize].to_array(),
+                    b: b.pos[p.j as usize].to_array(),
+                    viscous: p.viscosity > 0.0,
+                    force: p.pressure + p.viscosity,
+                })
+                .collect();
+            let arrows = Arrows {
+                origins: b.pos.iter().map(|x| x.to_array()).collect(),
+                gravity: field.gravity.iter().map(|&a| scaled(a)).collect(),
+                pressure: field.pressure.iter().map(|&a| scaled(a)).collect(),
+                viscosity: field.viscosity.iter().map(|&a| scaled(a)).collect(),
+            };
+            (pairs, Some(arrows))
+        } else {
+            (Vec::new(), None)
+        };
+        Self {
+            step: sim.step_count(),
+            time_tff: sim.time_tff(),
+            gas,
+            gas_colors,
+            bodies,
+            pairs,
+            arrows,
+            disc: disc::analyse(b, disc::DISC_RADIUS),
+            diagnostics: sim.diagnostics().clone(),
+            events: sim.events().to_vec(),
+        }
+    }
+}
+
+/// The scene parameters and calibration, as stored in a recording.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordedParams {
+    /// Scene name or "custom" / the IC file.
+    pub label: String,
+    /// The crate version that wrote the recording.
+    pub larson_version: String,
+    /// Every parameter.
+    pub params: crate::params::Params,
+    /// What the initial configuration realised (α, β, C, neighbours).
+    pub calibration: crate::simulation::Calibration,
+}
+
+impl RecordedParams {
+    /// From a simulation.
+    pub fn of(label: &str, sim: &Simulation) -> Self {
+        Self {
+            label: label.to_string(),
+            larson_version: env!("CARGO_PKG_VERSION").to_string(),
+            params: sim.params().clone(),
+            calibration: *sim.calibration(),
+        }
+    }
+}
+
+/// Options shared by the recorders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecordOptions {
+    /// Record every K-th step (and always the first, the last, and every step with events). Default 1.
+    pub log_every: u64,
+    /// Record neighbour pairs and acceleration arrows. Default true.
+    pub force_diagnostics: bool,
+}
+
+impl Default for RecordOptions {
+    fn default() -> Self {
+        Self {
+            log_every: 1,
+            force_diagnostics: true,
+        }
+    }
+}
+
+impl RecordOptions {
+    /// Whether this step is recorded.
+    pub fn records(&self, sim: &Simulation) -> bool {
+        let step = sim.step_count();
+        step == 0 || step.is_multiple_of(self.log_every) || !sim.events().is_empty()
+    }
+}
+
+/// FNV-1a (32 bit) over what a step's recorded gas, bodies and time hold, as
+/// written (positions and radii in f32). Stored in the step's summary so the
+/// reader can tell a corrupted step from a good one: `.rrd` has no checksums.
+pub fn step_checksum(
+    time_tff: f64,
+    gas: &[[f32; 3]],
+    bodies: &[([f32; 3], f32, u32, u32, f64)],
+) -> u32 {
+    let mut h: u32 = 0x811c_9dc5;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            h ^= b as u32;
+            h = h.wrapping_mul(0x0100_0193);
+        }
+    };
+    eat(&time_tff.to_le_bytes());
+    for p in gas {
+        for c in p {
+            eat(&c.to_le_bytes());
+        }
+    }
+    for (p, r, id, particles, share) in bodies {
+        for c in p {
+            eat(&c.to_le_bytes());
+        }
+        eat(&r.to_le_bytes());
+        eat(&id.to_le_bytes());
+        eat(&particles.to_le_bytes());
+        eat(&share.to_le_bytes());
+    }
+    h
+}
