@@ -88,6 +88,21 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Recording overhead: a scene recorded to .rrd at every step against the same run unrecorded.
+    Record {
+        /// The scene.
+        #[arg(long, default_value = "fig2")]
+        scene: String,
+        /// Repeats (medians are compared).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Record without neighbour pairs and acceleration arrows.
+        #[arg(long)]
+        no_force_diagnostics: bool,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Wall time of a whole scene run, unrecorded (median of repeats).
     Run {
         /// The scene.

@@ -7,6 +7,24 @@ use larson::run::{self, RunOptions};
 use larson::scenes::Scene;
 use larson::{InitialConditions, Simulation};
 use serde_json::json;
+use std::time::Instant;
+
+use larson::record::{RecordOptions, RerunRecorder};
+
+/// The scene's snapshot times, as `larson run --scene` lands on them, so the
+/// benchmark times the same trajectory.
+fn scene_stops(s: &Scene) -> RunOptions<'static> {
+    RunOptions {
+        stop_times_tff: s.times_tff.to_vec(),
+        ..RunOptions::default()
+    }
+}
+
+fn tempfile_dir() -> anyhow::Result<std::path::PathBuf> {
+    let dir = std::env::temp_dir().join(format!("larson-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    Ok(dir)
+}
 
 use crate::cli::{BenchArgs, BenchCommand};
 
@@ -36,6 +54,56 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 }
             }
         }
+        BenchCommand::Record {
+            scene,
+            repeats,
+            no_force_diagnostics,
+            json,
+        } => {
+            anyhow::ensure!(repeats >= 1, "--repeats = 0 is not accepted: at least 1");
+            let (s, seed) = Scene::find(&scene)?;
+            let dir = tempfile_dir()?;
+            let path = dir.join(format!("{scene}-bench.rrd"));
+            let options = RecordOptions {
+                log_every: 1,
+                force_diagnostics: !no_force_diagnostics,
+            };
+            let (mut plain, mut recorded, mut bytes) = (Vec::new(), Vec::new(), 0);
+            for _ in 0..repeats {
+                let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
+                let t = Instant::now();
+                run::run(&mut sim, &mut (), scene_stops(&s))?;
+                plain.push(t.elapsed().as_secs_f64());
+                let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
+                let t = Instant::now();
+                let mut rec = RerunRecorder::create(&path, &scene, options)?;
+                run::run(&mut sim, &mut rec, scene_stops(&s))?;
+                recorded.push(t.elapsed().as_secs_f64());
+                bytes = std::fs::metadata(&path)?.len();
+            }
+            let _ = std::fs::remove_dir_all(&dir);
+            let median = |v: &mut Vec<f64>| {
+                v.sort_by(f64::total_cmp);
+                v[v.len() / 2]
+            };
+            let (p, r) = (median(&mut plain), median(&mut recorded));
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&json!({
+                        "scene": scene, "unrecorded_secs": p, "recorded_secs": r,
+                        "ratio": r / p, "file_bytes": bytes, "force_diagnostics": !no_force_diagnostics,
+                    }))?
+                );
+            } else {
+                println!(
+                    "{scene}: unrecorded {p:.3} s, recorded every step {r:.3} s, ratio {:.2}x, file {:.1} MB{}",
+                    r / p,
+                    bytes as f64 / 1e6,
+                    if no_force_diagnostics { " (no force diagnostics)" } else { "" }
+                );
+            }
+        }
         BenchCommand::Run {
             scene,
             repeats,
@@ -47,7 +115,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             let mut last = None;
             for _ in 0..repeats {
                 let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
-                let summary = run::run(&mut sim, &mut (), RunOptions::default())?;
+                let summary = run::run(&mut sim, &mut (), scene_stops(&s))?;
                 walls.push(summary.wall_secs);
                 last = Some(summary);
             }

@@ -9,6 +9,7 @@ pub mod paths;
 pub mod read_rrd;
 pub mod recording;
 pub mod rrd;
+pub mod rrd_writer;
 pub mod snapshot;
 
 pub use recording::{Inspection, Recording, StepRecord};
