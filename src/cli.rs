@@ -41,7 +41,7 @@ pub enum EventKind {
 /// `larson events`.
 #[derive(Debug, Args)]
 pub struct EventsArgs {
-    /// A recording (.rrd).
+    /// A recording (.rrd or .mcap).
     pub file: PathBuf,
     /// Only this kind.
     #[arg(long)]
@@ -55,7 +55,7 @@ pub struct EventsArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct InspectArgs {
-    /// A recording (.rrd).
+    /// A recording (.rrd or .mcap).
     pub file: PathBuf,
     /// Simulated time in t_ff: the last recorded step at or before it [default: the end].
     #[arg(long, value_name = "T_FF")]
@@ -99,6 +99,9 @@ pub enum BenchCommand {
         /// Record without neighbour pairs and acceleration arrows.
         #[arg(long)]
         no_force_diagnostics: bool,
+        /// The format: rrd or mcap.
+        #[arg(long, default_value = "rrd", value_parser = ["rrd", "mcap"])]
+        format: String,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -189,7 +192,7 @@ pub struct RunArgs {
     /// Abort when |energy-budget residual| exceeds this (relative to |E0|).
     #[arg(long, value_name = "X")]
     pub max_energy_error: Option<f64>,
-    /// Record every step to FILE (.rrd: Rerun). May be given twice.
+    /// Record every step to FILE: .rrd (Rerun) or .mcap (MCAP). May be given twice.
     #[arg(long, value_name = "FILE")]
     pub out: Vec<PathBuf>,
     /// Record every K-th step (and always the first, the last and every step with events).

@@ -276,3 +276,45 @@ fn ctrl_c_closes_the_recording_and_exits_130() {
     assert!(rec.complete, "footer written after Ctrl-C");
     assert!(rec.steps.len() > 1);
 }
+
+/// One run written to both formats: `events` and `inspect` print the same answers.
+#[test]
+fn one_run_to_both_formats_reads_back_identically() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("both.rrd");
+    let mcap = dir.path().join("both.mcap");
+    larson()
+        .args([
+            "run", "--scene", "fig1", "--t-end", "2.6", "--quiet", "--out",
+        ])
+        .arg(&rrd)
+        .arg("--out")
+        .arg(&mcap)
+        .assert()
+        .success();
+    for args in [
+        vec!["events", "--json"],
+        vec!["events"],
+        vec!["inspect", "--at", "1.5", "--json"],
+        vec!["inspect", "--json"],
+        vec!["inspect"],
+    ] {
+        let run = |file: &std::path::Path| {
+            let out = larson()
+                .arg(args[0])
+                .arg(file)
+                .args(&args[1..])
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{args:?}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            String::from_utf8(out.stdout).unwrap()
+        };
+        let (a, b) = (run(&rrd), run(&mcap));
+        assert!(!a.trim().is_empty());
+        assert_eq!(a, b, "{args:?} differs between .rrd and .mcap");
+    }
+}

@@ -9,7 +9,7 @@ use larson::{InitialConditions, Simulation};
 use serde_json::json;
 use std::time::Instant;
 
-use larson::record::{RecordOptions, RerunRecorder};
+use larson::record::{McapRecorder, RecordOptions, RerunRecorder};
 
 /// The scene's snapshot times, as `larson run --scene` lands on them, so the
 /// benchmark times the same trajectory.
@@ -58,12 +58,13 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             scene,
             repeats,
             no_force_diagnostics,
+            format,
             json,
         } => {
             anyhow::ensure!(repeats >= 1, "--repeats = 0 is not accepted: at least 1");
             let (s, seed) = Scene::find(&scene)?;
             let dir = tempfile_dir()?;
-            let path = dir.join(format!("{scene}-bench.rrd"));
+            let path = dir.join(format!("{scene}-bench.{format}"));
             let options = RecordOptions {
                 log_every: 1,
                 force_diagnostics: !no_force_diagnostics,
@@ -76,7 +77,11 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 plain.push(t.elapsed().as_secs_f64());
                 let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
                 let t = Instant::now();
-                let mut rec = RerunRecorder::create(&path, &scene, options)?;
+                let mut rec = if format == "mcap" {
+                    McapRecorder::create(&path, &scene, options)?
+                } else {
+                    RerunRecorder::create(&path, &scene, options)?
+                };
                 run::run(&mut sim, &mut rec, scene_stops(&s))?;
                 recorded.push(t.elapsed().as_secs_f64());
                 bytes = std::fs::metadata(&path)?.len();
@@ -93,11 +98,12 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                     serde_json::to_string_pretty(&json!({
                         "scene": scene, "unrecorded_secs": p, "recorded_secs": r,
                         "ratio": r / p, "file_bytes": bytes, "force_diagnostics": !no_force_diagnostics,
+                        "format": format,
                     }))?
                 );
             } else {
                 println!(
-                    "{scene}: unrecorded {p:.3} s, recorded every step {r:.3} s, ratio {:.2}x, file {:.1} MB{}",
+                    "{scene} ({format}): unrecorded {p:.3} s, recorded every step {r:.3} s, ratio {:.2}x, file {:.1} MB{}",
                     r / p,
                     bytes as f64 / 1e6,
                     if no_force_diagnostics { " (no force diagnostics)" } else { "" }

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use larson::initial;
 use larson::integrator::StepSize;
-use larson::record::{RecordOptions, RerunRecorder};
+use larson::record::{McapRecorder, RecordOptions, RerunRecorder};
 use larson::recorder::Recorder;
 use larson::run::{self, Ending, RunOptions, Summary};
 use larson::scenes::Scene;
@@ -116,9 +116,9 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     );
     for path in &args.out {
         match path.extension().and_then(|e| e.to_str()) {
-            Some("rrd") => {}
+            Some("rrd") | Some("mcap") => {}
             _ => anyhow::bail!(
-                "--out {}: unknown format; accepted are FILE.rrd (Rerun)",
+                "--out {}: unknown format; accepted are FILE.rrd (Rerun) and FILE.mcap (MCAP)",
                 path.display()
             ),
         }
@@ -142,7 +142,12 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     let mut sim = Simulation::new(plan.params.clone(), plan.ic)?;
     let mut recorders: Vec<Box<dyn Recorder>> = Vec::new();
     for path in &args.out {
-        recorders.push(Box::new(RerunRecorder::create(path, &plan.label, options)?));
+        let recorder = if path.extension().is_some_and(|e| e == "mcap") {
+            McapRecorder::create(path, &plan.label, options)?
+        } else {
+            RerunRecorder::create(path, &plan.label, options)?
+        };
+        recorders.push(Box::new(recorder));
     }
     let bar = progress_bar(args.quiet);
     let t_end = plan.params.t_end_tff;

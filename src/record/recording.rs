@@ -92,6 +92,8 @@ impl Recording {
         }
         let mut rec = if head.starts_with(b"RRF") || head.starts_with(b"RRIO") {
             super::read_rrd::read(path)?
+        } else if head.starts_with(super::read_mcap::MAGIC) {
+            super::read_mcap::read(path)?
         } else {
             return Err(fail(
                 "not a recording: accepted are Rerun .rrd files and MCAP files written by larson"

@@ -6,9 +6,7 @@
 //! is off. Static data (view coordinates, series styles, the parameters) is
 //! logged once; the rest each recorded step. Entity paths: [`super::paths`].
 
-use std::path::{Path, PathBuf};
-use std::sync::mpsc::SyncSender;
-use std::thread::JoinHandle;
+use std::path::Path;
 
 use rerun::blueprint::{
     Blueprint, Horizontal, Spatial2DView, Spatial3DView, TextLogView, TimePanel, TimeSeriesView,
@@ -18,34 +16,18 @@ use rerun::blueprint::{
 use super::paths;
 use super::rrd_writer::Writer;
 use super::snapshot::{RecordOptions, RecordedParams, Snapshot};
+use super::threaded::{SnapshotWriter, ThreadedRecorder};
 use crate::error::{Error, Result};
-use crate::recorder::Recorder;
-use crate::simulation::Simulation;
 
 /// Application id of every larson recording.
 pub const APP_ID: &str = "larson";
 
-/// Writes a `.rrd` recording. The simulation thread only builds a
-/// [`Snapshot`] per recorded step and hands it to a worker thread, which owns
-/// the Rerun stream; time series are buffered and sent as columns.
-pub struct RerunRecorder {
-    path: PathBuf,
-    label: String,
-    options: RecordOptions,
-    sender: Option<SyncSender<Message>>,
-    worker: Option<JoinHandle<Result<()>>>,
-    last_recorded: Option<u64>,
-}
-
-enum Message {
-    Static(Box<RecordedParams>),
-    Step(Box<Snapshot>),
-}
+/// Writes a `.rrd` recording: a [`ThreadedRecorder`] around the Rerun [`Writer`].
+pub struct RerunRecorder;
 
 pub(crate) fn rerun_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Recorder(format!("{}: {e}", path.display()))
 }
-
 
 fn blueprint() -> Blueprint {
     Blueprint::new(Horizontal::new([
@@ -98,7 +80,8 @@ fn blueprint() -> Blueprint {
 
 impl RerunRecorder {
     /// Opens `path` for writing and starts the worker.
-    pub fn create(path: &Path, label: &str, options: RecordOptions) -> Result<Self> {
+    #[allow(clippy::new_ret_no_self)]
+    pub fn create(path: &Path, label: &str, options: RecordOptions) -> Result<ThreadedRecorder> {
         let stream = rerun::RecordingStreamBuilder::new(APP_ID)
             .recording_name(label)
             .enabled(true)
@@ -112,96 +95,21 @@ impl RerunRecorder {
             .save(path)
             .map_err(|e| rerun_err(path, e))?;
         stream.set_log_time_enabled(false);
-        let (sender, receiver) = std::sync::mpsc::sync_channel::<Message>(64);
-        let mut writer = Writer::new(stream, path, options.force_diagnostics);
-        let worker = std::thread::Builder::new()
-            .name("rrd-writer".into())
-            .spawn(move || {
-                let result = receiver.iter().try_for_each(|m| match m {
-                    Message::Static(p) => writer.log_static(&p),
-                    Message::Step(s) => writer.log_step(&s),
-                });
-                // Sends the buffered columns; the file sink writes its footer
-                // when the stream's last handle drops, inside `close`.
-                result.and(writer.close())
-            })
-            .map_err(|e| rerun_err(path, e))?;
-        Ok(Self {
-            path: path.to_path_buf(),
-            label: label.to_string(),
-            options,
-            sender: Some(sender),
-            worker: Some(worker),
-            last_recorded: None,
-        })
-    }
-
-    fn send(&mut self, message: Message) -> Result<()> {
-        let Some(sender) = &self.sender else {
-            return Err(Error::Recorder(format!(
-                "{}: already finished",
-                self.path.display()
-            )));
-        };
-        if sender.send(message).is_err() {
-            // The worker stopped on an error: report it.
-            self.sender = None;
-            return self.join();
-        }
-        Ok(())
-    }
-
-    fn join(&mut self) -> Result<()> {
-        match self.worker.take().map(JoinHandle::join) {
-            Some(Ok(result)) => result,
-            Some(Err(_)) => Err(Error::Recorder(format!(
-                "{}: the writer thread panicked",
-                self.path.display()
-            ))),
-            None => Ok(()),
-        }
-    }
-
-    fn step(&mut self, sim: &Simulation) -> Result<()> {
-        self.last_recorded = Some(sim.step_count());
-        let snap = Snapshot::of(sim, self.options.force_diagnostics);
-        self.send(Message::Step(Box::new(snap)))
+        let writer = Writer::new(stream, path, options.force_diagnostics);
+        ThreadedRecorder::spawn(path, label, options, writer)
     }
 }
 
-impl Recorder for RerunRecorder {
-    fn start(&mut self, sim: &Simulation) -> Result<()> {
-        let params = RecordedParams::of(&self.label, sim);
-        self.send(Message::Static(Box::new(params)))?;
-        self.step(sim)
+impl SnapshotWriter for Writer {
+    fn write_static(&mut self, params: &RecordedParams) -> Result<()> {
+        self.log_static(params)
     }
 
-    fn record(&mut self, sim: &Simulation) -> Result<()> {
-        if self.options.records(sim) {
-            self.step(sim)?;
-        }
-        Ok(())
+    fn write_step(&mut self, snap: &Snapshot) -> Result<()> {
+        self.log_step(snap)
     }
 
-    /// Records the final step if it was skipped, then closes the file with its footer.
-    fn finish(&mut self, sim: &Simulation) -> Result<()> {
-        if self.sender.is_none() && self.worker.is_none() {
-            return Ok(());
-        }
-        let last = if self.sender.is_some() && self.last_recorded != Some(sim.step_count()) {
-            self.step(sim)
-        } else {
-            Ok(())
-        };
-        self.sender = None; // closes the channel: the worker drains it and closes the file
-        let joined = self.join();
-        last.and(joined)
-    }
-}
-
-impl Drop for RerunRecorder {
-    fn drop(&mut self) {
-        self.sender = None;
-        let _ = self.join();
+    fn close(self) -> Result<()> {
+        Writer::close(self)
     }
 }

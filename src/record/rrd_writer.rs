@@ -11,7 +11,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use rerun::external::glam::{Vec2, Vec3};
-use rerun::{AnyValues, AsComponents, Color, RecordingStream, SerializedComponentColumn, TimeColumn};
+use rerun::{
+    AnyValues, AsComponents, Color, RecordingStream, SerializedComponentColumn, TimeColumn,
+};
 
 use super::paths::{self, plots};
 use super::rrd::rerun_err;
@@ -107,13 +109,16 @@ impl Rows {
     }
 }
 
+/// Buffered time-series rows: steps, times (t_ff), values.
+type SeriesRows = (Vec<i64>, Vec<f64>, Vec<f64>);
+
 /// Owns the stream; lives on the worker thread.
 pub struct Writer {
     rec: RecordingStream,
     path: PathBuf,
     force_diagnostics: bool,
     rows: BTreeMap<&'static str, (Kind, Rows)>,
-    series: BTreeMap<&'static str, (Vec<i64>, Vec<f64>, Vec<f64>)>,
+    series: BTreeMap<&'static str, SeriesRows>,
     pending: usize,
 }
 
@@ -124,15 +129,35 @@ const SERIES: [(&str, &str, [u8; 3]); 16] = [
     (plots::OFFSET, "removed by mergers", [150, 150, 150]),
     (plots::WORK_PRESSURE, "work by pressure", [60, 180, 90]),
     (plots::WORK_VISCOSITY, "work by viscosity", [180, 60, 180]),
-    (plots::RESIDUAL, "energy-budget residual / |E0|", [220, 40, 40]),
+    (
+        plots::RESIDUAL,
+        "energy-budget residual / |E0|",
+        [220, 40, 40],
+    ),
     (plots::MOMENTUM_ERROR, "momentum error", [40, 140, 200]),
-    (plots::ANGULAR_MOMENTUM_ERROR, "angular-momentum error", [40, 200, 140]),
+    (
+        plots::ANGULAR_MOMENTUM_ERROR,
+        "angular-momentum error",
+        [40, 200, 140],
+    ),
     (plots::DT, "time step (code units)", [120, 120, 200]),
     (plots::OBJECT_COUNT, "objects", [240, 200, 40]),
-    (plots::LARGEST_SHARE, "largest object's mass share", [240, 120, 40]),
+    (
+        plots::LARGEST_SHARE,
+        "largest object's mass share",
+        [240, 120, 40],
+    ),
     (plots::MAX_PAIR_FORCE, "largest pair force", [200, 80, 80]),
-    (plots::MEAN_NEIGHBOURS, "mean neighbours per body", [80, 160, 200]),
-    (plots::DISC_THICKNESS, "disc thickness / diameter", [160, 120, 220]),
+    (
+        plots::MEAN_NEIGHBOURS,
+        "mean neighbours per body",
+        [80, 160, 200],
+    ),
+    (
+        plots::DISC_THICKNESS,
+        "disc thickness / diameter",
+        [160, 120, 220],
+    ),
     (plots::DISC_MEMBERS, "disc members", [120, 200, 120]),
 ];
 
@@ -156,7 +181,10 @@ impl Writer {
     }
 
     fn row(&mut self, path: &'static str, kind: Kind, step: u64, time_tff: f64) -> &mut Rows {
-        let (_, rows) = self.rows.entry(path).or_insert_with(|| (kind, Rows::default()));
+        let (_, rows) = self
+            .rows
+            .entry(path)
+            .or_insert_with(|| (kind, Rows::default()));
         rows.steps.push(step as i64);
         rows.times.push(time_tff);
         rows
@@ -237,13 +265,23 @@ impl Writer {
             .with_component::<Scalar>("c_squared", [c.c2])
             .with_component::<Scalar>("c_over_sound_speed", [c.c_over_sound_speed])
             .with_component::<Scalar>("mean_neighbours", [c.mean_neighbours]);
-        self.rec.send_property(paths::PARAMS, &values).map_err(|e| self.err(e))?;
+        self.rec
+            .send_property(paths::PARAMS, &values)
+            .map_err(|e| self.err(e))?;
         self.log_static_at("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
         let gas_r = GAS_RADIUS as f32;
-        self.log_static_at(paths::GAS, &rerun::Points3D::update_fields().with_radii([gas_r]))?;
-        self.log_static_at(paths::OBJECTS, &rerun::Points3D::update_fields().with_colors([WHITE]))?;
+        self.log_static_at(
+            paths::GAS,
+            &rerun::Points3D::update_fields().with_radii([gas_r]),
+        )?;
+        self.log_static_at(
+            paths::OBJECTS,
+            &rerun::Points3D::update_fields().with_colors([WHITE]),
+        )?;
         for path in [paths::XY_GAS, paths::XZ_GAS] {
-            let style = rerun::Points2D::update_fields().with_radii([gas_r]).with_colors([[200u8, 200, 200]]);
+            let style = rerun::Points2D::update_fields()
+                .with_radii([gas_r])
+                .with_colors([[200u8, 200, 200]]);
             self.log_static_at(path, &style)?;
         }
         for path in [paths::XY_OBJECTS, paths::XZ_OBJECTS] {
@@ -256,7 +294,10 @@ impl Writer {
             self.log_static_at(&format!("{path}/centre"), &centre)?;
         }
         for path in [paths::PAIRS_PRESSURE, paths::PAIRS_VISCOUS] {
-            self.log_static_at(path, &rerun::LineStrips3D::update_fields().with_radii([0.002f32]))?;
+            self.log_static_at(
+                path,
+                &rerun::LineStrips3D::update_fields().with_radii([0.002f32]),
+            )?;
         }
         for (path, color) in [
             (paths::ACCEL_GRAVITY, [90u8, 130, 255]),
@@ -266,7 +307,12 @@ impl Writer {
             self.log_static_at(path, &rerun::Arrows3D::update_fields().with_colors([color]))?;
         }
         for (path, name, color) in SERIES {
-            self.log_static_at(path, &rerun::SeriesLines::new().with_names([name]).with_colors([color]))?;
+            self.log_static_at(
+                path,
+                &rerun::SeriesLines::new()
+                    .with_names([name])
+                    .with_colors([color]),
+            )?;
         }
         // Static data goes to the head of the file, so even a truncated file has it.
         self.rec.flush_blocking().map_err(|e| self.err(e))
@@ -278,18 +324,27 @@ impl Writer {
         let gas: Vec<Vec3> = snap.gas.iter().map(|&x| v3(x)).collect();
         let body_pos: Vec<Vec3> = snap.bodies.iter().map(|b| v3(b.position)).collect();
         let radii: Vec<f32> = snap.bodies.iter().map(|b| b.radius as f32).collect();
-        let labels: Vec<String> = snap.bodies.iter().map(|b| b.particles.to_string()).collect();
+        let labels: Vec<String> = snap
+            .bodies
+            .iter()
+            .map(|b| b.particles.to_string())
+            .collect();
 
         let r = self.row(paths::GAS, Kind::Gas3D, step, t);
         r.lens.push(gas.len());
         r.p3.extend_from_slice(&gas);
-        r.colors.extend(snap.gas_colors.iter().map(|c| Color::from_rgb(c[0], c[1], c[2])));
+        r.colors.extend(
+            snap.gas_colors
+                .iter()
+                .map(|c| Color::from_rgb(c[0], c[1], c[2])),
+        );
         let r = self.row(paths::OBJECTS, Kind::Bodies3D, step, t);
         r.lens.push(body_pos.len());
         r.p3.extend_from_slice(&body_pos);
         r.radii.extend_from_slice(&radii);
         r.labels.extend(labels.iter().cloned());
-        r.class_ids.extend(snap.bodies.iter().map(|b| (b.id % 65536) as u16));
+        r.class_ids
+            .extend(snap.bodies.iter().map(|b| (b.id % 65536) as u16));
         for (gas_path, body_path, (a, b)) in [
             (paths::XY_GAS, paths::XY_OBJECTS, (0usize, 1usize)),
             (paths::XZ_GAS, paths::XZ_OBJECTS, (0, 2)),
@@ -304,8 +359,18 @@ impl Writer {
             r.labels.extend(labels.iter().cloned());
         }
         for (path, members, centre, face) in [
-            (paths::DISC_EDGE_ON, "disc/edge_on/members", "disc/edge_on/centre", false),
-            (paths::DISC_FACE_ON, "disc/face_on/members", "disc/face_on/centre", true),
+            (
+                paths::DISC_EDGE_ON,
+                "disc/edge_on/members",
+                "disc/edge_on/centre",
+                false,
+            ),
+            (
+                paths::DISC_FACE_ON,
+                "disc/face_on/members",
+                "disc/face_on/centre",
+                true,
+            ),
         ] {
             let _ = path;
             let points: &[[f64; 2]] = match (&snap.disc, face) {
@@ -321,7 +386,8 @@ impl Writer {
                 Some(d) => {
                     r.lens.push(1);
                     r.p2.push(Vec2::ZERO);
-                    r.radii.push(((d.centre_particles as f64).sqrt() * GAS_RADIUS / 2.0) as f32);
+                    r.radii
+                        .push(((d.centre_particles as f64).sqrt() * GAS_RADIUS / 2.0) as f32);
                 }
                 None => r.lens.push(0),
             }
@@ -354,7 +420,8 @@ impl Writer {
             self.push_series(plots::DISC_MEMBERS, step, t, disc.members() as f64);
         }
 
-        self.rec.set_time_sequence(paths::TIMELINE_STEP, step as i64);
+        self.rec
+            .set_time_sequence(paths::TIMELINE_STEP, step as i64);
         self.rec.set_duration_secs(paths::TIMELINE_TFF, t);
         self.log_events(&snap.events)?;
         let checksum = step_checksum(
@@ -376,9 +443,14 @@ impl Writer {
             .with_component::<Scalar>("object_count", [d.object_count as f64])
             .with_component::<Scalar>("largest_share", [d.largest_share])
             .with_component::<Scalar>("body_ids", snap.bodies.iter().map(|b| b.id as f64))
-            .with_component::<Scalar>("body_particles", snap.bodies.iter().map(|b| b.particles as f64))
+            .with_component::<Scalar>(
+                "body_particles",
+                snap.bodies.iter().map(|b| b.particles as f64),
+            )
             .with_component::<Scalar>("body_mass_shares", snap.bodies.iter().map(|b| b.mass_share));
-        self.rec.log(paths::SUMMARY, &summary).map_err(|e| self.err(e))?;
+        self.rec
+            .log(paths::SUMMARY, &summary)
+            .map_err(|e| self.err(e))?;
 
         self.pending += 1;
         if self.pending >= BATCH {
@@ -406,7 +478,11 @@ impl Writer {
                     0.3
                 };
                 r.strips.push([v3(p.a), v3(p.b)]);
-                r.colors.push(Color::from_rgb((base[0] * s) as u8, (base[1] * s) as u8, (base[2] * s) as u8));
+                r.colors.push(Color::from_rgb(
+                    (base[0] * s) as u8,
+                    (base[1] * s) as u8,
+                    (base[2] * s) as u8,
+                ));
                 n += 1;
             }
             r.lens.push(n);
@@ -439,7 +515,8 @@ impl Writer {
             };
             let json = serde_json::to_string(event).map_err(|e| Error::Recorder(e.to_string()))?;
             let text = rerun::TextLog::new(event.describe()).with_level(level);
-            let data = AnyValues::default().with_component::<rerun::components::Text>("event_json", [json]);
+            let data = AnyValues::default()
+                .with_component::<rerun::components::Text>("event_json", [json]);
             self.rec
                 .log(paths::EVENTS, &[&text as &dyn AsComponents, &data])
                 .map_err(|e| self.err(e))?;

@@ -1,48 +1,84 @@
-//! Rerun recordings: written by a run, read back with the rerun crate's own
-//! decoder, and asserted on decoded content (never on bytes).
+//! Recordings in both formats: written by a run (`.rrd` and `.mcap` from the
+//! same run), read back with each format's own decoder, and asserted on
+//! decoded content (never on bytes).
 
 mod common;
 
 use std::path::Path;
 
-use larson::record::{RecordOptions, Recording, RerunRecorder};
+use larson::record::{McapRecorder, RecordOptions, Recording, RerunRecorder, ThreadedRecorder};
 use larson::recorder::{EventLog, Recorder};
 use larson::run::{self, Summary};
 use larson::{InitialConditions, Params, Simulation};
 
-struct Both(RerunRecorder, EventLog);
+struct All(Vec<ThreadedRecorder>, EventLog);
 
-impl Recorder for Both {
+impl Recorder for All {
     fn start(&mut self, sim: &Simulation) -> larson::Result<()> {
-        self.0.start(sim)?;
+        self.0.iter_mut().try_for_each(|r| r.start(sim))?;
         self.1.start(sim)
     }
     fn record(&mut self, sim: &Simulation) -> larson::Result<()> {
-        self.0.record(sim)?;
+        self.0.iter_mut().try_for_each(|r| r.record(sim))?;
         self.1.record(sim)
     }
     fn finish(&mut self, sim: &Simulation) -> larson::Result<()> {
-        self.0.finish(sim)?;
+        self.0.iter_mut().try_for_each(|r| r.finish(sim))?;
         self.1.finish(sim)
     }
 }
 
-fn record(params: Params, path: &Path) -> (Summary, EventLog, u64) {
+/// Runs once, recording to every path (the format follows the extension).
+fn record_to(params: Params, paths: &[&Path]) -> (Summary, EventLog, u64) {
     let mut sim = Simulation::new(params, InitialConditions::Sphere).unwrap();
-    let rrd = RerunRecorder::create(path, "test", RecordOptions::default()).unwrap();
-    let mut both = Both(rrd, EventLog::default());
-    let summary = run::run(&mut sim, &mut both, Default::default()).unwrap();
-    (summary, both.1, sim.step_count())
+    let recorders = paths
+        .iter()
+        .map(|p| {
+            if p.extension().unwrap() == "mcap" {
+                McapRecorder::create(p, "test", RecordOptions::default()).unwrap()
+            } else {
+                RerunRecorder::create(p, "test", RecordOptions::default()).unwrap()
+            }
+        })
+        .collect();
+    let mut all = All(recorders, EventLog::default());
+    let summary = run::run(&mut sim, &mut all, Default::default()).unwrap();
+    (summary, all.1, sim.step_count())
+}
+
+fn record(params: Params, path: &Path) -> (Summary, EventLog, u64) {
+    record_to(params, &[path])
 }
 
 fn check_scene(name: &str) {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join(format!("{name}.rrd"));
+    let rrd = dir.path().join(format!("{name}.rrd"));
+    let mcap = dir.path().join(format!("{name}.mcap"));
     let params = common::scene(name);
+    let (summary, log, steps) = record_to(params.clone(), &[&rrd, &mcap]);
+    let from_rrd = check_recording(&rrd, &params, &summary, &log, steps);
+    let from_mcap = check_recording(&mcap, &params, &summary, &log, steps);
+    // One run, two formats: the same steps, bodies and events.
+    assert_eq!(from_rrd.steps, from_mcap.steps);
+    assert_eq!(from_rrd.events, from_mcap.events);
+    assert_eq!(from_rrd.params, from_mcap.params);
+}
+
+fn check_recording(
+    path: &Path,
+    params: &Params,
+    summary: &Summary,
+    log: &EventLog,
+    steps: u64,
+) -> Recording {
     let n = params.n as u32;
-    let (summary, log, steps) = record(params, &path);
-    let rec = Recording::open(&path).unwrap();
-    assert!(rec.complete, "the file has its footer");
+    let rec = Recording::open(path).unwrap();
+    assert!(
+        rec.complete,
+        "{}: the file has its footer: {:?}",
+        path.display(),
+        rec.problem
+    );
     assert_eq!(
         rec.steps.len() as u64,
         steps + 1,
@@ -83,9 +119,10 @@ fn check_scene(name: &str) {
             }
         }
     }
-    let params = rec.params.as_ref().unwrap();
-    assert_eq!(params.params.alpha, common::scene(name).alpha);
-    assert_eq!(params.larson_version, env!("CARGO_PKG_VERSION"));
+    let recorded = rec.params.as_ref().unwrap();
+    assert_eq!(recorded.params.alpha, params.alpha);
+    assert_eq!(recorded.larson_version, env!("CARGO_PKG_VERSION"));
+    rec
 }
 
 #[test]
@@ -98,8 +135,8 @@ fn fig2_recording_holds_what_the_run_did() {
     check_scene("fig2");
 }
 
-fn short_recording(dir: &Path) -> std::path::PathBuf {
-    let path = dir.join("short.rrd");
+fn short_recording(dir: &Path, ext: &str) -> std::path::PathBuf {
+    let path = dir.join(format!("short.{ext}"));
     record(
         Params {
             t_end_tff: 2.3,
@@ -112,14 +149,24 @@ fn short_recording(dir: &Path) -> std::path::PathBuf {
 
 #[test]
 fn a_truncated_recording_yields_what_it_holds_and_says_so() {
+    truncated("rrd");
+    truncated("mcap");
+}
+
+fn truncated(ext: &str) {
     let dir = tempfile::tempdir().unwrap();
-    let path = short_recording(dir.path());
+    let path = short_recording(dir.path(), ext);
     let full = Recording::open(&path).unwrap();
     let bytes = std::fs::read(&path).unwrap();
-    let cut = dir.path().join("cut.rrd");
+    let cut = dir.path().join(format!("cut.{ext}"));
     std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
     let part = Recording::open(&cut).unwrap();
-    assert!(!part.complete);
+    assert!(!part.complete, "{ext}");
+    assert!(
+        part.problem.as_deref().unwrap().contains("truncated"),
+        "{:?}",
+        part.problem
+    );
     assert!(
         part.params.is_some(),
         "the parameters sit at the head of the file"
@@ -134,18 +181,23 @@ fn a_truncated_recording_yields_what_it_holds_and_says_so() {
 
 #[test]
 fn bad_recordings_are_refused_without_panic() {
+    bad("rrd");
+    bad("mcap");
+}
+
+fn bad(ext: &str) {
     let dir = tempfile::tempdir().unwrap();
-    let missing = dir.path().join("missing.rrd");
+    let missing = dir.path().join(format!("missing.{ext}"));
     let err = Recording::open(&missing).unwrap_err().to_string();
     assert!(err.contains("cannot open"), "{err}");
 
-    let text = dir.path().join("notes.rrd");
+    let text = dir.path().join(format!("notes.{ext}"));
     std::fs::write(&text, "this is not a recording at all\n").unwrap();
     let err = Recording::open(&text).unwrap_err().to_string();
     assert!(err.contains("not a recording"), "{err}");
 
     // Corrupt 64 bytes at 19 places: an error or a partial read that says so, never a panic.
-    let path = short_recording(dir.path());
+    let path = short_recording(dir.path(), ext);
     let mut bytes = std::fs::read(&path).unwrap();
     let n = bytes.len();
     for k in 1..20 {
@@ -153,7 +205,7 @@ fn bad_recordings_are_refused_without_panic() {
             *b ^= 0x5a;
         }
     }
-    let bad = dir.path().join("corrupt.rrd");
+    let bad = dir.path().join(format!("corrupt.{ext}"));
     std::fs::write(&bad, &bytes).unwrap();
     match Recording::open(&bad) {
         Ok(r) => {

@@ -1,0 +1,139 @@
+//! A recorder that writes on its own thread. The simulation thread only
+//! copies a [`Snapshot`] of each recorded step and hands it over a bounded
+//! channel; a [`SnapshotWriter`] (Rerun or MCAP) turns snapshots into its
+//! format on the worker thread. Both formats share this plumbing, so they
+//! record the same steps and finish the same way on every exit path.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::SyncSender;
+use std::thread::JoinHandle;
+
+use super::snapshot::{RecordOptions, RecordedParams, Snapshot};
+use crate::error::{Error, Result};
+use crate::recorder::Recorder;
+use crate::simulation::Simulation;
+
+/// A format's writer, living on the worker thread.
+pub trait SnapshotWriter: Send + 'static {
+    /// The parameters and everything static, once, first.
+    fn write_static(&mut self, params: &RecordedParams) -> Result<()>;
+    /// One recorded step.
+    fn write_step(&mut self, snap: &Snapshot) -> Result<()>;
+    /// Flushes and closes the file (footer, summary, index).
+    fn close(self) -> Result<()>;
+}
+
+enum Message {
+    Static(Box<RecordedParams>),
+    Step(Box<Snapshot>),
+}
+
+/// Runs a [`SnapshotWriter`] on a worker thread as a [`Recorder`].
+pub struct ThreadedRecorder {
+    path: PathBuf,
+    label: String,
+    options: RecordOptions,
+    sender: Option<SyncSender<Message>>,
+    worker: Option<JoinHandle<Result<()>>>,
+    last_recorded: Option<u64>,
+}
+
+impl ThreadedRecorder {
+    /// Starts the worker around an open writer.
+    pub fn spawn<W: SnapshotWriter>(
+        path: &Path,
+        label: &str,
+        options: RecordOptions,
+        mut writer: W,
+    ) -> Result<Self> {
+        let (sender, receiver) = std::sync::mpsc::sync_channel::<Message>(64);
+        let worker = std::thread::Builder::new()
+            .name("recording-writer".into())
+            .spawn(move || {
+                let result = receiver.iter().try_for_each(|m| match m {
+                    Message::Static(p) => writer.write_static(&p),
+                    Message::Step(s) => writer.write_step(&s),
+                });
+                // Close even after an error, so the file is complete up to it.
+                result.and(writer.close())
+            })
+            .map_err(|e| Error::Recorder(format!("{}: {e}", path.display())))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            label: label.to_string(),
+            options,
+            sender: Some(sender),
+            worker: Some(worker),
+            last_recorded: None,
+        })
+    }
+
+    fn send(&mut self, message: Message) -> Result<()> {
+        let Some(sender) = &self.sender else {
+            return Err(Error::Recorder(format!(
+                "{}: already finished",
+                self.path.display()
+            )));
+        };
+        if sender.send(message).is_err() {
+            // The worker stopped on an error: report it.
+            self.sender = None;
+            return self.join();
+        }
+        Ok(())
+    }
+
+    fn join(&mut self) -> Result<()> {
+        match self.worker.take().map(JoinHandle::join) {
+            Some(Ok(result)) => result,
+            Some(Err(_)) => Err(Error::Recorder(format!(
+                "{}: the writer thread panicked",
+                self.path.display()
+            ))),
+            None => Ok(()),
+        }
+    }
+
+    fn step(&mut self, sim: &Simulation) -> Result<()> {
+        self.last_recorded = Some(sim.step_count());
+        let snap = Snapshot::of(sim, self.options.force_diagnostics);
+        self.send(Message::Step(Box::new(snap)))
+    }
+}
+
+impl Recorder for ThreadedRecorder {
+    fn start(&mut self, sim: &Simulation) -> Result<()> {
+        let params = RecordedParams::of(&self.label, sim);
+        self.send(Message::Static(Box::new(params)))?;
+        self.step(sim)
+    }
+
+    fn record(&mut self, sim: &Simulation) -> Result<()> {
+        if self.options.records(sim) {
+            self.step(sim)?;
+        }
+        Ok(())
+    }
+
+    /// Records the final step if it was skipped, then closes the file.
+    fn finish(&mut self, sim: &Simulation) -> Result<()> {
+        if self.sender.is_none() && self.worker.is_none() {
+            return Ok(());
+        }
+        let last = if self.sender.is_some() && self.last_recorded != Some(sim.step_count()) {
+            self.step(sim)
+        } else {
+            Ok(())
+        };
+        self.sender = None; // closes the channel: the worker drains it and closes the file
+        let joined = self.join();
+        last.and(joined)
+    }
+}
+
+impl Drop for ThreadedRecorder {
+    fn drop(&mut self) {
+        self.sender = None;
+        let _ = self.join();
+    }
+}
