@@ -27,6 +27,86 @@ pub enum Command {
     Events(EventsArgs),
     /// The objects and gas a recording holds at a time, and its parameters.
     Inspect(InspectArgs),
+    /// Reproduce Tables 1 and 2: run a grid of (alpha, beta, seed), in parallel, resumable.
+    Sweep(Box<SweepArgs>),
+}
+
+/// The grid of a sweep (shared by `sweep` and `sweep merge`).
+#[derive(Debug, Args, Clone)]
+#[command(allow_negative_numbers = true)]
+pub struct GridArgs {
+    /// Comma-separated alpha values in (0, 1) [default: the paper's 0.35 … 0.07].
+    #[arg(long, value_name = "LIST")]
+    pub alpha: Option<String>,
+    /// Comma-separated beta values in [0, 1) [default: 0.30,0.19,0.11].
+    #[arg(long, value_name = "LIST")]
+    pub beta: Option<String>,
+    /// Seeds per cell (1 ..= K).
+    #[arg(long, value_name = "K", default_value_t = 8)]
+    pub seeds: u64,
+    /// Particles per run.
+    #[arg(long, default_value_t = 150)]
+    pub n: usize,
+    /// Interact with the k nearest neighbours.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    pub neighbours: usize,
+    /// End time in free-fall times.
+    #[arg(long, value_name = "T_FF", default_value_t = 4.0)]
+    pub t_end: f64,
+}
+
+/// `larson sweep`.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct SweepArgs {
+    /// `merge`: combine shard outputs.
+    #[command(subcommand)]
+    pub command: Option<SweepCommand>,
+    /// The grid.
+    #[command(flatten)]
+    pub grid: GridArgs,
+    /// Run only shard I of N (0 <= I < N), a stable 1/N of the runs.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// The CSV the rows stream to; re-running skips its finished rows.
+    #[arg(long, value_name = "FILE.csv", default_value = "recordings/sweep.csv")]
+    pub out: PathBuf,
+    /// Parallel runs [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Chart and table prefix [default: the CSV's path without .csv]; `none` for no charts.
+    #[arg(long, value_name = "PREFIX")]
+    pub charts: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Subcommands of `larson sweep`.
+#[derive(Debug, Subcommand)]
+pub enum SweepCommand {
+    /// Combine shard outputs (files, or folders of *.csv) into one table.
+    Merge(MergeArgs),
+}
+
+/// `larson sweep merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Shard CSVs, or folders holding them.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// The grid the shards came from (to name what is missing).
+    #[command(flatten)]
+    pub grid: GridArgs,
+    /// Number of shards, to name the shards that are missing runs.
+    #[arg(long, value_name = "N")]
+    pub shards: Option<u64>,
+    /// Write the merged rows to this CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: Option<PathBuf>,
+    /// Chart and table prefix; `none` for no charts [default: merged next to the first input].
+    #[arg(long, value_name = "PREFIX")]
+    pub charts: Option<PathBuf>,
 }
 
 /// Which events.

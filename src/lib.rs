@@ -10,6 +10,7 @@
 
 pub mod bench;
 pub mod bodies;
+pub mod chart;
 pub mod diagnostics;
 pub mod disc;
 pub mod error;
@@ -26,6 +27,7 @@ pub mod recorder;
 pub mod run;
 pub mod scenes;
 pub mod simulation;
+pub mod sweep;
 pub mod timers;
 pub mod timestep;
 pub mod units;

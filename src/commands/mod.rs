@@ -4,6 +4,7 @@ mod bench;
 mod readback;
 mod run;
 mod scenes;
+mod sweep;
 
 use std::process::ExitCode;
 
@@ -17,5 +18,6 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Bench(args) => bench::bench(args),
         Command::Events(args) => readback::events(args),
         Command::Inspect(args) => readback::inspect(args),
+        Command::Sweep(args) => sweep::sweep(args),
     }
 }

@@ -1,0 +1,218 @@
+//! `larson sweep` and `larson sweep merge`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use larson::sweep::{self, tables, Row, SweepSpec};
+
+use crate::cli::{GridArgs, MergeArgs, SweepArgs, SweepCommand};
+
+fn parse_list(
+    flag: &'static str,
+    text: &Option<String>,
+    default: &[f64],
+    accepted: &str,
+) -> anyhow::Result<Vec<f64>> {
+    let Some(text) = text else {
+        return Ok(default.to_vec());
+    };
+    if text.trim().is_empty() {
+        anyhow::bail!("{flag} = (empty) is not accepted: {accepted}");
+    }
+    text.split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .map_err(|_| anyhow::anyhow!("{flag} = {t} is not accepted: {accepted}"))
+        })
+        .collect()
+}
+
+fn spec(grid: &GridArgs, shard: Option<(u64, u64)>) -> anyhow::Result<SweepSpec> {
+    let alphas = parse_list(
+        "--alpha",
+        &grid.alpha,
+        &sweep::PAPER_ALPHAS,
+        "a comma-separated list of values in (0, 1)",
+    )?;
+    let betas = parse_list(
+        "--beta",
+        &grid.beta,
+        &sweep::PAPER_BETAS,
+        "a comma-separated list of values in [0, 1)",
+    )?;
+    let spec = SweepSpec {
+        skip_paper_gap: grid.alpha.is_none() && grid.beta.is_none(),
+        alphas,
+        betas,
+        seeds: grid.seeds,
+        n: grid.n,
+        neighbours: grid.neighbours,
+        t_end_tff: grid.t_end,
+        shard,
+    };
+    spec.validate()?;
+    Ok(spec)
+}
+
+fn parse_shard(text: &str) -> anyhow::Result<(u64, u64)> {
+    let bad = || anyhow::anyhow!("--shard = {text} is not accepted: I/N with 0 <= I < N, e.g. 0/4");
+    let (i, n) = text.split_once('/').ok_or_else(bad)?;
+    let (i, n): (u64, u64) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+fn prefix_for(charts: &Option<PathBuf>, csv: &Path) -> Option<PathBuf> {
+    match charts {
+        Some(p) if p.as_os_str() == "none" => None,
+        Some(p) => Some(p.clone()),
+        None => Some(csv.with_extension("")),
+    }
+}
+
+fn report(rows: &[Row], prefix: Option<&Path>) -> anyhow::Result<()> {
+    let cells = tables::cells(rows);
+    let t_end = rows
+        .first()
+        .map_or(4.0, |r| (r.t_end_tff * 100.0).round() / 100.0);
+    let text = tables::markdown(&cells, t_end);
+    println!("{text}");
+    if let Some(prefix) = prefix {
+        let md = prefix.with_file_name(format!(
+            "{}-tables.md",
+            prefix
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_default()
+        ));
+        std::fs::write(&md, &text).map_err(|e| anyhow::anyhow!("{}: {e}", md.display()))?;
+        let files = larson::chart::sweep_charts(prefix, &cells)?;
+        println!("tables: {}", md.display());
+        for f in files {
+            println!("chart: {}", f.display());
+        }
+    }
+    Ok(())
+}
+
+pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
+    let args = *args;
+    if let Some(SweepCommand::Merge(m)) = args.command {
+        return merge(m);
+    }
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let spec = spec(&args.grid, shard)?;
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    anyhow::ensure!(threads >= 1, "--threads = 0 is not accepted: at least 1");
+    anyhow::ensure!(
+        args.out.extension().is_some_and(|e| e == "csv"),
+        "--out {}: accepted is a FILE.csv",
+        args.out.display()
+    );
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| anyhow::anyhow!("--out {}: {e}", args.out.display()))?;
+    }
+    let bar =
+        ProgressBar::with_draw_target(Some(spec.jobs().len() as u64), ProgressDrawTarget::hidden());
+    if !args.quiet {
+        bar.set_draw_target(ProgressDrawTarget::stderr());
+        if let Ok(style) =
+            ProgressStyle::with_template("{bar:40} {pos}/{len} runs [{elapsed} < {eta}]")
+        {
+            bar.set_style(style);
+        }
+    }
+    let already = sweep::read_rows(&args.out)?.len();
+    bar.set_position(0);
+    let rows = sweep::sweep(&spec, &args.out, threads, &|done, _| {
+        bar.set_position(done as u64)
+    })?;
+    bar.finish_and_clear();
+    eprintln!(
+        "{} runs in {} ({} were already there)",
+        rows.len(),
+        args.out.display(),
+        already.min(rows.len())
+    );
+    report(&rows, prefix_for(&args.charts, &args.out).as_deref())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
+    let mut files = Vec::new();
+    for input in &args.inputs {
+        if input.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(input)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "csv") && !p.ends_with("merged.csv"))
+                .collect();
+            found.sort();
+            files.extend(found);
+        } else {
+            files.push(input.clone());
+        }
+    }
+    anyhow::ensure!(
+        !files.is_empty(),
+        "no shard CSVs found in {:?}",
+        args.inputs
+    );
+    let rows = sweep::merge(&files)?;
+    let spec = spec(&args.grid, None)?;
+    let have: std::collections::BTreeSet<_> = rows.iter().map(Row::key).collect();
+    let missing: Vec<_> = spec
+        .jobs_all()
+        .into_iter()
+        .filter(|j| !have.contains(&j.key()))
+        .collect();
+    let mut code = ExitCode::SUCCESS;
+    if !missing.is_empty() {
+        let shards: std::collections::BTreeSet<u64> = match args.shards {
+            Some(n) => missing.iter().map(|j| j.shard(n)).collect(),
+            None => Default::default(),
+        };
+        let names: Vec<String> = shards
+            .iter()
+            .map(|s| format!("{s}/{}", args.shards.unwrap_or(0)))
+            .collect();
+        eprintln!(
+            "missing: {} of {} runs{}",
+            missing.len(),
+            spec.jobs_all().len(),
+            if names.is_empty() {
+                String::new()
+            } else {
+                format!(", from shard(s) {}", names.join(", "))
+            }
+        );
+        for j in missing.iter().take(20) {
+            eprintln!(
+                "  missing run: alpha = {}, beta = {}, seed = {}",
+                j.alpha, j.beta, j.seed
+            );
+        }
+        code = ExitCode::from(3);
+    }
+    if let Some(out) = &args.out {
+        let mut text = format!("{}\n", sweep::HEADER);
+        for r in &rows {
+            text.push_str(&sweep::row_line(r));
+            text.push('\n');
+        }
+        std::fs::write(out, text).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
+    }
+    let first = files[0].with_file_name("merged.csv");
+    report(&rows, prefix_for(&args.charts, &first).as_deref())?;
+    Ok(code)
+}
