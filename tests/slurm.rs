@@ -1,0 +1,138 @@
+//! The sweep as a Slurm job array on a real cluster (`scripts/slurm/sweep.sbatch`).
+//!
+//! CI brings up a one-node Slurm cluster (`../shared/tools/slurm-local.sh up`)
+//! before the tests; where Slurm is not installed these tests say how to run
+//! them and pass without running, except in CI (`CI=true`), where they must run.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use larson::sweep::{self, Row};
+
+const GRID: [&str; 8] = [
+    "--alpha", "0.25,0.1", "--beta", "0.3", "--seeds", "2", "--t-end", "1.5",
+];
+
+fn slurm_ready() -> bool {
+    let ok = |cmd: &str, arg: &str| {
+        Command::new(cmd)
+            .arg(arg)
+            .output()
+            .is_ok_and(|o| o.status.success())
+    };
+    let ready = ok("sbatch", "--version") && ok("sinfo", "-h");
+    if !ready {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "Slurm is not running in CI: .ci/run must start it with slurm-local.sh up"
+        );
+        eprintln!(
+            "skipped: no Slurm here. To run: bash ../shared/tools/slurm-local.sh up && cargo test --test slurm; then slurm-local.sh down"
+        );
+    }
+    ready
+}
+
+fn larson() -> PathBuf {
+    assert_cmd::cargo::cargo_bin("larson")
+}
+
+fn script() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm/sweep.sbatch")
+}
+
+/// `sbatch --wait` for the given task ids; returns whether every task succeeded.
+fn submit(dir: &Path, out_dir: &Path, array: &str, shards: u64, extra: &str) -> bool {
+    let status = Command::new("sbatch")
+        .env("LARSON", larson())
+        .env("OUT_DIR", out_dir)
+        .env("SHARDS", shards.to_string())
+        .env("SWEEP_ARGS", format!("{} {extra}", GRID.join(" ")))
+        .arg("--wait")
+        .arg(format!("--array={array}"))
+        .arg("-o")
+        .arg(dir.join("slurm-%A_%a.log"))
+        .arg(script())
+        .current_dir(dir)
+        .status()
+        .expect("sbatch runs");
+    status.success()
+}
+
+fn merge(out_dir: &Path, merged: &Path) -> std::process::Output {
+    Command::new(larson())
+        .args(["sweep", "merge"])
+        .arg(out_dir)
+        .args(GRID)
+        .args(["--shards", "4", "--charts", "none", "--out"])
+        .arg(merged)
+        .output()
+        .unwrap()
+}
+
+fn local_rows(dir: &Path) -> Vec<Row> {
+    let out = dir.join("local.csv");
+    let status = Command::new(larson())
+        .arg("sweep")
+        .args(GRID)
+        .args(["--charts", "none", "--quiet", "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let mut rows = sweep::read_rows(&out).unwrap();
+    sweep::sort_rows(&mut rows);
+    rows
+}
+
+#[test]
+fn a_slurm_array_sweep_merges_to_the_same_rows_as_a_local_sweep() {
+    if !slurm_ready() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let shards = dir.path().join("shards");
+    assert!(
+        submit(dir.path(), &shards, "0-3", 4, ""),
+        "every array task succeeds"
+    );
+    let merged = dir.path().join("merged.csv");
+    let o = merge(&shards, &merged);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(sweep::read_rows(&merged).unwrap(), local_rows(dir.path()));
+}
+
+#[test]
+fn a_failed_shard_is_named_and_resubmitting_it_alone_completes_the_table() {
+    if !slurm_ready() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let shards = dir.path().join("shards");
+    assert!(submit(dir.path(), &shards, "0,1,3", 4, ""));
+    // Shard 2 gets a bad parameter and fails.
+    assert!(
+        !submit(dir.path(), &shards, "2", 4, "--n 1"),
+        "the injected bad parameter fails the task"
+    );
+    let merged = dir.path().join("merged.csv");
+    let o = merge(&shards, &merged);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "an incomplete merge exits 3: {stderr}"
+    );
+    assert!(stderr.contains("from shard(s) 2/4"), "{stderr}");
+    let before: Vec<Row> = sweep::read_rows(&merged).unwrap();
+    // Resubmit shard 2 alone: the table completes, and no finished row changes.
+    assert!(submit(dir.path(), &shards, "2", 4, ""));
+    let o = merge(&shards, &merged);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let after = sweep::read_rows(&merged).unwrap();
+    assert!(
+        before.iter().all(|r| after.contains(r)),
+        "rows already written are kept"
+    );
+    assert_eq!(after, local_rows(dir.path()));
+}
