@@ -53,6 +53,9 @@ pub struct GridArgs {
     /// End time in free-fall times.
     #[arg(long, value_name = "T_FF", default_value_t = 4.0)]
     pub t_end: f64,
+    /// Particles a merged body needs to count as an object.
+    #[arg(long, default_value_t = 3)]
+    pub min_particles: u32,
 }
 
 /// `larson sweep`.

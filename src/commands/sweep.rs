@@ -50,6 +50,7 @@ fn spec(grid: &GridArgs, shard: Option<(u64, u64)>) -> anyhow::Result<SweepSpec>
         n: grid.n,
         neighbours: grid.neighbours,
         t_end_tff: grid.t_end,
+        min_particles: grid.min_particles,
         shard,
     };
     spec.validate()?;

@@ -43,6 +43,8 @@ pub struct SweepSpec {
     pub neighbours: usize,
     /// End time, t_ff.
     pub t_end_tff: f64,
+    /// Particles a body needs to count as an object.
+    pub min_particles: u32,
     /// Skip the paper's empty cell (α = 0.07, β = 0.11). True for the default grid.
     pub skip_paper_gap: bool,
     /// Run only the runs of shard I of N (0-based).
@@ -58,6 +60,7 @@ impl Default for SweepSpec {
             n: 150,
             neighbours: 1,
             t_end_tff: 4.0,
+            min_particles: 3,
             skip_paper_gap: true,
             shard: None,
         }
@@ -77,6 +80,12 @@ pub struct Job {
     pub n: usize,
     /// Neighbour rule k.
     pub neighbours: usize,
+    /// Particles a body needs to count as an object.
+    pub min_particles: u32,
+}
+
+fn default_min_particles() -> u32 {
+    3
 }
 
 /// One finished run: a CSV row.
@@ -92,6 +101,9 @@ pub struct Row {
     pub n: usize,
     /// Neighbour rule k.
     pub neighbours: usize,
+    /// Particles a body needs to count as an object (3 in files without the column).
+    #[serde(default = "default_min_particles")]
+    pub min_particles: u32,
     /// End time reached, t_ff.
     pub t_end_tff: f64,
     /// Objects at the end.
@@ -109,7 +121,7 @@ pub struct Row {
 }
 
 /// The key a row is known by (for resume, shards and merge).
-pub type Key = (u64, u64, u64, usize, usize);
+pub type Key = (u64, u64, u64, usize, usize, u32);
 
 impl Job {
     /// The key, with α and β as their bit patterns.
@@ -120,6 +132,7 @@ impl Job {
             self.seed,
             self.n,
             self.neighbours,
+            self.min_particles,
         )
     }
 
@@ -145,6 +158,7 @@ impl Job {
             beta: self.beta,
             seed: self.seed,
             neighbours: self.neighbours,
+            min_particles: self.min_particles,
             t_end_tff,
             ..Params::default()
         }
@@ -160,6 +174,7 @@ impl Row {
             seed: self.seed,
             n: self.n,
             neighbours: self.neighbours,
+            min_particles: self.min_particles,
         }
         .key()
     }
@@ -221,6 +236,7 @@ impl SweepSpec {
                         seed,
                         n: self.n,
                         neighbours: self.neighbours,
+                        min_particles: self.min_particles,
                     });
                 }
             }
@@ -248,6 +264,7 @@ pub fn run_job(job: &Job, t_end_tff: f64) -> Result<Row> {
         seed: job.seed,
         n: job.n,
         neighbours: job.neighbours,
+        min_particles: job.min_particles,
         t_end_tff: s.time_tff,
         object_count: s.object_count,
         largest_share: s.largest_share,
@@ -354,17 +371,18 @@ pub fn sweep(
 }
 
 /// The CSV header.
-pub const HEADER: &str = "alpha,beta,seed,n,neighbours,t_end_tff,object_count,largest_share,accreted_share,object_particles,steps,energy_budget_residual";
+pub const HEADER: &str = "alpha,beta,seed,n,neighbours,min_particles,t_end_tff,object_count,largest_share,accreted_share,object_particles,steps,energy_budget_residual";
 
 /// One CSV line (floats in shortest round-trip form).
 pub fn row_line(r: &Row) -> String {
     format!(
-        "{},{},{},{},{},{},{},{},{},{},{},{}",
+        "{},{},{},{},{},{},{},{},{},{},{},{},{}",
         r.alpha,
         r.beta,
         r.seed,
         r.n,
         r.neighbours,
+        r.min_particles,
         r.t_end_tff,
         r.object_count,
         r.largest_share,
@@ -378,8 +396,8 @@ pub fn row_line(r: &Row) -> String {
 /// Sorts rows by key, so outputs do not depend on completion order.
 pub fn sort_rows(rows: &mut [Row]) {
     rows.sort_by(|a, b| {
-        (a.alpha, a.beta, a.seed, a.n, a.neighbours)
-            .partial_cmp(&(b.alpha, b.beta, b.seed, b.n, b.neighbours))
+        (a.alpha, a.beta, a.seed, a.n, a.neighbours, a.min_particles)
+            .partial_cmp(&(b.alpha, b.beta, b.seed, b.n, b.neighbours, b.min_particles))
             .unwrap_or(std::cmp::Ordering::Equal)
     });
 }
