@@ -6,32 +6,9 @@
 //! cargo run --release --example calibrate -- [SEEDS] [f,f,...]
 
 use larson::run::{self, RunOptions};
+use larson::sweep::larson_tables::TABLE_1;
 use larson::{InitialConditions, Params, Simulation};
 use rayon::prelude::*;
-
-/// Table 1 (α, β, Larson's mean object count).
-const TABLE_1: [(f64, f64, f64); 20] = [
-    (0.35, 0.30, 1.0),
-    (0.35, 0.19, 1.0),
-    (0.35, 0.11, 2.0),
-    (0.30, 0.30, 2.1),
-    (0.30, 0.19, 2.2),
-    (0.30, 0.11, 2.0),
-    (0.25, 0.30, 2.9),
-    (0.25, 0.19, 2.7),
-    (0.25, 0.11, 3.2),
-    (0.20, 0.30, 3.6),
-    (0.20, 0.19, 3.9),
-    (0.20, 0.11, 3.7),
-    (0.15, 0.30, 4.8),
-    (0.15, 0.19, 5.6),
-    (0.15, 0.11, 6.0),
-    (0.10, 0.30, 8.6),
-    (0.10, 0.19, 7.4),
-    (0.10, 0.11, 7.0),
-    (0.07, 0.30, 12.0),
-    (0.07, 0.19, 10.0),
-];
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

@@ -86,17 +86,10 @@ pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
         "at t = {:.4} t_ff (step {}, requested {:.4}): {} objects, largest share {:.3}; {} gas particles, {} merged bodies",
         view.time_tff, view.step, view.requested_tff, view.object_count, view.largest_share, view.gas, view.merged_bodies
     );
-    if !view.objects.is_empty() {
-        println!(
-            "  {:>5} {:>9} {:>10}   position",
-            "id", "particles", "mass share"
-        );
-        for o in &view.objects {
-            println!(
-                "  {:>5} {:>9} {:>10.4}   ({:+.3}, {:+.3}, {:+.3})",
-                o.id, o.particles, o.mass_share, o.position[0], o.position[1], o.position[2]
-            );
-        }
-    }
+    super::print::objects(
+        view.objects
+            .iter()
+            .map(|o| (o.id, o.particles, o.mass_share, &o.position)),
+    );
     Ok(ExitCode::SUCCESS)
 }

@@ -235,18 +235,11 @@ fn print_summary(label: &str, s: &Summary) {
         "objects: {} (at least {} particles); largest share {:.3}; gas particles {}; mergers {}",
         s.object_count, p.min_particles, s.largest_share, s.gas, s.mergers
     );
-    if !s.objects.is_empty() {
-        println!(
-            "  {:>5} {:>9} {:>10}   position",
-            "id", "particles", "mass share"
-        );
-        for o in &s.objects {
-            println!(
-                "  {:>5} {:>9} {:>10.4}   ({:+.3}, {:+.3}, {:+.3})",
-                o.id, o.particles, o.mass_share, o.position[0], o.position[1], o.position[2]
-            );
-        }
-    }
+    super::print::objects(
+        s.objects
+            .iter()
+            .map(|o| (o.id, o.particles, o.mass_share, &o.position)),
+    );
     println!(
         "energy-budget residual {:+.2e} (max |r| {:.2e}); momentum error {:.1e}; angular-momentum error {:.1e}",
         s.energy_budget_residual, s.max_energy_budget_residual, s.momentum_error, s.angular_momentum_error
