@@ -318,3 +318,82 @@ fn one_run_to_both_formats_reads_back_identically() {
         assert_eq!(a, b, "{args:?} differs between .rrd and .mcap");
     }
 }
+
+/// `--log-every K` records every K-th step, the first, the last and every
+/// step with an event, and nothing else; `--no-force-diagnostics` still
+/// records the bodies.
+#[test]
+fn log_every_keeps_the_first_the_last_and_every_event_step() {
+    let dir = tempfile::tempdir().unwrap();
+    for ext in ["rrd", "mcap"] {
+        let file = dir.path().join(format!("sparse.{ext}"));
+        let out = larson()
+            .args([
+                "run",
+                "--scene",
+                "fig2",
+                "--t-end",
+                "2.6",
+                "--json",
+                "--quiet",
+                "--log-every",
+                "25",
+                "--no-force-diagnostics",
+                "--out",
+            ])
+            .arg(&file)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let steps = summary["steps"].as_u64().unwrap();
+        let rec = larson::record::Recording::open(&file).unwrap();
+        let event_steps: std::collections::BTreeSet<u64> =
+            rec.events.iter().map(|e| e.step()).collect();
+        assert!(!event_steps.is_empty());
+        for s in &rec.steps {
+            assert!(
+                s.step % 25 == 0 || s.step == steps || event_steps.contains(&s.step),
+                "{ext}: step {} should not be recorded",
+                s.step
+            );
+        }
+        let recorded: std::collections::BTreeSet<u64> = rec.steps.iter().map(|s| s.step).collect();
+        assert!(recorded.contains(&0) && recorded.contains(&steps));
+        assert!(
+            event_steps.is_subset(&recorded),
+            "{ext}: every event step is recorded"
+        );
+        assert_eq!(
+            recorded.len(),
+            (0..=steps)
+                .filter(|k| k % 25 == 0 || *k == steps || event_steps.contains(k))
+                .count()
+        );
+        assert_eq!(
+            rec.steps.last().unwrap().object_count as u64,
+            summary["object_count"].as_u64().unwrap()
+        );
+    }
+}
+
+#[test]
+fn log_every_zero_is_refused() {
+    larson()
+        .args([
+            "run",
+            "--t-end",
+            "0.1",
+            "--log-every",
+            "0",
+            "--out",
+            "/tmp/never.rrd",
+        ])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("--log-every = 0 is not accepted"));
+}

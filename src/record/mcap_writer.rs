@@ -51,10 +51,28 @@ pub struct SummaryMessage {
     pub object_count: usize,
     /// Largest object's share.
     pub largest_share: f64,
+    /// Energies: kinetic, potential, thermal-equivalent, removed by mergers, budget residual.
+    #[serde(default)]
+    pub energies: Energies,
     /// Merged bodies with particles, shares, positions, drawn radii.
     pub bodies: Vec<BodyView>,
     /// The step's events.
     pub events: Vec<Event>,
+}
+
+/// The energies of a step, in code units (the residual relative to |E0|).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Energies {
+    /// Kinetic energy K.
+    pub kinetic: f64,
+    /// Gravitational energy W.
+    pub potential: f64,
+    /// Thermal-equivalent energy of the neighbour graph.
+    pub thermal_equivalent: f64,
+    /// Energy removed by mergers so far.
+    pub merger_offset: f64,
+    /// Energy-budget residual / |E0|.
+    pub budget_residual: f64,
 }
 
 /// Writes `.mcap` recordings.
@@ -492,6 +510,13 @@ impl SnapshotWriter for Writer {
             gas: snap.gas.len(),
             object_count: d.object_count,
             largest_share: d.largest_share,
+            energies: Energies {
+                kinetic: d.kinetic,
+                potential: d.potential,
+                thermal_equivalent: d.thermal_equivalent,
+                merger_offset: d.energy_offset,
+                budget_residual: d.energy_budget_residual,
+            },
             // Single precision, as drawn and as the .rrd holds them, so both
             // formats read back the same numbers.
             bodies: snap
