@@ -234,6 +234,11 @@ impl Simulation {
         Ok(&self.events)
     }
 
+    /// True when every position and velocity is finite.
+    pub fn is_finite(&self) -> bool {
+        self.check_finite().is_ok()
+    }
+
     fn check_finite(&self) -> Result<()> {
         for i in 0..self.bodies.len() {
             let quantity = if !self.bodies.pos[i].is_finite() {

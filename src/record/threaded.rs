@@ -115,12 +115,17 @@ impl Recorder for ThreadedRecorder {
         Ok(())
     }
 
-    /// Records the final step if it was skipped, then closes the file.
+    /// Records the final step if it was skipped (and finite), then closes the file.
     fn finish(&mut self, sim: &Simulation) -> Result<()> {
         if self.sender.is_none() && self.worker.is_none() {
             return Ok(());
         }
-        let last = if self.sender.is_some() && self.last_recorded != Some(sim.step_count()) {
+        // The final state is recorded if it was skipped, unless it is the
+        // non-finite state that stopped the run: nothing non-finite is recorded.
+        let last = if self.sender.is_some()
+            && self.last_recorded != Some(sim.step_count())
+            && sim.is_finite()
+        {
             self.step(sim)
         } else {
             Ok(())
