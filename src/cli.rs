@@ -251,6 +251,9 @@ pub struct RunArgs {
     /// Fixed time step in code units instead of the adaptive step.
     #[arg(long)]
     pub dt: Option<f64>,
+    /// The time integrator [default: leapfrog].
+    #[arg(long, value_enum)]
+    pub integrator: Option<larson::integrator::Integrator>,
     /// Safety factor of the adaptive step [default: 0.05].
     #[arg(long)]
     pub eta: Option<f64>,

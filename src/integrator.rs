@@ -22,9 +22,14 @@ use crate::field::ForceField;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Integrator {
-    /// Kick-drift-kick leapfrog, second order (default).
+    /// Kick-drift-kick leapfrog, second order, symplectic for gravity (default).
+    /// Known failure: with a fixed step, close approaches break its energy accuracy.
     #[default]
     Leapfrog,
+    /// Explicit (forward) Euler, first order: x += v h with the old v, then
+    /// v += a(x_old) h. The baseline that fails: not symplectic, it gains
+    /// energy in every orbit, so bound orbits spiral outwards.
+    Euler,
 }
 
 /// How the step size is chosen.
@@ -62,6 +67,13 @@ impl Integrator {
                 drift(bodies, dt);
                 field.evaluate(bodies);
                 work += kick(bodies, field, 0.5 * dt);
+                work
+            }
+            Integrator::Euler => {
+                // The field still holds a(x_old): drift with v_old, then kick with a(x_old).
+                drift(bodies, dt);
+                let work = kick(bodies, field, dt);
+                field.evaluate(bodies);
                 work
             }
         }

@@ -67,3 +67,136 @@ fn a_non_finite_state_stops_the_run_naming_step_and_body_and_the_recording_stays
     );
     assert!(back.steps.iter().all(|s| s.time_tff.is_finite()));
 }
+
+/// A circular two-body orbit (G M = 1, separation 1, period 2π), gravity only,
+/// fixed step P/400, through 100 orbits. Returns, per orbit, the energy at the
+/// orbit's end and the largest |E − E0| / |E0| during it.
+fn orbit_energies(integrator: larson::integrator::Integrator) -> Vec<(f64, f64)> {
+    let mut b = Bodies::default();
+    b.push(
+        0,
+        0.5,
+        DVec3::new(0.5, 0.0, 0.0),
+        DVec3::new(0.0, 0.5, 0.0),
+        1,
+    );
+    b.push(
+        1,
+        0.5,
+        DVec3::new(-0.5, 0.0, 0.0),
+        DVec3::new(0.0, -0.5, 0.0),
+        1,
+    );
+    let period = 2.0 * std::f64::consts::PI;
+    let params = Params {
+        capture_radius: 0.0,
+        integrator,
+        step_size: StepSize::Fixed(period / 400.0),
+        ..Params::default().gravity_only()
+    };
+    let mut sim = Simulation::new(params, InitialConditions::Bodies(b)).unwrap();
+    let energy = |s: &Simulation| s.diagnostics().kinetic + s.diagnostics().potential;
+    let e0 = energy(&sim);
+    let mut out = Vec::new();
+    for orbit in 1..=100 {
+        let mut worst: f64 = 0.0;
+        while sim.time() < orbit as f64 * period * (1.0 - 1e-12) {
+            sim.step(orbit as f64 * period).unwrap();
+            worst = worst.max((energy(&sim) - e0).abs() / e0.abs());
+        }
+        out.push((energy(&sim), worst));
+    }
+    out
+}
+
+#[test]
+fn explicit_euler_gains_energy_orbit_after_orbit_while_leapfrog_stays_bounded() {
+    use larson::integrator::Integrator;
+    let euler = orbit_energies(Integrator::Euler);
+    let leapfrog = orbit_energies(Integrator::Leapfrog);
+    // Euler: the energy at the end of each orbit is higher than at the end of the one before,
+    // and after 100 orbits it is off by more than 10 %.
+    assert!(
+        euler.windows(2).all(|w| w[1].0 > w[0].0),
+        "Euler's energy must grow every orbit"
+    );
+    assert!(
+        euler[99].1 > 0.1,
+        "Euler after 100 orbits: {:.3e}",
+        euler[99].1
+    );
+    // Leapfrog: the error oscillates with a bounded amplitude, (ω h)² ~ 2.5e-4 here,
+    // and the last ten orbits are no worse than the first ten.
+    let amplitude = |orbits: &[(f64, f64)]| orbits.iter().map(|o| o.1).fold(0.0, f64::max);
+    let (first, last) = (amplitude(&leapfrog[..10]), amplitude(&leapfrog[90..]));
+    assert!(
+        last < 1e-3,
+        "leapfrog's energy error over 100 orbits: {last:.3e}"
+    );
+    assert!(
+        last < 1.5 * first,
+        "leapfrog's error amplitude grows: {first:.3e} -> {last:.3e}"
+    );
+    assert!(euler[99].1 > 100.0 * last, "Euler fails, leapfrog does not");
+}
+
+/// Viscosity alone (no pressure, no gravity) can only slow an approach. A
+/// half-kick of h/2 changes the pair's radial velocity by Q u_r² h / r, which
+/// reverses the approach once h > r / (Q |u_r|). With Q = 2 and η = 1 the
+/// other criteria allow such steps; the viscous-overshoot limit forbids them.
+fn approach_reverses(viscous_limit: bool) -> bool {
+    let mut b = Bodies::default();
+    b.push(
+        0,
+        0.5,
+        DVec3::new(0.05, 0.0, 0.0),
+        DVec3::new(-1.0, 0.0, 0.0),
+        1,
+    );
+    b.push(
+        1,
+        0.5,
+        DVec3::new(-0.05, 0.0, 0.0),
+        DVec3::new(1.0, 0.0, 0.0),
+        1,
+    );
+    let params = Params {
+        alpha: 0.0,
+        q: 2.0,
+        capture_radius: 0.0,
+        forces: ForceSwitches {
+            gravity: false,
+            pressure: false,
+            viscosity: true,
+        },
+        step_control: larson::params::StepControl {
+            eta: 1.0,
+            viscous_limit,
+            dt_max: 1.0,
+            ..Default::default()
+        },
+        ..Params::default()
+    };
+    let mut sim = Simulation::new(params, InitialConditions::Bodies(b)).unwrap();
+    let u_r = |s: &Simulation| {
+        let b = s.bodies();
+        (b.vel[0] - b.vel[1]).dot((b.pos[0] - b.pos[1]).normalize())
+    };
+    for _ in 0..2000 {
+        let before = u_r(&sim);
+        sim.step(1e9).unwrap();
+        if before < 0.0 && u_r(&sim) > 0.0 {
+            return true;
+        }
+    }
+    false
+}
+
+#[test]
+fn the_viscous_kick_reverses_an_approach_only_without_the_overshoot_limit() {
+    assert!(
+        approach_reverses(false),
+        "with the limit disabled the viscous kick reverses the approach"
+    );
+    assert!(!approach_reverses(true), "with the limit on it never does");
+}

@@ -65,6 +65,9 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
     if let Some(v) = args.dt {
         p.step_size = StepSize::Fixed(v);
     }
+    if let Some(v) = args.integrator {
+        p.integrator = v;
+    }
     if let Some(v) = args.eta {
         p.step_control.eta = v;
     }
