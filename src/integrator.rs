@@ -30,6 +30,27 @@ pub enum Integrator {
     /// v += a(x_old) h. The baseline that fails: not symplectic, it gains
     /// energy in every orbit, so bound orbits spiral outwards.
     Euler,
+    /// Classical Runge–Kutta, fourth order, four force evaluations a step.
+    /// Known failure: not symplectic, so its energy error drifts secularly over
+    /// many orbits, and it is four times the cost of leapfrog per step.
+    Rk4,
+    /// Yoshida's fourth-order composition of three leapfrog steps
+    /// (w1 h, w0 h, w1 h with w1 = 1/(2 − 2^(1/3)), w0 = 1 − 2 w1), symplectic
+    /// for gravity. Known failure: the middle substep runs backwards in time
+    /// (w0 < 0), which the one-sided viscosity and the merging do not tolerate
+    /// well; it is meant for gravity-dominated accuracy.
+    Yoshida4,
+}
+
+impl Integrator {
+    /// The order of the method.
+    pub fn order(self) -> u32 {
+        match self {
+            Integrator::Euler => 1,
+            Integrator::Leapfrog => 2,
+            Integrator::Rk4 | Integrator::Yoshida4 => 4,
+        }
+    }
 }
 
 /// How the step size is chosen.
@@ -76,8 +97,70 @@ impl Integrator {
                 field.evaluate(bodies);
                 work
             }
+            Integrator::Yoshida4 => {
+                let w1 = 1.0 / (2.0 - 2f64.cbrt());
+                let w0 = 1.0 - 2.0 * w1;
+                let mut work = StepWork::default();
+                for w in [w1, w0, w1] {
+                    work += Integrator::Leapfrog.advance(bodies, field, w * dt);
+                }
+                work
+            }
+            Integrator::Rk4 => rk4(bodies, field, dt),
         }
     }
+}
+
+/// Per-force accelerations of one evaluation.
+type Stage = [Vec<DVec3>; 3];
+
+fn stage(field: &ForceField) -> Stage {
+    [
+        field.gravity.clone(),
+        field.pressure.clone(),
+        field.viscosity.clone(),
+    ]
+}
+
+/// Classical RK4 on (x, v) with a = a(x, v). The work of each force is booked
+/// from the RK4-averaged acceleration of that force, which is exactly the
+/// kinetic energy the step adds.
+fn rk4(bodies: &mut Bodies, field: &mut ForceField, h: f64) -> StepWork {
+    let n = bodies.len();
+    let (x0, v0) = (bodies.pos.clone(), bodies.vel.clone());
+    let total = |s: &Stage, i: usize| s[0][i] + s[1][i] + s[2][i];
+    let a1 = stage(field);
+    let mut ks: Vec<(Vec<DVec3>, Stage)> = vec![(v0.clone(), a1)];
+    for frac in [0.5, 0.5, 1.0] {
+        let (kv, ka) = ks.last().expect("one stage at least");
+        for i in 0..n {
+            bodies.pos[i] = x0[i] + frac * h * kv[i];
+            bodies.vel[i] = v0[i] + frac * h * total(ka, i);
+        }
+        field.evaluate(bodies);
+        ks.push((bodies.vel.clone(), stage(field)));
+    }
+    let weights = [1.0, 2.0, 2.0, 1.0];
+    let mut work = StepWork::default();
+    for i in 0..n {
+        let mut dx = DVec3::ZERO;
+        let mut da = [DVec3::ZERO; 3];
+        for (w, (kv, ka)) in weights.iter().zip(&ks) {
+            dx += *w * kv[i];
+            for f in 0..3 {
+                da[f] += *w * ka[f][i];
+            }
+        }
+        let a = da.map(|d| d / 6.0);
+        bodies.pos[i] = x0[i] + h / 6.0 * dx;
+        bodies.vel[i] = v0[i] + h * (a[0] + a[1] + a[2]);
+        let v_mean = 0.5 * (v0[i] + bodies.vel[i]);
+        let m = bodies.mass[i];
+        work.pressure += m * a[1].dot(v_mean) * h;
+        work.viscosity += m * a[2].dot(v_mean) * h;
+    }
+    field.evaluate(bodies);
+    work
 }
 
 /// v += a h for every body; returns the work each force did.

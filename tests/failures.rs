@@ -200,3 +200,64 @@ fn the_viscous_kick_reverses_an_approach_only_without_the_overshoot_limit() {
     );
     assert!(!approach_reverses(true), "with the limit on it never does");
 }
+
+/// One orbit of an eccentric (e = 0.5) two-body orbit, gravity only, with a
+/// fixed step P/steps: the system must come back to where it started, so the
+/// distance from the start measures the error.
+fn one_orbit_error(integrator: larson::integrator::Integrator, steps: u32) -> f64 {
+    let (r_a, v_a) = (1.5, (0.5f64 / 1.5).sqrt());
+    let mut b = Bodies::default();
+    b.push(
+        0,
+        0.5,
+        DVec3::new(r_a / 2.0, 0.0, 0.0),
+        DVec3::new(0.0, v_a / 2.0, 0.0),
+        1,
+    );
+    b.push(
+        1,
+        0.5,
+        DVec3::new(-r_a / 2.0, 0.0, 0.0),
+        DVec3::new(0.0, -v_a / 2.0, 0.0),
+        1,
+    );
+    let start = b.pos[0];
+    let period = 2.0 * std::f64::consts::PI;
+    let params = Params {
+        capture_radius: 0.0,
+        integrator,
+        step_size: StepSize::Fixed(period / steps as f64),
+        ..Params::default().gravity_only()
+    };
+    let mut sim = Simulation::new(params, InitialConditions::Bodies(b)).unwrap();
+    while sim.time() < period * (1.0 - 1e-12) {
+        sim.step(period).unwrap();
+    }
+    (sim.bodies().pos[0] - start).length()
+}
+
+/// Each integrator's order, confirmed by its error convergence: the slope of
+/// log(error) against log(step) is within ±0.3 of the order.
+#[test]
+fn each_integrator_converges_at_its_order() {
+    use larson::integrator::Integrator;
+    for (integrator, coarse) in [
+        (Integrator::Euler, 4000),
+        (Integrator::Leapfrog, 400),
+        (Integrator::Rk4, 200),
+        (Integrator::Yoshida4, 200),
+    ] {
+        let e1 = one_orbit_error(integrator, coarse);
+        let e2 = one_orbit_error(integrator, 2 * coarse);
+        let slope = (e1 / e2).log2();
+        let order = integrator.order() as f64;
+        eprintln!(
+            "{integrator:?}: steps {coarse} -> {}: error {e1:.3e} -> {e2:.3e}, slope {slope:.2}",
+            2 * coarse
+        );
+        assert!(
+            (slope - order).abs() <= 0.3,
+            "{integrator:?}: errors {e1:.3e} -> {e2:.3e}, slope {slope:.2}, order {order}"
+        );
+    }
+}
