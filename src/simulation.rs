@@ -213,18 +213,26 @@ impl Simulation {
             now
         };
 
-        let energy_before = self.bodies.kinetic_energy() + self.field.potential;
-        self.events = merge::merge_captured(
-            &mut self.bodies,
-            self.params.capture_radius,
-            self.params.min_particles,
-            self.step,
-            units::code_to_tff(self.time),
-        );
-        if !self.events.is_empty() {
-            self.field.evaluate(&self.bodies);
-            let energy_after = self.bodies.kinetic_energy() + self.field.potential;
-            self.energy_offset += energy_before - energy_after;
+        // The field was evaluated at these positions (kicks do not move bodies),
+        // so its nearest-neighbour distances say whether any pair is captured:
+        // the O(N²) capture search runs only when one is.
+        let rc = self.params.capture_radius;
+        self.events.clear();
+        // (A little slack, so the square root's rounding never hides a capture.)
+        if self.field.nearest.iter().any(|&d| d < rc * (1.0 + 1e-12)) {
+            let energy_before = self.bodies.kinetic_energy() + self.field.potential;
+            self.events = merge::merge_captured(
+                &mut self.bodies,
+                rc,
+                self.params.min_particles,
+                self.step,
+                units::code_to_tff(self.time),
+            );
+            if !self.events.is_empty() {
+                self.field.evaluate(&self.bodies);
+                let energy_after = self.bodies.kinetic_energy() + self.field.potential;
+                self.energy_offset += energy_before - energy_after;
+            }
         }
         let t = self.timers.lap(Stage::Merge, t);
 
