@@ -6,7 +6,7 @@ use std::time::Instant;
 use glam::DVec3;
 use serde::Serialize;
 
-use crate::forces::gravity::{self, GravityScratch};
+use crate::forces::gravity::{self, GravityScratch, Kernel};
 use crate::initial::rotating_sphere;
 
 /// The gravity kernel's cost at one N.
@@ -14,6 +14,12 @@ use crate::initial::rotating_sphere;
 pub struct ForceTiming {
     /// Bodies.
     pub n: usize,
+    /// The pair kernel timed.
+    pub kernel: Kernel,
+    /// Rayon threads available.
+    pub threads: usize,
+    /// Whether the rows ran as parallel blocks (N at or above the threshold).
+    pub blocked: bool,
     /// Pair interactions per evaluation, N(N−1)/2.
     pub pairs: u64,
     /// Evaluations timed.
@@ -22,11 +28,17 @@ pub struct ForceTiming {
     pub ns_per_pair: f64,
 }
 
-/// Times the direct-gravity evaluation at `n` bodies: repeats of about
+/// Times the direct-gravity evaluation at `n` bodies with `kernel`, in
+/// parallel blocks from `parallel_min_n` bodies: repeats of about
 /// `budget_secs / 5` each, median of five.
-pub fn gravity_ns_per_pair(n: usize, budget_secs: f64) -> ForceTiming {
+pub fn gravity_ns_per_pair(
+    n: usize,
+    budget_secs: f64,
+    kernel: Kernel,
+    parallel_min_n: usize,
+) -> ForceTiming {
     let bodies = rotating_sphere(n, 0.3, 42, 0.0);
-    let mut scratch = GravityScratch::default();
+    let mut scratch = GravityScratch::new(kernel, parallel_min_n);
     let mut acc = vec![DVec3::ZERO; n];
     let pairs = (n as u64) * (n as u64 - 1) / 2;
     // Calibrate the number of evaluations per repeat.
@@ -49,6 +61,9 @@ pub fn gravity_ns_per_pair(n: usize, budget_secs: f64) -> ForceTiming {
     samples.sort_by(f64::total_cmp);
     ForceTiming {
         n,
+        kernel: scratch.kernel(),
+        threads: rayon::current_num_threads(),
+        blocked: n >= parallel_min_n,
         pairs,
         evaluations: evaluations * 5,
         ns_per_pair: samples[2],

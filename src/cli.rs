@@ -167,6 +167,13 @@ pub enum BenchCommand {
         /// Seconds to spend per N.
         #[arg(long, default_value_t = 1.0)]
         secs: f64,
+        /// The pair kernel [default: the fastest this CPU runs].
+        #[arg(long, value_enum)]
+        kernel: Option<larson::forces::gravity::Kernel>,
+        /// Parallel blocks from this N [default: the built-in threshold]; with
+        /// `RAYON_NUM_THREADS=1` the blocks run on one thread.
+        #[arg(long, value_name = "N")]
+        parallel_from: Option<usize>,
         /// Print JSON.
         #[arg(long)]
         json: bool,

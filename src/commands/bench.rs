@@ -3,6 +3,7 @@
 use std::process::ExitCode;
 
 use larson::bench;
+use larson::forces::gravity::{self, Kernel};
 use larson::run::{self, RunOptions};
 use larson::scenes::Scene;
 use larson::{InitialConditions, Simulation};
@@ -30,7 +31,13 @@ use crate::cli::{BenchArgs, BenchCommand};
 
 pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
     match args.what {
-        BenchCommand::Forces { n, secs, json } => {
+        BenchCommand::Forces {
+            n,
+            secs,
+            kernel,
+            parallel_from,
+            json,
+        } => {
             for &k in &n {
                 anyhow::ensure!(
                     (2..=100_000).contains(&k),
@@ -41,16 +48,34 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 secs > 0.0 && secs.is_finite(),
                 "--secs = {secs} is not accepted: > 0"
             );
+            let kernel = kernel.unwrap_or_else(Kernel::detect);
+            anyhow::ensure!(
+                kernel.available(),
+                "--kernel {} is not accepted on this CPU: it lacks the instructions (use scalar)",
+                kernel.name()
+            );
+            let parallel_from = parallel_from.unwrap_or(gravity::PARALLEL_MIN_N);
             let timings: Vec<_> = n
                 .iter()
-                .map(|&k| bench::gravity_ns_per_pair(k, secs))
+                .map(|&k| bench::gravity_ns_per_pair(k, secs, kernel, parallel_from))
                 .collect();
             if json {
                 println!("{}", serde_json::to_string_pretty(&timings)?);
             } else {
-                println!("{:>7} {:>12} {:>12}", "N", "pairs", "ns/pair");
+                println!(
+                    "{:>7} {:>12} {:>12} {:>8} {:>8}",
+                    "N", "pairs", "ns/pair", "kernel", "threads"
+                );
                 for t in &timings {
-                    println!("{:>7} {:>12} {:>12.3}", t.n, t.pairs, t.ns_per_pair);
+                    let threads = if t.blocked { t.threads } else { 1 };
+                    println!(
+                        "{:>7} {:>12} {:>12.3} {:>8} {:>8}",
+                        t.n,
+                        t.pairs,
+                        t.ns_per_pair,
+                        t.kernel.name(),
+                        threads
+                    );
                 }
             }
         }

@@ -2,6 +2,7 @@
 //! pairs, the neighbour rule, and the pressure and viscosity between neighbours.
 
 pub mod gravity;
+pub mod gravity_avx2;
 pub mod neighbours;
 pub mod pressure;
 
