@@ -271,3 +271,94 @@ pub fn largest_vs_beta<DB: DrawingBackend>(
         .map_err(e)?;
     Ok(())
 }
+
+const METHOD_COLORS: [(u8, u8, u8); 5] = [
+    (200, 60, 40),
+    (230, 150, 30),
+    (40, 120, 200),
+    (40, 160, 80),
+    (140, 80, 180),
+];
+
+/// The colour of the k-th method of [`crate::precision::Method::ALL`] (chart and recording alike).
+pub fn method_color(k: usize) -> (u8, u8, u8) {
+    METHOD_COLORS[k % METHOD_COLORS.len()]
+}
+
+/// The work-precision chart to `PREFIX.{svg,png}`: error against median wall
+/// time, log-log, one curve per method, failed runs left out.
+pub fn precision_chart(prefix: &Path, title: &str, rows: &[crate::precision::Row]) -> Result<()> {
+    render(
+        prefix,
+        |r| draw_precision(r, title, rows),
+        |r| draw_precision(r, title, rows),
+    )
+}
+
+fn draw_precision<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    rows: &[crate::precision::Row],
+) -> DrawResult {
+    use crate::precision::Method;
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let ok: Vec<_> = rows
+        .iter()
+        .filter(|r| r.outcome == "ok" && r.error > 0.0 && r.wall_secs > 0.0)
+        .collect();
+    let range = |f: &dyn Fn(&crate::precision::Row) -> f64| {
+        let (lo, hi) = ok.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
+            (lo.min(f(r)), hi.max(f(r)))
+        });
+        if ok.is_empty() {
+            (1e-3, 1.0)
+        } else {
+            (lo / 2.0, hi * 2.0)
+        }
+    };
+    let (x0, x1) = range(&|r| r.wall_secs);
+    let (y0, y1) = range(&|r| r.error);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("median wall time, s")
+        .y_desc("error")
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .draw()
+        .map_err(e)?;
+    for (k, method) in Method::ALL.iter().enumerate() {
+        let mut pts: Vec<(f64, f64)> = ok
+            .iter()
+            .filter(|r| r.method == method.name())
+            .map(|r| (r.wall_secs, r.error))
+            .collect();
+        if pts.is_empty() {
+            continue;
+        }
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (cr, cg, cb) = method_color(k);
+        let color = RGBColor(cr, cg, cb);
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(e)?
+            .label(method.name())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+            .map_err(e)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}

@@ -208,6 +208,48 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Work against precision: each integrator over a range of step sizes,
+    /// median wall time against error from a tight reference run; CSV, chart
+    /// (SVG, PNG) and the same curves as a Rerun recording.
+    Precision(Box<PrecisionArgs>),
+}
+
+/// `larson bench precision`.
+#[derive(Debug, Args)]
+pub struct PrecisionArgs {
+    /// A named scene [default: fig2 unless --ic].
+    #[arg(long)]
+    pub scene: Option<String>,
+    /// Initial conditions from a CSV file `id,mass,x,y,z,vx,vy,vz` (G = 1); needs --t-end.
+    #[arg(long, value_name = "FILE.csv", conflicts_with = "scene")]
+    pub ic: Option<PathBuf>,
+    /// Gravity only: no pressure, no viscosity and no merging (for comparison with N-body codes).
+    #[arg(long)]
+    pub gravity_only: bool,
+    /// Plummer softening length, code units [default: 0].
+    #[arg(long)]
+    pub softening: Option<f64>,
+    /// End time: in t_ff for a scene [default: the scene's], in code units for an IC file (required).
+    #[arg(long, value_name = "T")]
+    pub t_end: Option<f64>,
+    /// Comma-separated methods [default: all]: euler, leapfrog-fixed, leapfrog, rk4, yoshida4.
+    #[arg(long, value_delimiter = ',')]
+    pub methods: Option<Vec<String>>,
+    /// Comma-separated η of the adaptive methods [default: 0.2,0.1,0.05,0.025].
+    #[arg(long, value_delimiter = ',')]
+    pub eta: Option<Vec<f64>>,
+    /// Comma-separated fixed steps, code units [default: 8, 4, 2, 1 × the reference's mean step].
+    #[arg(long, value_delimiter = ',')]
+    pub dt: Option<Vec<f64>>,
+    /// η of the reference run [default: half the smallest η].
+    #[arg(long)]
+    pub reference_eta: Option<f64>,
+    /// Runs per point; the median wall time is kept.
+    #[arg(long, default_value_t = 3)]
+    pub repeats: usize,
+    /// Output prefix: PREFIX.csv, PREFIX.svg, PREFIX.png, PREFIX.rrd.
+    #[arg(long, value_name = "PREFIX", default_value = "recordings/precision")]
+    pub out: PathBuf,
 }
 
 /// `larson scenes`.
@@ -258,9 +300,13 @@ pub struct RunArgs {
     /// Fixed time step in code units instead of the adaptive step.
     #[arg(long)]
     pub dt: Option<f64>,
-    /// The time integrator [default: leapfrog].
+    /// The time integrator [default: auto, the cheapest meeting --tolerance].
     #[arg(long, value_enum)]
     pub integrator: Option<larson::integrator::Integrator>,
+    /// Energy error the run should stay within, for `--integrator auto`
+    /// [default: --max-energy-error if given, else 1e-3].
+    #[arg(long)]
+    pub tolerance: Option<f64>,
     /// Safety factor of the adaptive step [default: 0.05].
     #[arg(long)]
     pub eta: Option<f64>,

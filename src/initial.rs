@@ -49,6 +49,47 @@ pub fn rotating_sphere(n: usize, beta: f64, seed: u64, softening: f64) -> Bodies
     bodies
 }
 
+/// A Plummer sphere of `n` equal masses in Hénon units (G = M = 1,
+/// E = −1/4, scale radius a = 3π/16), for gravity-only comparisons with other
+/// N-body codes (Aarseth, Hénon & Wielen 1974): radii from the cumulative mass
+/// M(r) = r³/(r² + a²)^{3/2}, cut at M = 0.999; speeds by von Neumann rejection
+/// from g(q) = q²(1 − q²)^{7/2}, q = v / v_esc, v_esc = √2 (r² + a²)^{−1/4};
+/// isotropic directions; the centre of mass put at rest at the origin.
+pub fn plummer(n: usize, seed: u64) -> Bodies {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let a = 3.0 * std::f64::consts::PI / 16.0;
+    let m = 1.0 / n as f64;
+    let direction = |rng: &mut ChaCha8Rng| {
+        let z: f64 = rng.random_range(-1.0..1.0);
+        let phi: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+        let s = (1.0 - z * z).sqrt();
+        DVec3::new(s * phi.cos(), s * phi.sin(), z)
+    };
+    let mut bodies = Bodies::default();
+    for i in 0..n {
+        let mass_fraction: f64 = rng.random_range(1e-6..0.999);
+        let r = a / (mass_fraction.powf(-2.0 / 3.0) - 1.0).sqrt();
+        let q = loop {
+            let q: f64 = rng.random_range(0.0..1.0);
+            let y: f64 = rng.random_range(0.0..0.1);
+            if y < q * q * (1.0 - q * q).powf(3.5) {
+                break q;
+            }
+        };
+        let v = q * 2f64.sqrt() * (r * r + a * a).powf(-0.25);
+        let x = r * direction(&mut rng);
+        let u = v * direction(&mut rng);
+        bodies.push(i as u32, m, x, u, 1);
+    }
+    let (com, _) = bodies.centre_of_mass();
+    let vcom = bodies.vel.iter().sum::<DVec3>() / n as f64;
+    for (x, v) in bodies.pos.iter_mut().zip(bodies.vel.iter_mut()) {
+        *x -= com;
+        *v -= vcom;
+    }
+    bodies
+}
+
 const COLUMNS: [&str; 8] = ["id", "mass", "x", "y", "z", "vx", "vy", "vz"];
 
 /// Reads bodies from a CSV file with the header `id,mass,x,y,z,vx,vy,vz`
@@ -175,6 +216,20 @@ pub fn write_csv(path: &Path, bodies: &Bodies) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn plummer_sphere_is_near_virial_equilibrium_in_henon_units() {
+        // E = −1/4 and 2K/|W| = 1 up to the sampling noise of N = 2000 bodies.
+        let b = plummer(2000, 3);
+        let k = b.kinetic_energy();
+        let w = gravity::potential_energy(&b, 0.0);
+        assert!((k + w + 0.25).abs() < 0.03, "E = {}", k + w);
+        assert!(
+            (2.0 * k / w.abs() - 1.0).abs() < 0.1,
+            "2K/|W| = {}",
+            2.0 * k / w.abs()
+        );
+    }
 
     #[test]
     fn sphere_is_inside_the_unit_ball_with_com_at_rest() {

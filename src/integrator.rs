@@ -18,13 +18,17 @@ use serde::{Deserialize, Serialize};
 use crate::bodies::Bodies;
 use crate::field::ForceField;
 
-/// The time integrator. Later integrators add variants here.
+/// The time integrator.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Integrator {
-    /// Kick-drift-kick leapfrog, second order, symplectic for gravity (default).
-    /// Known failure: with a fixed step, close approaches break its energy accuracy.
+    /// The cheapest method that meets the run's energy tolerance, chosen when
+    /// the simulation starts from what `larson bench precision` measured
+    /// ([`Integrator::resolve`]; default).
     #[default]
+    Auto,
+    /// Kick-drift-kick leapfrog, second order, symplectic for gravity.
+    /// Known failure: with a fixed step, close approaches break its energy accuracy.
     Leapfrog,
     /// Explicit (forward) Euler, first order: x += v h with the old v, then
     /// v += a(x_old) h. The baseline that fails: not symplectic, it gains
@@ -43,15 +47,90 @@ pub enum Integrator {
 }
 
 impl Integrator {
-    /// The order of the method.
+    /// The order of the method (`auto`: that of what it resolves to for gas, leapfrog's).
     pub fn order(self) -> u32 {
         match self {
             Integrator::Euler => 1,
-            Integrator::Leapfrog => 2,
+            Integrator::Leapfrog | Integrator::Auto => 2,
             Integrator::Rk4 | Integrator::Yoshida4 => 4,
         }
     }
+
+    /// What `auto` runs: the cheapest method whose expected error meets
+    /// `tolerance` (relative energy error for gravity only, the energy-budget
+    /// residual with gas) at the adaptive step's `eta`. Other methods resolve
+    /// to themselves.
+    ///
+    /// With gas (`gas` = pressure or viscosity on): leapfrog, whatever the
+    /// tolerance. On the fig2 chart (README, "Speed against accuracy") its
+    /// curve lies below every other method's at every residual measured
+    /// (4·10⁻² … 3·10⁻⁴): RK4 and Yoshida-4 cost 3–4× as much for the same
+    /// residual, because the one-sided viscosity and the merging, not the
+    /// integrator's order, set the residual; Euler breaks the budget (> 1).
+    ///
+    /// Gravity only: the expected error c η^p and the cost per step of each
+    /// method, fitted to the gravity-only Plummer N = 150 chart ([`AUTO_MODEL`]);
+    /// the first in order of cost that meets the tolerance, else the most
+    /// accurate (RK4). Euler is never the cheapest for any tolerance.
+    pub fn resolve(self, gas: bool, eta: f64, tolerance: f64) -> Integrator {
+        if self != Integrator::Auto {
+            return self;
+        }
+        if gas {
+            return Integrator::Leapfrog;
+        }
+        AUTO_MODEL
+            .iter()
+            .find(|m| m.error(eta) <= tolerance)
+            .unwrap_or(&AUTO_MODEL[AUTO_MODEL.len() - 1])
+            .integrator
+    }
 }
+
+/// A method's measured cost and error model, for [`Integrator::resolve`].
+#[derive(Debug, Clone, Copy)]
+pub struct MethodModel {
+    /// The method.
+    pub integrator: Integrator,
+    /// Wall time per step relative to leapfrog's.
+    pub cost_per_step: f64,
+    /// Error at η = 1 of the fit error = c η^p.
+    pub c: f64,
+    /// Exponent of the fit.
+    pub p: f64,
+}
+
+impl MethodModel {
+    /// The expected error at `eta`.
+    pub fn error(&self, eta: f64) -> f64 {
+        self.c * eta.powf(self.p)
+    }
+}
+
+/// Gravity-only models, in order of cost, fitted to
+/// `larson bench precision --ic docs/ic/plummer-150.csv --gravity-only
+/// --softening 0.01 --t-end 2` (η = 0.2 … 0.025; `docs/precision/plummer-150.csv`):
+/// leapfrog 133 µs a step, Yoshida-4 419, RK4 563.
+pub const AUTO_MODEL: [MethodModel; 3] = [
+    MethodModel {
+        integrator: Integrator::Leapfrog,
+        cost_per_step: 1.0,
+        c: 1.89e-3,
+        p: 2.14,
+    },
+    MethodModel {
+        integrator: Integrator::Yoshida4,
+        cost_per_step: 3.15,
+        c: 3.77e-2,
+        p: 4.73,
+    },
+    MethodModel {
+        integrator: Integrator::Rk4,
+        cost_per_step: 4.23,
+        c: 1.01e-3,
+        p: 4.90,
+    },
+];
 
 /// How the step size is chosen.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -83,7 +162,8 @@ impl Integrator {
     /// Advances `bodies` by `dt`, leaving `field` evaluated at the new state.
     pub fn advance(self, bodies: &mut Bodies, field: &mut ForceField, dt: f64) -> StepWork {
         match self {
-            Integrator::Leapfrog => {
+            // `Simulation::new` resolves `auto`; a bare field steps as leapfrog.
+            Integrator::Leapfrog | Integrator::Auto => {
                 let mut work = kick(bodies, field, 0.5 * dt);
                 drift(bodies, dt);
                 field.evaluate(bodies);

@@ -22,6 +22,7 @@ pub mod integrator;
 pub mod merge;
 pub mod objects;
 pub mod params;
+pub mod precision;
 pub mod record;
 pub mod recorder;
 pub mod run;

@@ -100,12 +100,23 @@ pub struct Params {
     pub min_particles: u32,
     /// Which forces act. Default all.
     pub forces: ForceSwitches,
-    /// The time integrator. Default kick-drift-kick leapfrog.
+    /// The time integrator. Default `auto`: resolved when the simulation
+    /// starts to the cheapest method meeting `tolerance`
+    /// ([`Integrator::resolve`]).
     pub integrator: Integrator,
+    /// The energy error the run is meant to stay within, relative to |E0|:
+    /// the relative energy error for gravity only, the energy-budget residual
+    /// with gas. Only `auto` reads it. Default 1e-3; accepted (0, 1].
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
     /// Adaptive (default) or fixed step.
     pub step_size: StepSize,
     /// Accuracy of the adaptive step.
     pub step_control: StepControl,
+}
+
+fn default_tolerance() -> f64 {
+    1e-3
 }
 
 impl Default for Params {
@@ -124,6 +135,7 @@ impl Default for Params {
             min_particles: 3,
             forces: ForceSwitches::default(),
             integrator: Integrator::default(),
+            tolerance: default_tolerance(),
             step_size: StepSize::Adaptive,
             step_control: StepControl::default(),
         }
@@ -192,6 +204,12 @@ impl Params {
             self.pressure_calibration,
             self.pressure_calibration > 0.0 && self.pressure_calibration <= 10.0,
             "0 < pressure-calibration <= 10",
+        )?;
+        check(
+            "--tolerance",
+            self.tolerance,
+            self.tolerance > 0.0 && self.tolerance <= 1.0,
+            "0 < tolerance <= 1",
         )?;
         if self.min_particles < 2 {
             return Err(Error::invalid(

@@ -84,8 +84,17 @@ pub struct Simulation {
 
 impl Simulation {
     /// Validates the parameters, builds the initial state and calibrates C.
-    pub fn new(params: Params, ic: InitialConditions) -> Result<Self> {
+    pub fn new(mut params: Params, ic: InitialConditions) -> Result<Self> {
         params.validate()?;
+        let gas = params.forces.pressure || params.forces.viscosity;
+        params.integrator = match params.step_size {
+            StepSize::Adaptive => {
+                params
+                    .integrator
+                    .resolve(gas, params.step_control.eta, params.tolerance)
+            }
+            StepSize::Fixed(_) => params.integrator.resolve(true, 0.0, params.tolerance),
+        };
         let bodies = match ic {
             InitialConditions::Sphere => {
                 initial::rotating_sphere(params.n, params.beta, params.seed, params.softening)

@@ -261,3 +261,68 @@ fn each_integrator_converges_at_its_order() {
         );
     }
 }
+
+/// An eccentric two-body orbit (G M = 1, a = 1, e = 0.95, period 2π) over
+/// three orbits, gravity only, merging off: pericentre r_p = 0.05 is passed at
+/// v_p ≈ 6.2. Returns the largest |E − E0| / |E0| and the steps taken.
+fn eccentric_orbit(step_size: StepSize, eta: f64) -> (f64, u64) {
+    let e: f64 = 0.95;
+    // Start at apocentre r_a = a (1 + e) with relative speed sqrt((1 − e) / r_a).
+    let (ra, va) = (1.0 + e, ((1.0 - e) / (1.0 + e)).sqrt());
+    let mut b = Bodies::default();
+    b.push(
+        0,
+        0.5,
+        DVec3::new(0.5 * ra, 0.0, 0.0),
+        DVec3::new(0.0, 0.5 * va, 0.0),
+        1,
+    );
+    b.push(
+        1,
+        0.5,
+        DVec3::new(-0.5 * ra, 0.0, 0.0),
+        DVec3::new(0.0, -0.5 * va, 0.0),
+        1,
+    );
+    let mut params = Params {
+        capture_radius: 0.0,
+        integrator: larson::integrator::Integrator::Leapfrog,
+        step_size,
+        ..Params::default().gravity_only()
+    };
+    params.step_control.eta = eta;
+    let mut sim = Simulation::new(params, InitialConditions::Bodies(b)).unwrap();
+    let energy = |s: &Simulation| s.diagnostics().kinetic + s.diagnostics().potential;
+    let e0 = energy(&sim);
+    let t_end = 3.0 * 2.0 * std::f64::consts::PI;
+    let mut worst: f64 = 0.0;
+    while sim.time() < t_end * (1.0 - 1e-12) {
+        sim.step(t_end).unwrap();
+        worst = worst.max((energy(&sim) - e0).abs() / e0.abs());
+    }
+    (worst, sim.step_count())
+}
+
+#[test]
+fn fixed_step_leapfrog_breaks_at_a_close_approach_while_the_adaptive_step_holds() {
+    // The adaptive step at η = 0.01 shrinks near pericentre (h v / r ≤ η);
+    // the error of the global adaptive leapfrog goes as η² (measured: 2.0e-2,
+    // 5.2e-3, 8.6e-4 at η = 0.05, 0.025, 0.01), so η = 0.01 meets 1e-3.
+    let (adaptive, steps) = eccentric_orbit(StepSize::Adaptive, 0.01);
+    // The same number of steps, evenly spaced: h v_p / r_p ≈ 0.6 at pericentre.
+    let dt = 3.0 * 2.0 * std::f64::consts::PI / steps as f64;
+    let (fixed, fixed_steps) = eccentric_orbit(StepSize::Fixed(dt), 0.01);
+    eprintln!("adaptive: {adaptive:.3e} in {steps} steps; fixed: {fixed:.3e} in {fixed_steps}");
+    assert!(
+        fixed_steps.abs_diff(steps) <= 1,
+        "the same work: {fixed_steps} vs {steps} steps"
+    );
+    assert!(
+        fixed > 0.1,
+        "fixed-step leapfrog held |ΔE/E| = {fixed:.3e} through pericentre"
+    );
+    assert!(
+        adaptive < 1e-3,
+        "adaptive leapfrog: |ΔE/E| = {adaptive:.3e}"
+    );
+}

@@ -31,6 +31,7 @@ use crate::cli::{BenchArgs, BenchCommand};
 
 pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
     match args.what {
+        BenchCommand::Precision(args) => return super::precision::precision(*args),
         BenchCommand::Forces {
             n,
             secs,

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 mod bench;
+mod precision;
 mod print;
 mod readback;
 mod run;

@@ -68,6 +68,9 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
     if let Some(v) = args.integrator {
         p.integrator = v;
     }
+    if let Some(v) = args.tolerance.or(args.max_energy_error.map(|x| x.min(1.0))) {
+        p.tolerance = v;
+    }
     if let Some(v) = args.eta {
         p.step_control.eta = v;
     }
@@ -229,6 +232,18 @@ fn print_summary(label: &str, s: &Summary) {
     println!(
         "{label}: N = {}, alpha = {}, beta = {}, k = {}, seed {} -> t = {:.3} t_ff in {} steps ({:.2} s)",
         c.n, p.alpha, p.beta, p.neighbours, p.seed, s.time_tff, s.steps, s.wall_secs
+    );
+    let step = match p.step_size {
+        StepSize::Adaptive => format!("adaptive step, eta = {}", p.step_control.eta),
+        StepSize::Fixed(dt) => format!("fixed step dt = {dt}"),
+    };
+    println!(
+        "integrator: {} ({step}; tolerance {:.0e})",
+        serde_json::to_value(p.integrator)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default(),
+        p.tolerance
     );
     println!(
         "calibration: realised alpha = {:.4}, beta = {:.4}; C^2 = {:.4e} ({} x virial {:.4e}), C/c = {:.3}; {:.2} neighbours per particle at start",

@@ -7,6 +7,7 @@
 
 pub mod mcap_writer;
 pub mod paths;
+pub mod precision_rrd;
 pub mod read_mcap;
 pub mod read_rrd;
 pub mod recording;

@@ -220,3 +220,24 @@ pub fn read(path: &Path) -> Result<Recording> {
         problem,
     })
 }
+
+/// The entity paths a `.rrd` file's recording holds (any layout, e.g. the
+/// work-precision chart's), sorted.
+pub fn entity_paths(path: &Path) -> Result<std::collections::BTreeSet<String>> {
+    let fail = |message: String| Error::Recording {
+        path: path.to_path_buf(),
+        message,
+    };
+    let file = std::fs::File::open(path).map_err(|e| fail(format!("cannot open: {e}")))?;
+    let mut out = std::collections::BTreeSet::new();
+    for msg in DecoderApp::decode_lazy(BufReader::new(file)) {
+        let msg = msg.map_err(|e| fail(format!("not a Rerun recording: {e}")))?;
+        if let LogMsg::ArrowMsg(store, arrow) = msg {
+            if store.kind() == StoreKind::Recording {
+                let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| fail(e.to_string()))?;
+                out.insert(chunk.entity_path().to_string());
+            }
+        }
+    }
+    Ok(out)
+}

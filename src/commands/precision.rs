@@ -1,0 +1,224 @@
+//! `larson bench precision`: the work-precision chart ([`larson::precision`]).
+
+use std::io::Write;
+use std::process::ExitCode;
+
+use larson::chart;
+use larson::initial;
+use larson::precision::{self, Method, Problem, Row};
+use larson::record::precision_rrd;
+use larson::scenes::Scene;
+use larson::units;
+use larson::InitialConditions;
+
+use crate::cli::PrecisionArgs;
+
+/// Builds the problem from the arguments, refusing bad values before any run.
+fn problem(args: &PrecisionArgs) -> anyhow::Result<Problem> {
+    let (label, mut params, stops, ic) = match (&args.ic, &args.scene) {
+        (Some(path), _) => {
+            let t = args.t_end.ok_or_else(|| {
+                anyhow::anyhow!(
+                    "--ic needs --t-end T (code units, > 0): the IC file has no end time"
+                )
+            })?;
+            anyhow::ensure!(
+                t > 0.0 && t.is_finite(),
+                "--t-end = {t} is not accepted: a finite time > 0 (code units)"
+            );
+            let p = larson::Params {
+                t_end_tff: units::code_to_tff(t),
+                ..larson::Params::default()
+            };
+            let bodies = initial::read_csv(path)?;
+            (
+                path.display().to_string(),
+                p,
+                Vec::new(),
+                InitialConditions::Bodies(bodies),
+            )
+        }
+        (None, scene) => {
+            let name = scene.as_deref().unwrap_or("fig2");
+            let (s, seed) = Scene::find(name)?;
+            let mut p = s.params(seed);
+            if let Some(t) = args.t_end {
+                anyhow::ensure!(
+                    t > 0.0 && t.is_finite(),
+                    "--t-end = {t} is not accepted: a finite time > 0 (t_ff)"
+                );
+                p.t_end_tff = t;
+            }
+            let stops = s
+                .times_tff
+                .iter()
+                .copied()
+                .filter(|&t| t < p.t_end_tff)
+                .collect();
+            (name.to_string(), p, stops, InitialConditions::Sphere)
+        }
+    };
+    if args.gravity_only {
+        params.forces.pressure = false;
+        params.forces.viscosity = false;
+        params.capture_radius = 0.0;
+    }
+    if let Some(e) = args.softening {
+        params.softening = e;
+    }
+    params.validate()?;
+    Ok(Problem {
+        label,
+        params,
+        ic,
+        stop_times_tff: stops,
+    })
+}
+
+fn methods(args: &PrecisionArgs) -> anyhow::Result<Vec<Method>> {
+    let Some(names) = &args.methods else {
+        return Ok(Method::ALL.to_vec());
+    };
+    names
+        .iter()
+        .map(|n| {
+            Method::parse(n.trim()).ok_or_else(|| {
+                let all: Vec<_> = Method::ALL.iter().map(|m| m.name()).collect();
+                anyhow::anyhow!(
+                    "--methods {n}: unknown method; accepted are {}",
+                    all.join(", ")
+                )
+            })
+        })
+        .collect()
+}
+
+fn check_values(
+    flag: &str,
+    values: &[f64],
+    ok: impl Fn(f64) -> bool,
+    accepted: &str,
+) -> anyhow::Result<()> {
+    for &v in values {
+        anyhow::ensure!(ok(v), "--{flag} {v} is not accepted: {accepted}");
+    }
+    Ok(())
+}
+
+pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
+    anyhow::ensure!(
+        args.repeats >= 1,
+        "--repeats = 0 is not accepted: at least 1"
+    );
+    let problem = problem(&args)?;
+    let methods = methods(&args)?;
+    let etas = args
+        .eta
+        .clone()
+        .unwrap_or_else(|| vec![0.2, 0.1, 0.05, 0.025]);
+    check_values("eta", &etas, |v| v > 0.0 && v <= 1.0, "0 < η <= 1")?;
+    if let Some(dt) = &args.dt {
+        check_values(
+            "dt",
+            dt,
+            |v| v > 0.0 && v.is_finite(),
+            "a finite step > 0 (code units)",
+        )?;
+    }
+    let reference_eta = args
+        .reference_eta
+        .unwrap_or_else(|| etas.iter().copied().fold(f64::INFINITY, f64::min) / 2.0);
+    check_values(
+        "reference-eta",
+        &[reference_eta],
+        |v| v > 0.0 && v <= 1.0,
+        "0 < η <= 1",
+    )?;
+
+    let prefix = &args.out;
+    if let Some(dir) = prefix.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| {
+            anyhow::anyhow!(
+                "--out {}: cannot create {}: {e}",
+                prefix.display(),
+                dir.display()
+            )
+        })?;
+    }
+    let csv_path = prefix.with_extension("csv");
+    let mut csv = csv::Writer::from_path(&csv_path)
+        .map_err(|e| anyhow::anyhow!("--out {}: cannot write: {e}", csv_path.display()))?;
+
+    eprintln!("reference: η = {reference_eta} …");
+    let reference = precision::reference(&problem, reference_eta)?;
+    eprintln!(
+        "reference: error {:.3e}, {} objects, largest share {:.3}, {} steps",
+        reference.error, reference.objects, reference.largest_share, reference.steps
+    );
+    let t_end = units::tff_to_code(problem.params.t_end_tff);
+    let mut rows: Vec<Row> = Vec::new();
+    println!(
+        "{:<15} {:>5} {:>10} {:>9} {:>10} {:>9} {:>7} {:>7}  outcome",
+        "method", "param", "value", "wall_s", "error", "pos_rms", "objects", "steps"
+    );
+    for &method in &methods {
+        let values = match (method, &args.dt) {
+            (Method::LeapfrogFixed, Some(dt)) => dt.clone(),
+            (Method::LeapfrogFixed, None) => precision::default_values(method, &reference, t_end),
+            _ => etas.clone(),
+        };
+        for value in values {
+            let row = precision::measure(&problem, method, value, args.repeats, &reference);
+            println!(
+                "{:<15} {:>5} {:>10.3e} {:>9.3} {:>10.3e} {:>9.2e} {:>7} {:>7}  {}",
+                row.method,
+                row.param_name,
+                row.param,
+                row.wall_secs,
+                row.error,
+                row.position_rms,
+                row.objects,
+                row.steps,
+                row.outcome
+            );
+            // Each row reaches the file as it is measured: a crash keeps them.
+            csv.serialize(&row)?;
+            csv.flush()?;
+            rows.push(row);
+        }
+    }
+    drop(csv);
+    let end = match &args.ic {
+        Some(_) => format!("t = {} (code units)", t_end),
+        None => format!("t = {:.2} t_ff", problem.params.t_end_tff),
+    };
+    let title = format!(
+        "Work against precision: {}{}, to {end}",
+        problem.label,
+        if args.gravity_only {
+            " (gravity only)"
+        } else {
+            ""
+        },
+    );
+    chart::precision_chart(prefix, &title, &rows)?;
+    precision_rrd::write(&prefix.with_extension("rrd"), &title, &rows)?;
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "log-log slope of error against wall time (decades of error per decade of time):"
+    )?;
+    for &method in &methods {
+        let mine: Vec<&Row> = rows.iter().filter(|r| r.method == method.name()).collect();
+        writeln!(
+            out,
+            "  {:<15} {:>6.2}",
+            method.name(),
+            precision::loglog_slope(&mine)
+        )?;
+    }
+    for ext in ["csv", "svg", "png", "rrd"] {
+        writeln!(out, "wrote {}", prefix.with_extension(ext).display())?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
