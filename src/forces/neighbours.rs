@@ -12,6 +12,7 @@ use crate::bodies::Bodies;
 #[derive(Debug, Default, Clone)]
 pub struct NeighbourScratch {
     candidates: Vec<(f64, u32)>,
+    best: Vec<(f64, u32)>,
 }
 
 #[allow(clippy::needless_range_loop)] // i indexes bodies and `nearest` alike
@@ -33,23 +34,32 @@ pub fn find_pairs(
     }
     let k = k.min(n - 1);
     if k == 1 {
-        // The paper's rule: one pass for the nearest, ties to the lower index.
+        // The paper's rule: each body's nearest, ties to the lower index. One
+        // symmetric pass over the pairs i < j updates both ends; each body
+        // meets its candidates in ascending index (j < i from earlier rows,
+        // then its own row), so a strict `<` keeps the lowest index of a tie,
+        // exactly as a full scan per body would.
+        let best = &mut scratch.best;
+        best.clear();
+        best.resize(n, (f64::INFINITY, u32::MAX));
         for i in 0..n {
             let xi = bodies.pos[i];
-            let mut best = (f64::INFINITY, u32::MAX);
-            for (j, xj) in bodies.pos.iter().enumerate() {
+            let (mut bi, mut bj) = best[i];
+            for (j, xj) in bodies.pos.iter().enumerate().skip(i + 1) {
                 let d2 = xi.distance_squared(*xj);
-                if j != i && d2 < best.0 {
-                    best = (d2, j as u32);
+                if d2 < bi {
+                    (bi, bj) = (d2, j as u32);
+                }
+                if d2 < best[j].0 {
+                    best[j] = (d2, i as u32);
                 }
             }
-            nearest[i] = best.0.sqrt();
-            let (a, b) = if (i as u32) < best.1 {
-                (i as u32, best.1)
-            } else {
-                (best.1, i as u32)
-            };
-            pairs.push((a, b));
+            best[i] = (bi, bj);
+        }
+        for (i, &(d2, j)) in best.iter().enumerate() {
+            nearest[i] = d2.sqrt();
+            let i = i as u32;
+            pairs.push(if i < j { (i, j) } else { (j, i) });
         }
         pairs.sort_unstable();
         pairs.dedup();
