@@ -101,27 +101,40 @@ mod x86 {
                 _mm256_setzero_pd(),
             );
             let mut j = i + 1;
-            while j + 4 <= n {
-                let dx = _mm256_sub_pd(load4(src.x, j), xi);
-                let dy = _mm256_sub_pd(load4(src.y, j), yi);
-                let dz = _mm256_sub_pd(load4(src.z, j), zi);
-                let mj = load4(src.m, j);
-                let r2 = _mm256_fmadd_pd(
-                    dz,
-                    dz,
-                    _mm256_fmadd_pd(dy, dy, _mm256_fmadd_pd(dx, dx, eps2)),
-                );
-                let inv_r = rsqrt(r2);
-                let inv_r3 = _mm256_mul_pd(_mm256_mul_pd(inv_r, inv_r), inv_r);
-                let fj = _mm256_mul_pd(mj, inv_r3);
-                let fi = _mm256_mul_pd(mi, inv_r3);
-                axi = _mm256_fmadd_pd(fj, dx, axi);
-                ayi = _mm256_fmadd_pd(fj, dy, ayi);
-                azi = _mm256_fmadd_pd(fj, dz, azi);
-                poti = _mm256_fmadd_pd(mj, inv_r, poti);
-                sub4(&mut out.ax, j, fi, dx);
-                sub4(&mut out.ay, j, fi, dy);
-                sub4(&mut out.az, j, fi, dz);
+            // Two chunks of four a pass: their dependency chains (≈ 80 cycles
+            // from load to store) interleave, which the out-of-order window
+            // alone does not achieve (measured 5.7 → 4.x ns a pair).
+            while j + 8 <= n {
+                let a = geometry(&src, j, xi, yi, zi, eps2);
+                let b = geometry(&src, j + 4, xi, yi, zi, eps2);
+                let fa = a.forces(mi);
+                let fb = b.forces(mi);
+                axi = _mm256_fmadd_pd(fa.0, a.dx, axi);
+                ayi = _mm256_fmadd_pd(fa.0, a.dy, ayi);
+                azi = _mm256_fmadd_pd(fa.0, a.dz, azi);
+                poti = _mm256_fmadd_pd(a.mj, a.inv_r, poti);
+                axi = _mm256_fmadd_pd(fb.0, b.dx, axi);
+                ayi = _mm256_fmadd_pd(fb.0, b.dy, ayi);
+                azi = _mm256_fmadd_pd(fb.0, b.dz, azi);
+                poti = _mm256_fmadd_pd(b.mj, b.inv_r, poti);
+                sub4(&mut out.ax, j, fa.1, a.dx);
+                sub4(&mut out.ay, j, fa.1, a.dy);
+                sub4(&mut out.az, j, fa.1, a.dz);
+                sub4(&mut out.ax, j + 4, fb.1, b.dx);
+                sub4(&mut out.ay, j + 4, fb.1, b.dy);
+                sub4(&mut out.az, j + 4, fb.1, b.dz);
+                j += 8;
+            }
+            if j + 4 <= n {
+                let a = geometry(&src, j, xi, yi, zi, eps2);
+                let (fj, fi) = a.forces(mi);
+                axi = _mm256_fmadd_pd(fj, a.dx, axi);
+                ayi = _mm256_fmadd_pd(fj, a.dy, ayi);
+                azi = _mm256_fmadd_pd(fj, a.dz, azi);
+                poti = _mm256_fmadd_pd(a.mj, a.inv_r, poti);
+                sub4(&mut out.ax, j, fi, a.dx);
+                sub4(&mut out.ay, j, fi, a.dy);
+                sub4(&mut out.az, j, fi, a.dz);
                 j += 4;
             }
             let (mut sx, mut sy, mut sz, mut sp) = (hsum(axi), hsum(ayi), hsum(azi), hsum(poti));
@@ -168,6 +181,48 @@ mod x86 {
         // SAFETY: as in load4.
         let lanes = unsafe { std::mem::transmute::<__m256d, [f64; 4]>(v) };
         *<&mut [f64; 4]>::try_from(&mut s[j..j + 4]).expect("four lanes") = lanes;
+    }
+
+    /// Four pairs (i, j … j + 3): separations, m_j and 1/r.
+    struct Chunk {
+        dx: __m256d,
+        dy: __m256d,
+        dz: __m256d,
+        mj: __m256d,
+        inv_r: __m256d,
+    }
+
+    impl Chunk {
+        /// (m_j / r³, m_i / r³): the factors of d in a_i and a_j.
+        #[inline]
+        #[target_feature(enable = "avx2,fma")]
+        fn forces(&self, mi: __m256d) -> (__m256d, __m256d) {
+            let inv_r3 = _mm256_mul_pd(_mm256_mul_pd(self.inv_r, self.inv_r), self.inv_r);
+            (_mm256_mul_pd(self.mj, inv_r3), _mm256_mul_pd(mi, inv_r3))
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn geometry(
+        src: &Sources,
+        j: usize,
+        xi: __m256d,
+        yi: __m256d,
+        zi: __m256d,
+        eps2: __m256d,
+    ) -> Chunk {
+        let dx = _mm256_sub_pd(load4(src.x, j), xi);
+        let dy = _mm256_sub_pd(load4(src.y, j), yi);
+        let dz = _mm256_sub_pd(load4(src.z, j), zi);
+        let r2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dy, dy, _mm256_fmadd_pd(dx, dx, eps2)));
+        Chunk {
+            dx,
+            dy,
+            dz,
+            mj: load4(src.m, j),
+            inv_r: rsqrt(r2),
+        }
     }
 
     /// 1/√r², four lanes, to double-precision round-off (module docs).
