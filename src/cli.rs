@@ -303,6 +303,10 @@ pub struct RunArgs {
     /// The time integrator [default: auto, the cheapest meeting --tolerance].
     #[arg(long, value_enum)]
     pub integrator: Option<larson::integrator::Integrator>,
+    /// The gravity pair kernel [default: the fastest this CPU runs]; `scalar`
+    /// reproduces a run bitwise on any CPU.
+    #[arg(long, value_enum)]
+    pub kernel: Option<larson::forces::gravity::Kernel>,
     /// Energy error the run should stay within, for `--integrator auto`
     /// [default: --max-energy-error if given, else 1e-3].
     #[arg(long)]

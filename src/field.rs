@@ -23,6 +23,8 @@ pub struct ForceConstants {
     pub neighbours: usize,
     /// Which forces act.
     pub forces: ForceSwitches,
+    /// The gravity pair kernel.
+    pub kernel: gravity::Kernel,
 }
 
 /// Accelerations and pair diagnostics at the current state.
@@ -53,6 +55,7 @@ pub struct ForceField {
 impl ForceField {
     /// An empty field with the given constants.
     pub fn new(constants: ForceConstants) -> Self {
+        let kernel = constants.kernel;
         Self {
             constants,
             pairs: Vec::new(),
@@ -64,7 +67,7 @@ impl ForceField {
             potential: 0.0,
             timers: StageTimers::default(),
             neighbour_scratch: Default::default(),
-            gravity_scratch: Default::default(),
+            gravity_scratch: gravity::GravityScratch::new(kernel, gravity::PARALLEL_MIN_N),
         }
     }
 

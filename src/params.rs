@@ -109,6 +109,13 @@ pub struct Params {
     /// with gas. Only `auto` reads it. Default 1e-3; accepted (0, 1].
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
+    /// The gravity pair kernel. Default `None`: the fastest this CPU runs
+    /// (AVX2 where it has it), recorded as `Some` once the run starts. The
+    /// kernels agree to round-off, but a fragmentation run is chaotic, so to
+    /// reproduce a run bitwise on another CPU pass the kernel it used
+    /// (`scalar` runs everywhere).
+    #[serde(default)]
+    pub kernel: Option<crate::forces::gravity::Kernel>,
     /// Adaptive (default) or fixed step.
     pub step_size: StepSize,
     /// Accuracy of the adaptive step.
@@ -136,6 +143,7 @@ impl Default for Params {
             forces: ForceSwitches::default(),
             integrator: Integrator::default(),
             tolerance: default_tolerance(),
+            kernel: None,
             step_size: StepSize::Adaptive,
             step_control: StepControl::default(),
         }
@@ -211,6 +219,13 @@ impl Params {
             self.tolerance > 0.0 && self.tolerance <= 1.0,
             "0 < tolerance <= 1",
         )?;
+        if let Some(k) = self.kernel.filter(|k| !k.available()) {
+            return Err(Error::invalid(
+                "--kernel",
+                k.name(),
+                "a kernel this CPU runs (scalar runs everywhere)",
+            ));
+        }
         if self.min_particles < 2 {
             return Err(Error::invalid(
                 "--min-particles",

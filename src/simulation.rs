@@ -15,6 +15,7 @@ use crate::events::Event;
 use crate::field::{ForceConstants, ForceField};
 use crate::forces::{gravity, pressure};
 use crate::initial;
+use crate::forces::gravity::Kernel;
 use crate::integrator::{StepSize, StepWork};
 use crate::merge;
 use crate::objects;
@@ -115,7 +116,9 @@ impl Simulation {
             softening: params.softening,
             neighbours: params.neighbours,
             forces: params.forces,
+            kernel: params.kernel.unwrap_or_else(Kernel::detect),
         });
+        params.kernel = Some(field.constants.kernel);
         field.evaluate(&bodies);
         let mass = bodies.total_mass();
         let c2_virial = pressure::virial_c_squared(&bodies, &field.pairs, params.alpha, w_ref);

@@ -397,3 +397,25 @@ fn log_every_zero_is_refused() {
         .code(1)
         .stderr(predicate::str::contains("--log-every = 0 is not accepted"));
 }
+
+#[test]
+fn the_run_records_which_integrator_and_kernel_it_used() {
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let out = larson()
+            .args(["run", "--scene", "fig1", "--t-end", "0.2", "--json", "--quiet"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    // `auto` is resolved before the first step: a gas scene runs leapfrog.
+    let auto = run(&[]);
+    assert_eq!(auto["params"]["integrator"], "leapfrog");
+    let detected = larson::forces::gravity::Kernel::detect().name();
+    assert_eq!(auto["params"]["kernel"], detected);
+    // Asked for by name, the scalar kernel and RK4 are what runs.
+    let scalar = run(&["--kernel", "scalar", "--integrator", "rk4"]);
+    assert_eq!(scalar["params"]["kernel"], "scalar");
+    assert_eq!(scalar["params"]["integrator"], "rk4");
+}

@@ -68,6 +68,9 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
     if let Some(v) = args.integrator {
         p.integrator = v;
     }
+    if let Some(k) = args.kernel {
+        p.kernel = Some(k);
+    }
     if let Some(v) = args.tolerance.or(args.max_energy_error.map(|x| x.min(1.0))) {
         p.tolerance = v;
     }
@@ -238,12 +241,13 @@ fn print_summary(label: &str, s: &Summary) {
         StepSize::Fixed(dt) => format!("fixed step dt = {dt}"),
     };
     println!(
-        "integrator: {} ({step}; tolerance {:.0e})",
+        "integrator: {} ({step}; tolerance {:.0e}); gravity kernel {}",
         serde_json::to_value(p.integrator)
             .ok()
             .and_then(|v| v.as_str().map(str::to_string))
             .unwrap_or_default(),
-        p.tolerance
+        p.tolerance,
+        p.kernel.map(|k| k.name()).unwrap_or("default")
     );
     println!(
         "calibration: realised alpha = {:.4}, beta = {:.4}; C^2 = {:.4e} ({} x virial {:.4e}), C/c = {:.3}; {:.2} neighbours per particle at start",

@@ -37,7 +37,9 @@ pub const PARALLEL_MIN_N: usize = 300;
 pub const BLOCKS: usize = 8;
 
 /// The pair kernel. Closed choice, detected at run time.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Kernel {
     /// Portable scalar loop: 1/√r² by `sqrt` and a division. The reference.

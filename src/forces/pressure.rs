@@ -127,6 +127,7 @@ mod tests {
             pressure: true,
             viscosity: true,
         },
+        kernel: crate::forces::gravity::Kernel::Scalar,
     };
 
     fn pair(mi: f64, mj: f64, vj: f64) -> Bodies {
