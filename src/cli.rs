@@ -29,6 +29,48 @@ pub enum Command {
     Inspect(InspectArgs),
     /// Reproduce Tables 1 and 2: run a grid of (alpha, beta, seed), in parallel, resumable.
     Sweep(Box<SweepArgs>),
+    /// The paper's own scheme checks (section 2): measured against expected, PASS or FAIL.
+    Validate(ValidateArgs),
+    /// A paper-style picture (XY, and XZ where the paper shows it) from a recording or a fresh scene run.
+    Figure(FigureArgs),
+}
+
+/// `larson validate`.
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// Only these checks (comma-separated names, see the table) [default: all].
+    #[arg(long, value_delimiter = ',', value_name = "NAMES")]
+    pub only: Vec<String>,
+    /// Record each check's run(s) as DIR/CHECK.rrd.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `larson figure`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct FigureArgs {
+    /// A recording (.rrd or .mcap) to draw from.
+    #[arg(conflicts_with = "scene", required_unless_present = "scene")]
+    pub file: Option<PathBuf>,
+    /// With FILE: the time in t_ff (the last recorded step at or before it) [default: the end].
+    #[arg(long, value_name = "T_FF", requires = "file")]
+    pub at: Option<f64>,
+    /// Run a scene (fig1 … fig6, fig6a, fig6b) and draw it at each of its caption's times.
+    #[arg(long)]
+    pub scene: Option<String>,
+    /// Add the XZ view (always on for fig1 at 4.2 t_ff, as Fig. 1c).
+    #[arg(long)]
+    pub xz: bool,
+    /// Half-width of the frame in R0 [default: the smallest round frame holding every body].
+    #[arg(long, value_name = "R0")]
+    pub extent: Option<f64>,
+    /// Folder the SVG and PNG files go to.
+    #[arg(long, value_name = "DIR", default_value = "figures")]
+    pub out: PathBuf,
 }
 
 /// The grid of a sweep (shared by `sweep` and `sweep merge`).

@@ -16,6 +16,7 @@ pub mod disc;
 pub mod error;
 pub mod events;
 pub mod field;
+pub mod figure;
 pub mod forces;
 pub mod initial;
 pub mod integrator;
@@ -31,6 +32,8 @@ pub mod sweep;
 pub mod timers;
 pub mod timestep;
 pub mod units;
+pub mod validate;
+pub mod wall;
 
 pub use error::{Error, Result};
 pub use params::Params;

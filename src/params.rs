@@ -98,6 +98,11 @@ pub struct Params {
     /// A merged body counts as an object from this many particles. Default 3
     /// (one-fifth of the initial Jeans mass at α = 0.1, N = 150; see README); accepted ≥ 2.
     pub min_particles: u32,
+    /// Radius R of a rigid, reflecting spherical wall centred on the origin
+    /// (the bounded gas sphere of the paper's §2 checks; see [`crate::wall`]).
+    /// Code units, default 0 = no wall; accepted 0 or (0, 100].
+    #[serde(default)]
+    pub wall_radius: f64,
     /// Which forces act. Default all.
     pub forces: ForceSwitches,
     /// The time integrator. Default kick-drift-kick leapfrog.
@@ -122,6 +127,7 @@ impl Default for Params {
             softening: 0.0,
             pressure_calibration: DEFAULT_PRESSURE_CALIBRATION,
             min_particles: 3,
+            wall_radius: 0.0,
             forces: ForceSwitches::default(),
             integrator: Integrator::default(),
             step_size: StepSize::Adaptive,
@@ -192,6 +198,12 @@ impl Params {
             self.pressure_calibration,
             self.pressure_calibration > 0.0 && self.pressure_calibration <= 10.0,
             "0 < pressure-calibration <= 10",
+        )?;
+        check(
+            "--wall-radius",
+            self.wall_radius,
+            (0.0..=100.0).contains(&self.wall_radius),
+            "0 (no wall) or 0 < wall-radius <= 100",
         )?;
         if self.min_particles < 2 {
             return Err(Error::invalid(

@@ -66,3 +66,51 @@ impl Recorder for EventLog {
         Ok(())
     }
 }
+
+/// Keeps a copy of the bodies at each of the given times (t_ff); pass the same
+/// times as [`crate::run::RunOptions::stop_times_tff`] so the run lands on them.
+#[derive(Debug, Default, Clone)]
+pub struct SnapshotsAt {
+    /// The times wanted, t_ff.
+    pub times_tff: Vec<f64>,
+    /// (time in t_ff, bodies) for each time reached, in order.
+    pub taken: Vec<(f64, crate::bodies::Bodies)>,
+}
+
+impl SnapshotsAt {
+    /// Wants the bodies at these times.
+    pub fn new(times_tff: &[f64]) -> Self {
+        Self {
+            times_tff: times_tff.to_vec(),
+            taken: Vec::new(),
+        }
+    }
+
+    fn take(&mut self, sim: &Simulation) {
+        let t = sim.time_tff();
+        let due = self
+            .times_tff
+            .iter()
+            .any(|&w| (w - t).abs() <= 1e-9 * w.max(1.0));
+        if due
+            && self
+                .taken
+                .last()
+                .is_none_or(|(last, _)| (last - t).abs() > 1e-12)
+        {
+            self.taken.push((t, sim.bodies().clone()));
+        }
+    }
+}
+
+impl Recorder for SnapshotsAt {
+    fn start(&mut self, sim: &Simulation) -> Result<()> {
+        self.take(sim);
+        Ok(())
+    }
+
+    fn record(&mut self, sim: &Simulation) -> Result<()> {
+        self.take(sim);
+        Ok(())
+    }
+}

@@ -2,7 +2,8 @@
 //!
 //! [`Simulation::step`] reads like the algorithm: choose the step → kick, drift,
 //! [neighbours → pressure and viscosity → gravity], kick → merge → diagnostics.
-//! Each stage is timed. Merging comes after the closing kick, so a captured
+//! With a reflecting wall ([`crate::wall`]) bodies that crossed it are
+//! mirrored back after the drift. Each stage is timed. Merging comes after the closing kick, so a captured
 //! pair has received all its kicks before its energy is booked (PHYSICS.md).
 
 use glam::DVec3;
@@ -22,6 +23,7 @@ use crate::params::Params;
 use crate::timers::{Stage, StageTimers};
 use crate::timestep::{self, Limiter};
 use crate::units;
+use crate::wall;
 
 /// Where the initial state comes from.
 #[derive(Debug, Clone)]
@@ -72,6 +74,8 @@ pub struct Simulation {
     time: f64,
     work: StepWork,
     energy_offset: f64,
+    wall_impulse: f64,
+    wall_bounces: u64,
     p0: DVec3,
     l0: DVec3,
     p_scale: f64,
@@ -169,6 +173,8 @@ impl Simulation {
             time: 0.0,
             work: StepWork::default(),
             energy_offset: 0.0,
+            wall_impulse: 0.0,
+            wall_bounces: 0,
             diagnostics: empty_diagnostics(),
             events: Vec::new(),
             timers: StageTimers::default(),
@@ -206,6 +212,14 @@ impl Simulation {
             .advance(&mut self.bodies, &mut self.field, dt);
         self.time += dt;
         self.step += 1;
+        if self.params.wall_radius > 0.0 {
+            let hit = wall::reflect(&mut self.bodies, self.params.wall_radius);
+            if hit.count > 0 {
+                self.wall_impulse += hit.impulse;
+                self.wall_bounces += hit.count as u64;
+                self.field.evaluate(&self.bodies);
+            }
+        }
         let t = {
             let now = self.timers.start();
             let in_field = (self.field.timers.total() - field_before).as_secs_f64();
@@ -337,6 +351,15 @@ impl Simulation {
     /// Steps taken.
     pub fn step_count(&self) -> u64 {
         self.step
+    }
+    /// Total outward momentum given to the reflecting wall so far (0 without
+    /// one), code units; its rate per unit area is the wall pressure.
+    pub fn wall_impulse(&self) -> f64 {
+        self.wall_impulse
+    }
+    /// Bounces off the reflecting wall so far.
+    pub fn wall_bounces(&self) -> u64 {
+        self.wall_bounces
     }
     /// Simulated time, code units.
     pub fn time(&self) -> f64 {

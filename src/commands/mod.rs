@@ -1,11 +1,13 @@
 //! One module per subcommand.
 
 mod bench;
+mod figure;
 mod print;
 mod readback;
 mod run;
 mod scenes;
 mod sweep;
+mod validate;
 
 use std::process::ExitCode;
 
@@ -20,5 +22,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Events(args) => readback::events(args),
         Command::Inspect(args) => readback::inspect(args),
         Command::Sweep(args) => sweep::sweep(args),
+        Command::Validate(args) => validate::validate(args),
+        Command::Figure(args) => figure::figure(args),
     }
 }

@@ -49,7 +49,7 @@ pub fn read(path: &Path) -> Result<Recording> {
         .with_validate_chunk_crcs(true)
         .with_prevalidate_chunk_crcs(true);
     let messages = mcap::io::MessageReader::new_with_options(Cursor::new(&buf[..]), options);
-    let mut gas_at: BTreeMap<u64, usize> = BTreeMap::new();
+    let mut gas_at: BTreeMap<u64, Vec<[f64; 3]>> = BTreeMap::new();
     let mut summaries: Vec<(u64, SummaryMessage)> = Vec::new();
     let mut problem: Option<String> = None;
     for (seen, message) in messages.enumerate() {
@@ -69,10 +69,7 @@ pub fn read(path: &Path) -> Result<Recording> {
         match message.channel.topic.as_str() {
             paths::GAS => match foxglove::messages::PointCloud::decode(&*message.data) {
                 Ok(cloud) if cloud.point_stride > 0 => {
-                    gas_at.insert(
-                        message.log_time,
-                        cloud.data.len() / cloud.point_stride as usize,
-                    );
+                    gas_at.insert(message.log_time, cloud_points(&cloud));
                 }
                 _ => {
                     problem = Some(format!(
@@ -99,9 +96,10 @@ pub fn read(path: &Path) -> Result<Recording> {
     let mut events = Vec::new();
     for (log_time, s) in summaries {
         // A step counts only when its gas cloud arrived too, and agrees.
-        let Some(&gas) = gas_at.get(&log_time) else {
+        let Some(gas_positions) = gas_at.remove(&log_time) else {
             continue;
         };
+        let gas = gas_positions.len();
         if gas != s.gas {
             problem = Some(format!(
                 "step {}: the gas cloud holds {gas} points, the summary {}",
@@ -114,6 +112,7 @@ pub fn read(path: &Path) -> Result<Recording> {
             step: s.step,
             time_tff: s.time_tff,
             gas,
+            gas_positions,
             bodies: s.bodies,
             object_count: s.object_count,
             largest_share: s.largest_share,
@@ -127,4 +126,19 @@ pub fn read(path: &Path) -> Result<Recording> {
         complete: problem.is_none(),
         problem,
     })
+}
+
+/// The (x, y, z) of each point of a cloud written by the MCAP recorder
+/// (f32 little-endian at offsets 0, 4, 8 of each point).
+fn cloud_points(cloud: &foxglove::messages::PointCloud) -> Vec<[f64; 3]> {
+    let stride = cloud.point_stride as usize;
+    cloud
+        .data
+        .chunks_exact(stride)
+        .filter(|p| p.len() >= 12)
+        .map(|p| {
+            let f = |k: usize| f32::from_le_bytes([p[k], p[k + 1], p[k + 2], p[k + 3]]) as f64;
+            [f(0), f(4), f(8)]
+        })
+        .collect()
 }

@@ -202,6 +202,7 @@ pub fn read(path: &Path) -> Result<Recording> {
             step,
             time_tff,
             gas: gas.len(),
+            gas_positions: gas.iter().map(|p| p.map(f64::from)).collect(),
             bodies,
             object_count: p.object_count,
             largest_share: p.largest_share,

@@ -19,6 +19,9 @@ pub struct StepRecord {
     pub time_tff: f64,
     /// Unmerged gas particles drawn.
     pub gas: usize,
+    /// Their positions, as recorded (f32 precision).
+    #[serde(default)]
+    pub gas_positions: Vec<[f64; 3]>,
     /// Merged bodies drawn (2 or more particles), with radii.
     pub bodies: Vec<BodyView>,
     /// Objects (bodies of at least `min_particles`), as the run counted them.
