@@ -1,9 +1,91 @@
-//! `larson validate`.
+//! `larson validate`: runs the section-2 checks, prints measured against
+//! expected with the accepted range and PASS or FAIL; exits 1 on any FAIL.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
+
+use anyhow::Context;
+use larson::record::{RecordOptions, RerunRecorder};
+use larson::recorder::Recorder;
+use larson::validate::{self, CheckResult, Fidelity};
 
 use crate::cli::ValidateArgs;
 
-pub fn validate(_args: ValidateArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not yet")
+fn chosen(args: &ValidateArgs) -> anyhow::Result<Vec<&'static str>> {
+    if args.only.is_empty() {
+        return Ok(validate::CHECKS.to_vec());
+    }
+    args.only
+        .iter()
+        .map(|name| {
+            validate::CHECKS
+                .iter()
+                .copied()
+                .find(|c| c == name)
+                .ok_or_else(|| {
+                    anyhow::anyhow!(
+                        "--only {name} is not accepted: one of {}",
+                        validate::CHECKS.join(", ")
+                    )
+                })
+        })
+        .collect()
+}
+
+pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
+    let names = chosen(&args)?;
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create --out {}", dir.display()))?;
+    }
+    let out: Option<PathBuf> = args.out.clone();
+    let mut recorders = |label: &str| -> larson::Result<Box<dyn Recorder>> {
+        match &out {
+            Some(dir) => Ok(Box::new(RerunRecorder::create(
+                &dir.join(format!("{label}.rrd")),
+                label,
+                RecordOptions {
+                    log_every: 10,
+                    force_diagnostics: false,
+                },
+            )?)),
+            None => Ok(Box::new(())),
+        }
+    };
+    let mut results: Vec<CheckResult> = Vec::new();
+    if !args.json {
+        println!(
+            "{:<21} {:<32} {:>10} {:>10} {:>21} {:>8}  result",
+            "check", "quantity", "measured", "expected", "accepted", "tol."
+        );
+    }
+    for name in names {
+        let r = validate::run(name, Fidelity::Full, &mut recorders)?;
+        if !args.json {
+            println!(
+                "{:<21} {:<32} {:>10.4} {:>10.4} {:>21} {:>8}  {}",
+                r.name,
+                r.quantity,
+                r.measured,
+                r.expected,
+                format!("[{:.4}, {:.4}]", r.accepted.0, r.accepted.1),
+                r.tolerance,
+                if r.passed { "PASS" } else { "FAIL" }
+            );
+            println!("    {}", r.detail);
+        }
+        results.push(r);
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&results)?);
+    }
+    let failed = results.iter().filter(|r| !r.passed).count();
+    if !args.json {
+        println!("{} of {} checks passed", results.len() - failed, results.len());
+    }
+    Ok(if failed == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }

@@ -1,1 +1,152 @@
-//! placeholder
+//! The paper's own checks of its scheme (Larson 1978, §2; the derivations are
+//! in `../shared/PHYSICS.md`, "Analytic expectations"). Each check runs the
+//! scheme, measures one number and holds it against the analytic expectation
+//! with a stated tolerance; each module documents its boundary and measurement.
+//!
+//! - [`bounded`]: a static gas sphere in a reflecting wall — the wall pressure
+//!   against ρc², and the fundamental radial oscillation period against 1.398 R/c;
+//! - [`collapse`]: the isothermal collapse's ρ ∝ r⁻² envelope, the critical
+//!   temperature α + β = ½, and the cold pressure-free collapse at t_ff;
+//! - [`accretion`]: Fig. 1's disc thickness (≈ 10 % of its diameter) and the
+//!   Reynolds number from the spiral-in time of its particles (≈ 50).
+//!
+//! Every check runs the same code at [`Fidelity::Full`] (`larson validate`) or
+//! [`Fidelity::Fast`] (the tests): fewer particles or seeds, the same tolerance.
+
+pub mod accretion;
+pub mod bounded;
+pub mod collapse;
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::recorder::Recorder;
+
+/// How much work a check does; the tolerance is the same at both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fidelity {
+    /// `larson validate`: the sizes stated in each check's docs.
+    Full,
+    /// The tests: fewer particles, seeds or scan points.
+    Fast,
+}
+
+/// The outcome of one check.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CheckResult {
+    /// Short name (`larson validate --only NAME`).
+    pub name: &'static str,
+    /// What is measured, with its unit.
+    pub quantity: &'static str,
+    /// The measured value.
+    pub measured: f64,
+    /// The expected value.
+    pub expected: f64,
+    /// The accepted range, inclusive.
+    pub accepted: (f64, f64),
+    /// The tolerance in words (e.g. "±5 %").
+    pub tolerance: &'static str,
+    /// measured ∈ accepted.
+    pub passed: bool,
+    /// How it was measured, and anything worth knowing.
+    pub detail: String,
+}
+
+impl CheckResult {
+    fn new(
+        name: &'static str,
+        quantity: &'static str,
+        measured: f64,
+        expected: f64,
+        accepted: (f64, f64),
+        tolerance: &'static str,
+        detail: String,
+    ) -> Self {
+        let passed = measured.is_finite() && measured >= accepted.0 && measured <= accepted.1;
+        Self {
+            name,
+            quantity,
+            measured,
+            expected,
+            accepted,
+            tolerance,
+            passed,
+            detail,
+        }
+    }
+
+    /// A range of ± `fraction` about `expected`.
+    fn relative(expected: f64, fraction: f64) -> (f64, f64) {
+        (expected * (1.0 - fraction), expected * (1.0 + fraction))
+    }
+}
+
+/// Makes the recorder for one run of a check, given a label such as
+/// `critical-temperature-alpha0.40`; the no-op recorder when not recording.
+pub type Recorders<'a> = dyn FnMut(&str) -> Result<Box<dyn Recorder>> + 'a;
+
+/// The checks' names, in the order they run.
+pub const CHECKS: [&str; 7] = [
+    "wall-pressure",
+    "oscillation-period",
+    "density-slope",
+    "critical-temperature",
+    "disc-thickness",
+    "reynolds-number",
+    "cold-collapse",
+];
+
+/// Runs the named check.
+pub fn run(name: &str, fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
+    match name {
+        "wall-pressure" => bounded::wall_pressure(fidelity, recorders),
+        "oscillation-period" => bounded::oscillation_period(fidelity, recorders),
+        "density-slope" => collapse::density_slope(fidelity, recorders),
+        "critical-temperature" => collapse::critical_temperature(fidelity, recorders),
+        "disc-thickness" => accretion::disc_thickness(fidelity, recorders),
+        "reynolds-number" => accretion::reynolds_number(fidelity, recorders),
+        "cold-collapse" => collapse::cold_collapse(fidelity, recorders),
+        other => Err(Error::invalid(
+            "--only",
+            other,
+            format!("one of {}", CHECKS.join(", ")),
+        )),
+    }
+}
+
+/// Recorders that record nothing.
+pub fn no_recorders(_label: &str) -> Result<Box<dyn Recorder>> {
+    Ok(Box::new(()))
+}
+
+/// Steps `sim` to `t_code` (code units), recording every step and calling
+/// `each` after it.
+pub(crate) fn advance(
+    sim: &mut crate::Simulation,
+    rec: &mut dyn Recorder,
+    t_code: f64,
+    mut each: impl FnMut(&crate::Simulation),
+) -> Result<()> {
+    while sim.time() < t_code * (1.0 - 1e-12) {
+        sim.step(t_code)?;
+        rec.record(sim)?;
+        each(sim);
+    }
+    Ok(())
+}
+
+/// Runs `body` with a recorder from `recorders`, finishing it on every path.
+pub(crate) fn recorded<T>(
+    recorders: &mut Recorders,
+    label: &str,
+    sim: &mut crate::Simulation,
+    body: impl FnOnce(&mut crate::Simulation, &mut dyn Recorder) -> Result<T>,
+) -> Result<T> {
+    let mut rec = recorders(label)?;
+    rec.start(sim)?;
+    let out = body(sim, rec.as_mut());
+    let finished = rec.finish(sim);
+    let out = out?;
+    finished?;
+    Ok(out)
+}
