@@ -1,19 +1,78 @@
-//! Each of the paper's section-2 checks at fast settings, with the same
-//! tolerances as `larson validate`.
+//! Each of the paper's section-2 checks (`larson validate`) at fast settings,
+//! with the same tolerances. Three checks do not pass at full settings (see
+//! README, "Scheme checks"); their tests pin down what we measure.
 
 use larson::validate::{self, CheckResult, Fidelity};
 
 fn check(name: &str) -> CheckResult {
     let r = validate::run(name, Fidelity::Fast, &mut validate::no_recorders).unwrap();
-    eprintln!("{name}: measured {} expected {} accepted {:?} passed {} — {}", r.measured, r.expected, r.accepted, r.passed, r.detail);
+    eprintln!(
+        "{name}: measured {} expected {} accepted {:?} passed {}: {}",
+        r.measured, r.expected, r.accepted, r.passed, r.detail
+    );
     r
 }
 
+fn assert_passes(r: &CheckResult) {
+    assert!(
+        r.passed,
+        "{}: {} = {} outside {:?}: {}",
+        r.name, r.quantity, r.measured, r.accepted, r.detail
+    );
+}
+
+/// Known FAIL: with c from the calibration (C² n_b0 / 6 on the random start)
+/// the wall feels ~1.35 ρc²: the relaxed gas has more neighbour pairs
+/// (n_b 1.35 → 1.58) and keeps ~15 % of (3/2)Mc² as random motion.
 #[test]
-fn probe_all() {
-    for name in std::env::var("ONLY").unwrap().split(",") {
-        let t = std::time::Instant::now();
-        let _ = check(name);
-        eprintln!("  ({:.1} s)", t.elapsed().as_secs_f64());
-    }
+fn wall_pressure_exceeds_rho_c_squared_by_about_a_third() {
+    let r = check("wall-pressure");
+    assert!(!r.passed, "it passes now: update the README and this test");
+    assert!((1.2..=1.5).contains(&r.measured), "{}", r.measured);
+}
+
+/// Known FAIL: the imposed fundamental mode is damped by the viscosity and
+/// drowned in the gas's random motion before a period can be read.
+#[test]
+fn oscillation_period_is_not_measurable_and_reports_fail() {
+    let r = check("oscillation-period");
+    assert!(!r.passed, "it passes now: update the README and this test");
+    assert_eq!(r.name, "oscillation-period");
+}
+
+#[test]
+fn isothermal_collapse_develops_rho_proportional_to_r_to_the_minus_two() {
+    assert_passes(&check("density-slope"));
+}
+
+/// Passes at these settings (one seed, α step 0.1: threshold 0.55); the full
+/// scan (three seeds, step 0.05) puts it at 0.61 and FAILs (README).
+#[test]
+fn critical_temperature_lies_near_alpha_plus_beta_one_half() {
+    assert_passes(&check("critical-temperature"));
+}
+
+#[test]
+fn fig1_disc_is_about_a_tenth_as_thick_as_wide() {
+    assert_passes(&check("disc-thickness"));
+}
+
+#[test]
+fn disc_particles_spiral_in_with_a_reynolds_number_of_about_fifty() {
+    assert_passes(&check("reynolds-number"));
+}
+
+#[test]
+fn cold_pressure_free_collapse_reaches_the_centre_at_t_ff() {
+    assert_passes(&check("cold-collapse"));
+}
+
+#[test]
+fn an_unknown_check_is_refused_by_name() {
+    let err = validate::run("nope", Fidelity::Fast, &mut validate::no_recorders).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        msg.contains("nope") && msg.contains("wall-pressure"),
+        "{msg}"
+    );
 }

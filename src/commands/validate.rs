@@ -60,7 +60,9 @@ pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         );
     }
     for name in names {
-        let r = validate::run(name, Fidelity::Full, &mut recorders)?;
+        // A check whose run fails is a FAIL row, not the end of the table.
+        let r = validate::run(name, Fidelity::Full, &mut recorders)
+            .unwrap_or_else(|e| validate::CheckResult::failed_run(name, e));
         if !args.json {
             println!(
                 "{:<21} {:<32} {:>10.4} {:>10.4} {:>21} {:>8}  {}",
@@ -81,7 +83,11 @@ pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
     }
     let failed = results.iter().filter(|r| !r.passed).count();
     if !args.json {
-        println!("{} of {} checks passed", results.len() - failed, results.len());
+        println!(
+            "{} of {} checks passed",
+            results.len() - failed,
+            results.len()
+        );
     }
     Ok(if failed == 0 {
         ExitCode::SUCCESS

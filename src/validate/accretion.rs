@@ -110,11 +110,22 @@ fn disc_sample(seed: u64, recorders: &mut Recorders) -> Result<Vec<Member>> {
         for i in 0..b.len() {
             let (dx, dv) = (b.pos[i] - b.pos[c], b.vel[i] - b.vel[c]);
             let r = dx.length();
-            let omega = if r > 0.0 { dx.cross(dv).length() / (r * r) } else { 0.0 };
+            let omega = if r > 0.0 {
+                dx.cross(dv).length() / (r * r)
+            } else {
+                0.0
+            };
             let v_r = if r > 0.0 { dv.dot(dx) / r } else { 0.0 };
             // Disc particles: gas near the centre whose motion is mostly rotation.
             if i != c && b.particles[i] == 1 && r <= DISC_RADIUS && omega * r > v_r.abs() {
-                members.insert(b.id[i], Member { r, omega, accreted_at: None });
+                members.insert(
+                    b.id[i],
+                    Member {
+                        r,
+                        omega,
+                        accreted_at: None,
+                    },
+                );
                 host.insert(b.id[i], b.id[i]);
             }
         }
@@ -161,7 +172,11 @@ pub fn reynolds_number(fidelity: Fidelity, recorders: &mut Recorders) -> Result<
         } else {
             0.5 * (values[k / 2 - 1] + values[k / 2])
         };
-        if mid.is_finite() { mid } else { f64::NAN }
+        if mid.is_finite() {
+            mid
+        } else {
+            f64::NAN
+        }
     };
     let r_mean = members.iter().map(|m| m.r).sum::<f64>() / members.len().max(1) as f64;
     let orbits = median / std::f64::consts::TAU;

@@ -142,7 +142,11 @@ fn mode_amplitude(sim: &Simulation, k: f64) -> f64 {
     (0..b.len())
         .map(|i| {
             let r = b.pos[i].length();
-            let v_r = if r > 0.0 { b.vel[i].dot(b.pos[i]) / r } else { 0.0 };
+            let v_r = if r > 0.0 {
+                b.vel[i].dot(b.pos[i]) / r
+            } else {
+                0.0
+            };
             b.mass[i] * v_r * j1(k * r)
         })
         .sum()
@@ -225,7 +229,10 @@ fn perturbed(sim: Simulation, kick: &[DVec3]) -> Result<Simulation> {
     for (v, dv) in bodies.vel.iter_mut().zip(kick) {
         *v += *dv;
     }
-    let probe = Simulation::new(sim.params().clone(), InitialConditions::Bodies(bodies.clone()))?;
+    let probe = Simulation::new(
+        sim.params().clone(),
+        InitialConditions::Bodies(bodies.clone()),
+    )?;
     let factor = sim.params().pressure_calibration * c2 / probe.calibration().c2;
     let params = Params {
         pressure_calibration: factor,

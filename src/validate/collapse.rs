@@ -17,13 +17,14 @@
 //! **Cold collapse.** A cold, pressure-free, non-rotating uniform sphere on a
 //! cubic lattice (spacing 0.16 R0, 1 × 10³ particles; 0.2 fast; a quiet start,
 //! since random positions scatter each shell's collapse time by ≈ 0.5/√N_enc),
-//! gravity only, softening 0.01, no merging. Measured: the time at which the
+//! gravity only, softening 0.03, no merging. Measured: the time at which the
 //! half-mass radius first falls to 20 % of its initial value. Analytic
 //! r = r0 cos²ξ, t = (ξ + sin ξ cos ξ)/(π/2) t_ff gives 0.9595 t_ff for
 //! cos²ξ = 0.2 (every shell arrives at the centre at exactly t_ff); ± 3 %.
 //! (Closer to the centre the discrete lattice's close encounters drive the
-//! adaptive step below its floor just before t_ff: at 0.979 t_ff with 515
-//! particles, so 20 % is the smallest radius we can follow cleanly.)
+//! adaptive step below its floor just before t_ff — with softening 0.01 at
+//! 0.979 t_ff for 515 particles and 0.954 t_ff for 1000 — so we follow the
+//! 20 % radius with softening 0.03.)
 
 use glam::DVec3;
 
@@ -38,6 +39,8 @@ use crate::{InitialConditions, Simulation};
 pub const T_CRIT: f64 = 3.0;
 /// Fraction of its initial value the half-mass radius falls to in the cold-collapse check.
 pub const ARRIVAL: f64 = 0.2;
+/// Plummer softening of the cold-collapse check, R0 (a fifth of the radius followed).
+pub const SOFTENING: f64 = 0.03;
 /// Mass share of the object that marks a collapse.
 pub const COLLAPSE_SHARE: f64 = 0.10;
 
@@ -239,10 +242,7 @@ fn half_mass_radius(b: &Bodies) -> f64 {
     let (com, _) = b.centre_of_mass();
     let profile = enclosed(b, com);
     let half = 0.5 * b.total_mass();
-    profile
-        .iter()
-        .find(|p| p.1 >= half)
-        .map_or(0.0, |p| p.0)
+    profile.iter().find(|p| p.1 >= half).map_or(0.0, |p| p.0)
 }
 
 /// Cold pressure-free collapse reaches the centre at t_ff, ± 3 %.
@@ -256,7 +256,7 @@ pub fn cold_collapse(fidelity: Fidelity, recorders: &mut Recorders) -> Result<Ch
     let params = Params {
         alpha: 0.0,
         capture_radius: 0.0,
-        softening: 0.01,
+        softening: SOFTENING,
         t_end_tff: 1.2,
         ..Params::default().gravity_only()
     };
@@ -286,7 +286,7 @@ pub fn cold_collapse(fidelity: Fidelity, recorders: &mut Recorders) -> Result<Ch
         CheckResult::relative(expected, 0.03),
         "±3 %",
         format!(
-            "{n} particles on a cubic lattice (spacing {spacing} R0) at rest, gravity only, softening 0.01; analytic arrival at 20 % of the half-mass radius {expected:.4} t_ff (the centre at 1)"
+            "{n} particles on a cubic lattice (spacing {spacing} R0) at rest, gravity only, softening {SOFTENING}; analytic arrival at 20 % of the half-mass radius {expected:.4} t_ff (the centre at 1)"
         ),
     ))
 }

@@ -75,6 +75,20 @@ impl CheckResult {
         }
     }
 
+    /// A check whose run stopped with an error: FAIL, the error as detail.
+    pub fn failed_run(name: &'static str, error: Error) -> Self {
+        Self {
+            name,
+            quantity: "(run failed)",
+            measured: f64::NAN,
+            expected: f64::NAN,
+            accepted: (f64::NAN, f64::NAN),
+            tolerance: "-",
+            passed: false,
+            detail: format!("the run stopped: {error}"),
+        }
+    }
+
     /// A range of ± `fraction` about `expected`.
     fn relative(expected: f64, fraction: f64) -> (f64, f64) {
         (expected * (1.0 - fraction), expected * (1.0 + fraction))
