@@ -215,7 +215,7 @@ fn panel<DB: DrawingBackend>(
         .filter(|&(x, y, _)| inside((x, y)))
         .collect();
     // Largest first, so a small object next to a big one stays visible on top.
-    objects.sort_by(|a, b| b.2.cmp(&a.2));
+    objects.sort_by_key(|o| std::cmp::Reverse(o.2));
     dots += objects.len();
     chart
         .draw_series(objects.iter().map(|&(x, y, n)| {
