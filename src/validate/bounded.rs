@@ -26,9 +26,10 @@
 //!
 //! **Oscillation period.** The relaxed gas is given the fundamental mode of a
 //! rigid-walled isothermal sphere, v = A c j1(kr)/max(j1) r̂ with kR = 4.4934
-//! (j1'(kR)… the radial velocity vanishes at the wall: j1(kR) = 0) and A = 0.2.
+//! (the radial velocity vanishes at the wall: j1(kR) = 0) and A = 0.5.
 //! The mode's amplitude a(t) = Σ m v_r j1(k r) is followed; the period is twice
-//! the mean spacing of its zero crossings over `PERIODS` periods, held against
+//! the mean spacing of its zero crossings (each counted once the signal has gone
+//! past ±`HYSTERESIS` of its start on the other side) over `PERIODS` periods, held against
 //! 2π/(kc) · R = 1.398 R/c, ±5 %.
 
 use glam::DVec3;
