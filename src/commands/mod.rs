@@ -2,6 +2,7 @@
 
 mod bench;
 mod figure;
+mod precision;
 mod print;
 mod readback;
 mod run;
