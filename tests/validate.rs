@@ -1,5 +1,5 @@
 //! Each of the paper's section-2 checks (`larson validate`) at fast settings,
-//! with the same tolerances. Three checks do not pass at full settings (see
+//! with the same tolerances. Four checks do not pass at full settings (see
 //! README, "Scheme checks"); their tests pin down what we measure.
 
 use larson::validate::{self, CheckResult, Fidelity};
@@ -52,11 +52,24 @@ fn critical_temperature_lies_near_alpha_plus_beta_one_half() {
     assert_passes(&check("critical-temperature"));
 }
 
+/// Known FAIL: pooled over fig1's parameters, seeds 1-8 (48 rotation-dominated
+/// disc particles), the disc is 0.53 as thick as wide, seeds 9-16 give 0.37
+/// (and 16 seeds 0.41 with every body near the centre counted): both far
+/// above 1.2 alpha beta = 0.08 and the 0.2 limit, so the FAIL is robust.
 #[test]
-fn fig1_disc_is_about_a_tenth_as_thick_as_wide() {
-    assert_passes(&check("disc-thickness"));
+fn fig1_disc_is_thicker_than_a_tenth_of_its_diameter() {
+    let r = check("disc-thickness");
+    assert!(!r.passed, "it passes now: update the README and this test");
+    assert!(
+        (0.25..=1.0).contains(&r.measured),
+        "{}: {}",
+        r.measured,
+        r.detail
+    );
 }
 
+/// Pooled median over seeds 1-8 (50 disc particles, 33 absorbed): 66; seeds
+/// 9-16 give 30 and seeds 1-16 47, all within 25-100.
 #[test]
 fn disc_particles_spiral_in_with_a_reynolds_number_of_about_fifty() {
     assert_passes(&check("reynolds-number"));

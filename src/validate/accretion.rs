@@ -4,24 +4,38 @@
 //! empirical estimate of the Reynolds number … R ≈ 50, which corresponds to a
 //! spiralling-in time of the order of 5–10 orbital periods".
 //!
-//! **Disc thickness.** The fig1 scene (N = 100, α = 0.35, β = 0.19, seed 1) at
-//! 4.2 t_ff; the members are the bodies within [`crate::disc::DISC_RADIUS`]
-//! (0.25 R0) of the largest merged body, rotated so their angular momentum is
-//! +z; thickness / diameter = z_rms / R_rms ([`crate::disc::analyse`]).
-//! Expected ≈ 0.1 (PHYSICS.md: H/R ≈ 1.2 αβ ≈ 0.1); accepted 0.05 – 0.2.
+//! One fig1 trajectory is chaotic: its disc holds a handful of bodies and
+//! its numbers change with round-off (a 1e-15 change in the gravity kernel
+//! moved seed 1's thickness from 0.16 to 0.24). Both checks therefore pool
+//! many runs of fig1's parameters (N = 100, α = 0.35, β = 0.19; seeds
+//! [`SEEDS_FULL`] for `larson validate`, [`SEEDS_FAST`] for the tests) and
+//! state their sample size; a sample below the stated minimum is a FAIL with
+//! "too few …" in the detail, never a number.
+//!
+//! **Disc thickness.** Each run at [`T_SELECT`] (4.2 t_ff, Fig. 1's disc):
+//! the members are the disc proper — the gas particles within
+//! [`crate::disc::DISC_RADIUS`] (0.25 R0) of the largest merged body whose
+//! motion about it is mostly rotation (v_φ > |v_r|), the same selection as the
+//! Reynolds number's — in the frame of their angular momentum about it (+z).
+//! The pooled thickness / diameter is z_rms / R_rms over all members of all
+//! runs, each member weighted equally:
+//! sqrt(Σ z'² / Σ R'²). At least [`MIN_DISC_MEMBERS`] pooled members.
+//! Expected: PHYSICS.md's H/R ≈ 1.2 αβ, which is 0.080 at fig1's αβ = 0.0665
+//! (the paper: ≈ 10 %); accepted 0.05 – 0.2.
 //!
 //! **Reynolds number.** With t_in ~ r²/ν the spiral-in time from radius r and
 //! R = v_φ r / ν, each particle gives R = Ω t_in, Ω = v_φ / r its angular
-//! velocity about the central object. The fig1 parameters (seeds 1–8; 1–3
-//! fast, pooled: one run's disc holds only a handful) are run to `T_SELECT`
-//! (4.2 t_ff, when Fig. 1 shows the disc); the gas particles then within
-//! 0.25 R0 of the central (largest) body whose motion about it is mostly
-//! rotation (v_φ > |v_r|) are the disc sample, each with its r and Ω. The run continues to
-//! `T_FOLLOW`; a particle's t_in is the time until it is absorbed by the
-//! central body (directly or inside a body the centre later absorbs). R is
-//! the median of Ω t_in over the sample, particles never absorbed counting as
-//! +∞ — the median is exact as long as more than half were absorbed, and the
-//! check reports NaN (FAIL) otherwise. Expected ≈ 50; accepted 25 – 100.
+//! velocity about the central object. Each run goes to [`T_SELECT`]; the gas
+//! particles then within 0.25 R0 of the central (largest) body whose motion
+//! about it is mostly rotation (v_φ > |v_r|) are its disc sample, each with
+//! its r and Ω. The run continues to [`T_FOLLOW`]; a particle's t_in is the
+//! time until it is absorbed by the central body (directly or inside a body
+//! the centre later absorbs). R is the median of Ω t_in over the pooled
+//! sample, particles never absorbed counting as +∞ (censored: their Ω t_in is
+//! at least Ω (T_FOLLOW − T_SELECT)). At least [`MIN_DISC_PARTICLES`] pooled
+//! particles; if half or more were never absorbed the median is only bounded
+//! below, and the check FAILs with that bound as its measured value (stated in
+//! the detail). Expected ≈ 50 (spiral-in in 5–10 orbits); accepted 25 – 100.
 
 use std::collections::BTreeMap;
 
@@ -37,6 +51,17 @@ use crate::{InitialConditions, Simulation};
 pub const T_SELECT: f64 = 4.2;
 /// How long the sample is followed, t_ff.
 pub const T_FOLLOW: f64 = 10.0;
+/// Seeds of fig1's parameters pooled by `larson validate`.
+pub const SEEDS_FULL: std::ops::RangeInclusive<u64> = 1..=16;
+/// Seeds pooled by the tests.
+pub const SEEDS_FAST: std::ops::RangeInclusive<u64> = 1..=8;
+/// Fewest pooled disc members for a thickness.
+pub const MIN_DISC_MEMBERS: usize = 30;
+/// Fewest pooled disc particles for a Reynolds number.
+pub const MIN_DISC_PARTICLES: usize = 20;
+
+/// fig1's α β; H/R ≈ 1.2 α β (PHYSICS.md).
+const FIG1_ALPHA_BETA: f64 = 0.35 * 0.19;
 
 fn fig1(seed: Option<u64>) -> Result<Simulation> {
     let (scene, fig_seed) = Scene::find("fig1")?;
@@ -48,32 +73,98 @@ fn fig1(seed: Option<u64>) -> Result<Simulation> {
 }
 
 /// Thickness / diameter of fig1's inner envelope at 4.2 t_ff, 0.05 – 0.2.
-pub fn disc_thickness(_fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
-    let mut sim = fig1(None)?;
-    recorded(recorders, "disc-thickness", &mut sim, |sim, rec| {
-        advance(sim, rec, units::tff_to_code(4.2), |_| {})
-    })?;
-    let d = disc::analyse(sim.bodies(), DISC_RADIUS);
-    let (ratio, detail) = match &d {
-        Some(d) => (
-            d.thickness_ratio,
+pub fn disc_thickness(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
+    disc_thickness_over(seeds(fidelity), recorders)
+}
+
+/// [`disc_thickness`] pooled over the given seeds of fig1's parameters.
+pub fn disc_thickness_over(
+    seeds: std::ops::RangeInclusive<u64>,
+    recorders: &mut Recorders,
+) -> Result<CheckResult> {
+    let (mut z2, mut r2, mut members, mut discs) = (0.0, 0.0, 0usize, 0usize);
+    let (mut all_z2, mut all_r2) = (0.0, 0.0);
+    let mut per_run = Vec::new();
+    for seed in seeds.clone() {
+        let mut sim = fig1(Some(seed))?;
+        let label = format!("disc-thickness-seed{seed}");
+        recorded(recorders, &label, &mut sim, |sim, rec| {
+            advance(sim, rec, units::tff_to_code(T_SELECT), |_| {})
+        })?;
+        if let Some(d) = disc::analyse(sim.bodies(), DISC_RADIUS) {
+            all_z2 += d.edge_on.iter().map(|p| p[1] * p[1]).sum::<f64>();
+            all_r2 += d.face_on.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum::<f64>();
+        }
+        let Some((z, r, k)) = rotating_disc(sim.bodies()) else {
+            continue;
+        };
+        discs += 1;
+        members += k;
+        z2 += z;
+        r2 += r;
+        per_run.push((z / r).sqrt());
+    }
+    per_run.sort_by(f64::total_cmp);
+    let runs = seeds.clone().count();
+    let sample = format!(
+        "fig1's parameters (N = 100, alpha 0.35, beta 0.19), seeds {seeds:?}, at {T_SELECT} t_ff: {discs} of {runs} runs have a central object with >= 3 rotation-dominated gas particles within {DISC_RADIUS} R0, {members} members pooled"
+    );
+    let (ratio, detail) = if members < MIN_DISC_MEMBERS || r2 <= 0.0 {
+        (
+            f64::NAN,
+            format!("too few disc particles ({members} < {MIN_DISC_MEMBERS}): {sample}"),
+        )
+    } else {
+        let median = per_run[per_run.len() / 2];
+        (
+            (z2 / r2).sqrt(),
             format!(
-                "fig1 (N = 100, alpha 0.35, beta 0.19, seed 1) at 4.2 t_ff: {} members within {DISC_RADIUS} R0 of the central object ({} particles); z_rms / R_rms in the disc frame",
-                d.members(),
-                d.centre_particles
+                "{sample}; pooled z_rms / R_rms in each run's disc frame (per-run values {:.3}-{:.3}, median {median:.3}; all bodies within {DISC_RADIUS} R0, rotating or not: {:.3}); expected 1.2 alpha beta",
+                per_run[0],
+                per_run[per_run.len() - 1],
+                (all_z2 / all_r2).sqrt()
             ),
-        ),
-        None => (f64::NAN, "fig1 at 4.2 t_ff: no central object with three disc members".into()),
+        )
     };
     Ok(CheckResult::new(
         "disc-thickness",
         "thickness / diameter",
         ratio,
-        0.1,
+        1.2 * FIG1_ALPHA_BETA,
         (0.05, 0.2),
         "0.05-0.2",
         detail,
     ))
+}
+
+/// The rotation-dominated gas particles (v_φ > |v_r|) within `DISC_RADIUS`
+/// of the largest merged body, in the frame of their angular momentum about
+/// it: (Σ z'², Σ R'², count), if there are at least three.
+fn rotating_disc(b: &crate::bodies::Bodies) -> Option<(f64, f64, usize)> {
+    let c = (0..b.len())
+        .filter(|&c| b.particles[c] >= 2)
+        .max_by(|&x, &y| b.mass[x].total_cmp(&b.mass[y]).then(b.id[y].cmp(&b.id[x])))?;
+    let rel: Vec<(glam::DVec3, glam::DVec3)> = (0..b.len())
+        .filter(|&i| i != c && b.particles[i] == 1)
+        .map(|i| (b.pos[i] - b.pos[c], b.vel[i] - b.vel[c]))
+        .filter(|(dx, dv)| {
+            let r = dx.length();
+            r > 0.0 && r <= DISC_RADIUS && dx.cross(*dv).length() / r > (dv.dot(*dx) / r).abs()
+        })
+        .collect();
+    if rel.len() < 3 {
+        return None;
+    }
+    let l: glam::DVec3 = rel.iter().map(|(dx, dv)| dx.cross(*dv)).sum();
+    let axis = if l.length() > 0.0 { l.normalize() } else { glam::DVec3::Z };
+    let q = glam::DQuat::from_rotation_arc(axis, glam::DVec3::Z);
+    let (mut z2, mut r2) = (0.0, 0.0);
+    for (dx, _) in &rel {
+        let p = q * *dx;
+        z2 += p.z * p.z;
+        r2 += p.x * p.x + p.y * p.y;
+    }
+    (r2 > 0.0).then_some((z2, r2, rel.len()))
 }
 
 /// A disc particle: radius and angular velocity about the centre at selection.
@@ -83,11 +174,11 @@ struct Member {
     accreted_at: Option<f64>,
 }
 
-/// Seeds of the fig1 parameters pooled for the Reynolds number.
+/// Seeds of the fig1 parameters pooled by both checks.
 fn seeds(fidelity: Fidelity) -> std::ops::RangeInclusive<u64> {
     match fidelity {
-        Fidelity::Full => 1..=8,
-        Fidelity::Fast => 1..=3,
+        Fidelity::Full => SEEDS_FULL,
+        Fidelity::Fast => SEEDS_FAST,
     }
 }
 
@@ -153,44 +244,80 @@ fn disc_sample(seed: u64, recorders: &mut Recorders) -> Result<Vec<Member>> {
 
 /// Reynolds number Ω t_in of fig1's disc particles, 25 – 100.
 pub fn reynolds_number(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
+    reynolds_number_over(seeds(fidelity), recorders)
+}
+
+/// [`reynolds_number`] pooled over the given seeds of fig1's parameters.
+pub fn reynolds_number_over(
+    seeds: std::ops::RangeInclusive<u64>,
+    recorders: &mut Recorders,
+) -> Result<CheckResult> {
     let mut members = Vec::new();
-    for seed in seeds(fidelity) {
+    for seed in seeds.clone() {
         members.extend(disc_sample(seed, recorders)?);
     }
-    let mut values: Vec<f64> = members
+    let followed = units::tff_to_code(T_FOLLOW) - units::tff_to_code(T_SELECT);
+    // Ω t_in, or for a particle never absorbed the bound Ω · followed.
+    let mut values: Vec<(f64, bool)> = members
         .iter()
-        .map(|m| m.accreted_at.map_or(f64::INFINITY, |t| m.omega * t))
+        .map(|m| match m.accreted_at {
+            Some(t) => (m.omega * t, true),
+            None => (m.omega * followed, false),
+        })
         .collect();
-    values.sort_by(f64::total_cmp);
+    values.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let n = members.len();
     let accreted = members.iter().filter(|m| m.accreted_at.is_some()).count();
-    let median = if values.is_empty() {
-        f64::NAN
+    let r_mean = members.iter().map(|m| m.r).sum::<f64>() / n.max(1) as f64;
+    let sample = format!(
+        "fig1's parameters, seeds {seeds:?}: {n} rotation-dominated gas particles within {DISC_RADIUS} R0 of the central object at {T_SELECT} t_ff (mean r {r_mean:.3} R0), {accreted} absorbed by it before {T_FOLLOW} t_ff"
+    );
+    let (value, detail) = if n < MIN_DISC_PARTICLES {
+        (
+            f64::NAN,
+            format!("too few disc particles ({n} < {MIN_DISC_PARTICLES}): {sample}"),
+        )
+    } else if 2 * accreted <= n {
+        // The median is censored: at least the (n/2)-th smallest of the
+        // values, where a censored value is itself a lower bound.
+        let bound = values[n / 2].0;
+        (
+            bound,
+            format!(
+                "{sample}: half or more never absorbed, so the median Omega t_in is only bounded below, >= {bound:.1} (FAIL)"
+            ),
+        )
     } else {
-        let k = values.len();
-        let mid = if k % 2 == 1 {
-            values[k / 2]
+        // More than half absorbed: the median is an absorbed particle's
+        // Omega t_in (the censored ones lie above every bound, so above it).
+        let mut exact: Vec<f64> = values
+            .iter()
+            .map(|&(v, absorbed)| if absorbed { v } else { f64::INFINITY })
+            .collect();
+        exact.sort_by(f64::total_cmp);
+        let median = if n % 2 == 1 {
+            exact[n / 2]
         } else {
-            0.5 * (values[k / 2 - 1] + values[k / 2])
+            0.5 * (exact[n / 2 - 1] + exact[n / 2])
         };
-        if mid.is_finite() {
-            mid
-        } else {
-            f64::NAN
-        }
+        (
+            median,
+            format!(
+                "{sample}; median Omega t_in (spiral-in in {:.1} orbits)",
+                median / std::f64::consts::TAU
+            ),
+        )
     };
-    let r_mean = members.iter().map(|m| m.r).sum::<f64>() / members.len().max(1) as f64;
-    let orbits = median / std::f64::consts::TAU;
-    Ok(CheckResult::new(
+    let mut r = CheckResult::new(
         "reynolds-number",
         "Reynolds number Omega t_in",
-        median,
+        value,
         50.0,
         (25.0, 100.0),
         "25-100",
-        format!(
-            "fig1's parameters, seeds {:?}: {} rotation-dominated gas particles within {DISC_RADIUS} R0 of the central object at {T_SELECT} t_ff (mean r {r_mean:.3} R0), {accreted} absorbed by it before {T_FOLLOW} t_ff; median Omega t_in (spiral-in in {orbits:.1} orbits)",
-            seeds(fidelity),
-            members.len()
-        ),
-    ))
+        detail,
+    );
+    // A lower bound is not a measurement.
+    r.passed &= 2 * accreted > n;
+    Ok(r)
 }
