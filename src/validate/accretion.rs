@@ -93,7 +93,11 @@ pub fn disc_thickness_over(
         })?;
         if let Some(d) = disc::analyse(sim.bodies(), DISC_RADIUS) {
             all_z2 += d.edge_on.iter().map(|p| p[1] * p[1]).sum::<f64>();
-            all_r2 += d.face_on.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum::<f64>();
+            all_r2 += d
+                .face_on
+                .iter()
+                .map(|p| p[0] * p[0] + p[1] * p[1])
+                .sum::<f64>();
         }
         let Some((z, r, k)) = rotating_disc(sim.bodies()) else {
             continue;
@@ -156,7 +160,11 @@ fn rotating_disc(b: &crate::bodies::Bodies) -> Option<(f64, f64, usize)> {
         return None;
     }
     let l: glam::DVec3 = rel.iter().map(|(dx, dv)| dx.cross(*dv)).sum();
-    let axis = if l.length() > 0.0 { l.normalize() } else { glam::DVec3::Z };
+    let axis = if l.length() > 0.0 {
+        l.normalize()
+    } else {
+        glam::DVec3::Z
+    };
     let q = glam::DQuat::from_rotation_arc(axis, glam::DVec3::Z);
     let (mut z2, mut r2) = (0.0, 0.0);
     for (dx, _) in &rel {
