@@ -1,12 +1,14 @@
 //! One module per subcommand.
 
 mod bench;
+mod figure;
 mod precision;
 mod print;
 mod readback;
 mod run;
 mod scenes;
 mod sweep;
+mod validate;
 
 use std::process::ExitCode;
 
@@ -21,5 +23,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Events(args) => readback::events(args),
         Command::Inspect(args) => readback::inspect(args),
         Command::Sweep(args) => sweep::sweep(args),
+        Command::Validate(args) => validate::validate(args),
+        Command::Figure(args) => figure::figure(args),
     }
 }
