@@ -61,17 +61,23 @@ fn every_body_is_drawn_once_per_view() {
     );
 }
 
-#[test]
-fn a_figure_from_a_recording_draws_every_body_at_that_time() {
-    let dir = tempfile::tempdir().unwrap();
-    let rec = dir.path().join("fig1.rrd");
+/// Records fig1 to `t_end` (t_ff) as `dir/fig1.rrd`.
+fn record_fig1(dir: &std::path::Path, t_end: &str) -> std::path::PathBuf {
+    let rec = dir.join("fig1.rrd");
     larson()
         .args([
-            "run", "--scene", "fig1", "--t-end", "1.5", "--quiet", "--out",
+            "run", "--scene", "fig1", "--t-end", t_end, "--quiet", "--out",
         ])
         .arg(&rec)
         .assert()
         .success();
+    rec
+}
+
+#[test]
+fn a_figure_from_a_recording_draws_every_body_at_that_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = record_fig1(dir.path(), "1.5");
     let out = dir.path().join("figs");
     larson()
         .arg("figure")
@@ -95,14 +101,7 @@ fn a_figure_from_a_recording_draws_every_body_at_that_time() {
 #[test]
 fn a_time_outside_the_recording_is_refused_and_nothing_is_written() {
     let dir = tempfile::tempdir().unwrap();
-    let rec = dir.path().join("short.rrd");
-    larson()
-        .args([
-            "run", "--scene", "fig1", "--t-end", "0.2", "--quiet", "--out",
-        ])
-        .arg(&rec)
-        .assert()
-        .success();
+    let rec = record_fig1(dir.path(), "0.2");
     let out = dir.path().join("figs");
     larson()
         .arg("figure")
