@@ -31,13 +31,19 @@ fn wall_pressure_exceeds_rho_c_squared_by_about_a_third() {
     assert!((1.2..=1.5).contains(&r.measured), "{}", r.measured);
 }
 
-/// Known FAIL: the imposed fundamental mode is damped by the viscosity and
-/// drowned in the gas's random motion before a period can be read.
+/// Known FAIL: the ensemble mean of the imposed mode's amplitude (4 seeds,
+/// N = 100) rings, but with a period of 0.56 R/c (seed halves 0.61 and 0.54),
+/// 0.4 of the acoustic 1.398 R/c, and γ/ω ≈ 0.25 (full settings: README).
 #[test]
-fn oscillation_period_is_not_measurable_and_reports_fail() {
+fn oscillation_period_rings_at_less_than_half_the_acoustic_period() {
     let r = check("oscillation-period");
     assert!(!r.passed, "it passes now: update the README and this test");
-    assert_eq!(r.name, "oscillation-period");
+    assert!(
+        (0.4..=0.8).contains(&r.measured),
+        "{}: {}",
+        r.measured,
+        r.detail
+    );
 }
 
 #[test]

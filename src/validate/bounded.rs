@@ -24,13 +24,36 @@
 //! then the momentum the wall receives is summed over `MEASURE` crossing times:
 //! P = Σ 2 m v_r / (4πR² T), held against ρc² = 3Mc²/(4πR³), ±5 %.
 //!
-//! **Oscillation period.** The relaxed gas is given the fundamental mode of a
-//! rigid-walled isothermal sphere, v = A c j1(kr)/max(j1) r̂ with kR = 4.4934
-//! (the radial velocity vanishes at the wall: j1(kR) = 0) and A = 0.5.
-//! The mode's amplitude a(t) = Σ m v_r j1(k r) is followed; the period is twice
-//! the mean spacing of its zero crossings (each counted once the signal has gone
-//! past ±`HYSTERESIS` of its start on the other side) over `PERIODS` periods, held against
-//! 2π/(kc) · R = 1.398 R/c, ±5 %.
+//! **Oscillation period.** Each of `OSC_SEEDS_FULL` seeds (8; 4 fast) gives its
+//! own relaxed sphere (as above, `RELAX` R/c), and the gas is given the
+//! fundamental mode of a rigid-walled isothermal sphere,
+//! v = A c j1(kr)/max(j1) r̂ with kR = 4.4934 (the radial velocity vanishes at
+//! the wall: j1(kR) = 0) and A = 0.5. The mode's amplitude
+//! a(t) = Σ m v_r j1(kr) is sampled every `SAMPLE` R/c for `PERIODS` expected
+//! periods, in units of the kick's own (coherent) part a_kick = Σ m A c j1²/max j1.
+//! *Why an ensemble:* one sphere's leftover random motion (≈ 18 % of (3/2)Mc²)
+//! puts noise of about a third of a_kick on a(t), and the viscosity damps the
+//! mode within a period, so one run shows a single clean zero crossing. The
+//! random motion is uncorrelated between seeds and averages out of the mean;
+//! the imposed mode, the same in every seed, does not. The ensemble mean is
+//! fitted by least squares with a damped cosine a0 e^(−γt) cos(ωt + φ) + d
+//! (linear in a0 cos φ, a0 sin φ, d for given (ω, γ); (ω, γ) by a refined grid
+//! search over ω ≤ 4 and γ ≤ 4 times the expected ω = kc). The period 2π/ω, in
+//! units of R/c with c as in the wall-pressure check (each seed's own c), is
+//! held against 2π/(kR) = 1.398 R/c, ±5 %; γ/ω is reported. A damped
+//! oscillator crosses zero once or more per half period, an overdamped one at
+//! most once: if the fitted cosine has fewer than two zeros in the window the
+//! mean does not oscillate, and the check FAILs as "overdamped". The two seed
+//! halves (1–4, 5–8) are fitted separately as the spread of the estimate. The
+//! detail also gives the period in units of R/c_eff, c_eff² = P_wall/ρ measured
+//! over the last `MEASURE` R/c of each relaxation (static against dynamic);
+//! PASS/FAIL is against c.
+//!
+//! What this measures (README): the ensemble mean rings with a period of
+//! 0.62 R/c (8 seeds, N = 150; 0.56 with 4 seeds, N = 100), 0.4–0.45 of the
+//! acoustic value, with γ/ω ≈ 0.25–0.35. The particle gas
+//! does respond coherently to the imposed mode, but not at the sound speed
+//! that sets its pressure.
 
 use glam::DVec3;
 
@@ -49,8 +72,12 @@ pub const MEASURE: f64 = 10.0;
 pub const PERIODS: f64 = 3.0;
 /// First zero of the spherical Bessel function j1: kR of the fundamental mode.
 pub const K_R: f64 = 4.493_409_457_909_064;
-/// Noise band of the zero-crossing count, as a fraction of the initial mode amplitude.
-pub const HYSTERESIS: f64 = 0.2;
+/// Sampling interval of the mode amplitude, R/c.
+pub const SAMPLE: f64 = 0.05;
+/// Seeds of the oscillation ensemble ([`Fidelity::Full`]).
+pub const OSC_SEEDS_FULL: u64 = 8;
+/// Seeds of the oscillation ensemble ([`Fidelity::Fast`]).
+pub const OSC_SEEDS_FAST: u64 = 4;
 /// Amplitude of the imposed mode, in units of c.
 pub const AMPLITUDE: f64 = 0.5;
 
@@ -61,12 +88,20 @@ fn particles(fidelity: Fidelity) -> usize {
     }
 }
 
-/// The bounded sphere, relaxed; returns it and the sound speed c.
-fn relaxed_sphere(n: usize, recorders: &mut Recorders, label: &str) -> Result<(Simulation, f64)> {
+/// The bounded sphere (seed `seed`), relaxed for `RELAX` R/c; returns it, the
+/// sound speed c and the static c_eff = sqrt(P_wall/ρ), P_wall measured over
+/// the last `MEASURE` R/c of the relaxation (stepping is the same either way).
+fn relaxed_sphere(
+    n: usize,
+    seed: u64,
+    recorders: &mut Recorders,
+    label: &str,
+) -> Result<(Simulation, f64, f64)> {
     let params = Params {
         n,
         alpha: 0.25,
         beta: 0.0,
+        seed,
         capture_radius: 0.0,
         wall_radius: R_WALL,
         t_end_tff: 100.0,
@@ -81,10 +116,20 @@ fn relaxed_sphere(n: usize, recorders: &mut Recorders, label: &str) -> Result<(S
     let mut sim = Simulation::new(params, InitialConditions::Bodies(bodies))?;
     let c = sound_speed(&sim);
     let t = RELAX * R_WALL / c;
+    let t_from = (RELAX - MEASURE) * R_WALL / c;
+    let mut from: Option<(f64, f64)> = None;
     recorded(recorders, label, &mut sim, |sim, rec| {
-        advance(sim, rec, t, |_| {})
+        advance(sim, rec, t, |s| {
+            if from.is_none() && s.time() >= t_from {
+                from = Some((s.time(), s.wall_impulse()));
+            }
+        })
     })?;
-    Ok((sim, c))
+    let (t0, j0) = from.unwrap_or((0.0, 0.0));
+    let area = 4.0 * std::f64::consts::PI * R_WALL * R_WALL;
+    let p = (sim.wall_impulse() - j0) / (area * (sim.time() - t0));
+    let rho = 3.0 * sim.bodies().total_mass() / (4.0 * std::f64::consts::PI * R_WALL.powi(3));
+    Ok((sim, c, (p / rho).sqrt()))
 }
 
 /// c² = 2C² Σμ / (3M) on the initial pairs, i.e. C² n_b0 / 6 (module docs).
@@ -96,7 +141,7 @@ pub fn sound_speed(sim: &Simulation) -> f64 {
 /// Mean wall pressure against ρc², ±5 %.
 pub fn wall_pressure(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
     let n = particles(fidelity);
-    let (mut sim, c) = relaxed_sphere(n, recorders, "wall-pressure-relax")?;
+    let (mut sim, c, _) = relaxed_sphere(n, 1, recorders, "wall-pressure-relax")?;
     let (j0, t0) = (sim.wall_impulse(), sim.time());
     let t1 = t0 + MEASURE * R_WALL / c;
     let mut nb = (0.0, 0usize);
@@ -153,10 +198,23 @@ fn mode_amplitude(sim: &Simulation, k: f64) -> f64 {
         .sum()
 }
 
-/// Fundamental radial period against 1.398 R/c, ±5 %.
-pub fn oscillation_period(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
-    let n = particles(fidelity);
-    let (mut sim, c) = relaxed_sphere(n, recorders, "oscillation-relax")?;
+/// One seed of the oscillation ensemble: its sound speed c, the static
+/// c_eff² = P_wall/ρ measured over the last `MEASURE` R/c of the relaxation,
+/// and the mode amplitude a(τ)/a_kick at τ = t c/R = `SAMPLE` · j after the kick,
+/// a_kick = Σ m v_kick,r j1(kr) being the imposed (coherent) part of a(0).
+struct Ringing {
+    c: f64,
+    c_eff: f64,
+    samples: Vec<f64>,
+}
+
+fn ring(n: usize, seed: u64, recorders: &mut Recorders) -> Result<Ringing> {
+    let (mut sim, c, c_eff) = relaxed_sphere(
+        n,
+        seed,
+        recorders,
+        &format!("oscillation-relax-seed{seed}"),
+    )?;
     let k = K_R / R_WALL;
     // max of j1 on [0, kR]: at x ≈ 2.0816.
     let j1_max = j1(2.081_575_977_818_101);
@@ -173,50 +231,226 @@ pub fn oscillation_period(fidelity: Fidelity, recorders: &mut Recorders) -> Resu
             }
         })
         .collect();
-    sim = perturbed(sim, &kick)?;
-    let expected_period = 2.0 * std::f64::consts::PI / (k * c);
-    let t_end = sim.time() + PERIODS * expected_period;
-    let a0 = mode_amplitude(&sim, k);
-    let mut pending: Option<f64> = None;
-    let h = HYSTERESIS * a0.abs();
-    let mut last = (sim.time(), a0);
-    let mut sign = 1.0;
-    let mut crossings: Vec<f64> = Vec::new();
-    recorded(recorders, "oscillation-period", &mut sim, |sim, rec| {
-        advance(sim, rec, t_end, |s| {
-            let now = (s.time(), mode_amplitude(s, k));
-            // A crossing of zero counts once the signal has gone on to the
-            // other side of the noise band ±h (the last zero before that).
-            if (now.1 < 0.0) != (last.1 < 0.0) {
-                let t = last.0 + (now.0 - last.0) * last.1 / (last.1 - now.1);
-                pending = Some(t);
-            }
-            if sign * now.1 < -h {
-                if let Some(t) = pending.take() {
-                    crossings.push(t);
-                }
-                sign = -sign;
-            }
-            last = now;
+    let b = sim.bodies();
+    let a_kick: f64 = (0..b.len())
+        .map(|i| {
+            let r = b.pos[i].length();
+            b.mass[i] * AMPLITUDE * c * j1(k * r).powi(2) / j1_max
         })
-    })?;
-    let measured = if crossings.len() >= 2 {
-        2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64
+        .sum();
+    sim = perturbed(sim, &kick)?;
+    let t0 = sim.time();
+    let expected_period = 2.0 * std::f64::consts::PI / K_R;
+    let count = (PERIODS * expected_period / SAMPLE).round() as usize;
+    let mut samples = vec![mode_amplitude(&sim, k) / a_kick];
+    recorded(
+        recorders,
+        &format!("oscillation-period-seed{seed}"),
+        &mut sim,
+        |sim, rec| {
+            for j in 1..=count {
+                advance(sim, rec, t0 + j as f64 * SAMPLE * R_WALL / c, |_| {})?;
+                samples.push(mode_amplitude(sim, k) / a_kick);
+            }
+            Ok(())
+        },
+    )?;
+    Ok(Ringing { c, c_eff, samples })
+}
+
+/// A least-squares fit of a(τ) = a0 e^(−γτ) cos(ωτ + φ) + d to samples at
+/// τ = `SAMPLE` · j.
+#[derive(Debug, Clone, Copy)]
+pub struct DampedCosine {
+    /// Angular frequency ω, per unit of τ.
+    pub omega: f64,
+    /// Damping rate γ, per unit of τ.
+    pub gamma: f64,
+    /// Amplitude a0 (≥ 0).
+    pub a0: f64,
+    /// Phase φ.
+    pub phase: f64,
+    /// Constant offset d.
+    pub offset: f64,
+    /// Fraction of the samples' variance the fit explains.
+    pub r2: f64,
+}
+
+impl DampedCosine {
+    /// Zeros of cos(ωτ + φ) in (0, τ_end].
+    pub fn zeros_within(&self, tau_end: f64) -> usize {
+        // ωτ + φ = π/2 + mπ.
+        let lo = (self.phase - std::f64::consts::FRAC_PI_2) / std::f64::consts::PI;
+        let hi = (self.omega * tau_end + self.phase - std::f64::consts::FRAC_PI_2)
+            / std::f64::consts::PI;
+        (hi.floor() - lo.floor()).max(0.0) as usize
+    }
+}
+
+/// For fixed (ω, γ) the model e^(−γτ)(p cos ωτ + q sin ωτ) + d is linear in
+/// (p, q, d): solved exactly; (ω, γ) by a grid search over ω ∈ (0, 4ω_ref],
+/// γ ∈ [0, 4ω_ref], refined twice about the best point.
+pub fn fit_damped_cosine(samples: &[f64], dt: f64, omega_ref: f64) -> DampedCosine {
+    let linear = |omega: f64, gamma: f64| -> (f64, [f64; 3]) {
+        let mut ata = [[0.0; 3]; 3];
+        let mut aty = [0.0; 3];
+        for (j, &y) in samples.iter().enumerate() {
+            let t = j as f64 * dt;
+            let e = (-gamma * t).exp();
+            let row = [e * (omega * t).cos(), e * (omega * t).sin(), 1.0];
+            for a in 0..3 {
+                aty[a] += row[a] * y;
+                for b in 0..3 {
+                    ata[a][b] += row[a] * row[b];
+                }
+            }
+        }
+        let x = solve3(ata, aty);
+        let rss: f64 = samples
+            .iter()
+            .enumerate()
+            .map(|(j, &y)| {
+                let t = j as f64 * dt;
+                let e = (-gamma * t).exp();
+                let m = e * (x[0] * (omega * t).cos() + x[1] * (omega * t).sin()) + x[2];
+                (y - m).powi(2)
+            })
+            .sum();
+        (rss, x)
+    };
+    let mut best = (f64::INFINITY, 0.0, 0.0);
+    let (mut w_lo, mut w_hi, mut g_lo, mut g_hi) = (0.01 * omega_ref, 4.0 * omega_ref, 0.0, 4.0 * omega_ref);
+    for _ in 0..3 {
+        let steps = 120;
+        for i in 0..=steps {
+            let w = w_lo + (w_hi - w_lo) * i as f64 / steps as f64;
+            for l in 0..=steps {
+                let g = g_lo + (g_hi - g_lo) * l as f64 / steps as f64;
+                let (rss, _) = linear(w, g);
+                if rss < best.0 {
+                    best = (rss, w, g);
+                }
+            }
+        }
+        let (dw, dg) = (4.0 * (w_hi - w_lo) / 120.0, 4.0 * (g_hi - g_lo) / 120.0);
+        w_lo = (best.1 - dw).max(1e-3 * omega_ref);
+        w_hi = best.1 + dw;
+        g_lo = (best.2 - dg).max(0.0);
+        g_hi = best.2 + dg;
+    }
+    let (rss, w, g) = best;
+    let (_, x) = linear(w, g);
+    let mean = samples.iter().sum::<f64>() / samples.len() as f64;
+    let tss: f64 = samples.iter().map(|y| (y - mean).powi(2)).sum();
+    DampedCosine {
+        omega: w,
+        gamma: g,
+        a0: x[0].hypot(x[1]),
+        // p cos + q sin = a0 cos(ωτ + φ) with φ = atan2(−q, p).
+        phase: (-x[1]).atan2(x[0]),
+        offset: x[2],
+        r2: 1.0 - rss / tss,
+    }
+}
+
+/// Solves a 3 × 3 linear system by Cramer's rule (zeros if singular).
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
+    let det = |m: [[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(a);
+    if d.abs() < 1e-300 {
+        return [0.0; 3];
+    }
+    let mut x = [0.0; 3];
+    for (col, xc) in x.iter_mut().enumerate() {
+        let mut m = a;
+        for row in 0..3 {
+            m[row][col] = b[row];
+        }
+        *xc = det(m) / d;
+    }
+    x
+}
+
+/// The ensemble mean of the seeds' samples.
+fn ensemble_mean(runs: &[&Ringing]) -> Vec<f64> {
+    let len = runs.iter().map(|r| r.samples.len()).min().unwrap_or(0);
+    (0..len)
+        .map(|j| runs.iter().map(|r| r.samples[j]).sum::<f64>() / runs.len() as f64)
+        .collect()
+}
+
+/// Fundamental radial period against 1.398 R/c, ±5 %.
+pub fn oscillation_period(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
+    let n = particles(fidelity);
+    let seeds = match fidelity {
+        Fidelity::Full => OSC_SEEDS_FULL,
+        Fidelity::Fast => OSC_SEEDS_FAST,
+    };
+    let runs: Vec<Ringing> = (1..=seeds)
+        .map(|seed| ring(n, seed, recorders))
+        .collect::<Result<_>>()?;
+    let expected = 2.0 * std::f64::consts::PI / K_R;
+    let omega_ref = K_R;
+    let tau_end = PERIODS * expected;
+    let all: Vec<&Ringing> = runs.iter().collect();
+    let fit = fit_damped_cosine(&ensemble_mean(&all), SAMPLE, omega_ref);
+    let half = runs.len() / 2;
+    let halves = [
+        fit_damped_cosine(&ensemble_mean(&all[..half]), SAMPLE, omega_ref),
+        fit_damped_cosine(&ensemble_mean(&all[half..]), SAMPLE, omega_ref),
+    ];
+    let oscillates = |f: &DampedCosine| f.zeros_within(tau_end) >= 2;
+    let period = |f: &DampedCosine| 2.0 * std::f64::consts::PI / f.omega;
+    let measured = if oscillates(&fit) {
+        period(&fit)
     } else {
         f64::NAN
     };
-    let expected = 2.0 * std::f64::consts::PI / K_R;
+    let c_mean = runs.iter().map(|r| r.c).sum::<f64>() / runs.len() as f64;
+    let c_ratio = runs.iter().map(|r| r.c_eff / r.c).sum::<f64>() / runs.len() as f64;
+    let describe = |f: &DampedCosine| {
+        if oscillates(f) {
+            format!("{:.3} (gamma/omega {:.3})", period(f), f.gamma / f.omega)
+        } else {
+            format!("overdamped (omega {:.3}, gamma {:.3})", f.omega, f.gamma)
+        }
+    };
+    let verdict = if oscillates(&fit) {
+        format!(
+            "period {:.4} R/c, gamma/omega = {:.3} (amplitude e-folds in {:.2} periods), a0 = {:.3}, offset {:+.3}, R² = {:.3}, {} zeros in the window",
+            period(&fit),
+            fit.gamma / fit.omega,
+            fit.omega / (fit.gamma * 2.0 * std::f64::consts::PI),
+            fit.a0,
+            fit.offset,
+            fit.r2,
+            fit.zeros_within(tau_end),
+        )
+    } else {
+        format!(
+            "OVERDAMPED: no oscillation in the ensemble mean ({} zeros of the fitted cosine in the window; omega = {:.3}, gamma = {:.3} per R/c, R² = {:.3})",
+            fit.zeros_within(tau_end),
+            fit.omega,
+            fit.gamma,
+            fit.r2
+        )
+    };
     Ok(CheckResult::new(
         "oscillation-period",
         "period / (R/c)",
-        measured * c / R_WALL,
+        measured,
         expected,
         CheckResult::relative(expected, 0.05),
         "±5 %",
         format!(
-            "the relaxed N = {n} sphere given v = {AMPLITUDE} c j1(kr)/max j1, kR = 4.4934; {} zero crossings of Σ m v_r j1(kr) over {PERIODS} expected periods, at t = {} R/c; c = {c:.4}",
-            crossings.len(),
-            crossings.iter().map(|t| format!("{:.2}", t * c / R_WALL)).collect::<Vec<_>>().join(", ")
+            "mean of a(t)/a_kick, a = Σ m v_r j1(kr), over seeds 1..={seeds} of the relaxed N = {n} sphere given v = {AMPLITUDE} c j1(kr)/max j1 (kR = 4.4934), sampled every {SAMPLE} R/c for {PERIODS} expected periods; fit a0 e^(-gamma t) cos(omega t + phi) + d: {verdict}; seed halves: {} and {}; c = {c_mean:.4} (mean); static c_eff = sqrt(P_wall/rho) = {c_ratio:.3} c, so period = {:.3} R/c_eff",
+            describe(&halves[0]),
+            describe(&halves[1]),
+            measured * c_ratio,
         ),
     ))
 }
