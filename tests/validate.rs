@@ -51,11 +51,19 @@ fn isothermal_collapse_develops_rho_proportional_to_r_to_the_minus_two() {
     assert_passes(&check("density-slope"));
 }
 
-/// Passes at these settings (one seed, α step 0.1: threshold 0.55); the full
-/// scan (three seeds, step 0.05) puts it at 0.61 and FAILs (README).
+/// Known FAIL, narrowly: seeds 1-4, α 0.45-0.70 by 0.05 collapse up to 0.55,
+/// 3 of 4 at 0.60, none from 0.65: threshold 0.617 (halves 0.600, 0.625);
+/// the full scan (8 seeds, step 0.025) gives 0.6125 ± 0.018 (README).
 #[test]
-fn critical_temperature_lies_near_alpha_plus_beta_one_half() {
-    assert_passes(&check("critical-temperature"));
+fn critical_temperature_lies_just_above_the_accepted_range() {
+    let r = check("critical-temperature");
+    assert!(!r.passed, "it passes now: update the README and this test");
+    assert!(
+        (0.58..=0.66).contains(&r.measured),
+        "{}: {}",
+        r.measured,
+        r.detail
+    );
 }
 
 /// Known FAIL: pooled over fig1's parameters, seeds 1-8 (48 rotation-dominated

@@ -7,12 +7,19 @@
 //! to 60 % of the mass. ρ ∝ r^s with s = d ln M / d ln r − 3; expected s = −2
 //! (isothermal collapse: singular isothermal sphere / Larson–Penston), ± 0.3.
 //!
-//! **Critical temperature.** Clouds at β = 0 and α on a grid (0.30 … 0.80 by
-//! 0.05, three seeds; 0.30 … 0.80 by 0.10, one seed fast), N = 150, run to
-//! `T_CRIT` t_ff. A cloud *collapses* if an object holding at least
-//! `COLLAPSE_SHARE` of the mass forms. The threshold is where the collapsed
-//! fraction crosses ½ (linear between grid points); expected α + β = ½, ± 20 %.
-//! The check also requires the scan to be monotonic (collapse below, none above).
+//! **Critical temperature.** Clouds at β = 0 and α on a grid near the
+//! threshold (`CRIT_ALPHA_MIN` … `CRIT_ALPHA_MAX` = 0.45 … 0.70 by 0.025, seeds
+//! 1–8: 88 runs; by 0.05, seeds 1–4 fast), N = 150, run to `T_CRIT` t_ff. A
+//! cloud *collapses* if an object holding at least `COLLAPSE_SHARE` of the mass
+//! forms (a bound, self-gravitating object; a virialised cloud at M ≈ M_J forms
+//! none). The threshold is where the collapsed fraction over the seeds first
+//! crosses ½ (linear between grid points); expected α + β = ½, ± 20 %. The
+//! check also requires the scan to be monotonic (collapse below, none above).
+//! Uncertainty, in the detail: the binomial standard error of a fraction ½ over
+//! n seeds, sqrt(1/(4n)), divided by the fraction's slope across the crossing
+//! interval; and the thresholds of the disjoint seed halves (1–4, 5–8).
+//! Measured (README): 0.6125, binomial ±0.018, halves 0.625 and 0.600 — a FAIL
+//! by 0.0125, less than one standard error beyond the accepted 0.6.
 //!
 //! **Cold collapse.** A cold, pressure-free, non-rotating uniform sphere on a
 //! cubic lattice (spacing 0.16 R0, 1 × 10³ particles; 0.2 fast; a quiet start,
@@ -43,6 +50,18 @@ pub const ARRIVAL: f64 = 0.2;
 pub const SOFTENING: f64 = 0.03;
 /// Mass share of the object that marks a collapse.
 pub const COLLAPSE_SHARE: f64 = 0.10;
+/// The critical-temperature scan's α range.
+pub const CRIT_ALPHA_MIN: f64 = 0.45;
+/// The critical-temperature scan's α range.
+pub const CRIT_ALPHA_MAX: f64 = 0.70;
+/// α step and seeds of the critical-temperature scan, [`Fidelity::Full`].
+pub const CRIT_STEP_FULL: f64 = 0.025;
+/// Seeds 1..= this, [`Fidelity::Full`].
+pub const CRIT_SEEDS_FULL: u64 = 8;
+/// α step, [`Fidelity::Fast`].
+pub const CRIT_STEP_FAST: f64 = 0.05;
+/// Seeds 1..= this, [`Fidelity::Fast`].
+pub const CRIT_SEEDS_FAST: u64 = 4;
 
 /// Mass enclosed within each body's distance from `centre`, sorted by distance.
 fn enclosed(bodies: &Bodies, centre: DVec3) -> Vec<(f64, f64)> {
@@ -149,7 +168,7 @@ fn collapses(alpha: f64, seed: u64, recorders: &mut Recorders) -> Result<bool> {
         ..Params::default()
     };
     let mut sim = Simulation::new(params, InitialConditions::Sphere)?;
-    let label = format!("critical-temperature-alpha{alpha:.2}-seed{seed}");
+    let label = format!("critical-temperature-alpha{alpha:.3}-seed{seed}");
     let t_end = units::tff_to_code(T_CRIT);
     let mut collapsed = false;
     recorded(recorders, &label, &mut sim, |sim, rec| {
@@ -163,26 +182,11 @@ fn collapses(alpha: f64, seed: u64, recorders: &mut Recorders) -> Result<bool> {
     Ok(collapsed)
 }
 
-/// The α threshold of collapse at β = 0, against ½ ± 20 %.
-pub fn critical_temperature(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
-    let (step, seeds): (f64, &[u64]) = match fidelity {
-        Fidelity::Full => (0.05, &[1, 2, 3]),
-        Fidelity::Fast => (0.10, &[1]),
-    };
-    let alphas: Vec<f64> = (0..)
-        .map(|k| 0.30 + step * k as f64)
-        .take_while(|&a| a <= 0.80 + 1e-9)
-        .collect();
-    let mut fractions = Vec::new();
-    for &a in &alphas {
-        let mut yes = 0;
-        for &seed in seeds {
-            yes += usize::from(collapses(a, seed, recorders)?);
-        }
-        fractions.push(yes as f64 / seeds.len() as f64);
-    }
-    let monotonic = fractions.windows(2).all(|w| w[1] <= w[0]);
-    let threshold = alphas
+/// Where the collapsed fractions cross ½ going up in α: linear between the
+/// grid points of the first crossing; −∞ if the first point is already below
+/// ½, +∞ if none is.
+fn crossing(alphas: &[f64], fractions: &[f64]) -> f64 {
+    alphas
         .windows(2)
         .zip(fractions.windows(2))
         .find(|(_, f)| f[0] >= 0.5 && f[1] < 0.5)
@@ -191,11 +195,56 @@ pub fn critical_temperature(fidelity: Fidelity, recorders: &mut Recorders) -> Re
             f64::NEG_INFINITY
         } else {
             f64::INFINITY
-        });
+        })
+}
+
+/// The α threshold of collapse at β = 0, against ½ ± 20 %.
+pub fn critical_temperature(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
+    let (step, seeds) = match fidelity {
+        Fidelity::Full => (CRIT_STEP_FULL, CRIT_SEEDS_FULL),
+        Fidelity::Fast => (CRIT_STEP_FAST, CRIT_SEEDS_FAST),
+    };
+    let alphas: Vec<f64> = (0..)
+        .map(|k| CRIT_ALPHA_MIN + step * k as f64)
+        .take_while(|&a| a <= CRIT_ALPHA_MAX + 1e-9)
+        .collect();
+    // outcome[i][s]: the cloud at alphas[i], seed s + 1, collapsed.
+    let mut outcome: Vec<Vec<bool>> = Vec::new();
+    for &a in &alphas {
+        outcome.push(
+            (1..=seeds)
+                .map(|seed| collapses(a, seed, recorders))
+                .collect::<Result<_>>()?,
+        );
+    }
+    let fraction = |range: std::ops::Range<usize>| -> Vec<f64> {
+        let len = range.len() as f64;
+        outcome
+            .iter()
+            .map(|o| o[range.clone()].iter().filter(|&&c| c).count() as f64 / len)
+            .collect()
+    };
+    let n_seeds = seeds as usize;
+    let fractions = fraction(0..n_seeds);
+    let monotonic = fractions.windows(2).all(|w| w[1] <= w[0]);
+    let threshold = crossing(&alphas, &fractions);
+    let half = n_seeds / 2;
+    let halves = [
+        crossing(&alphas, &fraction(0..half)),
+        crossing(&alphas, &fraction(half..n_seeds)),
+    ];
+    // Binomial: at the crossing f = ½ has standard error sqrt(¼ / n_seeds);
+    // divided by the slope |df/dα| between the bracketing grid points.
+    let slope = alphas
+        .windows(2)
+        .zip(fractions.windows(2))
+        .find(|(_, f)| f[0] >= 0.5 && f[1] < 0.5)
+        .map(|(a, f)| (f[0] - f[1]) / (a[1] - a[0]));
+    let sigma = slope.map(|s| (0.25 / n_seeds as f64).sqrt() / s);
     let scan: Vec<String> = alphas
         .iter()
         .zip(&fractions)
-        .map(|(a, f)| format!("{a:.2}:{f:.2}"))
+        .map(|(a, f)| format!("{a:.3}:{f:.3}"))
         .collect();
     let mut result = CheckResult::new(
         "critical-temperature",
@@ -205,11 +254,14 @@ pub fn critical_temperature(fidelity: Fidelity, recorders: &mut Recorders) -> Re
         CheckResult::relative(0.5, 0.20),
         "±20 %",
         format!(
-            "beta = 0, N = 150, {} seeds, collapse = an object of >= {:.0} % of the mass by {T_CRIT} t_ff; collapsed fraction per alpha {}; {}",
-            seeds.len(),
+            "beta = 0, N = 150, seeds 1..={seeds}, alpha {CRIT_ALPHA_MIN}..={CRIT_ALPHA_MAX} by {step}; collapse = an object of >= {:.0} % of the mass by {T_CRIT} t_ff; collapsed fraction per alpha {}; {}; threshold = the 1/2 crossing, linear; binomial error {}; seeds 1..={half}: {:.4}, seeds {}..={seeds}: {:.4}",
             100.0 * COLLAPSE_SHARE,
             scan.join(" "),
-            if monotonic { "monotonic" } else { "NOT monotonic" }
+            if monotonic { "monotonic" } else { "NOT monotonic" },
+            sigma.map_or("-".to_string(), |s| format!("±{s:.4} (sqrt(1/4n) / slope of the bracketing interval, a lower bound when the fraction jumps within one step)")),
+            halves[0],
+            half + 1,
+            halves[1],
         ),
     );
     result.passed &= monotonic;
