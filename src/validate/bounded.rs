@@ -209,12 +209,8 @@ struct Ringing {
 }
 
 fn ring(n: usize, seed: u64, recorders: &mut Recorders) -> Result<Ringing> {
-    let (mut sim, c, c_eff) = relaxed_sphere(
-        n,
-        seed,
-        recorders,
-        &format!("oscillation-relax-seed{seed}"),
-    )?;
+    let (mut sim, c, c_eff) =
+        relaxed_sphere(n, seed, recorders, &format!("oscillation-relax-seed{seed}"))?;
     let k = K_R / R_WALL;
     // max of j1 on [0, kR]: at x ≈ 2.0816.
     let j1_max = j1(2.081_575_977_818_101);
@@ -319,7 +315,8 @@ pub fn fit_damped_cosine(samples: &[f64], dt: f64, omega_ref: f64) -> DampedCosi
         (rss, x)
     };
     let mut best = (f64::INFINITY, 0.0, 0.0);
-    let (mut w_lo, mut w_hi, mut g_lo, mut g_hi) = (0.01 * omega_ref, 4.0 * omega_ref, 0.0, 4.0 * omega_ref);
+    let (mut w_lo, mut w_hi, mut g_lo, mut g_hi) =
+        (0.01 * omega_ref, 4.0 * omega_ref, 0.0, 4.0 * omega_ref);
     for _ in 0..3 {
         let steps = 120;
         for i in 0..=steps {
