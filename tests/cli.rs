@@ -402,11 +402,17 @@ fn log_every_zero_is_refused() {
 fn the_run_records_which_integrator_and_kernel_it_used() {
     let run = |extra: &[&str]| -> serde_json::Value {
         let out = larson()
-            .args(["run", "--scene", "fig1", "--t-end", "0.2", "--json", "--quiet"])
+            .args([
+                "run", "--scene", "fig1", "--t-end", "0.2", "--json", "--quiet",
+            ])
             .args(extra)
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         serde_json::from_slice(&out.stdout).unwrap()
     };
     // `auto` is resolved before the first step: a gas scene runs leapfrog.

@@ -215,7 +215,11 @@ mod x86 {
         let dx = _mm256_sub_pd(load4(src.x, j), xi);
         let dy = _mm256_sub_pd(load4(src.y, j), yi);
         let dz = _mm256_sub_pd(load4(src.z, j), zi);
-        let r2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dy, dy, _mm256_fmadd_pd(dx, dx, eps2)));
+        let r2 = _mm256_fmadd_pd(
+            dz,
+            dz,
+            _mm256_fmadd_pd(dy, dy, _mm256_fmadd_pd(dx, dx, eps2)),
+        );
         Chunk {
             dx,
             dy,
