@@ -31,13 +31,19 @@ fn wall_pressure_exceeds_rho_c_squared_by_about_a_third() {
     assert!((1.2..=1.5).contains(&r.measured), "{}", r.measured);
 }
 
-/// Known FAIL: the imposed fundamental mode is damped by the viscosity and
-/// drowned in the gas's random motion before a period can be read.
+/// Known FAIL: the ensemble mean of the imposed mode's amplitude (4 seeds,
+/// N = 100) rings, but with a period of 0.56 R/c (seed halves 0.61 and 0.54),
+/// 0.4 of the acoustic 1.398 R/c, and γ/ω ≈ 0.25 (full settings: README).
 #[test]
-fn oscillation_period_is_not_measurable_and_reports_fail() {
+fn oscillation_period_rings_at_less_than_half_the_acoustic_period() {
     let r = check("oscillation-period");
     assert!(!r.passed, "it passes now: update the README and this test");
-    assert_eq!(r.name, "oscillation-period");
+    assert!(
+        (0.4..=0.8).contains(&r.measured),
+        "{}: {}",
+        r.measured,
+        r.detail
+    );
 }
 
 #[test]
@@ -45,11 +51,19 @@ fn isothermal_collapse_develops_rho_proportional_to_r_to_the_minus_two() {
     assert_passes(&check("density-slope"));
 }
 
-/// Passes at these settings (one seed, α step 0.1: threshold 0.55); the full
-/// scan (three seeds, step 0.05) puts it at 0.61 and FAILs (README).
+/// Known FAIL, narrowly: seeds 1-4, α 0.45-0.70 by 0.05 collapse up to 0.55,
+/// 3 of 4 at 0.60, none from 0.65: threshold 0.617 (halves 0.600, 0.625);
+/// the full scan (8 seeds, step 0.025) gives 0.6125 ± 0.018 (README).
 #[test]
-fn critical_temperature_lies_near_alpha_plus_beta_one_half() {
-    assert_passes(&check("critical-temperature"));
+fn critical_temperature_lies_just_above_the_accepted_range() {
+    let r = check("critical-temperature");
+    assert!(!r.passed, "it passes now: update the README and this test");
+    assert!(
+        (0.58..=0.66).contains(&r.measured),
+        "{}: {}",
+        r.measured,
+        r.detail
+    );
 }
 
 /// Known FAIL: pooled over fig1's parameters, seeds 1-8 (48 rotation-dominated
