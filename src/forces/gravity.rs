@@ -26,10 +26,12 @@ use rayon::prelude::*;
 use crate::bodies::Bodies;
 
 /// Bodies from which the kernel runs its rows in parallel blocks. Measured with
-/// `larson bench forces --threads` on the 2-core development machine: at
-/// N = 150 the blocked loop is slower than one thread (rayon's hand-off costs
-/// more than the 11 175 pairs), from N ≈ 300 two threads win (README, "The
-/// force kernel").
+/// `larson bench forces --parallel-from N` on the 2-core development machine,
+/// quiet: two threads already win at N = 150 (4.67 against 5.27 ns a pair) and
+/// by N = 300 clearly (3.50 against 5.09). The threshold is 300 all the same:
+/// the paper's runs have N ≤ 150, sweeps run one per core, and the blocked sum
+/// rounds differently, so those results keep the single-threaded order
+/// (README, "The force kernel").
 pub const PARALLEL_MIN_N: usize = 300;
 
 /// Blocks of rows in the parallel loop (fixed, so the summation order never
