@@ -150,7 +150,15 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
         .map_err(|e| anyhow::anyhow!("--out {}: cannot write: {e}", csv_path.display()))?;
 
     eprintln!("reference: η = {reference_eta} …");
-    let reference = precision::reference(&problem, reference_eta)?;
+    let reference = match precision::reference(&problem, reference_eta) {
+        Ok(r) => r,
+        Err(e) => {
+            // Nothing was measured: leave no empty CSV behind.
+            drop(csv);
+            let _ = std::fs::remove_file(&csv_path);
+            return Err(e.into());
+        }
+    };
     eprintln!(
         "reference: error {:.3e}, {} objects, largest share {:.3}, {} steps",
         reference.error, reference.objects, reference.largest_share, reference.steps
