@@ -185,10 +185,15 @@ pub fn accelerations(
         eps2: softening * softening,
     };
     s.sinks.reset(n);
+    // The vector kernel's 1/r estimate has a range: checked once per evaluation.
+    let kernel = match s.kernel {
+        Kernel::Avx2 if !super::gravity_avx2::in_estimate_range(&src) => Kernel::Scalar,
+        k => k,
+    };
     let potential = if n >= s.parallel_min_n {
-        blocked_rows(s.kernel, src, &mut s.blocks, &mut s.sinks)
+        blocked_rows(kernel, src, &mut s.blocks, &mut s.sinks)
     } else {
-        rows(s.kernel, src, 0..n, &mut s.sinks)
+        rows(kernel, src, 0..n, &mut s.sinks)
     };
     for (i, a) in acc.iter_mut().enumerate().take(n) {
         *a = DVec3::new(s.sinks.ax[i], s.sinks.ay[i], s.sinks.az[i]);

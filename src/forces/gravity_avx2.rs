@@ -15,8 +15,8 @@
 //!
 //! Range: the estimate is taken in single precision, so r² must lie within
 //! f32's normal range, 1.2·10⁻³⁸ < r² < 3.4·10³⁸ (code units, where the cloud
-//! has radius 1). [`rows`] checks the bounding box and falls back to the scalar
-//! rows beyond it; coincident unsoftened bodies give inf/NaN in both kernels.
+//! has radius 1). [`in_estimate_range`] checks the bounding box, and the
+//! dispatcher runs the scalar rows beyond it; coincident unsoftened bodies give inf/NaN in both kernels.
 
 use super::gravity::{scalar_rows, Sinks, Sources};
 
@@ -33,12 +33,12 @@ pub fn available() -> bool {
 }
 
 /// Rows `range` of the pair loop added into `out`; returns their share of W.
-/// Falls back to the scalar rows on a CPU without AVX2/FMA or when the
-/// separations may leave the single-precision estimate's range.
+/// Falls back to the scalar rows on a CPU without AVX2/FMA. The caller checks
+/// [`in_estimate_range`] once per evaluation, not once per block.
 pub fn rows(src: Sources, range: std::ops::Range<usize>, out: &mut Sinks) -> f64 {
     #[cfg(target_arch = "x86_64")]
     {
-        if available() && in_estimate_range(&src) {
+        if available() {
             // SAFETY: the CPU supports avx2 and fma (checked above).
             return unsafe { x86::rows(src, range, out) };
         }
@@ -49,7 +49,7 @@ pub fn rows(src: Sources, range: std::ops::Range<usize>, out: &mut Sinks) -> f64
 /// The largest possible r² (bounding-box diagonal squared plus ε²) stays below
 /// 10³⁸; the smallest is ε² or a true separation, which only a coincidence
 /// takes below 10⁻³⁸.
-fn in_estimate_range(src: &Sources) -> bool {
+pub fn in_estimate_range(src: &Sources) -> bool {
     let extent = |v: &[f64]| {
         let (lo, hi) = v
             .iter()
