@@ -1,16 +1,39 @@
 //! Each of the paper's section-2 checks (`larson validate`) at fast settings,
-//! with the same tolerances. Four checks do not pass at full settings (see
-//! README, "Scheme checks"); their tests pin down what we measure.
+//! with the same tolerances. Four checks do not pass at full settings with the
+//! default (Table 1) calibration f = 0.60 (see README, "Scheme checks"); their
+//! tests state what we measure instead as relations that can fail: the wall
+//! pressure names the f that would pass, that f passes both the wall and the
+//! critical temperature, the threshold scales as 1/f, and the oscillation
+//! period converges to the acoustic one with N.
 
-use larson::validate::{self, CheckResult, Fidelity};
+use larson::params::DEFAULT_PRESSURE_CALIBRATION;
+use larson::validate::{self, CheckResult, Fidelity, Settings};
 
 fn check(name: &str) -> CheckResult {
-    let r = validate::run(name, Fidelity::Fast, &mut validate::no_recorders).unwrap();
+    check_with(name, Fidelity::Fast.into())
+}
+
+fn check_with(name: &str, settings: Settings) -> CheckResult {
+    let r = validate::run(name, settings, &mut validate::no_recorders).unwrap();
     eprintln!(
-        "{name}: measured {} expected {} accepted {:?} passed {}: {}",
+        "{name} ({settings:?}): measured {} expected {} accepted {:?} passed {}: {}",
         r.measured, r.expected, r.accepted, r.passed, r.detail
     );
     r
+}
+
+fn calibrated(f: f64) -> Settings {
+    Settings {
+        pressure_calibration: Some(f),
+        ..Fidelity::Fast.into()
+    }
+}
+
+fn resolved(n: usize) -> Settings {
+    Settings {
+        particles: Some(n),
+        ..Fidelity::Fast.into()
+    }
 }
 
 fn assert_passes(r: &CheckResult) {
@@ -21,49 +44,79 @@ fn assert_passes(r: &CheckResult) {
     );
 }
 
-/// Known FAIL: with c from the calibration (C² n_b0 / 6 on the random start)
-/// the wall feels ~1.35 ρc²: the relaxed gas has more neighbour pairs
-/// (n_b 1.35 → 1.58) and keeps ~15 % of (3/2)Mc² as random motion.
-#[test]
-fn wall_pressure_exceeds_rho_c_squared_by_about_a_third() {
+/// The f at which the bounded sphere's wall pressure is ρc² (P scales as f):
+/// Larson 1978b's way of fixing the C–c factor.
+fn wall_calibration() -> f64 {
     let r = check("wall-pressure");
-    assert!(!r.passed, "it passes now: update the README and this test");
-    assert!((1.2..=1.5).contains(&r.measured), "{}", r.measured);
+    assert!(r.measured.is_finite() && r.measured > 0.0, "{}", r.detail);
+    DEFAULT_PRESSURE_CALIBRATION / r.measured
 }
 
-/// Known FAIL: the ensemble mean of the imposed mode's amplitude (4 seeds,
-/// N = 100) rings, but with a period of 0.56 R/c (seed halves 0.61 and 0.54),
-/// 0.4 of the acoustic 1.398 R/c, and γ/ω ≈ 0.25 (full settings: README).
+/// Known FAIL at the default: the Table 1 fit f = 0.60 makes the gas at α
+/// push on the wall with less than ρc² (0.82 at full settings). Rerun at the
+/// f the check names, the wall feels ρc² within the same 5 %.
 #[test]
-fn oscillation_period_rings_at_less_than_half_the_acoustic_period() {
-    let r = check("oscillation-period");
+fn the_table_1_calibration_under_supports_the_wall_and_the_f_it_names_passes() {
+    let r = check("wall-pressure");
     assert!(!r.passed, "it passes now: update the README and this test");
+    assert!(r.measured < 1.0, "under-supported: {}", r.detail);
+    let f_wall = DEFAULT_PRESSURE_CALIBRATION / r.measured;
+    assert_passes(&check_with("wall-pressure", calibrated(f_wall)));
+}
+
+/// Calibrated on the wall (nothing else changed), the critical temperature
+/// is α + β = ½ within 20 %; and at the default f the threshold sits higher by
+/// f_wall / f, as a pressure ∝ f α predicts (full settings: 0.6125 against
+/// 0.4950, a ratio 1.237 against 0.732 / 0.60 = 1.22).
+#[test]
+fn calibrated_on_the_wall_the_critical_temperature_is_one_half_and_scales_as_one_over_f() {
+    let f_wall = wall_calibration();
+    let at_wall = check_with("critical-temperature", calibrated(f_wall));
+    assert_passes(&at_wall);
+    let at_default = check("critical-temperature");
     assert!(
-        (0.4..=0.8).contains(&r.measured),
+        !at_default.passed,
+        "it passes now: update the README and this test"
+    );
+    let ratio = at_default.measured / at_wall.measured;
+    let predicted = f_wall / DEFAULT_PRESSURE_CALIBRATION;
+    assert!(
+        (ratio / predicted - 1.0).abs() < 0.1,
+        "threshold ratio {ratio:.3} against f_wall / f = {predicted:.3}"
+    );
+}
+
+/// Known FAIL at the paper's 100 particles: the mode rings faster than the
+/// acoustic 1.398 R/c (0.83 R/c at full settings, N = 150). With 400 the
+/// period has moved most of the way there (full settings: 1.28 at N = 400,
+/// 1.39 at N = 1000): the error at least halves.
+#[test]
+fn the_oscillation_period_is_short_at_100_particles_and_converges_with_n() {
+    let coarse = check("oscillation-period");
+    assert!(
+        !coarse.passed,
+        "it passes now: update the README and this test"
+    );
+    assert!(
+        coarse.measured < coarse.accepted.0,
         "{}: {}",
-        r.measured,
-        r.detail
+        coarse.measured,
+        coarse.detail
+    );
+    let fine = check_with("oscillation-period", resolved(400));
+    let err = |r: &CheckResult| (r.measured - r.expected).abs();
+    assert!(
+        err(&fine) < 0.5 * err(&coarse),
+        "N = 400: {} against N = 100: {} (expected {})",
+        fine.measured,
+        coarse.measured,
+        coarse.expected
     );
 }
 
 #[test]
 fn isothermal_collapse_develops_rho_proportional_to_r_to_the_minus_two() {
     assert_passes(&check("density-slope"));
-}
-
-/// Known FAIL, narrowly: seeds 1-4, α 0.45-0.70 by 0.05 collapse up to 0.55,
-/// 3 of 4 at 0.60, none from 0.65: threshold 0.617 (halves 0.600, 0.625);
-/// the full scan (8 seeds, step 0.025) gives 0.6125 ± 0.018 (README).
-#[test]
-fn critical_temperature_lies_just_above_the_accepted_range() {
-    let r = check("critical-temperature");
-    assert!(!r.passed, "it passes now: update the README and this test");
-    assert!(
-        (0.58..=0.66).contains(&r.measured),
-        "{}: {}",
-        r.measured,
-        r.detail
-    );
 }
 
 /// Known FAIL: pooled over fig1's parameters, seeds 1-8 (48 rotation-dominated
@@ -92,6 +145,24 @@ fn disc_particles_spiral_in_with_a_reynolds_number_of_about_fifty() {
 #[test]
 fn cold_pressure_free_collapse_reaches_the_centre_at_t_ff() {
     assert_passes(&check("cold-collapse"));
+}
+
+#[test]
+fn a_bad_override_is_refused_by_name_and_value() {
+    let err = validate::run("wall-pressure", resolved(5), &mut validate::no_recorders).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("--particles") && msg.contains('5'), "{msg}");
+    let err = validate::run(
+        "wall-pressure",
+        calibrated(-1.0),
+        &mut validate::no_recorders,
+    )
+    .unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        msg.contains("--pressure-calibration") && msg.contains("-1"),
+        "{msg}"
+    );
 }
 
 #[test]

@@ -34,6 +34,12 @@ fn chosen(args: &ValidateArgs) -> anyhow::Result<Vec<&'static str>> {
 
 pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
     let names = chosen(&args)?;
+    let settings = validate::Settings {
+        fidelity: Fidelity::Full,
+        particles: args.particles,
+        pressure_calibration: args.pressure_calibration,
+    };
+    settings.check()?;
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create --out {}", dir.display()))?;
@@ -61,7 +67,7 @@ pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
     }
     for name in names {
         // A check whose run fails is a FAIL row, not the end of the table.
-        let r = validate::run(name, Fidelity::Full, &mut recorders)
+        let r = validate::run(name, settings, &mut recorders)
             .unwrap_or_else(|e| validate::CheckResult::failed_run(name, e));
         if !args.json {
             println!(

@@ -39,7 +39,7 @@
 
 use std::collections::BTreeMap;
 
-use super::{advance, recorded, CheckResult, Fidelity, Recorders};
+use super::{advance, recorded, CheckResult, Fidelity, Recorders, Settings};
 use crate::disc::{self, DISC_RADIUS};
 use crate::error::Result;
 use crate::events::Event;
@@ -63,30 +63,31 @@ pub const MIN_DISC_PARTICLES: usize = 20;
 /// fig1's α β; H/R ≈ 1.2 α β (PHYSICS.md).
 const FIG1_ALPHA_BETA: f64 = 0.35 * 0.19;
 
-fn fig1(seed: Option<u64>) -> Result<Simulation> {
+fn fig1(seed: Option<u64>, settings: &Settings) -> Result<Simulation> {
     let (scene, fig_seed) = Scene::find("fig1")?;
-    let params = crate::Params {
+    let params = settings.apply(crate::Params {
         t_end_tff: T_FOLLOW,
         ..scene.params(seed.unwrap_or(fig_seed))
-    };
+    });
     Simulation::new(params, InitialConditions::Sphere)
 }
 
 /// Thickness / diameter of fig1's inner envelope at 4.2 t_ff, 0.05 – 0.2.
-pub fn disc_thickness(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
-    disc_thickness_over(seeds(fidelity), recorders)
+pub fn disc_thickness(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
+    disc_thickness_over(seeds(settings.fidelity), settings, recorders)
 }
 
 /// [`disc_thickness`] pooled over the given seeds of fig1's parameters.
 pub fn disc_thickness_over(
     seeds: std::ops::RangeInclusive<u64>,
+    settings: &Settings,
     recorders: &mut Recorders,
 ) -> Result<CheckResult> {
     let (mut z2, mut r2, mut members, mut discs) = (0.0, 0.0, 0usize, 0usize);
     let (mut all_z2, mut all_r2) = (0.0, 0.0);
     let mut per_run = Vec::new();
     for seed in seeds.clone() {
-        let mut sim = fig1(Some(seed))?;
+        let mut sim = fig1(Some(seed), settings)?;
         let label = format!("disc-thickness-seed{seed}");
         recorded(recorders, &label, &mut sim, |sim, rec| {
             advance(sim, rec, units::tff_to_code(T_SELECT), |_| {})
@@ -111,7 +112,8 @@ pub fn disc_thickness_over(
     per_run.sort_by(f64::total_cmp);
     let runs = seeds.clone().count();
     let sample = format!(
-        "fig1's parameters (N = 100, alpha 0.35, beta 0.19), seeds {seeds:?}, at {T_SELECT} t_ff: {discs} of {runs} runs have a central object with >= 3 rotation-dominated gas particles within {DISC_RADIUS} R0, {members} members pooled"
+        "fig1's parameters (N = {}, alpha 0.35, beta 0.19), seeds {seeds:?}, at {T_SELECT} t_ff: {discs} of {runs} runs have a central object with >= 3 rotation-dominated gas particles within {DISC_RADIUS} R0, {members} members pooled",
+        settings.particles.unwrap_or(100),
     );
     let (ratio, detail) = if members < MIN_DISC_MEMBERS || r2 <= 0.0 {
         (
@@ -191,8 +193,8 @@ fn seeds(fidelity: Fidelity) -> std::ops::RangeInclusive<u64> {
 }
 
 /// The disc sample of one fig1-parameter run, followed to `T_FOLLOW`.
-fn disc_sample(seed: u64, recorders: &mut Recorders) -> Result<Vec<Member>> {
-    let mut sim = fig1(Some(seed))?;
+fn disc_sample(seed: u64, settings: &Settings, recorders: &mut Recorders) -> Result<Vec<Member>> {
+    let mut sim = fig1(Some(seed), settings)?;
     let (t_sel, t_end) = (units::tff_to_code(T_SELECT), units::tff_to_code(T_FOLLOW));
     let mut members: BTreeMap<u32, Member> = BTreeMap::new();
     let mut centre = 0;
@@ -251,18 +253,19 @@ fn disc_sample(seed: u64, recorders: &mut Recorders) -> Result<Vec<Member>> {
 }
 
 /// Reynolds number Ω t_in of fig1's disc particles, 25 – 100.
-pub fn reynolds_number(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
-    reynolds_number_over(seeds(fidelity), recorders)
+pub fn reynolds_number(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
+    reynolds_number_over(seeds(settings.fidelity), settings, recorders)
 }
 
 /// [`reynolds_number`] pooled over the given seeds of fig1's parameters.
 pub fn reynolds_number_over(
     seeds: std::ops::RangeInclusive<u64>,
+    settings: &Settings,
     recorders: &mut Recorders,
 ) -> Result<CheckResult> {
     let mut members = Vec::new();
     for seed in seeds.clone() {
-        members.extend(disc_sample(seed, recorders)?);
+        members.extend(disc_sample(seed, settings, recorders)?);
     }
     let followed = units::tff_to_code(T_FOLLOW) - units::tff_to_code(T_SELECT);
     // Ω t_in, or for a particle never absorbed the bound Ω · followed.
@@ -278,7 +281,8 @@ pub fn reynolds_number_over(
     let accreted = members.iter().filter(|m| m.accreted_at.is_some()).count();
     let r_mean = members.iter().map(|m| m.r).sum::<f64>() / n.max(1) as f64;
     let sample = format!(
-        "fig1's parameters, seeds {seeds:?}: {n} rotation-dominated gas particles within {DISC_RADIUS} R0 of the central object at {T_SELECT} t_ff (mean r {r_mean:.3} R0), {accreted} absorbed by it before {T_FOLLOW} t_ff"
+        "fig1's parameters (N = {}), seeds {seeds:?}: {n} rotation-dominated gas particles within {DISC_RADIUS} R0 of the central object at {T_SELECT} t_ff (mean r {r_mean:.3} R0), {accreted} absorbed by it before {T_FOLLOW} t_ff",
+        settings.particles.unwrap_or(100),
     );
     let (value, detail) = if n < MIN_DISC_PARTICLES {
         (

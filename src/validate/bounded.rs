@@ -3,26 +3,30 @@
 //! of a bounded gas sphere with an accuracy of the order of 5 per cent for a
 //! system of 100–150 particles".
 //!
-//! **Set-up.** N particles (150; 100 fast) placed uniformly at random inside a
-//! rigid reflecting wall of radius R = R0 = 1 ([`crate::wall`]), at rest, with
-//! pressure and viscosity on and gravity off (a gas in a box), no merging. C² is
-//! calibrated exactly as in every run: C² = f × α|W0| / Σ μ_ij on the initial
-//! neighbour pairs (f = the global 0.60, α = 0.25; W0 is the configuration's
-//! gravitational energy, used only to set the scale of C²).
+//! **Set-up.** N particles (150; 100 fast; `--particles` overrides) placed
+//! uniformly at random inside a rigid reflecting wall of radius R = R0 = 1
+//! ([`crate::wall`]), at rest, with pressure and viscosity on and gravity off
+//! (a gas in a box), no merging. C² is calibrated exactly as in every run:
+//! C² = f × α|W0| / Σ μ_ij on the initial neighbour pairs (f = the global
+//! 0.60 unless `--pressure-calibration` says otherwise, α = 0.25; W0 is the
+//! configuration's gravitational energy, used only to set the scale of C²).
 //!
-//! **The sound speed c of the particle gas.** A pair force F = 2μC²/r has
-//! r·F = 2μC² at any separation, so the pressure virial of the gas is
-//! Σ_pairs 2μC²; an isothermal gas of mass M has pressure virial 3PV = 3Mc².
-//! Hence c² = 2C² Σ μ / (3M) = C² n_b / 6 for equal masses (PHYSICS.md's
-//! C² = 6c²/n_b), with n_b the mean number of partners per particle. We take
-//! n_b on the *initial* random configuration (as the calibration does): then
-//! c² = f · 2α|W0| / (3M) is fixed before the run, and nothing is fitted. The
-//! check can fail because the relaxed gas has a different neighbour graph
-//! (n_b) than the random start, and because of leftover motion.
+//! **The sound speed c.** The one every run uses: α|W0| = (3/2) M c², the
+//! temperature the user asks for with α and that the calibrated C² stands for
+//! (`Calibration::sound_speed`). Nothing is fitted: the checks hold the
+//! calibration that makes Tables 1 and 2 against the gas's own behaviour.
+//! The detail also gives the pair virial's own speed, c_C² = C² n_b0 / 6 =
+//! f c²: a pair force F = 2μC²/r has r·F = 2μC² at any separation, so the
+//! pressure virial is Σ_pairs 2μC² = 3 M c_C² on the initial n_b0 partners per
+//! particle (PHYSICS.md's C² = 6c²/n_b). Relaxed, the gas has more pairs (n_b
+//! 1.35 → 1.59) and keeps ≈ 16 % of (3/2)M c_C² as random motion, so its wall
+//! pressure is ≈ 1.37 ρ c_C²; the whole dynamics scales with C, so P ∝ f.
 //!
 //! **Wall pressure.** The gas relaxes for `RELAX` sound-crossing times R/c,
 //! then the momentum the wall receives is summed over `MEASURE` crossing times:
-//! P = Σ 2 m v_r / (4πR² T), held against ρc² = 3Mc²/(4πR³), ±5 %.
+//! P = Σ 2 m v_r / (4πR² T), held against ρc² = 3Mc²/(4πR³), ±5 %. As P ∝ f,
+//! the detail names the f that would give ρc²: Larson 1978b's way of fixing
+//! the C–c factor (README, "Two calibrations").
 //!
 //! **Oscillation period.** Each of `OSC_SEEDS_FULL` seeds (8; 4 fast) gives its
 //! own relaxed sphere (as above, `RELAX` R/c), and the gas is given the
@@ -39,7 +43,7 @@
 //! fitted by least squares with a damped cosine a0 e^(−γt) cos(ωt + φ) + d
 //! (linear in a0 cos φ, a0 sin φ, d for given (ω, γ); (ω, γ) by a refined grid
 //! search over ω ≤ 4 and γ ≤ 4 times the expected ω = kc). The period 2π/ω, in
-//! units of R/c with c as in the wall-pressure check (each seed's own c), is
+//! units of R/c (each seed's own c, as in the wall-pressure check), is
 //! held against 2π/(kR) = 1.398 R/c, ±5 %; γ/ω is reported. A damped
 //! oscillator crosses zero once or more per half period, an overdamped one at
 //! most once: if the fitted cosine has fewer than two zeros in the window the
@@ -49,15 +53,17 @@
 //! over the last `MEASURE` R/c of each relaxation (static against dynamic);
 //! PASS/FAIL is against c.
 //!
-//! What this measures (README): the ensemble mean rings with a period of
-//! 0.62 R/c (8 seeds, N = 150; 0.56 with 4 seeds, N = 100), 0.4–0.45 of the
-//! acoustic value, with γ/ω ≈ 0.25–0.35. The particle gas
-//! does respond coherently to the imposed mode, but not at the sound speed
-//! that sets its pressure.
+//! What this measures (README): at the paper's 100–150 particles the mean
+//! rings at 0.83 R/c, 0.6 of the acoustic period, with γ/ω ≈ 0.35–0.4. The
+//! period converges to the acoustic one with N (8 seeds each, in R/c):
+//! 0.83 (N = 100), 0.83 (150), 1.03 (250), 1.28 (400), 1.39 (1000, −0.6 %).
+//! With wavelength 2π/k = 1.4 R and spacing ≈ 0.3 R at N = 150, the mode spans
+//! under five particle spacings: the period is a resolution limit, not a
+//! wrong sound speed.
 
 use glam::DVec3;
 
-use super::{advance, recorded, CheckResult, Fidelity, Recorders};
+use super::{advance, recorded, CheckResult, Fidelity, Recorders, Settings};
 use crate::error::Result;
 use crate::params::{ForceSwitches, Params};
 use crate::{initial, InitialConditions, Simulation};
@@ -81,11 +87,11 @@ pub const OSC_SEEDS_FAST: u64 = 4;
 /// Amplitude of the imposed mode, in units of c.
 pub const AMPLITUDE: f64 = 0.5;
 
-fn particles(fidelity: Fidelity) -> usize {
-    match fidelity {
+fn particles(settings: &Settings) -> usize {
+    settings.particles.unwrap_or(match settings.fidelity {
         Fidelity::Full => 150,
         Fidelity::Fast => 100,
-    }
+    })
 }
 
 /// The bounded sphere (seed `seed`), relaxed for `RELAX` R/c; returns it, the
@@ -94,10 +100,11 @@ fn particles(fidelity: Fidelity) -> usize {
 fn relaxed_sphere(
     n: usize,
     seed: u64,
+    settings: &Settings,
     recorders: &mut Recorders,
     label: &str,
 ) -> Result<(Simulation, f64, f64)> {
-    let params = Params {
+    let params = settings.apply(Params {
         n,
         alpha: 0.25,
         beta: 0.0,
@@ -111,7 +118,7 @@ fn relaxed_sphere(
             viscosity: true,
         },
         ..Params::default()
-    };
+    });
     let bodies = initial::rotating_sphere(n, 0.0, params.seed, 0.0);
     let mut sim = Simulation::new(params, InitialConditions::Bodies(bodies))?;
     let c = sound_speed(&sim);
@@ -132,16 +139,23 @@ fn relaxed_sphere(
     Ok((sim, c, (p / rho).sqrt()))
 }
 
-/// c² = 2C² Σμ / (3M) on the initial pairs, i.e. C² n_b0 / 6 (module docs).
+/// The gas's sound speed c as every run defines it: α|W0| = (3/2) M c², the
+/// temperature the calibrated C² stands for (module docs).
 pub fn sound_speed(sim: &Simulation) -> f64 {
+    sim.calibration().sound_speed
+}
+
+/// The sound speed the applied C² alone implies by the pair virial on the
+/// initial pairs: c_C² = 2C² Σμ / (3M) = C² n_b0 / 6 = f c² (module docs).
+pub fn virial_sound_speed(sim: &Simulation) -> f64 {
     let cal = sim.calibration();
     (cal.c2 * cal.mean_neighbours / 6.0).sqrt()
 }
 
 /// Mean wall pressure against ρc², ±5 %.
-pub fn wall_pressure(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
-    let n = particles(fidelity);
-    let (mut sim, c, _) = relaxed_sphere(n, 1, recorders, "wall-pressure-relax")?;
+pub fn wall_pressure(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
+    let n = particles(settings);
+    let (mut sim, c, _) = relaxed_sphere(n, 1, settings, recorders, "wall-pressure-relax")?;
     let (j0, t0) = (sim.wall_impulse(), sim.time());
     let t1 = t0 + MEASURE * R_WALL / c;
     let mut nb = (0.0, 0usize);
@@ -158,6 +172,8 @@ pub fn wall_pressure(fidelity: Fidelity, recorders: &mut Recorders) -> Result<Ch
     let expected = rho * c * c;
     let ratio = p / expected;
     let nb_mean = nb.0 / nb.1.max(1) as f64;
+    let f = sim.calibration().pressure_calibration;
+    let c_c = virial_sound_speed(&sim);
     Ok(CheckResult::new(
         "wall-pressure",
         "P_wall / (rho c^2)",
@@ -166,9 +182,11 @@ pub fn wall_pressure(fidelity: Fidelity, recorders: &mut Recorders) -> Result<Ch
         CheckResult::relative(1.0, 0.05),
         "±5 %",
         format!(
-            "N = {n} in a reflecting wall R = 1, gravity off; c = {c:.4} from C² n_b0/6 (n_b0 = {:.3} initially, {nb_mean:.3} mean while measuring); P = {p:.4e} over {MEASURE} R/c after {RELAX} R/c; rho c² = {expected:.4e}; kinetic energy left {:.2e} of (3/2) M c²",
+            "N = {n} in a reflecting wall R = 1, gravity off; alpha = 0.25 sets c = {c:.4} (alpha |W0| = 3/2 M c²), C² = f x virial, f = {f:.3}; P = {p:.4e} over {MEASURE} R/c after {RELAX} R/c; rho c² = {expected:.4e}; against the pair virial's own c_C² = C² n_b0/6 = f c² (n_b0 = {:.3} initially, {nb_mean:.3} mean while measuring) P / (rho c_C²) = {:.3}; kinetic energy left {:.2e} of (3/2) M c_C²; P scales as f, so f = {:.3} would give rho c²",
             sim.calibration().mean_neighbours,
-            sim.bodies().kinetic_energy() / (1.5 * mass * c * c),
+            p / (rho * c_c * c_c),
+            sim.bodies().kinetic_energy() / (1.5 * mass * c_c * c_c),
+            f / ratio,
         ),
     ))
 }
@@ -208,9 +226,14 @@ struct Ringing {
     samples: Vec<f64>,
 }
 
-fn ring(n: usize, seed: u64, recorders: &mut Recorders) -> Result<Ringing> {
-    let (mut sim, c, c_eff) =
-        relaxed_sphere(n, seed, recorders, &format!("oscillation-relax-seed{seed}"))?;
+fn ring(n: usize, seed: u64, settings: &Settings, recorders: &mut Recorders) -> Result<Ringing> {
+    let (mut sim, c, c_eff) = relaxed_sphere(
+        n,
+        seed,
+        settings,
+        recorders,
+        &format!("oscillation-relax-seed{seed}"),
+    )?;
     let k = K_R / R_WALL;
     // max of j1 on [0, kR]: at x ≈ 2.0816.
     let j1_max = j1(2.081_575_977_818_101);
@@ -381,14 +404,14 @@ fn ensemble_mean(runs: &[&Ringing]) -> Vec<f64> {
 }
 
 /// Fundamental radial period against 1.398 R/c, ±5 %.
-pub fn oscillation_period(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
-    let n = particles(fidelity);
-    let seeds = match fidelity {
+pub fn oscillation_period(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
+    let n = particles(settings);
+    let seeds = match settings.fidelity {
         Fidelity::Full => OSC_SEEDS_FULL,
         Fidelity::Fast => OSC_SEEDS_FAST,
     };
     let runs: Vec<Ringing> = (1..=seeds)
-        .map(|seed| ring(n, seed, recorders))
+        .map(|seed| ring(n, seed, settings, recorders))
         .collect::<Result<_>>()?;
     let expected = 2.0 * std::f64::consts::PI / K_R;
     let omega_ref = K_R;

@@ -35,7 +35,7 @@
 
 use glam::DVec3;
 
-use super::{advance, recorded, CheckResult, Fidelity, Recorders};
+use super::{advance, recorded, CheckResult, Fidelity, Recorders, Settings};
 use crate::bodies::Bodies;
 use crate::error::Result;
 use crate::params::Params;
@@ -95,18 +95,18 @@ pub fn log_slope(points: &[(f64, f64)]) -> f64 {
 }
 
 /// ρ ∝ r^s in the collapsing envelope, s = −2 ± 0.3.
-pub fn density_slope(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
-    let n = match fidelity {
+pub fn density_slope(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
+    let n = match settings.fidelity {
         Fidelity::Full => 1000,
         Fidelity::Fast => 400,
     };
-    let params = Params {
+    let params = settings.apply(Params {
         n,
         alpha: 0.25,
         beta: 0.0,
         t_end_tff: 3.0,
         ..Params::default()
-    };
+    });
     let mut sim = Simulation::new(params, InitialConditions::Sphere)?;
     let t_end = units::tff_to_code(3.0);
     let mut formed = None;
@@ -159,14 +159,19 @@ pub fn density_slope(fidelity: Fidelity, recorders: &mut Recorders) -> Result<Ch
 }
 
 /// Whether a cloud at (α, β = 0, seed) collapses by [`T_CRIT`].
-fn collapses(alpha: f64, seed: u64, recorders: &mut Recorders) -> Result<bool> {
-    let params = Params {
+fn collapses(
+    alpha: f64,
+    seed: u64,
+    settings: &Settings,
+    recorders: &mut Recorders,
+) -> Result<bool> {
+    let params = settings.apply(Params {
         alpha,
         beta: 0.0,
         seed,
         t_end_tff: T_CRIT,
         ..Params::default()
-    };
+    });
     let mut sim = Simulation::new(params, InitialConditions::Sphere)?;
     let label = format!("critical-temperature-alpha{alpha:.3}-seed{seed}");
     let t_end = units::tff_to_code(T_CRIT);
@@ -199,8 +204,8 @@ fn crossing(alphas: &[f64], fractions: &[f64]) -> f64 {
 }
 
 /// The α threshold of collapse at β = 0, against ½ ± 20 %.
-pub fn critical_temperature(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
-    let (step, seeds) = match fidelity {
+pub fn critical_temperature(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
+    let (step, seeds) = match settings.fidelity {
         Fidelity::Full => (CRIT_STEP_FULL, CRIT_SEEDS_FULL),
         Fidelity::Fast => (CRIT_STEP_FAST, CRIT_SEEDS_FAST),
     };
@@ -213,7 +218,7 @@ pub fn critical_temperature(fidelity: Fidelity, recorders: &mut Recorders) -> Re
     for &a in &alphas {
         outcome.push(
             (1..=seeds)
-                .map(|seed| collapses(a, seed, recorders))
+                .map(|seed| collapses(a, seed, settings, recorders))
                 .collect::<Result<_>>()?,
         );
     }
@@ -254,7 +259,8 @@ pub fn critical_temperature(fidelity: Fidelity, recorders: &mut Recorders) -> Re
         CheckResult::relative(0.5, 0.20),
         "±20 %",
         format!(
-            "beta = 0, N = 150, seeds 1..={seeds}, alpha {CRIT_ALPHA_MIN}..={CRIT_ALPHA_MAX} by {step}; collapse = an object of >= {:.0} % of the mass by {T_CRIT} t_ff; collapsed fraction per alpha {}; {}; threshold = the 1/2 crossing, linear; binomial error {}; seeds 1..={half}: {:.4}, seeds {}..={seeds}: {:.4}",
+            "beta = 0, N = {}, seeds 1..={seeds}, alpha {CRIT_ALPHA_MIN}..={CRIT_ALPHA_MAX} by {step}; collapse = an object of >= {:.0} % of the mass by {T_CRIT} t_ff; collapsed fraction per alpha {}; {}; threshold = the 1/2 crossing, linear; binomial error {}; seeds 1..={half}: {:.4}, seeds {}..={seeds}: {:.4}",
+            settings.particles.unwrap_or(150),
             100.0 * COLLAPSE_SHARE,
             scan.join(" "),
             if monotonic { "monotonic" } else { "NOT monotonic" },
@@ -298,8 +304,8 @@ fn half_mass_radius(b: &Bodies) -> f64 {
 }
 
 /// Cold pressure-free collapse reaches the centre at t_ff, ± 3 %.
-pub fn cold_collapse(fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
-    let spacing = match fidelity {
+pub fn cold_collapse(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
+    let spacing = match settings.fidelity {
         Fidelity::Full => 0.16,
         Fidelity::Fast => 0.2,
     };

@@ -31,6 +31,63 @@ pub enum Fidelity {
     Fast,
 }
 
+/// How a check runs: its [`Fidelity`], and what a user may override to see how
+/// a check responds (the tolerance never changes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Sizes and seeds.
+    pub fidelity: Fidelity,
+    /// Particles N in every check's runs instead of the fidelity's (bounded
+    /// sphere 150, density slope 1000, critical scan 150, fig1 100); not the
+    /// cold collapse's lattice. For resolution studies.
+    pub particles: Option<usize>,
+    /// The pressure calibration factor f instead of the default
+    /// ([`crate::params::DEFAULT_PRESSURE_CALIBRATION`]), in every check's runs.
+    pub pressure_calibration: Option<f64>,
+}
+
+impl From<Fidelity> for Settings {
+    fn from(fidelity: Fidelity) -> Self {
+        Self {
+            fidelity,
+            particles: None,
+            pressure_calibration: None,
+        }
+    }
+}
+
+impl Settings {
+    /// `params` with the overridden N and calibration, if any.
+    pub(crate) fn apply(&self, params: crate::Params) -> crate::Params {
+        crate::Params {
+            n: self.particles.unwrap_or(params.n),
+            pressure_calibration: self
+                .pressure_calibration
+                .unwrap_or(params.pressure_calibration),
+            ..params
+        }
+    }
+
+    /// Refuses fewer than 10 particles or more than 20 000, and a calibration outside (0, 10] (as `larson run` does).
+    pub fn check(&self) -> Result<()> {
+        if let Some(n) = self.particles {
+            if !(10..=20_000).contains(&n) {
+                return Err(Error::invalid("--particles", n, "10 to 20000"));
+            }
+        }
+        if let Some(f) = self.pressure_calibration {
+            if !(f > 0.0 && f <= 10.0) {
+                return Err(Error::invalid(
+                    "--pressure-calibration",
+                    f,
+                    "0 < pressure-calibration <= 10",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The outcome of one check.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CheckResult {
@@ -111,15 +168,21 @@ pub const CHECKS: [&str; 7] = [
 ];
 
 /// Runs the named check.
-pub fn run(name: &str, fidelity: Fidelity, recorders: &mut Recorders) -> Result<CheckResult> {
+pub fn run(
+    name: &str,
+    settings: impl Into<Settings>,
+    recorders: &mut Recorders,
+) -> Result<CheckResult> {
+    let s = &settings.into();
+    s.check()?;
     match name {
-        "wall-pressure" => bounded::wall_pressure(fidelity, recorders),
-        "oscillation-period" => bounded::oscillation_period(fidelity, recorders),
-        "density-slope" => collapse::density_slope(fidelity, recorders),
-        "critical-temperature" => collapse::critical_temperature(fidelity, recorders),
-        "disc-thickness" => accretion::disc_thickness(fidelity, recorders),
-        "reynolds-number" => accretion::reynolds_number(fidelity, recorders),
-        "cold-collapse" => collapse::cold_collapse(fidelity, recorders),
+        "wall-pressure" => bounded::wall_pressure(s, recorders),
+        "oscillation-period" => bounded::oscillation_period(s, recorders),
+        "density-slope" => collapse::density_slope(s, recorders),
+        "critical-temperature" => collapse::critical_temperature(s, recorders),
+        "disc-thickness" => accretion::disc_thickness(s, recorders),
+        "reynolds-number" => accretion::reynolds_number(s, recorders),
+        "cold-collapse" => collapse::cold_collapse(s, recorders),
         other => Err(Error::invalid(
             "--only",
             other,
