@@ -50,7 +50,7 @@ pub struct ValidateArgs {
     /// Particles N in every check's runs, for resolution studies [default: each check's own; the cold collapse's lattice is fixed].
     #[arg(long, value_name = "N")]
     pub particles: Option<usize>,
-    /// The pressure calibration factor f in every check's runs [default: 0.60, as `larson run`].
+    /// The pressure calibration factor f in every check's runs, 0 < F <= 5 [default: 0.60, as `larson run`].
     #[arg(long, value_name = "F")]
     pub pressure_calibration: Option<f64>,
 }

@@ -425,3 +425,24 @@ fn the_run_records_which_integrator_and_kernel_it_used() {
     assert_eq!(scalar["params"]["kernel"], "scalar");
     assert_eq!(scalar["params"]["integrator"], "rk4");
 }
+
+#[test]
+fn validate_refuses_a_bad_override_before_running_or_writing_anything() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("checks");
+    for (flag, value, accepted) in [
+        ("--particles", "5", "10 to 20000"),
+        ("--pressure-calibration", "7", "<= 5"),
+    ] {
+        larson()
+            .args(["validate", "--only", "wall-pressure", flag, value, "--out"])
+            .arg(&out)
+            .assert()
+            .failure()
+            .stdout(predicate::str::contains("wall-pressure").not())
+            .stderr(predicate::str::contains(flag))
+            .stderr(predicate::str::contains(value))
+            .stderr(predicate::str::contains(accepted));
+        assert!(!out.exists(), "{flag} {value}: --out was created");
+    }
+}

@@ -1,10 +1,11 @@
 //! Each of the paper's section-2 checks (`larson validate`) at fast settings,
 //! with the same tolerances. Four checks do not pass at full settings with the
 //! default (Table 1) calibration f = 0.60 (see README, "Scheme checks"); their
-//! tests state what we measure instead as relations that can fail: the wall
-//! pressure names the f that would pass, that f passes both the wall and the
-//! critical temperature, the threshold scales as 1/f, and the oscillation
-//! period converges to the acoustic one with N.
+//! tests state what we measure instead, as relations where we have them: the
+//! wall pressure names the f that would pass (P ∝ f), the critical temperature
+//! is ½ in the temperature the wall implies, and the oscillation period moves
+//! towards the acoustic one with N. The disc thickness is pinned to the range
+//! of its robust FAIL.
 
 use larson::params::DEFAULT_PRESSURE_CALIBRATION;
 use larson::validate::{self, CheckResult, Fidelity, Settings};
@@ -44,17 +45,10 @@ fn assert_passes(r: &CheckResult) {
     );
 }
 
-/// The f at which the bounded sphere's wall pressure is ρc² (P scales as f):
-/// Larson 1978b's way of fixing the C–c factor.
-fn wall_calibration() -> f64 {
-    let r = check("wall-pressure");
-    assert!(r.measured.is_finite() && r.measured > 0.0, "{}", r.detail);
-    DEFAULT_PRESSURE_CALIBRATION / r.measured
-}
-
 /// Known FAIL at the default: the Table 1 fit f = 0.60 makes the gas at α
-/// push on the wall with less than ρc² (0.82 at full settings). Rerun at the
-/// f the check names, the wall feels ρc² within the same 5 %.
+/// push on the wall with less than ρc² (0.82 at full settings). The whole
+/// dynamics scales with C, so P ∝ f: rerun at the f the check names, the wall
+/// feels ρc² within the same 5 % (a test of that scaling, and of the name).
 #[test]
 fn the_table_1_calibration_under_supports_the_wall_and_the_f_it_names_passes() {
     let r = check("wall-pressure");
@@ -64,25 +58,27 @@ fn the_table_1_calibration_under_supports_the_wall_and_the_f_it_names_passes() {
     assert_passes(&check_with("wall-pressure", calibrated(f_wall)));
 }
 
-/// Calibrated on the wall (nothing else changed), the critical temperature
-/// is α + β = ½ within 20 %; and at the default f the threshold sits higher by
-/// f_wall / f, as a pressure ∝ f α predicts (full settings: 0.6125 against
-/// 0.4950, a ratio 1.237 against 0.732 / 0.60 = 1.22).
+/// Known FAIL at the default: the critical α at β = 0 lies above the accepted
+/// 0.4–0.6 (0.6125 at full settings). Measured in the temperature the wall
+/// pressure implies (c_wall² = P_wall/ρ = 0.82 c² at full settings), it is ½
+/// within the same 20 %: two independent measurements, a bounded gas without
+/// gravity and a collapsing cloud, agree. (Running the scan at the wall's f
+/// instead would be the same runs relabelled, as α enters only through C² ∝ fα.)
 #[test]
-fn calibrated_on_the_wall_the_critical_temperature_is_one_half_and_scales_as_one_over_f() {
-    let f_wall = wall_calibration();
-    let at_wall = check_with("critical-temperature", calibrated(f_wall));
-    assert_passes(&at_wall);
-    let at_default = check("critical-temperature");
+fn in_the_temperature_the_wall_implies_the_critical_temperature_is_one_half() {
+    let wall = check("wall-pressure");
+    let critical = check("critical-temperature");
     assert!(
-        !at_default.passed,
+        !critical.passed,
         "it passes now: update the README and this test"
     );
-    let ratio = at_default.measured / at_wall.measured;
-    let predicted = f_wall / DEFAULT_PRESSURE_CALIBRATION;
+    let in_wall_units = critical.measured * wall.measured;
     assert!(
-        (ratio / predicted - 1.0).abs() < 0.1,
-        "threshold ratio {ratio:.3} against f_wall / f = {predicted:.3}"
+        (critical.accepted.0..=critical.accepted.1).contains(&in_wall_units),
+        "alpha_crit {} x P_wall/(rho c²) {} = {in_wall_units} outside {:?}",
+        critical.measured,
+        wall.measured,
+        critical.accepted
     );
 }
 

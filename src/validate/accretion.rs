@@ -24,8 +24,8 @@
 //! (the paper: ≈ 10 %); accepted 0.05 – 0.2. Measured (README): 0.46 at N = 100,
 //! 0.32 at 200, 0.35 at 400 (`--particles`); 0.42, 0.46, 0.35 at f = 0.45,
 //! 0.60, 0.732 (`--pressure-calibration`), where a pressure-supported sheet
-//! would thin as 1/f: a FAIL that more particles do not cure and that the
-//! pressure does not set.
+//! (H = c²/πGΣ ∝ f) would thin as f falls: a FAIL that more particles do not
+//! cure and that the pressure does not set.
 //!
 //! **Reynolds number.** With t_in ~ r²/ν the spiral-in time from radius r and
 //! R = v_φ r / ν, each particle gives R = Ω t_in, Ω = v_φ / r its angular

@@ -25,8 +25,8 @@
 //! **Wall pressure.** The gas relaxes for `RELAX` sound-crossing times R/c,
 //! then the momentum the wall receives is summed over `MEASURE` crossing times:
 //! P = Σ 2 m v_r / (4πR² T), held against ρc² = 3Mc²/(4πR³), ±5 %. As P ∝ f,
-//! the detail names the f that would give ρc²: Larson 1978b's way of fixing
-//! the C–c factor (README, "Two calibrations").
+//! the detail names the f that would give ρc²: probably Larson 1978b's way of
+//! fixing the C–c factor (README, "Two calibrations").
 //!
 //! **Oscillation period.** Each of `OSC_SEEDS_FULL` seeds (8; 4 fast) gives its
 //! own relaxed sphere (as above, `RELAX` R/c), and the gas is given the
@@ -35,8 +35,9 @@
 //! the wall: j1(kR) = 0) and A = 0.5. The mode's amplitude
 //! a(t) = Σ m v_r j1(kr) is sampled every `SAMPLE` R/c for `PERIODS` expected
 //! periods, in units of the kick's own (coherent) part a_kick = Σ m A c j1²/max j1.
-//! *Why an ensemble:* one sphere's leftover random motion (≈ 18 % of (3/2)Mc²)
-//! puts noise of about a third of a_kick on a(t), and the viscosity damps the
+//! *Why an ensemble:* one sphere's leftover random motion (≈ 16 % of
+//! (3/2)M c_C², i.e. ≈ 10 % of (3/2)Mc) puts noise of a sizeable fraction of
+//! a_kick on a(t) (a third, measured when the kick was 0.5 c_C), and the viscosity damps the
 //! mode within a period, so one run shows a single clean zero crossing. The
 //! random motion is uncorrelated between seeds and averages out of the mean;
 //! the imposed mode, the same in every seed, does not. The ensemble mean is
@@ -58,8 +59,9 @@
 //! period converges to the acoustic one with N (8 seeds each, in R/c):
 //! 0.83 (N = 100), 0.83 (150), 1.03 (250), 1.28 (400), 1.39 (1000, −0.6 %).
 //! With wavelength 2π/k = 1.4 R and spacing ≈ 0.3 R at N = 150, the mode spans
-//! under five particle spacings: the period is a resolution limit, not a
-//! wrong sound speed.
+//! under five particle spacings, so resolution limits the period at the
+//! paper's N. Whether it settles at 1.398 R/c is open: in the static
+//! c_eff = sqrt(P_wall/ρ) = 0.89 c the acoustic period would be 1.57 R/c.
 
 use glam::DVec3;
 

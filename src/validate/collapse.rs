@@ -99,10 +99,10 @@ pub fn log_slope(points: &[(f64, f64)]) -> f64 {
 
 /// ρ ∝ r^s in the collapsing envelope, s = −2 ± 0.3.
 pub fn density_slope(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
-    let n = match settings.fidelity {
+    let n = settings.particles.unwrap_or(match settings.fidelity {
         Fidelity::Full => 1000,
         Fidelity::Fast => 400,
-    };
+    });
     let params = settings.apply(Params {
         n,
         alpha: 0.25,

@@ -68,7 +68,9 @@ impl Settings {
         }
     }
 
-    /// Refuses fewer than 10 particles or more than 20 000, and a calibration outside (0, 10] (as `larson run` does).
+    /// Refuses fewer than 10 particles or more than 20 000, and a calibration
+    /// outside (0, 5]: `larson run` accepts up to 10, but the oscillation check
+    /// rescales f by the relaxed gas's pair count (about 1.2×) to keep C².
     pub fn check(&self) -> Result<()> {
         if let Some(n) = self.particles {
             if !(10..=20_000).contains(&n) {
@@ -76,11 +78,11 @@ impl Settings {
             }
         }
         if let Some(f) = self.pressure_calibration {
-            if !(f > 0.0 && f <= 10.0) {
+            if !(f > 0.0 && f <= 5.0) {
                 return Err(Error::invalid(
                     "--pressure-calibration",
                     f,
-                    "0 < pressure-calibration <= 10",
+                    "0 < pressure-calibration <= 5",
                 ));
             }
         }
