@@ -57,10 +57,11 @@
 //! What this measures (README): at the paper's 100–150 particles the mean
 //! rings at 0.83 R/c, 0.6 of the acoustic period, with γ/ω ≈ 0.35–0.4. The
 //! period converges to the acoustic one with N (8 seeds each, in R/c):
-//! 0.83 (N = 100), 0.83 (150), 1.03 (250), 1.28 (400), 1.39 (1000, −0.6 %).
+//! 0.83 (N = 100), 0.83 (150), 1.03 (250), 1.28 (400), 1.39 (1000, −0.6 %),
+//! 1.45 (2000, +3.4 %).
 //! With wavelength 2π/k = 1.4 R and spacing ≈ 0.3 R at N = 150, the mode spans
 //! under five particle spacings, so resolution limits the period at the
-//! paper's N. Whether it settles at 1.398 R/c is open: in the static
+//! paper's N. Where it settles is open (it lengthens past 1.398 R/c): in the static
 //! c_eff = sqrt(P_wall/ρ) = 0.89 c the acoustic period would be 1.57 R/c.
 
 use glam::DVec3;
