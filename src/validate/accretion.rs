@@ -25,7 +25,9 @@
 //! 0.32 at 200, 0.35 at 400 (`--particles`); 0.42, 0.46, 0.35 at f = 0.45,
 //! 0.60, 0.732 (`--pressure-calibration`), where a pressure-supported sheet
 //! (H = c²/πGΣ ∝ f) would thin as f falls: a FAIL that more particles do not
-//! cure and that the pressure does not set.
+//! cure and that the pressure does not set. The detail gives the members'
+//! vertical velocity dispersion in the disc frame, σ_z = 1.80 c: supersonic,
+//! so the thickness is kinematic.
 //!
 //! **Reynolds number.** With t_in ~ r²/ν the spiral-in time from radius r and
 //! R = v_φ r / ν, each particle gives R = Ω t_in, Ω = v_φ / r its angular
@@ -89,6 +91,8 @@ pub fn disc_thickness_over(
 ) -> Result<CheckResult> {
     let (mut z2, mut r2, mut members, mut discs) = (0.0, 0.0, 0usize, 0usize);
     let (mut all_z2, mut all_r2) = (0.0, 0.0);
+    // Σ v_z² of the members in their disc frame, and Σ c² over them.
+    let (mut vz2, mut c2) = (0.0, 0.0);
     let mut per_run = Vec::new();
     for seed in seeds.clone() {
         let mut sim = fig1(Some(seed), settings)?;
@@ -104,11 +108,13 @@ pub fn disc_thickness_over(
                 .map(|p| p[0] * p[0] + p[1] * p[1])
                 .sum::<f64>();
         }
-        let Some((z, r, k)) = rotating_disc(sim.bodies()) else {
+        let Some((z, r, k, vz)) = rotating_disc(sim.bodies()) else {
             continue;
         };
         discs += 1;
         members += k;
+        vz2 += vz;
+        c2 += k as f64 * sim.calibration().sound_speed.powi(2);
         z2 += z;
         r2 += r;
         per_run.push((z / r).sqrt());
@@ -129,10 +135,11 @@ pub fn disc_thickness_over(
         (
             (z2 / r2).sqrt(),
             format!(
-                "{sample}; pooled z_rms / R_rms in each run's disc frame (per-run values {:.3}-{:.3}, median {median:.3}; all bodies within {DISC_RADIUS} R0, rotating or not: {:.3}); expected 1.2 alpha beta",
+                "{sample}; pooled z_rms / R_rms in each run's disc frame (per-run values {:.3}-{:.3}, median {median:.3}; all bodies within {DISC_RADIUS} R0, rotating or not: {:.3}); the members' vertical velocity dispersion sigma_z = {:.2} c; expected 1.2 alpha beta",
                 per_run[0],
                 per_run[per_run.len() - 1],
-                (all_z2 / all_r2).sqrt()
+                (all_z2 / all_r2).sqrt(),
+                (vz2 / c2).sqrt()
             ),
         )
     };
@@ -149,8 +156,8 @@ pub fn disc_thickness_over(
 
 /// The rotation-dominated gas particles (v_φ > |v_r|) within `DISC_RADIUS`
 /// of the largest merged body, in the frame of their angular momentum about
-/// it: (Σ z'², Σ R'², count), if there are at least three.
-fn rotating_disc(b: &crate::bodies::Bodies) -> Option<(f64, f64, usize)> {
+/// it: (Σ z'², Σ R'², count, Σ v_z'²), if there are at least three.
+fn rotating_disc(b: &crate::bodies::Bodies) -> Option<(f64, f64, usize, f64)> {
     let c = (0..b.len())
         .filter(|&c| b.particles[c] >= 2)
         .max_by(|&x, &y| b.mass[x].total_cmp(&b.mass[y]).then(b.id[y].cmp(&b.id[x])))?;
@@ -172,13 +179,14 @@ fn rotating_disc(b: &crate::bodies::Bodies) -> Option<(f64, f64, usize)> {
         glam::DVec3::Z
     };
     let q = glam::DQuat::from_rotation_arc(axis, glam::DVec3::Z);
-    let (mut z2, mut r2) = (0.0, 0.0);
-    for (dx, _) in &rel {
+    let (mut z2, mut r2, mut vz2) = (0.0, 0.0, 0.0);
+    for (dx, dv) in &rel {
         let p = q * *dx;
         z2 += p.z * p.z;
         r2 += p.x * p.x + p.y * p.y;
+        vz2 += (q * *dv).z.powi(2);
     }
-    (r2 > 0.0).then_some((z2, r2, rel.len()))
+    (r2 > 0.0).then_some((z2, r2, rel.len(), vz2))
 }
 
 /// A disc particle: radius and angular velocity about the centre at selection.
