@@ -78,6 +78,12 @@ fn fig1(seed: Option<u64>, settings: &Settings) -> Result<Simulation> {
     Simulation::new(params, InitialConditions::Sphere)
 }
 
+/// N of the fig1-parameter runs, as [`fig1`] builds them.
+fn fig1_n(settings: &Settings) -> Result<usize> {
+    let (scene, seed) = Scene::find("fig1")?;
+    Ok(settings.apply(scene.params(seed)).n)
+}
+
 /// Thickness / diameter of fig1's inner envelope at 4.2 t_ff, 0.05 – 0.2.
 pub fn disc_thickness(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
     disc_thickness_over(seeds(settings.fidelity), settings, recorders)
@@ -123,7 +129,7 @@ pub fn disc_thickness_over(
     let runs = seeds.clone().count();
     let sample = format!(
         "fig1's parameters (N = {}, alpha 0.35, beta 0.19), seeds {seeds:?}, at {T_SELECT} t_ff: {discs} of {runs} runs have a central object with >= 3 rotation-dominated gas particles within {DISC_RADIUS} R0, {members} members pooled",
-        settings.particles.unwrap_or(100),
+        fig1_n(settings)?,
     );
     let (ratio, detail) = if members < MIN_DISC_MEMBERS || r2 <= 0.0 {
         (
@@ -294,7 +300,7 @@ pub fn reynolds_number_over(
     let r_mean = members.iter().map(|m| m.r).sum::<f64>() / n.max(1) as f64;
     let sample = format!(
         "fig1's parameters (N = {}), seeds {seeds:?}: {n} rotation-dominated gas particles within {DISC_RADIUS} R0 of the central object at {T_SELECT} t_ff (mean r {r_mean:.3} R0), {accreted} absorbed by it before {T_FOLLOW} t_ff",
-        settings.particles.unwrap_or(100),
+        fig1_n(settings)?,
     );
     let (value, detail) = if n < MIN_DISC_PARTICLES {
         (

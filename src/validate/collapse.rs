@@ -263,7 +263,7 @@ pub fn critical_temperature(settings: &Settings, recorders: &mut Recorders) -> R
         "±20 %",
         format!(
             "beta = 0, N = {}, seeds 1..={seeds}, alpha {CRIT_ALPHA_MIN}..={CRIT_ALPHA_MAX} by {step}; collapse = an object of >= {:.0} % of the mass by {T_CRIT} t_ff; collapsed fraction per alpha {}; {}; threshold = the 1/2 crossing, linear; binomial error {}; seeds 1..={half}: {:.4}, seeds {}..={seeds}: {:.4}",
-            settings.particles.unwrap_or(150),
+            settings.apply(Params::default()).n,
             100.0 * COLLAPSE_SHARE,
             scan.join(" "),
             if monotonic { "monotonic" } else { "NOT monotonic" },
