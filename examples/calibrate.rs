@@ -5,8 +5,8 @@
 //!
 //! cargo run --release --example calibrate -- [SEEDS] [f,f,...]
 
-use larson::run::{self, RunOptions};
-use larson::sweep::larson_tables::TABLE_1;
+use larson::physics::run::{self, RunOptions};
+use larson::studies::sweep::larson_tables::TABLE_1;
 use larson::{InitialConditions, Params, Simulation};
 use rayon::prelude::*;
 

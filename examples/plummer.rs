@@ -17,8 +17,8 @@ fn main() -> anyhow::Result<()> {
     let seed: u64 = seed
         .parse()
         .map_err(|_| anyhow::anyhow!("SEED = {seed} is not accepted: an unsigned integer"))?;
-    let bodies = larson::initial::plummer(n, seed);
-    larson::initial::write_csv(&PathBuf::from(out), &bodies)?;
+    let bodies = larson::physics::initial::plummer(n, seed);
+    larson::physics::initial::write_csv(&PathBuf::from(out), &bodies)?;
     println!("wrote {out}: {n} bodies, Plummer sphere, Hénon units, seed {seed}");
     Ok(())
 }

@@ -217,7 +217,7 @@ pub enum BenchCommand {
         secs: f64,
         /// The pair kernel [default: the fastest this CPU runs].
         #[arg(long, value_enum)]
-        kernel: Option<larson::forces::gravity::Kernel>,
+        kernel: Option<larson::physics::forces::gravity::Kernel>,
         /// Parallel blocks from this N [default: the built-in threshold]; with
         /// `RAYON_NUM_THREADS=1` the blocks run on one thread.
         #[arg(long, value_name = "N")]
@@ -350,11 +350,11 @@ pub struct RunArgs {
     pub dt: Option<f64>,
     /// The time integrator [default: auto, the cheapest meeting --tolerance].
     #[arg(long, value_enum)]
-    pub integrator: Option<larson::integrator::Integrator>,
+    pub integrator: Option<larson::physics::integrator::Integrator>,
     /// The gravity pair kernel [default: the fastest this CPU runs]; `scalar`
     /// reproduces a run bitwise on any CPU.
     #[arg(long, value_enum)]
-    pub kernel: Option<larson::forces::gravity::Kernel>,
+    pub kernel: Option<larson::physics::forces::gravity::Kernel>,
     /// Energy error the run should stay within, for `--integrator auto`
     /// [default: --max-energy-error if given, else 1e-3].
     #[arg(long)]

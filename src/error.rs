@@ -82,12 +82,36 @@ pub enum Error {
     /// A recorder failed.
     #[error("recorder: {0}")]
     Recorder(String),
+    /// A chart, figure, table or CSV could not be written.
+    #[error("{path}: {message}")]
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// A sweep CSV that cannot be read (wrong columns, malformed row).
+    #[error("{path}: {message}")]
+    SweepCsv {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, with the row where known.
+        message: String,
+    },
 }
 
 /// Library result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    /// Shorthand for [`Error::Output`].
+    pub fn output(path: impl Into<PathBuf>, message: impl ToString) -> Self {
+        Self::Output {
+            path: path.into(),
+            message: message.to_string(),
+        }
+    }
+
     /// Shorthand for [`Error::InvalidParameter`].
     pub fn invalid(name: &'static str, value: impl ToString, accepted: impl Into<String>) -> Self {
         Self::InvalidParameter {

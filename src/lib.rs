@@ -3,39 +3,28 @@
 //! C²/r and shock viscosity Q u_r²/r between nearest neighbours, merging
 //! inside a capture radius — with recorders that observe every step.
 //!
-//! The physics core ([`simulation`], [`forces`], [`integrator`], [`merge`], …)
-//! never imports a recorder; recorders implement [`recorder::Recorder`].
+//! The tree shows the layers, and arrows point down only:
+//! - [`physics`]: the scheme and its state, the step, the run driver and the
+//!   [`physics::observer::Observer`] trait it calls after every step;
+//! - [`analysis`]: pure functions of a state (the accretion disc);
+//! - [`record`]: the Rerun and MCAP recorders (observers) and their readers;
+//! - [`render`]: charts and figures of data they are given;
+//! - [`studies`]: sweeps, the section-2 checks, the work-precision study and
+//!   benchmarks, which run the physics and may record and draw it.
+//!
+//! `physics` imports none of the layers above it, nor clap, rerun, mcap or
+//! plotters (`tests/layering.rs` holds every layer to its rule).
 
 #![warn(missing_docs)]
 
-pub mod bench;
-pub mod bodies;
-pub mod chart;
-pub mod diagnostics;
-pub mod disc;
+pub mod analysis;
+pub mod choice;
 pub mod error;
-pub mod events;
-pub mod field;
-pub mod figure;
-pub mod forces;
-pub mod initial;
-pub mod integrator;
-pub mod merge;
-pub mod objects;
-pub mod params;
-pub mod precision;
+pub mod physics;
 pub mod record;
-pub mod recorder;
-pub mod run;
-pub mod scenes;
-pub mod simulation;
-pub mod sweep;
-pub mod timers;
-pub mod timestep;
-pub mod units;
-pub mod validate;
-pub mod wall;
+pub mod render;
+pub mod studies;
 
 pub use error::{Error, Result};
-pub use params::Params;
-pub use simulation::{InitialConditions, Simulation};
+pub use physics::params::Params;
+pub use physics::simulation::{InitialConditions, Simulation};

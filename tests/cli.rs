@@ -418,7 +418,7 @@ fn the_run_records_which_integrator_and_kernel_it_used() {
     // `auto` is resolved before the first step: a gas scene runs leapfrog.
     let auto = run(&[]);
     assert_eq!(auto["params"]["integrator"], "leapfrog");
-    let detected = larson::forces::gravity::Kernel::detect().name();
+    let detected = larson::physics::forces::gravity::Kernel::detect().name();
     assert_eq!(auto["params"]["kernel"], detected);
     // Asked for by name, the scalar kernel and RK4 are what runs.
     let scalar = run(&["--kernel", "scalar", "--integrator", "rk4"]);

@@ -1,9 +1,9 @@
 //! Shared helpers of the integration tests.
 #![allow(dead_code)]
 
-use larson::recorder::EventLog;
-use larson::run::{self, RunOptions, Summary};
-use larson::scenes::Scene;
+use larson::physics::observer::EventLog;
+use larson::physics::run::{self, RunOptions, Summary};
+use larson::physics::scenes::Scene;
 use larson::{InitialConditions, Params, Simulation};
 
 /// The parameters of a named scene.

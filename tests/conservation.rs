@@ -3,11 +3,12 @@
 mod common;
 
 use glam::DVec3;
-use larson::bodies::Bodies;
-use larson::integrator::StepSize;
-use larson::recorder::Recorder;
-use larson::simulation::Simulation;
-use larson::{merge, InitialConditions, Params};
+use larson::physics::bodies::Bodies;
+use larson::physics::capture;
+use larson::physics::integrator::StepSize;
+use larson::physics::observer::Observer;
+use larson::physics::simulation::Simulation;
+use larson::{InitialConditions, Params};
 
 /// Momentum and angular momentum (orbital + spin) through every merger of a
 /// full fig2 run: pair forces are equal, opposite and central, drifts keep
@@ -16,7 +17,7 @@ use larson::{merge, InitialConditions, Params};
 #[test]
 fn momentum_and_angular_momentum_survive_a_full_fig2_run() {
     struct Worst(f64, f64);
-    impl Recorder for Worst {
+    impl Observer for Worst {
         fn record(&mut self, sim: &Simulation) -> larson::Result<()> {
             let d = sim.diagnostics();
             self.0 = self.0.max(d.momentum_error);
@@ -26,7 +27,7 @@ fn momentum_and_angular_momentum_survive_a_full_fig2_run() {
     }
     let mut sim = Simulation::new(common::scene("fig2"), InitialConditions::Sphere).unwrap();
     let mut worst = Worst(0.0, 0.0);
-    let summary = larson::run::run(&mut sim, &mut worst, Default::default()).unwrap();
+    let summary = larson::physics::run::run(&mut sim, &mut worst, Default::default()).unwrap();
     assert!(
         summary.mergers > 20,
         "fig2 should merge many particles, got {}",
@@ -57,8 +58,8 @@ fn a_two_body_merge_conserves_mass_momentum_and_angular_momentum() {
     );
     let (m0, p0, l0) = (b.total_mass(), b.momentum(), b.angular_momentum());
     let k0 = b.kinetic_energy();
-    let w0 = larson::forces::gravity::potential_energy(&b, 0.0);
-    let events = merge::merge_captured(&mut b, 0.005, 3, 1, 0.0);
+    let w0 = larson::physics::forces::gravity::potential_energy(&b, 0.0);
+    let events = capture::merge_captured(&mut b, 0.005, 3, 1, 0.0);
     assert_eq!(events.len(), 1);
     assert_eq!(b.len(), 1);
     assert_eq!(b.particles[0], 2);

@@ -11,20 +11,20 @@
 
 mod common;
 
-use larson::events::Event;
-use larson::params::StepControl;
+use larson::physics::events::Event;
+use larson::physics::params::StepControl;
 use larson::{Params, Simulation};
 
 fn max_residual(params: Params) -> (f64, f64) {
     struct Worst(f64);
-    impl larson::recorder::Recorder for Worst {
+    impl larson::physics::observer::Observer for Worst {
         fn record(&mut self, sim: &Simulation) -> larson::Result<()> {
             self.0 = self.0.max(sim.diagnostics().energy_budget_residual.abs());
             Ok(())
         }
     }
-    struct Both(Worst, larson::recorder::EventLog);
-    impl larson::recorder::Recorder for Both {
+    struct Both(Worst, larson::physics::observer::EventLog);
+    impl larson::physics::observer::Observer for Both {
         fn record(&mut self, sim: &Simulation) -> larson::Result<()> {
             self.0.record(sim)?;
             self.1.record(sim)
@@ -32,7 +32,7 @@ fn max_residual(params: Params) -> (f64, f64) {
     }
     let mut sim = Simulation::new(params.clone(), larson::InitialConditions::Sphere).unwrap();
     let mut both = Both(Worst(0.0), Default::default());
-    larson::run::run(&mut sim, &mut both, Default::default()).unwrap();
+    larson::physics::run::run(&mut sim, &mut both, Default::default()).unwrap();
     let Both(worst, log) = both;
     // The bound's merger term, from the run's own mergers.
     let pair_energy: f64 = log

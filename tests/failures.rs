@@ -3,9 +3,9 @@
 //! a recording, which is still closed properly.
 
 use glam::DVec3;
-use larson::bodies::Bodies;
-use larson::integrator::StepSize;
-use larson::params::ForceSwitches;
+use larson::physics::bodies::Bodies;
+use larson::physics::integrator::StepSize;
+use larson::physics::params::ForceSwitches;
 use larson::record::{RecordOptions, Recording, RerunRecorder};
 use larson::{Error, InitialConditions, Params, Simulation};
 
@@ -45,7 +45,7 @@ fn a_non_finite_state_stops_the_run_naming_step_and_body_and_the_recording_stays
     let path = dir.path().join("nan.rrd");
     let mut sim = Simulation::new(params, InitialConditions::Bodies(b)).unwrap();
     let mut rec = RerunRecorder::create(&path, "nan", RecordOptions::default()).unwrap();
-    let err = larson::run::run(&mut sim, &mut rec, Default::default()).unwrap_err();
+    let err = larson::physics::run::run(&mut sim, &mut rec, Default::default()).unwrap_err();
     match &err {
         Error::NonFinite {
             step, id, quantity, ..
@@ -71,7 +71,7 @@ fn a_non_finite_state_stops_the_run_naming_step_and_body_and_the_recording_stays
 /// A circular two-body orbit (G M = 1, separation 1, period 2π), gravity only,
 /// fixed step P/400, through 100 orbits. Returns, per orbit, the energy at the
 /// orbit's end and the largest |E − E0| / |E0| during it.
-fn orbit_energies(integrator: larson::integrator::Integrator) -> Vec<(f64, f64)> {
+fn orbit_energies(integrator: larson::physics::integrator::Integrator) -> Vec<(f64, f64)> {
     let mut b = Bodies::default();
     b.push(
         0,
@@ -111,7 +111,7 @@ fn orbit_energies(integrator: larson::integrator::Integrator) -> Vec<(f64, f64)>
 
 #[test]
 fn explicit_euler_gains_energy_orbit_after_orbit_while_leapfrog_stays_bounded() {
-    use larson::integrator::Integrator;
+    use larson::physics::integrator::Integrator;
     let euler = orbit_energies(Integrator::Euler);
     let leapfrog = orbit_energies(Integrator::Leapfrog);
     // Euler: the energy at the end of each orbit is higher than at the end of the one before,
@@ -169,7 +169,7 @@ fn approach_reverses(viscous_limit: bool) -> bool {
             pressure: false,
             viscosity: true,
         },
-        step_control: larson::params::StepControl {
+        step_control: larson::physics::params::StepControl {
             eta: 1.0,
             viscous_limit,
             dt_max: 1.0,
@@ -204,7 +204,7 @@ fn the_viscous_kick_reverses_an_approach_only_without_the_overshoot_limit() {
 /// One orbit of an eccentric (e = 0.5) two-body orbit, gravity only, with a
 /// fixed step P/steps: the system must come back to where it started, so the
 /// distance from the start measures the error.
-fn one_orbit_error(integrator: larson::integrator::Integrator, steps: u32) -> f64 {
+fn one_orbit_error(integrator: larson::physics::integrator::Integrator, steps: u32) -> f64 {
     let (r_a, v_a) = (1.5, (0.5f64 / 1.5).sqrt());
     let mut b = Bodies::default();
     b.push(
@@ -240,7 +240,7 @@ fn one_orbit_error(integrator: larson::integrator::Integrator, steps: u32) -> f6
 /// log(error) against log(step) is within ±0.3 of the order.
 #[test]
 fn each_integrator_converges_at_its_order() {
-    use larson::integrator::Integrator;
+    use larson::physics::integrator::Integrator;
     for (integrator, coarse) in [
         (Integrator::Euler, 4000),
         (Integrator::Leapfrog, 400),
@@ -286,7 +286,7 @@ fn eccentric_orbit(step_size: StepSize, eta: f64) -> (f64, u64) {
     );
     let mut params = Params {
         capture_radius: 0.0,
-        integrator: larson::integrator::Integrator::Leapfrog,
+        integrator: larson::physics::integrator::Integrator::Leapfrog,
         step_size,
         ..Params::default().gravity_only()
     };

@@ -4,9 +4,9 @@
 use std::path::Path;
 
 use assert_cmd::Command;
-use larson::figure::{self, Figure, FigureBody, View};
+use larson::physics::run::{self, RunOptions};
 use larson::record::Recording;
-use larson::run::{self, RunOptions};
+use larson::render::figure::{self, Figure, FigureBody, View};
 use larson::{InitialConditions, Params, Simulation};
 use predicates::prelude::*;
 

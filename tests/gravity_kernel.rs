@@ -3,9 +3,9 @@
 //! bitwise-identical results for any thread count.
 
 use glam::DVec3;
-use larson::bodies::Bodies;
-use larson::forces::gravity::{self, GravityScratch, Kernel, PARALLEL_MIN_N};
-use larson::initial::rotating_sphere;
+use larson::physics::bodies::Bodies;
+use larson::physics::forces::gravity::{self, GravityScratch, Kernel, PARALLEL_MIN_N};
+use larson::physics::initial::rotating_sphere;
 
 /// Accelerations and W of `bodies` with a kernel, blocked or not.
 fn field(bodies: &Bodies, eps: f64, kernel: Kernel, parallel_min_n: usize) -> (Vec<DVec3>, f64) {

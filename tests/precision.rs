@@ -2,9 +2,9 @@
 //! work-precision chart end to end (`larson bench precision`).
 
 use assert_cmd::Command;
-use larson::initial;
-use larson::integrator::Integrator;
-use larson::precision::{self, Method, Problem};
+use larson::physics::initial;
+use larson::physics::integrator::Integrator;
+use larson::studies::precision::{self, Method, Problem};
 use larson::{InitialConditions, Params};
 use predicates::prelude::*;
 
@@ -41,7 +41,7 @@ fn plummer_problem(tolerance: f64) -> Problem {
     let mut params = Params::default().gravity_only();
     params.capture_radius = 0.0;
     params.softening = 0.01;
-    params.t_end_tff = larson::units::code_to_tff(2.0);
+    params.t_end_tff = larson::physics::units::code_to_tff(2.0);
     params.tolerance = tolerance;
     Problem {
         label: "plummer".into(),

@@ -6,14 +6,14 @@ mod common;
 
 use std::path::Path;
 
+use larson::physics::observer::{EventLog, Observer};
+use larson::physics::run::{self, Summary};
 use larson::record::{McapRecorder, RecordOptions, Recording, RerunRecorder, ThreadedRecorder};
-use larson::recorder::{EventLog, Recorder};
-use larson::run::{self, Summary};
 use larson::{InitialConditions, Params, Simulation};
 
 struct All(Vec<ThreadedRecorder>, EventLog);
 
-impl Recorder for All {
+impl Observer for All {
     fn start(&mut self, sim: &Simulation) -> larson::Result<()> {
         self.0.iter_mut().try_for_each(|r| r.start(sim))?;
         self.1.start(sim)

@@ -3,10 +3,10 @@
 
 mod common;
 
-use larson::forces::neighbours::{find_pairs, mean_partners, NeighbourScratch};
-use larson::initial::rotating_sphere;
-use larson::run::{self, RunOptions};
-use larson::units::T_FF;
+use larson::physics::forces::neighbours::{find_pairs, mean_partners, NeighbourScratch};
+use larson::physics::initial::rotating_sphere;
+use larson::physics::run::{self, RunOptions};
+use larson::physics::units::T_FF;
 use larson::{InitialConditions, Params, Simulation};
 
 /// Mean interacting partners per particle over 40 random N = 150 spheres.
@@ -99,7 +99,7 @@ fn lagrangian_radius(sim: &Simulation, f: f64) -> f64 {
 /// random positions each shell's collapse time scatters by ≈ 0.5 / sqrt(N_enc)
 /// (1.8 % at N_enc = 750), and near t_ff, where r falls steeply, that alone
 /// moves the Lagrangian radii by ~10 %. The lattice isolates the integrator.
-fn lattice_sphere(spacing: f64) -> larson::bodies::Bodies {
+fn lattice_sphere(spacing: f64) -> larson::physics::bodies::Bodies {
     let k = (1.0 / spacing).ceil() as i32;
     let mut points = Vec::new();
     for i in -k..=k {
@@ -112,7 +112,7 @@ fn lattice_sphere(spacing: f64) -> larson::bodies::Bodies {
             }
         }
     }
-    let mut b = larson::bodies::Bodies::default();
+    let mut b = larson::physics::bodies::Bodies::default();
     let m = 1.0 / points.len() as f64;
     for (id, x) in points.into_iter().enumerate() {
         b.push(id as u32, m, x, glam::DVec3::ZERO, 1);

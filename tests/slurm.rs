@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use larson::sweep::{self, Row};
+use larson::studies::sweep::{self, Row};
 
 const GRID: [&str; 8] = [
     "--alpha", "0.25,0.1", "--beta", "0.3", "--seeds", "2", "--t-end", "1.5",

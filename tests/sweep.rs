@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use larson::sweep::{self, Row, SweepSpec};
+use larson::studies::sweep::{self, Row, SweepSpec};
 
 fn tiny() -> SweepSpec {
     SweepSpec {

@@ -7,8 +7,8 @@
 //! towards the acoustic one with N. The disc thickness is pinned to the range
 //! of its robust FAIL.
 
-use larson::params::DEFAULT_PRESSURE_CALIBRATION;
-use larson::validate::{self, CheckResult, Fidelity, Settings};
+use larson::physics::params::DEFAULT_PRESSURE_CALIBRATION;
+use larson::studies::checks::{self, CheckResult, Fidelity, Settings};
 
 fn check(name: &str) -> CheckResult {
     check_with(name, Fidelity::Fast.into())

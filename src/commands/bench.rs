@@ -2,10 +2,10 @@
 
 use std::process::ExitCode;
 
-use larson::bench;
-use larson::forces::gravity::{self, Kernel};
-use larson::run::{self, RunOptions};
-use larson::scenes::Scene;
+use larson::physics::forces::gravity::{self, Kernel};
+use larson::physics::run::{self, RunOptions};
+use larson::physics::scenes::Scene;
+use larson::studies::bench;
 use larson::{InitialConditions, Simulation};
 use serde_json::json;
 use std::time::Instant;

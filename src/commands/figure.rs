@@ -5,12 +5,12 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use anyhow::Context;
-use larson::bodies::Bodies;
-use larson::figure::{self, Figure, FigureBody, View};
+use larson::physics::bodies::Bodies;
+use larson::physics::observer::SnapshotsAt;
+use larson::physics::run::{self, RunOptions};
+use larson::physics::scenes::Scene;
 use larson::record::Recording;
-use larson::recorder::SnapshotsAt;
-use larson::run::{self, RunOptions};
-use larson::scenes::Scene;
+use larson::render::figure::{self, Figure, FigureBody, View};
 use larson::{Error, InitialConditions, Simulation};
 
 use crate::cli::FigureArgs;

@@ -1,14 +1,14 @@
-//! `larson bench precision`: the work-precision chart ([`larson::precision`]).
+//! `larson bench precision`: the work-precision chart ([`larson::studies::precision`]).
 
 use std::io::Write;
 use std::process::ExitCode;
 
-use larson::chart;
-use larson::initial;
-use larson::precision::{self, Method, Problem, Row};
-use larson::record::precision_rrd;
-use larson::scenes::Scene;
-use larson::units;
+use larson::physics::initial;
+use larson::physics::scenes::Scene;
+use larson::physics::units;
+use larson::render::chart;
+use larson::studies::precision::recording;
+use larson::studies::precision::{self, Method, Problem, Row};
 use larson::InitialConditions;
 
 use crate::cli::PrecisionArgs;
@@ -210,7 +210,7 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
         },
     );
     chart::precision_chart(prefix, &title, &rows)?;
-    precision_rrd::write(&prefix.with_extension("rrd"), &title, &rows)?;
+    recording::write(&prefix.with_extension("rrd"), &title, &rows)?;
     let mut out = std::io::stdout().lock();
     writeln!(
         out,

@@ -2,7 +2,7 @@
 
 use std::process::ExitCode;
 
-use larson::events::Event;
+use larson::physics::events::Event;
 use larson::record::Recording;
 
 use crate::cli::{EventKind, EventsArgs, InspectArgs};

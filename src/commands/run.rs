@@ -6,12 +6,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use larson::initial;
-use larson::integrator::StepSize;
+use larson::physics::initial;
+use larson::physics::integrator::StepSize;
+use larson::physics::observer::Observer;
+use larson::physics::run::{self, Ending, RunOptions, Summary};
+use larson::physics::scenes::Scene;
 use larson::record::{McapRecorder, RecordOptions, RerunRecorder};
-use larson::recorder::Recorder;
-use larson::run::{self, Ending, RunOptions, Summary};
-use larson::scenes::Scene;
 use larson::{InitialConditions, Params, Simulation};
 
 use crate::cli::RunArgs;
@@ -149,7 +149,7 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
 
     let mut sim = Simulation::new(plan.params.clone(), plan.ic)?;
-    let mut recorders: Vec<Box<dyn Recorder>> = Vec::new();
+    let mut recorders: Vec<Box<dyn Observer>> = Vec::new();
     for path in &args.out {
         let recorder = if path.extension().is_some_and(|e| e == "mcap") {
             McapRecorder::create(path, &plan.label, options)?

@@ -2,7 +2,7 @@
 
 use std::process::ExitCode;
 
-use larson::scenes::SCENES;
+use larson::physics::scenes::SCENES;
 
 use crate::cli::ScenesArgs;
 

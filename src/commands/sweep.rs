@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use larson::sweep::{self, tables, Row, SweepSpec};
+use larson::studies::sweep::{self, tables, Row, SweepSpec};
 
 use crate::cli::{GridArgs, MergeArgs, SweepArgs, SweepCommand};
 
@@ -94,7 +94,7 @@ fn report(rows: &[Row], prefix: Option<&Path>) -> anyhow::Result<()> {
                 .unwrap_or_default()
         ));
         std::fs::write(&md, &text).map_err(|e| anyhow::anyhow!("{}: {e}", md.display()))?;
-        let files = larson::chart::sweep_charts(prefix, &cells)?;
+        let files = larson::render::chart::sweep_charts(prefix, &cells)?;
         println!("tables: {}", md.display());
         for f in files {
             println!("chart: {}", f.display());

@@ -5,27 +5,27 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
+use larson::physics::observer::Observer;
 use larson::record::{RecordOptions, RerunRecorder};
-use larson::recorder::Recorder;
-use larson::validate::{self, CheckResult, Fidelity};
+use larson::studies::checks::{self, CheckResult, Fidelity};
 
 use crate::cli::ValidateArgs;
 
 fn chosen(args: &ValidateArgs) -> anyhow::Result<Vec<&'static str>> {
     if args.only.is_empty() {
-        return Ok(validate::CHECKS.to_vec());
+        return Ok(checks::CHECKS.to_vec());
     }
     args.only
         .iter()
         .map(|name| {
-            validate::CHECKS
+            checks::CHECKS
                 .iter()
                 .copied()
                 .find(|c| c == name)
                 .ok_or_else(|| {
                     anyhow::anyhow!(
                         "--only {name} is not accepted: one of {}",
-                        validate::CHECKS.join(", ")
+                        checks::CHECKS.join(", ")
                     )
                 })
         })
@@ -34,7 +34,7 @@ fn chosen(args: &ValidateArgs) -> anyhow::Result<Vec<&'static str>> {
 
 pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
     let names = chosen(&args)?;
-    let settings = validate::Settings {
+    let settings = checks::Settings {
         fidelity: Fidelity::Full,
         particles: args.particles,
         pressure_calibration: args.pressure_calibration,
@@ -45,7 +45,7 @@ pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("cannot create --out {}", dir.display()))?;
     }
     let out: Option<PathBuf> = args.out.clone();
-    let mut recorders = |label: &str| -> larson::Result<Box<dyn Recorder>> {
+    let mut recorders = |label: &str| -> larson::Result<Box<dyn Observer>> {
         match &out {
             Some(dir) => Ok(Box::new(RerunRecorder::create(
                 &dir.join(format!("{label}.rrd")),
@@ -67,8 +67,8 @@ pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
     }
     for name in names {
         // A check whose run fails is a FAIL row, not the end of the table.
-        let r = validate::run(name, settings, &mut recorders)
-            .unwrap_or_else(|e| validate::CheckResult::failed_run(name, e));
+        let r = checks::run(name, settings, &mut recorders)
+            .unwrap_or_else(|e| checks::CheckResult::failed_run(name, e));
         if !args.json {
             println!(
                 "{:<21} {:<32} {:>10.4} {:>10.4} {:>21} {:>8}  {}",

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::snapshot::{BodyView, RecordedParams};
 use crate::error::{Error, Result};
-use crate::events::Event;
+use crate::physics::events::Event;
 
 /// One recorded step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -94,9 +94,9 @@ impl Recording {
             }
         }
         let mut rec = if head.starts_with(b"RRF") || head.starts_with(b"RRIO") {
-            super::read_rrd::read(path)?
-        } else if head.starts_with(super::read_mcap::MAGIC) {
-            super::read_mcap::read(path)?
+            super::rerun::reader::read(path)?
+        } else if head.starts_with(super::mcap::reader::MAGIC) {
+            super::mcap::reader::read(path)?
         } else {
             return Err(fail(
                 "not a recording: accepted are Rerun .rrd files and MCAP files written by larson"

@@ -1,21 +1,15 @@
 //! What a recorder draws for one step, built from the simulation without any
 //! recording library, so the Rerun and MCAP recorders show the same thing.
 //!
-//! Gas colour: local density ρ_i = m_i / (4/3 π d_i³) from the nearest-neighbour
-//! distance d_i, on a log scale from ρ0/10 to 10⁵ ρ0 (ρ0 = 3/(4π), the initial
-//! mean density), dark blue → yellow. Arrow lengths: 0.05 R0 × log10(1 + |a|),
-//! |a| in G M / R0², along a (so accelerations from 1 to 10⁴ stay readable).
-//! Body radii: 0.008 R0 × sqrt(particles), so dot area ∝ particle count as in the paper.
+//! The colours, radii and scales are [`super::style`]'s.
 
 use serde::{Deserialize, Serialize};
 
-use crate::diagnostics::Diagnostics;
-use crate::disc::{self, Disc};
-use crate::events::Event;
-use crate::simulation::Simulation;
-
-/// Radius of a gas particle's dot, R0.
-pub const GAS_RADIUS: f64 = 0.008;
+use super::style;
+use crate::analysis::disc::{self, Disc};
+use crate::physics::diagnostics::Diagnostics;
+use crate::physics::events::Event;
+use crate::physics::simulation::Simulation;
 
 /// A merged body as drawn.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,7 +22,7 @@ pub struct BodyView {
     pub mass_share: f64,
     /// Position.
     pub position: [f64; 3],
-    /// Drawn radius, GAS_RADIUS × sqrt(particles).
+    /// Drawn radius, [`style::body_radius`].
     pub radius: f64,
 }
 
@@ -83,38 +77,6 @@ pub struct Arrows {
     pub viscosity: Vec<[f64; 3]>,
 }
 
-fn scaled(a: glam::DVec3) -> [f64; 3] {
-    let m = a.length();
-    if m > 0.0 {
-        (a * (0.05 * (1.0 + m).log10() / m)).to_array()
-    } else {
-        [0.0; 3]
-    }
-}
-
-/// A colour for log10(ρ/ρ0) in [-1, 5].
-pub fn density_color(rho: f64) -> [u8; 3] {
-    let rho0 = 3.0 / (4.0 * std::f64::consts::PI);
-    let s = (((rho / rho0).log10() + 1.0) / 6.0).clamp(0.0, 1.0);
-    // dark blue (40, 30, 120) → teal (30, 160, 150) → yellow (250, 230, 40)
-    let lerp = |a: f64, b: f64, t: f64| (a + (b - a) * t).round() as u8;
-    if s < 0.5 {
-        let t = s / 0.5;
-        [
-            lerp(40.0, 30.0, t),
-            lerp(30.0, 160.0, t),
-            lerp(120.0, 150.0, t),
-        ]
-    } else {
-        let t = (s - 0.5) / 0.5;
-        [
-            lerp(30.0, 250.0, t),
-            lerp(160.0, 230.0, t),
-            lerp(150.0, 40.0, t),
-        ]
-    }
-}
-
 impl Snapshot {
     /// Builds the snapshot; `force_diagnostics` adds pairs and arrows.
     pub fn of(sim: &Simulation, force_diagnostics: bool) -> Self {
@@ -129,14 +91,14 @@ impl Snapshot {
                 gas.push(b.pos[i].to_array());
                 let d = field.nearest.get(i).copied().unwrap_or(f64::INFINITY);
                 let rho = b.mass[i] / (4.0 / 3.0 * std::f64::consts::PI * d.powi(3));
-                gas_colors.push(density_color(rho));
+                gas_colors.push(style::density_color(rho));
             } else {
                 bodies.push(BodyView {
                     id: b.id[i],
                     particles: b.particles[i],
                     mass_share: b.mass[i] / total,
                     position: b.pos[i].to_array(),
-                    radius: GAS_RADIUS * (b.particles[i] as f64).sqrt(),
+                    radius: style::body_radius(b.particles[i]),
                 });
             }
         }
@@ -153,9 +115,9 @@ impl Snapshot {
                 .collect();
             let arrows = Arrows {
                 origins: b.pos.iter().map(|x| x.to_array()).collect(),
-                gravity: field.gravity.iter().map(|&a| scaled(a)).collect(),
-                pressure: field.pressure.iter().map(|&a| scaled(a)).collect(),
-                viscosity: field.viscosity.iter().map(|&a| scaled(a)).collect(),
+                gravity: field.gravity.iter().map(|&a| style::arrow(a)).collect(),
+                pressure: field.pressure.iter().map(|&a| style::arrow(a)).collect(),
+                viscosity: field.viscosity.iter().map(|&a| style::arrow(a)).collect(),
             };
             (pairs, Some(arrows))
         } else {
@@ -184,9 +146,9 @@ pub struct RecordedParams {
     /// The crate version that wrote the recording.
     pub larson_version: String,
     /// Every parameter.
-    pub params: crate::params::Params,
+    pub params: crate::physics::params::Params,
     /// What the initial configuration realised (α, β, C, neighbours).
-    pub calibration: crate::simulation::Calibration,
+    pub calibration: crate::physics::simulation::Calibration,
 }
 
 impl RecordedParams {

@@ -10,8 +10,8 @@ use std::thread::JoinHandle;
 
 use super::snapshot::{RecordOptions, RecordedParams, Snapshot};
 use crate::error::{Error, Result};
-use crate::recorder::Recorder;
-use crate::simulation::Simulation;
+use crate::physics::observer::Observer;
+use crate::physics::simulation::Simulation;
 
 /// A format's writer, living on the worker thread.
 pub trait SnapshotWriter: Send + 'static {
@@ -28,7 +28,7 @@ enum Message {
     Step(Box<Snapshot>),
 }
 
-/// Runs a [`SnapshotWriter`] on a worker thread as a [`Recorder`].
+/// Runs a [`SnapshotWriter`] on a worker thread as an [`Observer`].
 pub struct ThreadedRecorder {
     path: PathBuf,
     label: String,
@@ -101,7 +101,7 @@ impl ThreadedRecorder {
     }
 }
 
-impl Recorder for ThreadedRecorder {
+impl Observer for ThreadedRecorder {
     fn start(&mut self, sim: &Simulation) -> Result<()> {
         let params = RecordedParams::of(&self.label, sim);
         self.send(Message::Static(Box::new(params)))?;

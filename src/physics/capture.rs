@@ -1,0 +1,105 @@
+//! Capture: two bodies closer than the capture radius r_c (default R0/200)
+//! merge (paper, section 3). The new body has the summed mass, sits at the
+//! pair's centre of mass with the centre-of-mass velocity, and keeps the
+//! pair's internal angular momentum μ (x_i − x_j) × (v_i − v_j) plus both
+//! spins as its spin, so mass, momentum and angular momentum are conserved
+//! exactly. Kinetic energy ½ μ |v_i − v_j|² and the pair's potential are
+//! removed; the simulation books the removed energy in its offset.
+//!
+//! The closest captured pair merges first, and the search repeats, since a
+//! merged body may land within r_c of a third.
+
+use crate::physics::bodies::Bodies;
+use crate::physics::events::{Event, Formed, Merger};
+
+/// Merges every pair closer than `capture_radius`; returns the events.
+pub fn merge_captured(
+    bodies: &mut Bodies,
+    capture_radius: f64,
+    min_particles: u32,
+    step: u64,
+    time_tff: f64,
+) -> Vec<Event> {
+    let mut events = Vec::new();
+    if capture_radius <= 0.0 {
+        return events;
+    }
+    let rc2 = capture_radius * capture_radius;
+    loop {
+        let mut closest: Option<(f64, usize, usize)> = None;
+        for i in 0..bodies.len() {
+            for j in i + 1..bodies.len() {
+                let r2 = bodies.pos[i].distance_squared(bodies.pos[j]);
+                if r2 < rc2 && closest.is_none_or(|c| r2 < c.0) {
+                    closest = Some((r2, i, j));
+                }
+            }
+        }
+        let Some((r2, i, j)) = closest else {
+            return events;
+        };
+        // The survivor is the more massive body; on a tie, the lower id (i < j).
+        let (s, a) = if bodies.mass[j] > bodies.mass[i] {
+            (j, i)
+        } else {
+            (i, j)
+        };
+        let was_object = bodies.particles[s] >= min_particles;
+        let (ms, ma) = (bodies.mass[s], bodies.mass[a]);
+        let m = ms + ma;
+        let mu = ms * ma / m;
+        let x = (ms * bodies.pos[s] + ma * bodies.pos[a]) / m;
+        let v = (ms * bodies.vel[s] + ma * bodies.vel[a]) / m;
+        let internal = mu * (bodies.pos[s] - bodies.pos[a]).cross(bodies.vel[s] - bodies.vel[a]);
+        let absorbed_spin = bodies.spin[a];
+        bodies.spin[s] += absorbed_spin + internal;
+        bodies.mass[s] = m;
+        bodies.pos[s] = x;
+        bodies.vel[s] = v;
+        bodies.particles[s] += bodies.particles[a];
+        let merger = Merger {
+            step,
+            time_tff,
+            survivor: bodies.id[s],
+            absorbed: bodies.id[a],
+            survivor_mass: ms,
+            absorbed_mass: ma,
+            particles: bodies.particles[s],
+            position: x.to_array(),
+            separation: r2.sqrt(),
+        };
+        let formed = (!was_object && bodies.particles[s] >= min_particles).then(|| Formed {
+            step,
+            time_tff,
+            id: bodies.id[s],
+            particles: bodies.particles[s],
+            mass: m,
+        });
+        bodies.remove(a);
+        events.push(Event::Merge(merger));
+        if let Some(f) = formed {
+            events.push(Event::Formed(f));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    #[test]
+    fn survivor_is_the_heavier_body_and_formation_is_reported_once() {
+        let mut b = Bodies::default();
+        b.push(0, 0.1, DVec3::ZERO, DVec3::ZERO, 1);
+        b.push(1, 0.2, DVec3::new(0.001, 0.0, 0.0), DVec3::ZERO, 2);
+        b.push(2, 0.1, DVec3::new(0.5, 0.0, 0.0), DVec3::ZERO, 1);
+        let ev = merge_captured(&mut b, 0.005, 3, 7, 1.0);
+        assert_eq!(b.len(), 2);
+        assert_eq!(b.id, vec![1, 2]);
+        assert_eq!(b.particles[0], 3);
+        assert_eq!(ev.len(), 2);
+        assert!(matches!(&ev[0], Event::Merge(m) if m.survivor == 1 && m.absorbed == 0));
+        assert!(matches!(&ev[1], Event::Formed(f) if f.id == 1 && f.particles == 3));
+    }
+}

@@ -1,0 +1,118 @@
+//! The force field: working buffers that hold, for the current state of the
+//! bodies, the neighbour pairs, the per-force accelerations and the
+//! gravitational potential. Kept apart from the state ([`crate::physics::bodies`]); it
+//! is recomputed from the bodies by [`ForceField::evaluate`].
+
+use glam::DVec3;
+
+use crate::physics::bodies::Bodies;
+use crate::physics::forces::{gravity, neighbours, pressure, PairForce};
+use crate::physics::params::ForceSwitches;
+use crate::physics::timers::{Stage, StageTimers};
+
+/// The constants the forces need.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceConstants {
+    /// Applied C² of eq. (1), code units.
+    pub c2: f64,
+    /// Q of eq. (2).
+    pub q: f64,
+    /// Plummer softening ε.
+    pub softening: f64,
+    /// k of the neighbour rule.
+    pub neighbours: usize,
+    /// Which forces act.
+    pub forces: ForceSwitches,
+    /// The gravity pair kernel.
+    pub kernel: gravity::Kernel,
+}
+
+/// Accelerations and pair diagnostics at the current state.
+#[derive(Debug, Clone)]
+pub struct ForceField {
+    /// Constants.
+    pub constants: ForceConstants,
+    /// Unique neighbour pairs (indices, i < j).
+    pub pairs: Vec<(u32, u32)>,
+    /// Each body's nearest-neighbour distance.
+    pub nearest: Vec<f64>,
+    /// Per-pair pressure and viscous forces.
+    pub pair_forces: Vec<PairForce>,
+    /// Gravitational acceleration of each body.
+    pub gravity: Vec<DVec3>,
+    /// Pressure acceleration of each body.
+    pub pressure: Vec<DVec3>,
+    /// Viscous acceleration of each body.
+    pub viscosity: Vec<DVec3>,
+    /// Gravitational potential energy W.
+    pub potential: f64,
+    /// Time spent per stage.
+    pub timers: StageTimers,
+    neighbour_scratch: neighbours::NeighbourScratch,
+    gravity_scratch: gravity::GravityScratch,
+}
+
+impl ForceField {
+    /// An empty field with the given constants.
+    pub fn new(constants: ForceConstants) -> Self {
+        let kernel = constants.kernel;
+        Self {
+            constants,
+            pairs: Vec::new(),
+            nearest: Vec::new(),
+            pair_forces: Vec::new(),
+            gravity: Vec::new(),
+            pressure: Vec::new(),
+            viscosity: Vec::new(),
+            potential: 0.0,
+            timers: StageTimers::default(),
+            neighbour_scratch: Default::default(),
+            gravity_scratch: gravity::GravityScratch::new(kernel, gravity::PARALLEL_MIN_N),
+        }
+    }
+
+    /// Recomputes everything from the bodies: neighbours → pressure and
+    /// viscosity → gravity.
+    pub fn evaluate(&mut self, bodies: &Bodies) {
+        let n = bodies.len();
+        let c = self.constants;
+        for a in [&mut self.gravity, &mut self.pressure, &mut self.viscosity] {
+            a.clear();
+            a.resize(n, DVec3::ZERO);
+        }
+        let t = self.timers.start();
+        neighbours::find_pairs(
+            bodies,
+            c.neighbours,
+            &mut self.neighbour_scratch,
+            &mut self.pairs,
+            &mut self.nearest,
+        );
+        let t = self.timers.lap(Stage::Neighbours, t);
+        pressure::accelerations(
+            bodies,
+            &self.pairs,
+            &c,
+            &mut self.pressure,
+            &mut self.viscosity,
+            &mut self.pair_forces,
+        );
+        let t = self.timers.lap(Stage::PairForces, t);
+        self.potential = if c.forces.gravity {
+            gravity::accelerations(
+                bodies,
+                c.softening,
+                &mut self.gravity_scratch,
+                &mut self.gravity,
+            )
+        } else {
+            0.0
+        };
+        self.timers.lap(Stage::Gravity, t);
+    }
+
+    /// Mean interacting partners per body.
+    pub fn mean_neighbours(&self) -> f64 {
+        neighbours::mean_partners(self.pairs.len(), self.nearest.len())
+    }
+}

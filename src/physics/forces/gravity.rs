@@ -1,0 +1,342 @@
+//! Direct-summation Newtonian gravity between all pairs, with optional Plummer
+//! softening ε (the paper's section 2: "the gravitational force between all
+//! pairs of particles is computed directly"):
+//!
+//!   a_i = −Σ_{j≠i} G m_j (x_i − x_j) / (|x_i − x_j|² + ε²)^{3/2},
+//!   W   = −Σ_{i<j} G m_i m_j / (|x_i − x_j|² + ε²)^{1/2}.
+//!
+//! The hot loop of the whole code. Its structure:
+//! - structure of arrays (x, y, z, m and the accelerations as separate `f64`
+//!   arrays), so four consecutive sources load as one 256-bit vector;
+//! - the symmetric pair loop: each pair i < j is visited once and applies
+//!   equal and opposite forces, so Σ m a = 0 to round-off and the work per
+//!   pair is half that of the "every i against every j" loop;
+//! - a [`Kernel`] chosen at run time: AVX2 + FMA where the CPU has them
+//!   ([`super::gravity_avx2`]), otherwise the portable scalar loop, which is
+//!   also the reference the vector kernel is tested against (1e-12 relative);
+//! - threads (rayon) from [`PARALLEL_MIN_N`] bodies: the rows i are cut into
+//!   [`BLOCKS`] blocks of equal pair count, each block sums into its own
+//!   buffers and the buffers are added in block order. The cut depends only on
+//!   N, never on the thread count, so results are bitwise identical for any
+//!   `RAYON_NUM_THREADS`.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::physics::bodies::Bodies;
+
+/// Bodies from which the kernel runs its rows in parallel blocks. Measured with
+/// `larson bench forces --parallel-from N` on the 2-core development machine,
+/// quiet: two threads already win at N = 150 (4.67 against 5.27 ns a pair) and
+/// by N = 300 clearly (3.50 against 5.09). The threshold is 300 all the same:
+/// the paper's runs have N ≤ 150, sweeps run one per core, and the blocked sum
+/// rounds differently, so those results keep the single-threaded order
+/// (README, "The force kernel").
+pub const PARALLEL_MIN_N: usize = 300;
+
+/// Blocks of rows in the parallel loop (fixed, so the summation order never
+/// depends on the thread count).
+pub const BLOCKS: usize = 8;
+
+crate::choice! {
+    /// The pair kernel. Closed choice, detected at run time.
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum Kernel: "kernel" {
+        /// Portable scalar loop: 1/√r² by `sqrt` and a division. The reference.
+        Scalar => "scalar",
+        /// 256-bit AVX2 + FMA, four pairs a vector; 1/√r² from the hardware's
+        /// single-precision estimate refined to double precision (x86-64 only).
+        Avx2 => "avx2",
+    }
+}
+
+impl Kernel {
+    /// The fastest kernel this CPU runs.
+    pub fn detect() -> Kernel {
+        if Kernel::Avx2.available() {
+            Kernel::Avx2
+        } else {
+            Kernel::Scalar
+        }
+    }
+
+    /// Whether this CPU can run the kernel.
+    pub fn available(self) -> bool {
+        match self {
+            Kernel::Scalar => true,
+            Kernel::Avx2 => super::gravity_avx2::available(),
+        }
+    }
+}
+
+/// Sources of the field, structure of arrays.
+#[derive(Debug, Clone, Copy)]
+pub struct Sources<'a> {
+    /// Positions, x.
+    pub x: &'a [f64],
+    /// Positions, y.
+    pub y: &'a [f64],
+    /// Positions, z.
+    pub z: &'a [f64],
+    /// Masses.
+    pub m: &'a [f64],
+    /// Softening length squared.
+    pub eps2: f64,
+}
+
+/// Accelerations being summed, structure of arrays.
+#[derive(Debug, Default, Clone)]
+pub struct Sinks {
+    /// Accelerations, x.
+    pub ax: Vec<f64>,
+    /// Accelerations, y.
+    pub ay: Vec<f64>,
+    /// Accelerations, z.
+    pub az: Vec<f64>,
+}
+
+impl Sinks {
+    fn reset(&mut self, n: usize) {
+        for v in [&mut self.ax, &mut self.ay, &mut self.az] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+    }
+}
+
+/// Scratch memory of the kernel and its configuration; the bodies are passed in.
+#[derive(Debug, Clone)]
+pub struct GravityScratch {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    m: Vec<f64>,
+    sinks: Sinks,
+    blocks: Vec<Sinks>,
+    kernel: Kernel,
+    parallel_min_n: usize,
+}
+
+impl Default for GravityScratch {
+    /// The detected kernel, threads from [`PARALLEL_MIN_N`].
+    fn default() -> Self {
+        GravityScratch::new(Kernel::detect(), PARALLEL_MIN_N)
+    }
+}
+
+impl GravityScratch {
+    /// A given kernel (it falls back to scalar if the CPU lacks it) and
+    /// threshold for the parallel blocks (`usize::MAX`: never).
+    pub fn new(kernel: Kernel, parallel_min_n: usize) -> Self {
+        GravityScratch {
+            x: Vec::new(),
+            y: Vec::new(),
+            z: Vec::new(),
+            m: Vec::new(),
+            sinks: Sinks::default(),
+            blocks: Vec::new(),
+            kernel: if kernel.available() {
+                kernel
+            } else {
+                Kernel::Scalar
+            },
+            parallel_min_n,
+        }
+    }
+
+    /// The kernel in use.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+}
+
+/// Gravitational accelerations into `acc` (overwritten); returns the potential energy W.
+pub fn accelerations(
+    bodies: &Bodies,
+    softening: f64,
+    scratch: &mut GravityScratch,
+    acc: &mut [DVec3],
+) -> f64 {
+    let n = bodies.len();
+    let s = scratch;
+    for v in [&mut s.x, &mut s.y, &mut s.z, &mut s.m] {
+        v.clear();
+    }
+    for (p, &m) in bodies.pos.iter().zip(&bodies.mass) {
+        s.x.push(p.x);
+        s.y.push(p.y);
+        s.z.push(p.z);
+        s.m.push(m);
+    }
+    let src = Sources {
+        x: &s.x,
+        y: &s.y,
+        z: &s.z,
+        m: &s.m,
+        eps2: softening * softening,
+    };
+    s.sinks.reset(n);
+    // The vector kernel's 1/r estimate has a range: checked once per evaluation.
+    let kernel = match s.kernel {
+        Kernel::Avx2 if !super::gravity_avx2::in_estimate_range(&src) => Kernel::Scalar,
+        k => k,
+    };
+    let potential = if n >= s.parallel_min_n {
+        blocked_rows(kernel, src, &mut s.blocks, &mut s.sinks)
+    } else {
+        rows(kernel, src, 0..n, &mut s.sinks)
+    };
+    for (i, a) in acc.iter_mut().enumerate().take(n) {
+        *a = DVec3::new(s.sinks.ax[i], s.sinks.ay[i], s.sinks.az[i]);
+    }
+    potential
+}
+
+/// Rows `range` of the pair loop (pairs i < j with i in `range`), added into
+/// `out`; returns their share of W.
+fn rows(kernel: Kernel, src: Sources, range: std::ops::Range<usize>, out: &mut Sinks) -> f64 {
+    match kernel {
+        Kernel::Scalar => scalar_rows(src, range, out),
+        Kernel::Avx2 => super::gravity_avx2::rows(src, range, out),
+    }
+}
+
+/// The rows cut into [`BLOCKS`] of equal pair count, run in parallel, summed in block order.
+fn blocked_rows(kernel: Kernel, src: Sources, blocks: &mut Vec<Sinks>, out: &mut Sinks) -> f64 {
+    let n = src.x.len();
+    let cuts = block_cuts(n, BLOCKS);
+    blocks.resize_with(BLOCKS, Sinks::default);
+    let potentials: Vec<f64> = blocks
+        .par_iter_mut()
+        .zip(cuts.par_windows(2))
+        .map(|(buf, w)| {
+            buf.reset(n);
+            rows(kernel, src, w[0]..w[1], buf)
+        })
+        .collect();
+    for buf in blocks.iter() {
+        for (o, b) in [
+            (&mut out.ax, &buf.ax),
+            (&mut out.ay, &buf.ay),
+            (&mut out.az, &buf.az),
+        ] {
+            for (o, b) in o.iter_mut().zip(b) {
+                *o += b;
+            }
+        }
+    }
+    potentials.iter().sum()
+}
+
+/// Row boundaries 0 = c_0 ≤ … ≤ c_k = n with about equal pairs Σ (n − 1 − i) per block.
+pub fn block_cuts(n: usize, k: usize) -> Vec<usize> {
+    let total = (n * n.saturating_sub(1) / 2) as f64;
+    let mut cuts = vec![0];
+    let mut done = 0.0;
+    let mut next = 1;
+    for i in 0..n {
+        done += (n - 1 - i) as f64;
+        while next < k && done >= total * next as f64 / k as f64 {
+            cuts.push(i + 1);
+            next += 1;
+        }
+    }
+    while cuts.len() <= k {
+        cuts.push(n);
+    }
+    cuts
+}
+
+/// The portable reference rows.
+pub fn scalar_rows(src: Sources, range: std::ops::Range<usize>, out: &mut Sinks) -> f64 {
+    let mut potential = 0.0;
+    for i in range {
+        let (xi, yi, zi, mi) = (src.x[i], src.y[i], src.z[i], src.m[i]);
+        let (mut axi, mut ayi, mut azi, mut pot_i) = (0.0, 0.0, 0.0, 0.0);
+        // Iterators over the tails j > i: no bounds checks in the hot loop.
+        let sources = src.x[i + 1..]
+            .iter()
+            .zip(&src.y[i + 1..])
+            .zip(&src.z[i + 1..])
+            .zip(&src.m[i + 1..]);
+        let sinks = out.ax[i + 1..]
+            .iter_mut()
+            .zip(out.ay[i + 1..].iter_mut())
+            .zip(out.az[i + 1..].iter_mut());
+        for ((((xj, yj), zj), mj), ((axj, ayj), azj)) in sources.zip(sinks) {
+            let dx = xj - xi;
+            let dy = yj - yi;
+            let dz = zj - zi;
+            let r2 = dx * dx + dy * dy + dz * dz + src.eps2;
+            let inv_r = 1.0 / r2.sqrt();
+            let inv_r3 = inv_r * inv_r * inv_r;
+            let fj = mj * inv_r3;
+            let fi = mi * inv_r3;
+            axi += fj * dx;
+            ayi += fj * dy;
+            azi += fj * dz;
+            *axj -= fi * dx;
+            *ayj -= fi * dy;
+            *azj -= fi * dz;
+            pot_i += mj * inv_r;
+        }
+        out.ax[i] += axi;
+        out.ay[i] += ayi;
+        out.az[i] += azi;
+        potential -= mi * pot_i;
+    }
+    potential
+}
+
+/// Potential energy W alone (used for the initial conditions).
+pub fn potential_energy(bodies: &Bodies, softening: f64) -> f64 {
+    let eps2 = softening * softening;
+    let mut w = 0.0;
+    for i in 0..bodies.len() {
+        for j in i + 1..bodies.len() {
+            let r2 = bodies.pos[i].distance_squared(bodies.pos[j]) + eps2;
+            w -= bodies.mass[i] * bodies.mass[j] / r2.sqrt();
+        }
+    }
+    w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_bodies_attract_by_inverse_square() {
+        for kernel in [Kernel::Scalar, Kernel::Avx2] {
+            let mut b = Bodies::default();
+            b.push(0, 2.0, DVec3::ZERO, DVec3::ZERO, 1);
+            b.push(1, 3.0, DVec3::new(2.0, 0.0, 0.0), DVec3::ZERO, 1);
+            let mut acc = vec![DVec3::ZERO; 2];
+            let mut scratch = GravityScratch::new(kernel, usize::MAX);
+            let w = accelerations(&b, 0.0, &mut scratch, &mut acc);
+            assert!((acc[0].x - 3.0 / 4.0).abs() < 1e-15);
+            assert!((acc[1].x + 2.0 / 4.0).abs() < 1e-15);
+            assert!((w + 3.0).abs() < 1e-15);
+            assert!((w - potential_energy(&b, 0.0)).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn blocks_cover_every_row_once_with_balanced_pairs() {
+        for n in [0, 1, 2, 7, 150, 1000] {
+            let cuts = block_cuts(n, BLOCKS);
+            assert_eq!(cuts.len(), BLOCKS + 1);
+            assert_eq!((cuts[0], cuts[BLOCKS]), (0, n));
+            assert!(cuts.windows(2).all(|w| w[0] <= w[1]), "{cuts:?}");
+            if n == 1000 {
+                let pairs = |a: usize, b: usize| (a..b).map(|i| n - 1 - i).sum::<usize>();
+                let ideal = n * (n - 1) / 2 / BLOCKS;
+                for w in cuts.windows(2) {
+                    let p = pairs(w[0], w[1]);
+                    assert!(p.abs_diff(ideal) < n, "block pairs {p}, ideal {ideal}");
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,369 @@
+//! The one parameters struct of a run. Every field documents its meaning, unit
+//! and default; [`Params::validate`] refuses a bad value before any work is done,
+//! naming the CLI flag and the accepted range.
+//!
+//! Units throughout: G = 1, total mass M = 1, initial cloud radius R0 = 1
+//! (`../shared/PHYSICS.md`). Times on the command line are in free-fall times
+//! t_ff = π / (2√2) code units; [`crate::physics::units`] converts.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::physics::integrator::{Integrator, StepSize};
+
+/// Global factor between the virial value of C² and the C² applied (PHYSICS.md:
+/// "expect one global calibration constant"). Default 0.60, fixed once by the
+/// procedure in `docs/calibration.md` (a fit to Table 1 alone); never tuned per
+/// cell or per scene.
+pub const DEFAULT_PRESSURE_CALIBRATION: f64 = 0.60;
+
+/// Which forces act. All on by default; `--gravity-only` switches pressure and
+/// viscosity off, for comparisons with pure N-body codes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ForceSwitches {
+    /// Inverse-square gravity between all pairs. Default on.
+    pub gravity: bool,
+    /// Pressure C²/r between neighbour pairs (eq. 1). Default on.
+    pub pressure: bool,
+    /// Shock viscosity Q u_r²/r between approaching neighbour pairs (eq. 2). Default on.
+    pub viscosity: bool,
+}
+
+impl Default for ForceSwitches {
+    fn default() -> Self {
+        Self {
+            gravity: true,
+            pressure: true,
+            viscosity: true,
+        }
+    }
+}
+
+/// Accuracy parameters of the adaptive global step (see [`crate::physics::timestep`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StepControl {
+    /// Courant-like safety factor for the acceleration, approach and sound-crossing
+    /// criteria. Dimensionless, default 0.05, accepted (0, 1].
+    pub eta: f64,
+    /// Fraction of the viscous-overshoot limit r / (Q |u_r|) a step may use.
+    /// Dimensionless, default 0.5, accepted (0, 1].
+    pub eta_viscous: f64,
+    /// Apply the viscous-overshoot limit at all. Default true; off only to show
+    /// the failure it guards against.
+    pub viscous_limit: bool,
+    /// Largest step, code units. Default 0.01 (≈ 0.009 t_ff).
+    pub dt_max: f64,
+    /// Smallest step before the run is stopped as collapsed, code units. Default 1e-9.
+    pub dt_min: f64,
+}
+
+impl Default for StepControl {
+    fn default() -> Self {
+        Self {
+            eta: 0.05,
+            eta_viscous: 0.5,
+            viscous_limit: true,
+            dt_max: 0.01,
+            dt_min: 1e-9,
+        }
+    }
+}
+
+/// Everything that defines a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Params {
+    /// Number of equal-mass particles N. Default 150; accepted 2 ..= 100 000.
+    pub n: usize,
+    /// α = E_thermal / |W| of the initial configuration. Default 0.25; accepted [0, 1).
+    pub alpha: f64,
+    /// β = E_rot / |W| of the initial configuration. Default 0.30; accepted [0, 1).
+    pub beta: f64,
+    /// Seed of the ChaCha8 generator that places the particles. Default 1.
+    pub seed: u64,
+    /// End time in free-fall times. Default 4.0; accepted (0, 100].
+    pub t_end_tff: f64,
+    /// Each particle interacts with its k nearest neighbours, pairs counted once.
+    /// Default 1 (the paper's ≈ 1.5 partners); 3 for the Fig. 6 variant; accepted 1 ..= 16, < N.
+    pub neighbours: usize,
+    /// Viscosity coefficient Q of eq. (2). Dimensionless, default 0.5; accepted [0, 10].
+    pub q: f64,
+    /// Capture radius r_c: bodies closer than this merge. Code units, default
+    /// R0/200 = 0.005; 0 disables merging; accepted [0, 1).
+    pub capture_radius: f64,
+    /// Plummer softening length ε of gravity. Code units, default 0; accepted [0, 1).
+    pub softening: f64,
+    /// Factor between the virial C² and the applied C². Default
+    /// [`DEFAULT_PRESSURE_CALIBRATION`]; accepted (0, 10].
+    pub pressure_calibration: f64,
+    /// A merged body counts as an object from this many particles. Default 3
+    /// (one-fifth of the initial Jeans mass at α = 0.1, N = 150; see README); accepted ≥ 2.
+    pub min_particles: u32,
+    /// Radius R of a rigid, reflecting spherical wall centred on the origin
+    /// (the bounded gas sphere of the paper's §2 checks; see [`crate::physics::wall`]).
+    /// Code units, default 0 = no wall; accepted 0 or (0, 100].
+    #[serde(default)]
+    pub wall_radius: f64,
+    /// Which forces act. Default all.
+    pub forces: ForceSwitches,
+    /// The time integrator. Default `auto`: resolved when the simulation
+    /// starts to the cheapest method meeting `tolerance`
+    /// ([`Integrator::resolve`]).
+    pub integrator: Integrator,
+    /// The energy error the run is meant to stay within, relative to |E0|:
+    /// the relative energy error for gravity only, the energy-budget residual
+    /// with gas. Only `auto` reads it. Default 1e-3; accepted (0, 1].
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+    /// The gravity pair kernel. Default `None`: the fastest this CPU runs
+    /// (AVX2 where it has it), recorded as `Some` once the run starts. The
+    /// kernels agree to round-off, but a fragmentation run is chaotic, so to
+    /// reproduce a run bitwise on another CPU pass the kernel it used
+    /// (`scalar` runs everywhere).
+    #[serde(default)]
+    pub kernel: Option<crate::physics::forces::gravity::Kernel>,
+    /// Adaptive (default) or fixed step.
+    pub step_size: StepSize,
+    /// Accuracy of the adaptive step.
+    pub step_control: StepControl,
+}
+
+fn default_tolerance() -> f64 {
+    1e-3
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            n: 150,
+            alpha: 0.25,
+            beta: 0.30,
+            seed: 1,
+            t_end_tff: 4.0,
+            neighbours: 1,
+            q: 0.5,
+            capture_radius: 0.005,
+            softening: 0.0,
+            pressure_calibration: DEFAULT_PRESSURE_CALIBRATION,
+            min_particles: 3,
+            wall_radius: 0.0,
+            forces: ForceSwitches::default(),
+            integrator: Integrator::default(),
+            tolerance: default_tolerance(),
+            kernel: None,
+            step_size: StepSize::Adaptive,
+            step_control: StepControl::default(),
+        }
+    }
+}
+
+fn check(name: &'static str, value: f64, ok: bool, accepted: &str) -> Result<()> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::invalid(name, value, accepted))
+    }
+}
+
+impl Params {
+    /// Refuses any value outside its documented range, naming the flag.
+    pub fn validate(&self) -> Result<()> {
+        if !(2..=100_000).contains(&self.n) {
+            return Err(Error::invalid("--n", self.n, "an integer from 2 to 100000"));
+        }
+        check(
+            "--alpha",
+            self.alpha,
+            (0.0..1.0).contains(&self.alpha),
+            "0 <= alpha < 1",
+        )?;
+        check(
+            "--beta",
+            self.beta,
+            (0.0..1.0).contains(&self.beta),
+            "0 <= beta < 1",
+        )?;
+        check(
+            "--t-end",
+            self.t_end_tff,
+            self.t_end_tff > 0.0 && self.t_end_tff <= 100.0,
+            "0 < t-end <= 100 (free-fall times)",
+        )?;
+        if self.neighbours < 1 || self.neighbours > 16 || self.neighbours >= self.n {
+            return Err(Error::invalid(
+                "--neighbours",
+                self.neighbours,
+                format!("an integer from 1 to 16 and below N = {}", self.n),
+            ));
+        }
+        check(
+            "--q",
+            self.q,
+            (0.0..=10.0).contains(&self.q),
+            "0 <= q <= 10",
+        )?;
+        check(
+            "--capture-radius",
+            self.capture_radius,
+            (0.0..1.0).contains(&self.capture_radius),
+            "0 <= capture-radius < 1 (0 disables merging)",
+        )?;
+        check(
+            "--softening",
+            self.softening,
+            (0.0..1.0).contains(&self.softening),
+            "0 <= softening < 1",
+        )?;
+        check(
+            "--pressure-calibration",
+            self.pressure_calibration,
+            self.pressure_calibration > 0.0 && self.pressure_calibration <= 10.0,
+            "0 < pressure-calibration <= 10",
+        )?;
+        check(
+            "--tolerance",
+            self.tolerance,
+            self.tolerance > 0.0 && self.tolerance <= 1.0,
+            "0 < tolerance <= 1",
+        )?;
+        if let Some(k) = self.kernel.filter(|k| !k.available()) {
+            return Err(Error::invalid(
+                "--kernel",
+                k.name(),
+                "a kernel this CPU runs (scalar runs everywhere)",
+            ));
+        }
+        check(
+            "--wall-radius",
+            self.wall_radius,
+            (0.0..=100.0).contains(&self.wall_radius),
+            "0 (no wall) or 0 < wall-radius <= 100",
+        )?;
+        if self.min_particles < 2 {
+            return Err(Error::invalid(
+                "--min-particles",
+                self.min_particles,
+                "an integer >= 2",
+            ));
+        }
+        if let StepSize::Fixed(dt) = self.step_size {
+            check(
+                "--dt",
+                dt,
+                dt > 0.0 && dt <= 1.0,
+                "0 < dt <= 1 (code units)",
+            )?;
+        }
+        let sc = &self.step_control;
+        check(
+            "--eta",
+            sc.eta,
+            sc.eta > 0.0 && sc.eta <= 1.0,
+            "0 < eta <= 1",
+        )?;
+        check(
+            "--eta-viscous",
+            sc.eta_viscous,
+            sc.eta_viscous > 0.0 && sc.eta_viscous <= 1.0,
+            "0 < eta-viscous <= 1",
+        )?;
+        check("dt_max", sc.dt_max, sc.dt_max > 0.0, "dt_max > 0")?;
+        check(
+            "dt_min",
+            sc.dt_min,
+            sc.dt_min > 0.0 && sc.dt_min < sc.dt_max,
+            "0 < dt_min < dt_max",
+        )?;
+        Ok(())
+    }
+
+    /// Number of Jeans masses in the initial cloud, M/M_J = (2α)^(-3/2).
+    pub fn jeans_masses(&self) -> f64 {
+        (2.0 * self.alpha).powf(-1.5)
+    }
+
+    /// Gravity only: pressure and viscosity off.
+    pub fn gravity_only(mut self) -> Self {
+        self.forces.pressure = false;
+        self.forces.viscosity = false;
+        self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid() {
+        Params::default().validate().unwrap();
+    }
+
+    #[test]
+    fn each_bad_value_names_its_flag() {
+        let cases: Vec<(Params, &str)> = vec![
+            (
+                Params {
+                    alpha: -1.0,
+                    ..Default::default()
+                },
+                "--alpha",
+            ),
+            (
+                Params {
+                    beta: 1.2,
+                    ..Default::default()
+                },
+                "--beta",
+            ),
+            (
+                Params {
+                    n: 1,
+                    ..Default::default()
+                },
+                "--n",
+            ),
+            (
+                Params {
+                    t_end_tff: 0.0,
+                    ..Default::default()
+                },
+                "--t-end",
+            ),
+            (
+                Params {
+                    alpha: f64::NAN,
+                    ..Default::default()
+                },
+                "--alpha",
+            ),
+            (
+                Params {
+                    neighbours: 0,
+                    ..Default::default()
+                },
+                "--neighbours",
+            ),
+            (
+                Params {
+                    step_size: StepSize::Fixed(-1.0),
+                    ..Default::default()
+                },
+                "--dt",
+            ),
+        ];
+        for (p, flag) in cases {
+            let msg = p.validate().unwrap_err().to_string();
+            assert!(msg.starts_with(flag), "{msg}");
+            assert!(msg.contains("accepted"), "{msg}");
+        }
+    }
+
+    #[test]
+    fn jeans_masses_match_table_1() {
+        let p = Params {
+            alpha: 0.1,
+            ..Default::default()
+        };
+        assert!((p.jeans_masses() - 11.18).abs() < 0.01);
+    }
+}

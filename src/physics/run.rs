@@ -1,0 +1,174 @@
+//! Driving a simulation to its end time: the loop, the recorder calls, the
+//! interrupt flag, the energy guard, and the summary.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::physics::objects::Object;
+use crate::physics::observer::Observer;
+use crate::physics::params::Params;
+use crate::physics::simulation::{Calibration, Simulation};
+use crate::physics::timers::StageTimers;
+use crate::physics::units;
+
+/// Options of the run loop.
+#[derive(Default)]
+pub struct RunOptions<'a> {
+    /// Times (t_ff) the step lands on exactly, e.g. a figure's snapshot times.
+    pub stop_times_tff: Vec<f64>,
+    /// Abort once |energy-budget residual| exceeds this.
+    pub max_energy_error: Option<f64>,
+    /// Set from a signal handler: finish the current step and stop.
+    pub interrupt: Option<&'a AtomicBool>,
+    /// Called after every step (progress display).
+    pub on_step: Option<&'a mut dyn FnMut(&Simulation)>,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ending {
+    /// Reached t_end.
+    Completed,
+    /// Stopped by the interrupt flag.
+    Interrupted,
+}
+
+/// The end-of-run summary (`larson run --json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// How the run ended.
+    pub ending: Ending,
+    /// Simulated time reached, t_ff.
+    pub time_tff: f64,
+    /// Objects (bodies of at least `min_particles`).
+    pub object_count: usize,
+    /// The largest object's share of the total mass, 0–1.
+    pub largest_share: f64,
+    /// The objects, most massive first.
+    pub objects: Vec<Object>,
+    /// Unmerged gas particles.
+    pub gas: usize,
+    /// Mergers during the run.
+    pub mergers: usize,
+    /// Final energy-budget residual, relative to |E0|.
+    pub energy_budget_residual: f64,
+    /// Largest |residual| during the run.
+    pub max_energy_budget_residual: f64,
+    /// Final |P − P0| / sqrt(M|W0|).
+    pub momentum_error: f64,
+    /// Final |L − L0| / |L0|.
+    pub angular_momentum_error: f64,
+    /// Mean interacting partners per body at the end.
+    pub mean_neighbours: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Wall time of the run loop, seconds.
+    pub wall_secs: f64,
+    /// Wall time per stage.
+    pub stage_secs: StageTimers,
+    /// The parameters.
+    pub params: Params,
+    /// What the initial configuration realised.
+    pub calibration: Calibration,
+}
+
+/// Runs to `params.t_end_tff`, recording every step. The recorder is finished
+/// on every path, including errors, before the error is returned.
+pub fn run(
+    sim: &mut Simulation,
+    recorder: &mut dyn Observer,
+    mut options: RunOptions,
+) -> Result<Summary> {
+    let start = Instant::now();
+    let result = drive(sim, recorder, &mut options);
+    let finished = recorder.finish(sim);
+    let (ending, mergers, max_residual) = result?;
+    finished?;
+    Ok(summarize(
+        sim,
+        ending,
+        mergers,
+        max_residual,
+        start.elapsed().as_secs_f64(),
+    ))
+}
+
+fn drive(
+    sim: &mut Simulation,
+    recorder: &mut dyn Observer,
+    options: &mut RunOptions,
+) -> Result<(Ending, usize, f64)> {
+    let t_end = units::tff_to_code(sim.params().t_end_tff);
+    let mut stops: Vec<f64> = options
+        .stop_times_tff
+        .iter()
+        .map(|&t| units::tff_to_code(t))
+        .filter(|&t| t > 0.0 && t < t_end)
+        .collect();
+    stops.push(t_end);
+    stops.sort_by(f64::total_cmp);
+    recorder.start(sim)?;
+    let mut mergers = 0;
+    let mut max_residual: f64 = 0.0;
+    let done = |t: f64, target: f64| t >= target * (1.0 - 1e-12);
+    for &stop in &stops {
+        while !done(sim.time(), stop) {
+            if options.interrupt.is_some_and(|f| f.load(Ordering::SeqCst)) {
+                return Ok((Ending::Interrupted, mergers, max_residual));
+            }
+            sim.step(stop)?;
+            mergers += sim.events().iter().filter(|e| e.kind() == "merge").count();
+            let residual = sim.diagnostics().energy_budget_residual.abs();
+            max_residual = max_residual.max(residual);
+            recorder.record(sim)?;
+            if let Some(on_step) = options.on_step.as_mut() {
+                on_step(sim);
+            }
+            if let Some(limit) = options.max_energy_error {
+                if residual > limit {
+                    return Err(Error::EnergyError {
+                        step: sim.step_count(),
+                        time_tff: sim.time_tff(),
+                        residual,
+                        limit,
+                    });
+                }
+            }
+        }
+    }
+    Ok((Ending::Completed, mergers, max_residual))
+}
+
+/// The summary of the simulation's current state.
+pub fn summarize(
+    sim: &Simulation,
+    ending: Ending,
+    mergers: usize,
+    max_residual: f64,
+    wall_secs: f64,
+) -> Summary {
+    let d = sim.diagnostics();
+    Summary {
+        ending,
+        time_tff: sim.time_tff(),
+        object_count: d.object_count,
+        largest_share: d.largest_share,
+        objects: sim.objects(),
+        gas: d.gas,
+        mergers,
+        energy_budget_residual: d.energy_budget_residual,
+        max_energy_budget_residual: max_residual,
+        momentum_error: d.momentum_error,
+        angular_momentum_error: d.angular_momentum_error,
+        mean_neighbours: d.mean_neighbours,
+        steps: sim.step_count(),
+        wall_secs,
+        stage_secs: sim.timers(),
+        params: sim.params().clone(),
+        calibration: *sim.calibration(),
+    }
+}

@@ -1,0 +1,207 @@
+//! The MCAP messages: the two JSON messages scripts read (`summary`, `plots`)
+//! and the builders of Foxglove's protobuf messages (point clouds, scene
+//! updates of spheres, labels and lines) from the shared drawing vocabulary.
+
+use foxglove::bytes::Bytes;
+use foxglove::messages::{
+    line_primitive, packed_element_field::NumericType, scene_entity_deletion, Color, LinePrimitive,
+    PackedElementField, Point3, PointCloud, Pose, Quaternion, SceneEntity, SceneEntityDeletion,
+    SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::error::Error;
+use crate::physics::events::Event;
+use crate::record::names;
+use crate::record::snapshot::BodyView;
+use crate::record::style::{self, Rgb};
+use std::path::Path;
+
+/// The per-step message scripts read (topic `summary`, JSON).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SummaryMessage {
+    /// Step.
+    pub step: u64,
+    /// Time, t_ff.
+    pub time_tff: f64,
+    /// Unmerged gas particles.
+    pub gas: usize,
+    /// Objects.
+    pub object_count: usize,
+    /// Largest object's share.
+    pub largest_share: f64,
+    /// Energies: kinetic, potential, thermal-equivalent, removed by mergers, budget residual.
+    #[serde(default)]
+    pub energies: Energies,
+    /// Merged bodies with particles, shares, positions, drawn radii.
+    pub bodies: Vec<BodyView>,
+    /// The step's events.
+    pub events: Vec<Event>,
+}
+
+/// The energies of a step, in code units (the residual relative to |E0|).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Energies {
+    /// Kinetic energy K.
+    pub kinetic: f64,
+    /// Gravitational energy W.
+    pub potential: f64,
+    /// Thermal-equivalent energy of the neighbour graph.
+    pub thermal_equivalent: f64,
+    /// Energy removed by mergers so far.
+    pub merger_offset: f64,
+    /// Energy-budget residual / |E0|.
+    pub budget_residual: f64,
+}
+
+pub(super) fn mcap_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Recorder(format!("{}: {e}", path.display()))
+}
+
+pub(super) fn timestamp(time_tff: f64) -> (u64, Timestamp) {
+    let ns = (time_tff.max(0.0) * 1e9).round() as u64;
+    (
+        ns,
+        Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32),
+    )
+}
+
+pub(super) fn pose(x: f64, y: f64, z: f64) -> Pose {
+    Pose {
+        position: Some(Vector3 { x, y, z }),
+        orientation: Some(Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }),
+    }
+}
+
+pub(super) fn rgb(c: Rgb) -> Color {
+    Color {
+        r: c[0] as f64 / 255.0,
+        g: c[1] as f64 / 255.0,
+        b: c[2] as f64 / 255.0,
+        a: 1.0,
+    }
+}
+
+/// A cloud with float32 x, y, z and packed rgba (uint8 × 4) per point.
+pub(super) fn cloud(
+    ts: Timestamp,
+    frame: &str,
+    points: impl Iterator<Item = ([f32; 3], Rgb)>,
+) -> PointCloud {
+    let mut data = Vec::new();
+    for (p, c) in points {
+        for v in p {
+            data.extend_from_slice(&v.to_le_bytes());
+        }
+        data.extend_from_slice(&[c[0], c[1], c[2], 255]);
+    }
+    let f = |name: &str, offset, t: NumericType| PackedElementField {
+        name: name.into(),
+        offset,
+        r#type: t as i32,
+    };
+    PointCloud {
+        timestamp: Some(ts),
+        frame_id: frame.into(),
+        pose: Some(pose(0.0, 0.0, 0.0)),
+        point_stride: 16,
+        fields: vec![
+            f("x", 0, NumericType::Float32),
+            f("y", 4, NumericType::Float32),
+            f("z", 8, NumericType::Float32),
+            f("red", 12, NumericType::Uint8),
+            f("green", 13, NumericType::Uint8),
+            f("blue", 14, NumericType::Uint8),
+            f("alpha", 15, NumericType::Uint8),
+        ],
+        data: Bytes::from(data),
+    }
+}
+
+/// Merged bodies as spheres (diameter 2r) with their particle counts; the
+/// update first deletes everything, so absorbed bodies disappear.
+pub(super) fn bodies_update(
+    ts: Timestamp,
+    frame: &str,
+    bodies: &[BodyView],
+    project: impl Fn(&[f64; 3]) -> [f64; 3],
+) -> SceneUpdate {
+    let entities = bodies
+        .iter()
+        .map(|b| {
+            let p = project(&b.position);
+            SceneEntity {
+                timestamp: Some(ts),
+                frame_id: frame.into(),
+                id: format!("body/{}", b.id),
+                spheres: vec![SpherePrimitive {
+                    pose: Some(pose(p[0], p[1], p[2])),
+                    size: Some(Vector3 {
+                        x: 2.0 * b.radius,
+                        y: 2.0 * b.radius,
+                        z: 2.0 * b.radius,
+                    }),
+                    color: Some(rgb(style::WHITE)),
+                }],
+                texts: vec![TextPrimitive {
+                    pose: Some(pose(p[0] + b.radius, p[1] + b.radius, p[2])),
+                    billboard: true,
+                    font_size: style::LABEL_FONT_PX,
+                    scale_invariant: true,
+                    color: Some(rgb(style::WHITE)),
+                    text: style::body_label(b.particles),
+                }],
+                ..Default::default()
+            }
+        })
+        .collect();
+    SceneUpdate {
+        deletions: vec![SceneEntityDeletion {
+            timestamp: Some(ts),
+            r#type: scene_entity_deletion::Type::All as i32,
+            id: String::new(),
+        }],
+        entities,
+    }
+}
+
+/// One line list as a scene update (entity id = the topic).
+pub(super) fn lines_update(
+    ts: Timestamp,
+    id: &str,
+    points: Vec<Point3>,
+    colors: Vec<Color>,
+) -> SceneUpdate {
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![SceneEntity {
+            timestamp: Some(ts),
+            frame_id: names::WORLD.into(),
+            id: id.into(),
+            lines: vec![LinePrimitive {
+                r#type: line_primitive::Type::LineList as i32,
+                pose: Some(pose(0.0, 0.0, 0.0)),
+                thickness: style::LINE_THICKNESS_PX,
+                scale_invariant: true,
+                points,
+                color: Some(rgb(style::WHITE)),
+                colors,
+                indices: Vec::new(),
+            }],
+            ..Default::default()
+        }],
+    }
+}
+
+pub(super) fn p3(x: [f64; 3]) -> Point3 {
+    Point3 {
+        x: x[0],
+        y: x[1],
+        z: x[2],
+    }
+}

@@ -1,0 +1,144 @@
+//! Reading an `.mcap` recording back with the `mcap` crate.
+//!
+//! Chunk CRCs are checked before a chunk's messages are used, and record
+//! lengths are bounded by the file size, so a corrupted file gives an error
+//! or a partial read that says so, never a panic. A truncated file (a killed
+//! run: no summary, no footer) yields every message before the break.
+
+use std::collections::BTreeMap;
+use std::io::Cursor;
+use std::path::Path;
+
+use mcap::records::Record;
+use mcap::sans_io::LinearReaderOptions;
+use prost::Message as _;
+
+use super::messages::SummaryMessage;
+use crate::error::{Error, Result};
+use crate::record::names;
+use crate::record::recording::{Recording, StepRecord};
+use crate::record::snapshot::RecordedParams;
+
+/// MCAP's magic bytes.
+pub const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// Reads an `.mcap` file written by larson.
+pub fn read(path: &Path) -> Result<Recording> {
+    let fail = |message: String| Error::Recording {
+        path: path.to_path_buf(),
+        message,
+    };
+    let buf = std::fs::read(path).map_err(|e| fail(format!("cannot read: {e}")))?;
+    let mut params: Option<RecordedParams> = None;
+    if let Ok(reader) = mcap::read::LinearReader::new(&buf) {
+        for record in reader {
+            match record {
+                Ok(Record::Metadata(m)) if m.name == names::PARAMS => {
+                    params = m
+                        .metadata
+                        .get("json")
+                        .and_then(|j| serde_json::from_str(j).ok());
+                }
+                Ok(_) => {}
+                Err(_) => break,
+            }
+        }
+    }
+    let options = LinearReaderOptions::default()
+        .with_record_length_limit(buf.len())
+        .with_validate_chunk_crcs(true)
+        .with_prevalidate_chunk_crcs(true);
+    let messages = mcap::io::MessageReader::new_with_options(Cursor::new(&buf[..]), options);
+    let mut gas_at: BTreeMap<u64, Vec<[f64; 3]>> = BTreeMap::new();
+    let mut summaries: Vec<(u64, SummaryMessage)> = Vec::new();
+    let mut problem: Option<String> = None;
+    for (seen, message) in messages.enumerate() {
+        let message = match message {
+            Ok(m) => m,
+            Err(e) if seen == 0 => return Err(fail(format!("not a readable MCAP recording: {e}"))),
+            Err(e) => {
+                let what = match e {
+                    mcap::McapError::BadChunkCrc { .. } => "corrupted (chunk CRC mismatch)",
+                    mcap::McapError::UnexpectedEof | mcap::McapError::UnexpectedEoc => "truncated",
+                    _ => "corrupted",
+                };
+                problem = Some(format!("{what}: {e}; read up to there"));
+                break;
+            }
+        };
+        match message.channel.topic.as_str() {
+            names::GAS => match foxglove::messages::PointCloud::decode(&*message.data) {
+                Ok(cloud) if cloud.point_stride > 0 => {
+                    gas_at.insert(message.log_time, cloud_points(&cloud));
+                }
+                _ => {
+                    problem = Some(format!(
+                        "a gas point cloud at log time {} does not decode",
+                        message.log_time
+                    ));
+                    break;
+                }
+            },
+            names::SUMMARY => match serde_json::from_slice::<SummaryMessage>(&message.data) {
+                Ok(s) => summaries.push((message.log_time, s)),
+                Err(e) => {
+                    problem = Some(format!("a summary message does not decode: {e}"));
+                    break;
+                }
+            },
+            _ => {}
+        }
+    }
+    if problem.is_none() && !matches!(mcap::Summary::read(&buf), Ok(Some(_))) {
+        problem = Some("truncated (no summary or footer): read up to the break".into());
+    }
+    let mut steps = Vec::new();
+    let mut events = Vec::new();
+    for (log_time, s) in summaries {
+        // A step counts only when its gas cloud arrived too, and agrees.
+        let Some(gas_positions) = gas_at.remove(&log_time) else {
+            continue;
+        };
+        let gas = gas_positions.len();
+        if gas != s.gas {
+            problem = Some(format!(
+                "step {}: the gas cloud holds {gas} points, the summary {}",
+                s.step, s.gas
+            ));
+            break;
+        }
+        events.extend(s.events.iter().cloned());
+        steps.push(StepRecord {
+            step: s.step,
+            time_tff: s.time_tff,
+            gas,
+            gas_positions,
+            bodies: s.bodies,
+            object_count: s.object_count,
+            largest_share: s.largest_share,
+        });
+    }
+    Ok(Recording {
+        path: path.to_path_buf(),
+        params,
+        steps,
+        events,
+        complete: problem.is_none(),
+        problem,
+    })
+}
+
+/// The (x, y, z) of each point of a cloud written by the MCAP recorder
+/// (f32 little-endian at offsets 0, 4, 8 of each point).
+fn cloud_points(cloud: &foxglove::messages::PointCloud) -> Vec<[f64; 3]> {
+    let stride = cloud.point_stride as usize;
+    cloud
+        .data
+        .chunks_exact(stride)
+        .filter(|p| p.len() >= 12)
+        .map(|p| {
+            let f = |k: usize| f32::from_le_bytes([p[k], p[k + 1], p[k + 2], p[k + 3]]) as f64;
+            [f(0), f(4), f(8)]
+        })
+        .collect()
+}

@@ -1,0 +1,307 @@
+//! The worker side of the MCAP recorder: one channel per topic, a
+//! snapshot's messages written at its simulated time.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use foxglove::messages::{log, Log, PointCloud, SceneUpdate};
+use foxglove::{
+    Channel, Context, McapCompression, McapWriteOptions, McapWriterHandle, PartialMetadata,
+    RawChannel, Schema,
+};
+use serde::Serialize;
+
+use super::messages::{
+    bodies_update, cloud, lines_update, mcap_err, p3, rgb, timestamp, Energies, SummaryMessage,
+};
+use crate::error::{Error, Result};
+use crate::record::names;
+use crate::record::snapshot::{BodyView, RecordedParams, Snapshot};
+use crate::record::style::{self, EventLevel};
+use crate::record::threaded::SnapshotWriter;
+
+pub(super) struct Channels {
+    gas: Channel<PointCloud>,
+    objects: Channel<SceneUpdate>,
+    xy_gas: Channel<PointCloud>,
+    xy_objects: Channel<SceneUpdate>,
+    xz_gas: Channel<PointCloud>,
+    xz_objects: Channel<SceneUpdate>,
+    disc_edge: Channel<PointCloud>,
+    disc_face: Channel<PointCloud>,
+    pairs_pressure: Channel<SceneUpdate>,
+    pairs_viscous: Channel<SceneUpdate>,
+    accel: [Channel<SceneUpdate>; 3],
+    events: Channel<Log>,
+    plots: Arc<RawChannel>,
+    summary: Arc<RawChannel>,
+}
+
+pub(super) struct Writer {
+    path: PathBuf,
+    // Channels hold a weak reference to the context: keep it alive until close.
+    _context: Arc<Context>,
+    handle: McapWriterHandle<BufWriter<File>>,
+    channels: Channels,
+    force_diagnostics: bool,
+}
+
+impl Writer {
+    pub(super) fn open(path: &Path, force_diagnostics: bool) -> Result<Self> {
+        let file = File::create(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let context = Context::new();
+        let options = McapWriteOptions::new()
+            .compression(Some(McapCompression::Zstd))
+            .chunk_size(Some(256 * 1024))
+            .compression_level(1);
+        let handle = context
+            .mcap_writer_with_options(options)
+            .create(BufWriter::new(file))
+            .map_err(|e| mcap_err(path, e))?;
+        let json = |topic: &str, name: &str| -> Result<Arc<RawChannel>> {
+            context
+                .channel_builder(topic)
+                .message_encoding("json")
+                .schema(Schema::new(
+                    name.to_string(),
+                    "jsonschema",
+                    br#"{"type":"object"}"#.to_vec(),
+                ))
+                .build_raw()
+                .map_err(|e| mcap_err(path, e))
+        };
+        let channels = Channels {
+            gas: context.channel_builder(names::GAS).build(),
+            objects: context.channel_builder(names::OBJECTS).build(),
+            xy_gas: context.channel_builder(names::XY_GAS).build(),
+            xy_objects: context.channel_builder(names::XY_OBJECTS).build(),
+            xz_gas: context.channel_builder(names::XZ_GAS).build(),
+            xz_objects: context.channel_builder(names::XZ_OBJECTS).build(),
+            disc_edge: context.channel_builder(names::DISC_EDGE_ON_MEMBERS).build(),
+            disc_face: context.channel_builder(names::DISC_FACE_ON_MEMBERS).build(),
+            pairs_pressure: context.channel_builder(names::PAIRS_PRESSURE).build(),
+            pairs_viscous: context.channel_builder(names::PAIRS_VISCOUS).build(),
+            accel: [
+                context.channel_builder(names::ACCEL_GRAVITY).build(),
+                context.channel_builder(names::ACCEL_PRESSURE).build(),
+                context.channel_builder(names::ACCEL_VISCOSITY).build(),
+            ],
+            events: context.channel_builder(names::EVENTS).build(),
+            plots: json(names::PLOTS, "larson.Plots")?,
+            summary: json(names::SUMMARY, "larson.Summary")?,
+        };
+        Ok(Self {
+            path: path.to_path_buf(),
+            _context: context,
+            handle,
+            channels,
+            force_diagnostics,
+        })
+    }
+
+    fn json(&self, channel: &RawChannel, value: &impl Serialize, ns: u64) -> Result<()> {
+        let bytes = serde_json::to_vec(value).map_err(|e| mcap_err(&self.path, e))?;
+        channel.log_with_meta(&bytes, PartialMetadata::with_log_time(ns));
+        Ok(())
+    }
+}
+
+impl SnapshotWriter for Writer {
+    /// The parameters as an MCAP metadata record `params`.
+    fn write_static(&mut self, params: &RecordedParams) -> Result<()> {
+        let mut map = BTreeMap::new();
+        let json = serde_json::to_string(params).map_err(|e| mcap_err(&self.path, e))?;
+        map.insert("json".to_string(), json);
+        map.insert("label".to_string(), params.label.clone());
+        map.insert("larson_version".to_string(), params.larson_version.clone());
+        for (k, v) in style::recorded_scalars(params) {
+            map.insert(k.to_string(), v.to_string());
+        }
+        self.handle
+            .write_metadata(names::PARAMS, map)
+            .map_err(|e| mcap_err(&self.path, e))
+    }
+
+    fn write_step(&mut self, snap: &Snapshot) -> Result<()> {
+        let (ns, ts) = timestamp(snap.time_tff);
+        let ch = &self.channels;
+        let f32s = |x: [f64; 3]| [x[0] as f32, x[1] as f32, x[2] as f32];
+        ch.gas.log_with_time(
+            &cloud(
+                ts,
+                names::WORLD,
+                snap.gas
+                    .iter()
+                    .zip(&snap.gas_colors)
+                    .map(|(p, c)| (f32s(*p), *c)),
+            ),
+            ns,
+        );
+        ch.objects
+            .log_with_time(&bodies_update(ts, names::WORLD, &snap.bodies, |p| *p), ns);
+        let grey = style::PROJECTED_GAS;
+        for (projection, gas, objects) in [
+            (names::PROJECTIONS[0], &ch.xy_gas, &ch.xy_objects),
+            (names::PROJECTIONS[1], &ch.xz_gas, &ch.xz_objects),
+        ] {
+            let (frame, (a, b)) = (projection.frame, projection.axes);
+            gas.log_with_time(
+                &cloud(
+                    ts,
+                    frame,
+                    snap.gas
+                        .iter()
+                        .map(|p| ([p[a] as f32, p[b] as f32, 0.0], grey)),
+                ),
+                ns,
+            );
+            objects.log_with_time(
+                &bodies_update(ts, frame, &snap.bodies, |p| [p[a], p[b], 0.0]),
+                ns,
+            );
+        }
+        let (edge, face): (&[[f64; 2]], &[[f64; 2]]) = match &snap.disc {
+            Some(d) => (&d.edge_on, &d.face_on),
+            None => (&[], &[]),
+        };
+        for (channel, frame, pts) in [
+            (&ch.disc_edge, names::DISC_EDGE_ON_FRAME, edge),
+            (&ch.disc_face, names::DISC_FACE_ON_FRAME, face),
+        ] {
+            channel.log_with_time(
+                &cloud(
+                    ts,
+                    frame,
+                    pts.iter().map(|p| ([p[0] as f32, p[1] as f32, 0.0], grey)),
+                ),
+                ns,
+            );
+        }
+        if self.force_diagnostics {
+            let max_force = snap.pairs.iter().map(|p| p.force).fold(0.0, f64::max);
+            for ((id, viscous, base), channel) in style::PAIRS
+                .into_iter()
+                .zip([&ch.pairs_pressure, &ch.pairs_viscous])
+            {
+                let (mut points, mut colors) = (Vec::new(), Vec::new());
+                for p in snap.pairs.iter().filter(|p| p.viscous == viscous) {
+                    let c = rgb(style::pair_color(base, p.force, max_force));
+                    points.extend([p3(p.a), p3(p.b)]);
+                    colors.extend([c, c]);
+                }
+                channel.log_with_time(&lines_update(ts, id, points, colors), ns);
+            }
+            if let Some(a) = &snap.arrows {
+                let fields = [&a.gravity, &a.pressure, &a.viscosity];
+                for k in 0..3 {
+                    let mut points = Vec::new();
+                    for (v, o) in fields[k].iter().zip(&a.origins) {
+                        if *v != [0.0; 3] {
+                            points.push(p3(*o));
+                            points.push(p3([o[0] + v[0], o[1] + v[1], o[2] + v[2]]));
+                        }
+                    }
+                    let (id, color) = style::ACCELERATIONS[k];
+                    let mut update = lines_update(ts, id, points, Vec::new());
+                    update.entities[0].lines[0].color = Some(rgb(color));
+                    ch.accel[k].log_with_time(&update, ns);
+                }
+            }
+        }
+        for e in &snap.events {
+            let level = match style::event_level(e) {
+                EventLevel::Info => log::Level::Info,
+                EventLevel::Warning => log::Level::Warning,
+            };
+            ch.events.log_with_time(
+                &Log {
+                    timestamp: Some(ts),
+                    level: level as i32,
+                    message: e.describe(),
+                    name: "larson".into(),
+                    ..Default::default()
+                },
+                ns,
+            );
+        }
+        let d = &snap.diagnostics;
+        let plots = plots_message(snap);
+        self.json(&self.channels.plots, &plots, ns)?;
+        let summary = SummaryMessage {
+            step: snap.step,
+            time_tff: snap.time_tff,
+            gas: snap.gas.len(),
+            object_count: d.object_count,
+            largest_share: d.largest_share,
+            energies: Energies {
+                kinetic: d.kinetic,
+                potential: d.potential,
+                thermal_equivalent: d.thermal_equivalent,
+                merger_offset: d.energy_offset,
+                budget_residual: d.energy_budget_residual,
+            },
+            // Single precision, as drawn and as the .rrd holds them, so both
+            // formats read back the same numbers.
+            bodies: snap
+                .bodies
+                .iter()
+                .map(|b| BodyView {
+                    position: b.position.map(|c| c as f32 as f64),
+                    radius: b.radius as f32 as f64,
+                    ..b.clone()
+                })
+                .collect(),
+            events: snap.events.clone(),
+        };
+        self.json(&self.channels.summary, &summary, ns)
+    }
+
+    fn close(self) -> Result<()> {
+        let path = self.path.clone();
+        self.handle.close().map_err(|e| mcap_err(&path, e))?;
+        Ok(())
+    }
+}
+
+/// The step's time series as one JSON object: `plots/energy/kinetic` becomes
+/// `energy.kinetic`; a series with no value this step is `null`.
+fn plots_message(snap: &Snapshot) -> serde_json::Value {
+    use serde_json::{Map, Value};
+    let mut root = Map::new();
+    root.insert("step".into(), snap.step.into());
+    root.insert("time_tff".into(), snap.time_tff.into());
+    for (series, sample) in style::SERIES
+        .iter()
+        .zip(style::samples(&snap.diagnostics, snap.disc.as_ref()))
+    {
+        let value = match sample {
+            style::Sample::Real(x) => Value::from(x),
+            style::Sample::Count(n) => Value::from(n),
+            style::Sample::Missing => Value::Null,
+        };
+        let path = series.path.strip_prefix("plots/").unwrap_or(series.path);
+        let mut node = &mut root;
+        let mut parts = path.split('/').peekable();
+        while let Some(part) = parts.next() {
+            if parts.peek().is_none() {
+                node.insert(part.into(), value);
+                break;
+            }
+            let Some(inner) = node
+                .entry(part)
+                .or_insert_with(|| Value::Object(Map::new()))
+                .as_object_mut()
+            else {
+                break; // (a series path inside another series' path: not in SERIES)
+            };
+            node = inner;
+        }
+    }
+    Value::Object(root)
+}

@@ -1,0 +1,126 @@
+//! Entity paths (Rerun) and topics (MCAP): one set of names for both formats,
+//! so a recording reads the same in either viewer.
+
+/// Unmerged gas particles, 3D.
+pub const GAS: &str = "world/gas";
+/// Merged bodies (the paper's large dots), 3D, radius ∝ sqrt(particles).
+pub const OBJECTS: &str = "world/objects";
+/// Neighbour pairs feeling pressure only.
+pub const PAIRS_PRESSURE: &str = "world/pairs/pressure";
+/// Neighbour pairs feeling pressure and viscosity (approaching).
+pub const PAIRS_VISCOUS: &str = "world/pairs/viscous";
+/// Gravitational acceleration arrows.
+pub const ACCEL_GRAVITY: &str = "world/accel/gravity";
+/// Pressure acceleration arrows.
+pub const ACCEL_PRESSURE: &str = "world/accel/pressure";
+/// Viscous acceleration arrows.
+pub const ACCEL_VISCOSITY: &str = "world/accel/viscosity";
+/// Equatorial projection (Figs 1–6): gas.
+pub const XY_GAS: &str = "xy/gas";
+/// Equatorial projection: merged bodies.
+pub const XY_OBJECTS: &str = "xy/objects";
+/// Edge-on projection (Fig. 1c): gas.
+pub const XZ_GAS: &str = "xz/gas";
+/// Edge-on projection: merged bodies.
+pub const XZ_OBJECTS: &str = "xz/objects";
+/// The disc around the largest body, edge-on.
+pub const DISC_EDGE_ON: &str = "disc/edge_on";
+/// The disc, face-on.
+pub const DISC_FACE_ON: &str = "disc/face_on";
+/// The disc's members, edge-on.
+pub const DISC_EDGE_ON_MEMBERS: &str = "disc/edge_on/members";
+/// The disc's central body, edge-on.
+pub const DISC_EDGE_ON_CENTRE: &str = "disc/edge_on/centre";
+/// The disc's members, face-on.
+pub const DISC_FACE_ON_MEMBERS: &str = "disc/face_on/members";
+/// The disc's central body, face-on.
+pub const DISC_FACE_ON_CENTRE: &str = "disc/face_on/centre";
+
+/// The 3D scene's root (its view coordinates are logged here).
+pub const WORLD: &str = "world";
+
+/// A projection of the 3D positions onto two axes, as the paper draws them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Projection {
+    /// Gas entity / topic.
+    pub gas: &'static str,
+    /// Merged-body entity / topic.
+    pub objects: &'static str,
+    /// MCAP frame id.
+    pub frame: &'static str,
+    /// The two axes drawn (0 = x, 1 = y, 2 = z).
+    pub axes: (usize, usize),
+}
+
+/// The equatorial (XY, Figs 1–6) and edge-on (XZ, Fig. 1c) projections.
+pub const PROJECTIONS: [Projection; 2] = [
+    Projection {
+        gas: XY_GAS,
+        objects: XY_OBJECTS,
+        frame: "xy",
+        axes: (0, 1),
+    },
+    Projection {
+        gas: XZ_GAS,
+        objects: XZ_OBJECTS,
+        frame: "xz",
+        axes: (0, 2),
+    },
+];
+
+/// MCAP frame of the disc's edge-on view.
+pub const DISC_EDGE_ON_FRAME: &str = "disc_edge_on";
+/// MCAP frame of the disc's face-on view.
+pub const DISC_FACE_ON_FRAME: &str = "disc_face_on";
+/// Fragmentation events (text log).
+pub const EVENTS: &str = "events";
+/// Per-step summary for scripts: time, gas count, bodies with mass shares.
+pub const SUMMARY: &str = "summary";
+/// Scene parameters and calibration (a recording property / MCAP metadata).
+pub const PARAMS: &str = "params";
+
+/// The MCAP topic holding every time series of a step as one JSON message
+/// (`plots/energy/kinetic` is its field `energy.kinetic`).
+pub const PLOTS: &str = "plots";
+
+/// Time series, each under `plots/`.
+pub mod plots {
+    /// Kinetic energy.
+    pub const KINETIC: &str = "plots/energy/kinetic";
+    /// Gravitational energy.
+    pub const POTENTIAL: &str = "plots/energy/potential";
+    /// Thermal-equivalent energy of the neighbour graph.
+    pub const THERMAL: &str = "plots/energy/thermal_equivalent";
+    /// Energy removed by mergers.
+    pub const OFFSET: &str = "plots/energy/merger_offset";
+    /// Work done by pressure.
+    pub const WORK_PRESSURE: &str = "plots/energy/work_pressure";
+    /// Work done by viscosity.
+    pub const WORK_VISCOSITY: &str = "plots/energy/work_viscosity";
+    /// Energy-budget residual / |E0|.
+    pub const RESIDUAL: &str = "plots/errors/energy_budget_residual";
+    /// Linear-momentum error.
+    pub const MOMENTUM_ERROR: &str = "plots/errors/momentum";
+    /// Angular-momentum error.
+    pub const ANGULAR_MOMENTUM_ERROR: &str = "plots/errors/angular_momentum";
+    /// Time step, code units.
+    pub const DT: &str = "plots/timestep/dt";
+    /// Object count.
+    pub const OBJECT_COUNT: &str = "plots/objects/count";
+    /// Largest object's share of the mass.
+    pub const LARGEST_SHARE: &str = "plots/objects/largest_share";
+    /// Largest pressure + viscous pair force.
+    pub const MAX_PAIR_FORCE: &str = "plots/forces/max_pair_force";
+    /// Mean interacting neighbours per body.
+    pub const MEAN_NEIGHBOURS: &str = "plots/forces/mean_neighbours";
+    /// Disc thickness / diameter.
+    pub const DISC_THICKNESS: &str = "plots/disc/thickness_ratio";
+    /// Disc members.
+    pub const DISC_MEMBERS: &str = "plots/disc/members";
+}
+
+/// Timeline of steps (sequence).
+pub const TIMELINE_STEP: &str = "step";
+/// Timeline of simulated time in free-fall times (stored as a duration whose
+/// "seconds" are t_ff).
+pub const TIMELINE_TFF: &str = "t_ff";

@@ -1,0 +1,118 @@
+//! The Rerun recorder: every recorded step of a run into a `.rrd` file, with
+//! a blueprint, for offline viewing (`rerun FILE.rrd`). No viewer, no server.
+//!
+//! Timelines: `step` (sequence) and `t_ff` (simulated time; the viewer shows
+//! it as seconds, each second being one free-fall time). Wall-clock log time
+//! is off. Static data (view coordinates, series styles, the parameters) is
+//! logged once; the rest each recorded step. Entity paths: [`crate::record::names`].
+
+pub mod reader;
+mod writer;
+
+use std::path::Path;
+
+use ::rerun::blueprint::{
+    Blueprint, Horizontal, Spatial2DView, Spatial3DView, TextLogView, TimePanel, TimeSeriesView,
+    Vertical,
+};
+
+use crate::error::{Error, Result};
+use crate::record::names;
+use crate::record::snapshot::{RecordOptions, RecordedParams, Snapshot};
+use crate::record::threaded::{SnapshotWriter, ThreadedRecorder};
+use writer::Writer;
+
+/// Application id of every larson recording.
+pub const APP_ID: &str = "larson";
+
+/// Writes a `.rrd` recording: a [`ThreadedRecorder`] around the Rerun [`Writer`].
+pub struct RerunRecorder;
+
+pub(crate) fn rerun_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Recorder(format!("{}: {e}", path.display()))
+}
+
+fn blueprint() -> Blueprint {
+    Blueprint::new(Horizontal::new([
+        Vertical::new([
+            Spatial3DView::new("3D").with_origin("/world").into(),
+            TextLogView::new("Events").with_origin("/events").into(),
+        ])
+        .with_row_shares([3.0, 1.0])
+        .into(),
+        Vertical::new([
+            Horizontal::new([
+                Spatial2DView::new("XY (equatorial, Figs 1–6)")
+                    .with_origin("/xy")
+                    .into(),
+                Spatial2DView::new("XZ (edge-on, Fig. 1c)")
+                    .with_origin("/xz")
+                    .into(),
+            ])
+            .into(),
+            Horizontal::new([
+                Spatial2DView::new("Disc edge-on")
+                    .with_origin("/disc/edge_on")
+                    .into(),
+                Spatial2DView::new("Disc face-on")
+                    .with_origin("/disc/face_on")
+                    .into(),
+            ])
+            .into(),
+        ])
+        .into(),
+        Vertical::new([
+            TimeSeriesView::new("Energy")
+                .with_origin("/plots/energy")
+                .into(),
+            TimeSeriesView::new("Errors")
+                .with_origin("/plots/errors")
+                .into(),
+            TimeSeriesView::new("Objects")
+                .with_origin("/plots/objects")
+                .into(),
+            TimeSeriesView::new("Forces and step")
+                .with_contents(["/plots/forces/**", "/plots/timestep/**", "/plots/disc/**"])
+                .into(),
+        ])
+        .into(),
+    ]))
+    .with_auto_views(false)
+    .with_time_panel(TimePanel::new().with_timeline(names::TIMELINE_STEP))
+}
+
+impl RerunRecorder {
+    /// Opens `path` for writing and starts the worker.
+    #[allow(clippy::new_ret_no_self)]
+    pub fn create(path: &Path, label: &str, options: RecordOptions) -> Result<ThreadedRecorder> {
+        let stream = ::rerun::RecordingStreamBuilder::new(APP_ID)
+            .recording_name(label)
+            .enabled(true)
+            // Every entity flushes a chunk each 256 rows, so all entities reach
+            // the file at about the same step and a truncated file loses only its tail.
+            .batcher_config(::rerun::log::ChunkBatcherConfig {
+                flush_num_rows: 256,
+                ..::rerun::log::ChunkBatcherConfig::DEFAULT
+            })
+            .with_blueprint(blueprint())
+            .save(path)
+            .map_err(|e| rerun_err(path, e))?;
+        stream.set_log_time_enabled(false);
+        let writer = Writer::new(stream, path, options.force_diagnostics);
+        ThreadedRecorder::spawn(path, label, options, writer)
+    }
+}
+
+impl SnapshotWriter for Writer {
+    fn write_static(&mut self, params: &RecordedParams) -> Result<()> {
+        self.log_static(params)
+    }
+
+    fn write_step(&mut self, snap: &Snapshot) -> Result<()> {
+        self.log_step(snap)
+    }
+
+    fn close(self) -> Result<()> {
+        Writer::close(self)
+    }
+}

@@ -1,0 +1,244 @@
+//! Reading a `.rrd` recording back with the rerun crate's own decoder.
+//!
+//! A truncated file (a killed run, no footer) yields every complete message
+//! before the break and is marked incomplete; a corrupted message ends the
+//! read there, also marked incomplete; a file that is not a recording is an error.
+
+use std::collections::BTreeMap;
+use std::io::BufReader;
+use std::path::Path;
+
+use rerun::components::{Position3D, Radius, Scalar, Text};
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
+use rerun::{ComponentIdentifier, StoreKind, TimelineName};
+
+use crate::error::{Error, Result};
+use crate::physics::events::Event;
+use crate::record::names;
+use crate::record::recording::{Recording, StepRecord};
+use crate::record::snapshot::{step_checksum, BodyView, RecordedParams};
+
+#[derive(Default)]
+struct Partial {
+    gas: Option<Vec<[f32; 3]>>,
+    checksum: Option<u32>,
+    positions: Vec<[f64; 3]>,
+    radii: Vec<f64>,
+    time_tff: Option<f64>,
+    object_count: usize,
+    largest_share: f64,
+    ids: Vec<f64>,
+    particles: Vec<f64>,
+    shares: Vec<f64>,
+}
+
+fn scalars(chunk: &Chunk, name: &'static str, row: usize) -> Option<Vec<f64>> {
+    match chunk.component_batch::<Scalar>(ComponentIdentifier::from(name), row) {
+        Some(Ok(v)) => Some(v.iter().map(|s| s.0 .0).collect()),
+        _ => None,
+    }
+}
+
+fn texts(chunk: &Chunk, name: ComponentIdentifier, row: usize) -> Option<Vec<String>> {
+    match chunk.component_batch::<Text>(name, row) {
+        Some(Ok(v)) => Some(v.iter().map(|t| t.as_str().to_string()).collect()),
+        _ => None,
+    }
+}
+
+/// Reads a `.rrd` file.
+pub fn read(path: &Path) -> Result<Recording> {
+    let fail = |message: String| Error::Recording {
+        path: path.to_path_buf(),
+        message,
+    };
+    let file = std::fs::File::open(path).map_err(|e| fail(format!("cannot open: {e}")))?;
+    let mut messages = DecoderApp::decode_lazy(BufReader::new(file));
+    let mut steps: BTreeMap<u64, Partial> = BTreeMap::new();
+    let mut events: Vec<(u64, usize, Event)> = Vec::new();
+    let mut params: Option<RecordedParams> = None;
+    let mut broken = false;
+    let step_timeline = TimelineName::from(names::TIMELINE_STEP);
+    let gas_path = format!("/{}", names::GAS);
+    let objects_path = format!("/{}", names::OBJECTS);
+    let summary_path = format!("/{}", names::SUMMARY);
+    let events_path = format!("/{}", names::EVENTS);
+    let params_path = format!("/__properties/{}", names::PARAMS);
+    for (seen, msg) in (&mut messages).enumerate() {
+        let msg = match msg {
+            Ok(m) => m,
+            Err(e) if seen == 0 => return Err(fail(format!("not a Rerun recording: {e}"))),
+            Err(_) => {
+                broken = true;
+                break;
+            }
+        };
+        let LogMsg::ArrowMsg(store, arrow) = msg else {
+            continue;
+        };
+        if store.kind() != StoreKind::Recording {
+            continue;
+        }
+        let Ok(chunk) = Chunk::from_arrow_msg(&arrow) else {
+            broken = true;
+            break;
+        };
+        let entity = chunk.entity_path().to_string();
+        if entity == params_path {
+            for row in 0..chunk.num_rows() {
+                if let Some(json) = texts(&chunk, ComponentIdentifier::from("json"), row) {
+                    params = json.first().and_then(|j| serde_json::from_str(j).ok());
+                }
+            }
+            continue;
+        }
+        let Some(times) = chunk
+            .timelines()
+            .get(&step_timeline)
+            .map(|c| c.times_raw().to_vec())
+        else {
+            continue;
+        };
+        for (row, &step) in times.iter().enumerate() {
+            let step = step as u64;
+            if entity == gas_path {
+                if let Some(Ok(p)) = chunk.component_batch::<Position3D>(
+                    rerun::Points3D::descriptor_positions().component,
+                    row,
+                ) {
+                    steps.entry(step).or_default().gas =
+                        Some(p.iter().map(|x| [x.x(), x.y(), x.z()]).collect());
+                }
+            } else if entity == objects_path {
+                let s = steps.entry(step).or_default();
+                if let Some(Ok(p)) = chunk.component_batch::<Position3D>(
+                    rerun::Points3D::descriptor_positions().component,
+                    row,
+                ) {
+                    s.positions = p
+                        .iter()
+                        .map(|x| [x.x() as f64, x.y() as f64, x.z() as f64])
+                        .collect();
+                }
+                if let Some(Ok(r)) = chunk
+                    .component_batch::<Radius>(rerun::Points3D::descriptor_radii().component, row)
+                {
+                    s.radii = r.iter().map(|r| r.0 .0 as f64).collect();
+                }
+            } else if entity == summary_path {
+                let s = steps.entry(step).or_default();
+                s.time_tff = scalars(&chunk, "time_tff", row).and_then(|v| v.first().copied());
+                s.checksum = scalars(&chunk, "checksum", row)
+                    .and_then(|v| v.first().copied())
+                    .map(|c| c as u32);
+                s.object_count = scalars(&chunk, "object_count", row)
+                    .and_then(|v| v.first().copied())
+                    .unwrap_or(0.0) as usize;
+                s.largest_share = scalars(&chunk, "largest_share", row)
+                    .and_then(|v| v.first().copied())
+                    .unwrap_or(0.0);
+                s.ids = scalars(&chunk, "body_ids", row).unwrap_or_default();
+                s.particles = scalars(&chunk, "body_particles", row).unwrap_or_default();
+                s.shares = scalars(&chunk, "body_mass_shares", row).unwrap_or_default();
+            } else if entity == events_path {
+                for json in
+                    texts(&chunk, ComponentIdentifier::from("event_json"), row).unwrap_or_default()
+                {
+                    if let Ok(e) = serde_json::from_str::<Event>(&json) {
+                        events.push((step, events.len(), e));
+                    }
+                }
+            }
+        }
+    }
+    let footer = messages
+        .rrd_manifests()
+        .map(|m| !m.is_empty())
+        .unwrap_or(false);
+    let mut problem = if broken {
+        Some("a message could not be decoded (corrupted): read up to there".to_string())
+    } else if !footer {
+        Some("truncated (no footer): read up to the break".to_string())
+    } else {
+        None
+    };
+    let mut records = Vec::new();
+    for (step, p) in steps {
+        // A step is kept only when every part of it arrived (a truncated tail may hold half a step).
+        let (Some(time_tff), Some(gas)) = (p.time_tff, p.gas) else {
+            continue;
+        };
+        if p.ids.len() != p.positions.len() || p.radii.len() != p.positions.len() {
+            continue;
+        }
+        let bodies: Vec<BodyView> = (0..p.ids.len())
+            .map(|k| BodyView {
+                id: p.ids[k] as u32,
+                particles: p.particles.get(k).copied().unwrap_or(0.0) as u32,
+                mass_share: p.shares.get(k).copied().unwrap_or(0.0),
+                position: p.positions[k],
+                radius: p.radii[k],
+            })
+            .collect();
+        let expected = step_checksum(
+            time_tff,
+            &gas,
+            &bodies
+                .iter()
+                .map(|b| {
+                    let q = b.position.map(|c| c as f32);
+                    (q, b.radius as f32, b.id, b.particles, b.mass_share)
+                })
+                .collect::<Vec<_>>(),
+        );
+        if p.checksum != Some(expected) {
+            problem = Some(format!(
+                "corrupted at step {step} (checksum mismatch): read up to the step before"
+            ));
+            break;
+        }
+        records.push(StepRecord {
+            step,
+            time_tff,
+            gas: gas.len(),
+            gas_positions: gas.iter().map(|p| p.map(f64::from)).collect(),
+            bodies,
+            object_count: p.object_count,
+            largest_share: p.largest_share,
+        });
+    }
+    if let (Some(last), Some(_)) = (records.last(), &problem) {
+        events.retain(|(step, _, _)| *step <= last.step);
+    }
+    events.sort_by_key(|(step, order, _)| (*step, *order));
+    Ok(Recording {
+        path: path.to_path_buf(),
+        params,
+        steps: records,
+        events: events.into_iter().map(|(_, _, e)| e).collect(),
+        complete: problem.is_none(),
+        problem,
+    })
+}
+
+/// The entity paths a `.rrd` file's recording holds (any layout, e.g. the
+/// work-precision chart's), sorted.
+pub fn entity_paths(path: &Path) -> Result<std::collections::BTreeSet<String>> {
+    let fail = |message: String| Error::Recording {
+        path: path.to_path_buf(),
+        message,
+    };
+    let file = std::fs::File::open(path).map_err(|e| fail(format!("cannot open: {e}")))?;
+    let mut out = std::collections::BTreeSet::new();
+    for msg in DecoderApp::decode_lazy(BufReader::new(file)) {
+        let msg = msg.map_err(|e| fail(format!("not a Rerun recording: {e}")))?;
+        if let LogMsg::ArrowMsg(store, arrow) = msg {
+            if store.kind() == StoreKind::Recording {
+                let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| fail(e.to_string()))?;
+                out.insert(chunk.entity_path().to_string());
+            }
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,445 @@
+//! The worker side of the Rerun recorder: turns snapshots into Rerun data.
+//!
+//! Per-step entities are buffered and sent as columns (`send_columns`) every
+//! [`BATCH`] recorded steps: one serialisation per entity per batch instead
+//! of one per step, and no per-row work in the SDK's batcher. What does not
+//! change (radii, colours, series styles, view coordinates, the parameters)
+//! is logged once, statically. Events and the per-step summary are logged row
+//! by row.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use rerun::external::glam::{Vec2, Vec3};
+use rerun::{
+    AnyValues, AsComponents, Color, RecordingStream, SerializedComponentColumn, TimeColumn,
+};
+
+use super::rerun_err;
+use crate::error::{Error, Result};
+use crate::physics::events::Event;
+use crate::record::names;
+use crate::record::snapshot::{step_checksum, RecordedParams, Snapshot};
+use crate::record::style::{self, EventLevel, Rgb};
+
+/// Per-step entities are sent as columns every this many recorded steps.
+pub const BATCH: usize = 256;
+
+fn v3(x: [f64; 3]) -> Vec3 {
+    Vec3::new(x[0] as f32, x[1] as f32, x[2] as f32)
+}
+
+fn color(c: Rgb) -> Color {
+    Color::from_rgb(c[0], c[1], c[2])
+}
+
+/// The paper's projections, drawn in 2D views whose y axis points down: the
+/// second coordinate is negated so +y (or +z) is up, as in the figures.
+fn v2(a: f64, b: f64) -> Vec2 {
+    Vec2::new(a as f32, -b as f32)
+}
+
+/// What an entity's rows hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Gas3D,
+    Bodies3D,
+    Gas2D,
+    Bodies2D,
+    DiscMembers,
+    DiscCentre,
+    Pairs,
+    Arrows,
+}
+
+/// Buffered rows of one entity: instance data concatenated, with per-row lengths.
+#[derive(Default)]
+struct Rows {
+    steps: Vec<i64>,
+    times: Vec<f64>,
+    lens: Vec<usize>,
+    p3: Vec<Vec3>,
+    p2: Vec<Vec2>,
+    radii: Vec<f32>,
+    colors: Vec<Color>,
+    labels: Vec<String>,
+    class_ids: Vec<u16>,
+    strips: Vec<[Vec3; 2]>,
+    vectors: Vec<Vec3>,
+}
+
+impl Rows {
+    fn columns(self, kind: Kind) -> rerun::SerializationResult<Vec<SerializedComponentColumn>> {
+        let lens = self.lens;
+        let cols: Vec<SerializedComponentColumn> = match kind {
+            Kind::Gas3D => rerun::Points3D::update_fields()
+                .with_positions(self.p3)
+                .with_colors(self.colors)
+                .columns(lens)?
+                .collect(),
+            Kind::Bodies3D => rerun::Points3D::update_fields()
+                .with_positions(self.p3)
+                .with_radii(self.radii)
+                .with_labels(self.labels)
+                .with_class_ids(self.class_ids)
+                .columns(lens)?
+                .collect(),
+            Kind::Gas2D | Kind::DiscMembers => rerun::Points2D::update_fields()
+                .with_positions(self.p2)
+                .columns(lens)?
+                .collect(),
+            Kind::Bodies2D => rerun::Points2D::update_fields()
+                .with_positions(self.p2)
+                .with_radii(self.radii)
+                .with_labels(self.labels)
+                .columns(lens)?
+                .collect(),
+            Kind::DiscCentre => rerun::Points2D::update_fields()
+                .with_positions(self.p2)
+                .with_radii(self.radii)
+                .columns(lens)?
+                .collect(),
+            Kind::Pairs => rerun::LineStrips3D::update_fields()
+                .with_strips(self.strips)
+                .with_colors(self.colors)
+                .columns(lens)?
+                .collect(),
+            Kind::Arrows => rerun::Arrows3D::update_fields()
+                .with_vectors(self.vectors)
+                .with_origins(self.p3)
+                .columns(lens)?
+                .collect(),
+        };
+        Ok(cols)
+    }
+}
+
+/// Buffered time-series rows: steps, times (t_ff), values.
+type SeriesRows = (Vec<i64>, Vec<f64>, Vec<f64>);
+
+/// Owns the stream; lives on the worker thread.
+pub struct Writer {
+    rec: RecordingStream,
+    path: PathBuf,
+    force_diagnostics: bool,
+    rows: BTreeMap<&'static str, (Kind, Rows)>,
+    series: BTreeMap<&'static str, SeriesRows>,
+    pending: usize,
+}
+
+impl Writer {
+    /// A writer on an open stream.
+    pub fn new(rec: RecordingStream, path: &Path, force_diagnostics: bool) -> Self {
+        Self {
+            rec,
+            path: path.to_path_buf(),
+            force_diagnostics,
+            rows: BTreeMap::new(),
+            series: BTreeMap::new(),
+            pending: 0,
+        }
+    }
+
+    fn err(&self, e: impl std::fmt::Display) -> Error {
+        rerun_err(&self.path, e)
+    }
+
+    fn row(&mut self, path: &'static str, kind: Kind, step: u64, time_tff: f64) -> &mut Rows {
+        let (_, rows) = self
+            .rows
+            .entry(path)
+            .or_insert_with(|| (kind, Rows::default()));
+        rows.steps.push(step as i64);
+        rows.times.push(time_tff);
+        rows
+    }
+
+    fn push_series(&mut self, path: &'static str, step: u64, time_tff: f64, value: f64) {
+        let s = self.series.entry(path).or_default();
+        s.0.push(step as i64);
+        s.1.push(time_tff);
+        s.2.push(value);
+    }
+
+    fn indexes(steps: Vec<i64>, times: Vec<f64>) -> [TimeColumn; 2] {
+        [
+            TimeColumn::new_sequence(names::TIMELINE_STEP, steps),
+            TimeColumn::new_duration_secs(names::TIMELINE_TFF, times),
+        ]
+    }
+
+    /// Sends every buffered row as columns.
+    pub fn flush(&mut self) -> Result<()> {
+        for (path, (kind, rows)) in std::mem::take(&mut self.rows) {
+            if rows.steps.is_empty() {
+                continue;
+            }
+            let (steps, times) = (rows.steps.clone(), rows.times.clone());
+            let columns = rows.columns(kind).map_err(|e| self.err(e))?;
+            self.rec
+                .send_columns(path, Self::indexes(steps, times), columns)
+                .map_err(|e| self.err(e))?;
+        }
+        for (path, (steps, times, values)) in std::mem::take(&mut self.series) {
+            let columns = rerun::Scalars::new(values)
+                .columns_of_unit_batches()
+                .map_err(|e| self.err(e))?;
+            self.rec
+                .send_columns(path, Self::indexes(steps, times), columns)
+                .map_err(|e| self.err(e))?;
+        }
+        self.pending = 0;
+        Ok(())
+    }
+
+    /// Flushes, then closes the file (the footer is written when the stream drops).
+    pub fn close(mut self) -> Result<()> {
+        let flushed = self.flush();
+        let synced = self.rec.flush_blocking().map_err(|e| self.err(e));
+        drop(self.rec);
+        flushed.and(synced)
+    }
+
+    fn log_static_at(&self, path: &str, what: &dyn AsComponents) -> Result<()> {
+        self.rec.log_static(path, what).map_err(|e| self.err(e))
+    }
+
+    /// The parameters as a recording property, and everything static.
+    pub fn log_static(&self, params: &RecordedParams) -> Result<()> {
+        use rerun::components::{Scalar, Text};
+        let json = serde_json::to_string(params).map_err(|e| Error::Recorder(e.to_string()))?;
+        let mut values = AnyValues::default()
+            .with_component::<Text>("json", [json])
+            .with_component::<Text>("label", [params.label.clone()])
+            .with_component::<Text>("larson_version", [params.larson_version.clone()]);
+        for (name, value) in style::recorded_scalars(params) {
+            values = values.with_component::<Scalar>(name, [value]);
+        }
+        self.rec
+            .send_property(names::PARAMS, &values)
+            .map_err(|e| self.err(e))?;
+        self.log_static_at(names::WORLD, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        let gas_r = style::GAS_RADIUS as f32;
+        self.log_static_at(
+            names::GAS,
+            &rerun::Points3D::update_fields().with_radii([gas_r]),
+        )?;
+        self.log_static_at(
+            names::OBJECTS,
+            &rerun::Points3D::update_fields().with_colors([style::WHITE]),
+        )?;
+        for projection in names::PROJECTIONS {
+            let gas_style = rerun::Points2D::update_fields()
+                .with_radii([gas_r])
+                .with_colors([style::PROJECTED_GAS]);
+            self.log_static_at(projection.gas, &gas_style)?;
+            self.log_static_at(
+                projection.objects,
+                &rerun::Points2D::update_fields().with_colors([style::WHITE]),
+            )?;
+        }
+        for (members, centre) in [
+            (names::DISC_EDGE_ON_MEMBERS, names::DISC_EDGE_ON_CENTRE),
+            (names::DISC_FACE_ON_MEMBERS, names::DISC_FACE_ON_CENTRE),
+        ] {
+            let radius = style::DISC_MEMBER_RADIUS as f32;
+            self.log_static_at(
+                members,
+                &rerun::Points2D::update_fields().with_radii([radius]),
+            )?;
+            let centre_style = rerun::Points2D::update_fields().with_colors([style::WHITE]);
+            self.log_static_at(centre, &centre_style)?;
+        }
+        for (path, _, _) in style::PAIRS {
+            self.log_static_at(
+                path,
+                &rerun::LineStrips3D::update_fields().with_radii([style::PAIR_LINE_RADIUS as f32]),
+            )?;
+        }
+        for (path, color) in style::ACCELERATIONS {
+            self.log_static_at(path, &rerun::Arrows3D::update_fields().with_colors([color]))?;
+        }
+        for series in style::SERIES {
+            self.log_static_at(
+                series.path,
+                &rerun::SeriesLines::new()
+                    .with_names([series.name])
+                    .with_colors([series.color]),
+            )?;
+        }
+        // Static data goes to the head of the file, so even a truncated file has it.
+        self.rec.flush_blocking().map_err(|e| self.err(e))
+    }
+
+    /// Buffers one step (and sends the buffers every [`BATCH`] steps).
+    pub fn log_step(&mut self, snap: &Snapshot) -> Result<()> {
+        let (step, t) = (snap.step, snap.time_tff);
+        let gas: Vec<Vec3> = snap.gas.iter().map(|&x| v3(x)).collect();
+        let body_pos: Vec<Vec3> = snap.bodies.iter().map(|b| v3(b.position)).collect();
+        let radii: Vec<f32> = snap.bodies.iter().map(|b| b.radius as f32).collect();
+        let labels: Vec<String> = snap
+            .bodies
+            .iter()
+            .map(|b| style::body_label(b.particles))
+            .collect();
+
+        let r = self.row(names::GAS, Kind::Gas3D, step, t);
+        r.lens.push(gas.len());
+        r.p3.extend_from_slice(&gas);
+        r.colors.extend(snap.gas_colors.iter().map(|&c| color(c)));
+        let r = self.row(names::OBJECTS, Kind::Bodies3D, step, t);
+        r.lens.push(body_pos.len());
+        r.p3.extend_from_slice(&body_pos);
+        r.radii.extend_from_slice(&radii);
+        r.labels.extend(labels.iter().cloned());
+        r.class_ids
+            .extend(snap.bodies.iter().map(|b| (b.id % 65536) as u16));
+        for projection in names::PROJECTIONS {
+            let (a, b) = projection.axes;
+            let r = self.row(projection.gas, Kind::Gas2D, step, t);
+            r.lens.push(snap.gas.len());
+            r.p2.extend(snap.gas.iter().map(|x| v2(x[a], x[b])));
+            let r = self.row(projection.objects, Kind::Bodies2D, step, t);
+            r.lens.push(snap.bodies.len());
+            r.p2.extend(snap.bodies.iter().map(|x| v2(x.position[a], x.position[b])));
+            r.radii.extend_from_slice(&radii);
+            r.labels.extend(labels.iter().cloned());
+        }
+        for (members, centre, face) in [
+            (
+                names::DISC_EDGE_ON_MEMBERS,
+                names::DISC_EDGE_ON_CENTRE,
+                false,
+            ),
+            (
+                names::DISC_FACE_ON_MEMBERS,
+                names::DISC_FACE_ON_CENTRE,
+                true,
+            ),
+        ] {
+            let points: &[[f64; 2]] = match (&snap.disc, face) {
+                (Some(d), false) => &d.edge_on,
+                (Some(d), true) => &d.face_on,
+                (None, _) => &[],
+            };
+            let r = self.row(members, Kind::DiscMembers, step, t);
+            r.lens.push(points.len());
+            r.p2.extend(points.iter().map(|p| v2(p[0], p[1])));
+            let r = self.row(centre, Kind::DiscCentre, step, t);
+            match &snap.disc {
+                Some(d) => {
+                    r.lens.push(1);
+                    r.p2.push(Vec2::ZERO);
+                    r.radii
+                        .push(style::disc_centre_radius(d.centre_particles) as f32);
+                }
+                None => r.lens.push(0),
+            }
+        }
+        if self.force_diagnostics {
+            self.log_forces(snap);
+        }
+
+        let d = &snap.diagnostics;
+        for (series, sample) in style::SERIES
+            .iter()
+            .zip(style::samples(d, snap.disc.as_ref()))
+        {
+            if let Some(value) = sample.value() {
+                self.push_series(series.path, step, t, value);
+            }
+        }
+
+        self.rec
+            .set_time_sequence(names::TIMELINE_STEP, step as i64);
+        self.rec.set_duration_secs(names::TIMELINE_TFF, t);
+        self.log_events(&snap.events)?;
+        let checksum = step_checksum(
+            t,
+            &gas.iter().map(|v| v.to_array()).collect::<Vec<_>>(),
+            &snap
+                .bodies
+                .iter()
+                .zip(&body_pos)
+                .zip(&radii)
+                .map(|((b, p), r)| (p.to_array(), *r, b.id, b.particles, b.mass_share))
+                .collect::<Vec<_>>(),
+        );
+        use rerun::components::Scalar;
+        let summary = AnyValues::default()
+            .with_component::<Scalar>("checksum", [checksum as f64])
+            .with_component::<Scalar>("time_tff", [t])
+            .with_component::<Scalar>("gas", [snap.gas.len() as f64])
+            .with_component::<Scalar>("object_count", [d.object_count as f64])
+            .with_component::<Scalar>("largest_share", [d.largest_share])
+            .with_component::<Scalar>("body_ids", snap.bodies.iter().map(|b| b.id as f64))
+            .with_component::<Scalar>(
+                "body_particles",
+                snap.bodies.iter().map(|b| b.particles as f64),
+            )
+            .with_component::<Scalar>("body_mass_shares", snap.bodies.iter().map(|b| b.mass_share));
+        self.rec
+            .log(names::SUMMARY, &summary)
+            .map_err(|e| self.err(e))?;
+
+        self.pending += 1;
+        if self.pending >= BATCH {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Neighbour pairs coloured by which force acts (blue: pressure only;
+    /// orange: pressure and viscosity), brighter with the force relative to the
+    /// step's largest; acceleration arrows per force (zero arrows skipped).
+    fn log_forces(&mut self, snap: &Snapshot) {
+        let (step, t) = (snap.step, snap.time_tff);
+        let max_force = snap.pairs.iter().map(|p| p.force).fold(0.0, f64::max);
+        for (path, viscous, base) in style::PAIRS {
+            let r = self.row(path, Kind::Pairs, step, t);
+            let mut n = 0;
+            for p in snap.pairs.iter().filter(|p| p.viscous == viscous) {
+                r.strips.push([v3(p.a), v3(p.b)]);
+                r.colors
+                    .push(color(style::pair_color(base, p.force, max_force)));
+                n += 1;
+            }
+            r.lens.push(n);
+        }
+        if let Some(a) = &snap.arrows {
+            for ((path, _), field) in
+                style::ACCELERATIONS
+                    .iter()
+                    .zip([&a.gravity, &a.pressure, &a.viscosity])
+            {
+                let r = self.row(path, Kind::Arrows, step, t);
+                let mut n = 0;
+                for (v, o) in field.iter().zip(&a.origins) {
+                    if *v != [0.0; 3] {
+                        r.vectors.push(v3(*v));
+                        r.p3.push(v3(*o));
+                        n += 1;
+                    }
+                }
+                r.lens.push(n);
+            }
+        }
+    }
+
+    fn log_events(&self, events: &[Event]) -> Result<()> {
+        for event in events {
+            let level = match style::event_level(event) {
+                EventLevel::Info => rerun::TextLogLevel::INFO,
+                EventLevel::Warning => rerun::TextLogLevel::WARN,
+            };
+            let json = serde_json::to_string(event).map_err(|e| Error::Recorder(e.to_string()))?;
+            let text = rerun::TextLog::new(event.describe()).with_level(level);
+            let data = AnyValues::default()
+                .with_component::<rerun::components::Text>("event_json", [json]);
+            self.rec
+                .log(names::EVENTS, &[&text as &dyn AsComponents, &data])
+                .map_err(|e| self.err(e))?;
+        }
+        Ok(())
+    }
+}

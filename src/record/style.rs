@@ -1,0 +1,319 @@
+//! The drawing vocabulary both recorders share, defined once: colours, radii,
+//! the pair-brightness formula, arrow scaling, labels, the time series with
+//! their names and colours, and the parameter list a recording carries. The
+//! writers in [`super::rerun`] and [`super::mcap`] only translate these into
+//! their format's types, so a recording looks the same in either viewer.
+//!
+//! - Gas colour: local density ρ_i = m_i / (4/3 π d_i³) from the
+//!   nearest-neighbour distance d_i, on a log scale from ρ0/10 to 10⁵ ρ0
+//!   (ρ0 = 3/(4π), the initial mean density), dark blue → teal → yellow.
+//! - Body radii: [`GAS_RADIUS`] × sqrt(particles), so a dot's area is
+//!   proportional to its particle count, as in the paper's figures.
+//! - Arrow lengths: 0.05 R0 × log10(1 + |a|), |a| in G M / R0², along a, so
+//!   accelerations from 1 to 10⁴ stay readable.
+//! - Neighbour pairs: blue while only pressure acts, orange while viscosity
+//!   acts too (the pair approaches); brightness 1 + log10(F / F_max) / 4,
+//!   clamped to [0.3, 1], F_max the step's largest pair force.
+
+use glam::DVec3;
+
+use super::names::{self, plots};
+use super::snapshot::RecordedParams;
+use crate::analysis::disc::Disc;
+use crate::physics::diagnostics::Diagnostics;
+use crate::physics::events::Event;
+
+/// An sRGB colour.
+pub type Rgb = [u8; 3];
+
+/// Merged bodies, their labels and the disc's centre.
+pub const WHITE: Rgb = [250, 250, 250];
+/// Gas in the projections and the disc views (the 3D gas is coloured by density).
+pub const PROJECTED_GAS: Rgb = [200, 200, 200];
+
+/// Radius of a gas particle's dot, R0.
+pub const GAS_RADIUS: f64 = 0.008;
+/// Radius of a disc member's dot, R0.
+pub const DISC_MEMBER_RADIUS: f64 = GAS_RADIUS / 2.0;
+/// Radius of a neighbour-pair line in 3D, R0 (Rerun's line radius).
+pub const PAIR_LINE_RADIUS: f64 = 0.002;
+/// Thickness of lines drawn in screen pixels where a format sizes them so
+/// (MCAP scene lines: pairs and arrows).
+pub const LINE_THICKNESS_PX: f64 = 1.5;
+/// Font size of a body's label, pixels (where the format sizes text so).
+pub const LABEL_FONT_PX: f64 = 14.0;
+
+/// Drawn radius of a merged body of `particles` particles, R0.
+pub fn body_radius(particles: u32) -> f64 {
+    GAS_RADIUS * (particles as f64).sqrt()
+}
+
+/// Drawn radius of the disc's central body in the disc views, R0 (half its
+/// 3D size: the disc views are zoomed in).
+pub fn disc_centre_radius(particles: u32) -> f64 {
+    body_radius(particles) / 2.0
+}
+
+/// A merged body's label: its particle count.
+pub fn body_label(particles: u32) -> String {
+    particles.to_string()
+}
+
+/// A colour for a gas particle of local density `rho` (code units):
+/// log10(ρ/ρ0) from −1 to 5 maps dark blue → teal → yellow.
+pub fn density_color(rho: f64) -> Rgb {
+    let rho0 = 3.0 / (4.0 * std::f64::consts::PI);
+    let s = (((rho / rho0).log10() + 1.0) / 6.0).clamp(0.0, 1.0);
+    let lerp = |a: f64, b: f64, t: f64| (a + (b - a) * t).round() as u8;
+    if s < 0.5 {
+        let t = s / 0.5;
+        [
+            lerp(40.0, 30.0, t),
+            lerp(30.0, 160.0, t),
+            lerp(120.0, 150.0, t),
+        ]
+    } else {
+        let t = (s - 0.5) / 0.5;
+        [
+            lerp(30.0, 250.0, t),
+            lerp(160.0, 230.0, t),
+            lerp(150.0, 40.0, t),
+        ]
+    }
+}
+
+/// An acceleration as a drawn arrow: log-scaled length, same direction.
+pub fn arrow(a: DVec3) -> [f64; 3] {
+    let m = a.length();
+    if m > 0.0 {
+        (a * (0.05 * (1.0 + m).log10() / m)).to_array()
+    } else {
+        [0.0; 3]
+    }
+}
+
+/// Full-brightness colour of pairs feeling pressure only.
+pub const PAIR_PRESSURE: [f64; 3] = [70.0, 140.0, 255.0];
+/// Full-brightness colour of pairs feeling viscosity too.
+pub const PAIR_VISCOUS: [f64; 3] = [255.0, 140.0, 40.0];
+
+/// The two pair entities: path, whether viscosity acts, full-brightness colour.
+pub const PAIRS: [(&str, bool, [f64; 3]); 2] = [
+    (names::PAIRS_PRESSURE, false, PAIR_PRESSURE),
+    (names::PAIRS_VISCOUS, true, PAIR_VISCOUS),
+];
+
+/// A pair's colour: its kind's colour, brighter the closer its force is to the
+/// step's largest (`max_force`).
+pub fn pair_color(base: [f64; 3], force: f64, max_force: f64) -> Rgb {
+    let s = if max_force > 0.0 {
+        (1.0 + (force / max_force).log10() / 4.0).clamp(0.3, 1.0)
+    } else {
+        0.3
+    };
+    [
+        (base[0] * s) as u8,
+        (base[1] * s) as u8,
+        (base[2] * s) as u8,
+    ]
+}
+
+/// The three acceleration arrow entities with their colours: gravity,
+/// pressure, viscosity (the order of [`super::snapshot::Arrows`]' fields).
+pub const ACCELERATIONS: [(&str, Rgb); 3] = [
+    (names::ACCEL_GRAVITY, [90, 130, 255]),
+    (names::ACCEL_PRESSURE, [80, 220, 120]),
+    (names::ACCEL_VISCOSITY, [255, 120, 60]),
+];
+
+/// How an event is flagged in the event log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventLevel {
+    /// A merger.
+    Info,
+    /// An object formed: what a person stepping through fragmentation looks for.
+    Warning,
+}
+
+/// The level an event is logged at.
+pub fn event_level(event: &Event) -> EventLevel {
+    match event {
+        Event::Merge(_) => EventLevel::Info,
+        Event::Formed(_) => EventLevel::Warning,
+    }
+}
+
+/// A time series: its path under `plots/`, the name its legend shows, its colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Series {
+    /// Entity path / JSON path (`plots/energy/kinetic` is `energy.kinetic` in MCAP).
+    pub path: &'static str,
+    /// Legend name.
+    pub name: &'static str,
+    /// Line colour.
+    pub color: Rgb,
+}
+
+const fn series(path: &'static str, name: &'static str, color: Rgb) -> Series {
+    Series { path, name, color }
+}
+
+/// Every time series, in the order [`samples`] returns them.
+pub const SERIES: [Series; 16] = [
+    series(plots::KINETIC, "kinetic K", [230, 90, 60]),
+    series(plots::POTENTIAL, "gravitational W", [70, 110, 220]),
+    series(plots::THERMAL, "thermal-equivalent", [240, 170, 40]),
+    series(plots::OFFSET, "removed by mergers", [150, 150, 150]),
+    series(plots::WORK_PRESSURE, "work by pressure", [60, 180, 90]),
+    series(plots::WORK_VISCOSITY, "work by viscosity", [180, 60, 180]),
+    series(
+        plots::RESIDUAL,
+        "energy-budget residual / |E0|",
+        [220, 40, 40],
+    ),
+    series(plots::MOMENTUM_ERROR, "momentum error", [40, 140, 200]),
+    series(
+        plots::ANGULAR_MOMENTUM_ERROR,
+        "angular-momentum error",
+        [40, 200, 140],
+    ),
+    series(plots::DT, "time step (code units)", [120, 120, 200]),
+    series(plots::OBJECT_COUNT, "objects", [240, 200, 40]),
+    series(
+        plots::LARGEST_SHARE,
+        "largest object's mass share",
+        [240, 120, 40],
+    ),
+    series(plots::MAX_PAIR_FORCE, "largest pair force", [200, 80, 80]),
+    series(
+        plots::MEAN_NEIGHBOURS,
+        "mean neighbours per body",
+        [80, 160, 200],
+    ),
+    series(
+        plots::DISC_THICKNESS,
+        "disc thickness / diameter",
+        [160, 120, 220],
+    ),
+    series(plots::DISC_MEMBERS, "disc members", [120, 200, 120]),
+];
+
+/// One step's value of a series.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Sample {
+    /// A real number.
+    Real(f64),
+    /// A count (written as an integer where the format has them).
+    Count(usize),
+    /// Nothing this step (no disc).
+    Missing,
+}
+
+impl Sample {
+    /// The value as a real number, if there is one.
+    pub fn value(self) -> Option<f64> {
+        match self {
+            Sample::Real(x) => Some(x),
+            Sample::Count(n) => Some(n as f64),
+            Sample::Missing => None,
+        }
+    }
+}
+
+/// This step's value of every series in [`SERIES`], in the same order.
+pub fn samples(d: &Diagnostics, disc: Option<&Disc>) -> [Sample; 16] {
+    use Sample::{Count, Missing, Real};
+    [
+        Real(d.kinetic),
+        Real(d.potential),
+        Real(d.thermal_equivalent),
+        Real(d.energy_offset),
+        Real(d.work_pressure),
+        Real(d.work_viscosity),
+        Real(d.energy_budget_residual),
+        Real(d.momentum_error),
+        Real(d.angular_momentum_error),
+        Real(d.dt),
+        Count(d.object_count),
+        Real(d.largest_share),
+        Real(d.max_pair_force),
+        Real(d.mean_neighbours),
+        disc.map_or(Missing, |x| Real(x.thickness_ratio)),
+        disc.map_or(Missing, |x| Count(x.members())),
+    ]
+}
+
+/// The parameters a recording lists one by one beside its full JSON (a
+/// recording property in `.rrd`, metadata `params` in `.mcap`), in order.
+pub fn recorded_scalars(params: &RecordedParams) -> [(&'static str, f64); 16] {
+    let (c, p) = (&params.calibration, &params.params);
+    [
+        ("n", c.n as f64),
+        ("alpha", p.alpha),
+        ("beta", p.beta),
+        ("seed", p.seed as f64),
+        ("t_end_tff", p.t_end_tff),
+        ("neighbours", p.neighbours as f64),
+        ("q", p.q),
+        ("capture_radius", p.capture_radius),
+        ("softening", p.softening),
+        ("pressure_calibration", p.pressure_calibration),
+        ("min_particles", p.min_particles as f64),
+        ("realised_alpha", c.alpha),
+        ("realised_beta", c.beta),
+        ("c_squared", c.c2),
+        ("c_over_sound_speed", c.c_over_sound_speed),
+        ("mean_neighbours", c.mean_neighbours),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pair_brightness_runs_from_a_floor_to_full() {
+        assert_eq!(pair_color(PAIR_PRESSURE, 1.0, 1.0), [70, 140, 255]);
+        // A force 10⁻⁴ of the largest (and anything weaker) sits on the 0.3 floor.
+        assert_eq!(pair_color(PAIR_VISCOUS, 1e-4, 1.0), [76, 42, 12]);
+        assert_eq!(pair_color(PAIR_VISCOUS, 1e-9, 1.0), [76, 42, 12]);
+        // A tenth of the largest: brightness 0.75.
+        assert_eq!(pair_color(PAIR_PRESSURE, 0.1, 1.0), [52, 105, 191]);
+        assert_eq!(pair_color(PAIR_PRESSURE, 0.0, 0.0), [21, 42, 76]);
+    }
+
+    #[test]
+    fn density_colour_spans_the_scale_and_clamps() {
+        let rho0 = 3.0 / (4.0 * std::f64::consts::PI);
+        assert_eq!(density_color(rho0 / 10.0), [40, 30, 120]);
+        assert_eq!(density_color(rho0 / 1e3), [40, 30, 120]);
+        assert_eq!(density_color(rho0 * 100.0), [30, 160, 150]);
+        assert_eq!(density_color(rho0 * 1e5), [250, 230, 40]);
+        assert_eq!(density_color(rho0 * 1e9), [250, 230, 40]);
+    }
+
+    #[test]
+    fn arrows_keep_direction_and_scale_logarithmically() {
+        let a = arrow(DVec3::new(0.0, 0.0, -9.0));
+        assert_eq!(a[0], 0.0);
+        assert!((a[2] + 0.05).abs() < 1e-15, "|a| = 9 draws 0.05 R0: {a:?}");
+        assert_eq!(arrow(DVec3::ZERO), [0.0; 3]);
+    }
+
+    #[test]
+    fn every_series_has_a_sample_and_a_distinct_path() {
+        let mut paths: Vec<_> = SERIES.iter().map(|s| s.path).collect();
+        paths.sort();
+        paths.dedup();
+        assert_eq!(paths.len(), SERIES.len());
+        assert!(SERIES.iter().all(|s| s.path.starts_with("plots/")));
+    }
+
+    #[test]
+    fn body_radius_area_follows_particles() {
+        let r1 = body_radius(1);
+        let r4 = body_radius(4);
+        assert!((r4 / r1 - 2.0).abs() < 1e-15);
+        assert_eq!(body_label(27), "27");
+    }
+}

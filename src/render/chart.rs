@@ -1,0 +1,368 @@
+//! Charts (SVG and PNG) with plotters; the font is DejaVu Sans, embedded,
+//! so charts render the same on a machine without fonts.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::studies::sweep::larson_tables::{TABLE_1, TABLE_2};
+use crate::studies::sweep::tables::Cell;
+
+static FONT: Once = Once::new();
+
+pub(crate) fn register_font() {
+    FONT.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
+fn chart_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Recorder(format!("chart {}: {e}", path.display()))
+}
+
+type DrawResult = std::result::Result<(), String>;
+
+/// Renders to `PREFIX.svg` and `PREFIX.png` (900 × 600), one drawing
+/// function per backend (plotters' backends are distinct types).
+pub fn render(
+    prefix: &Path,
+    svg_draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> DrawResult,
+    png_draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> DrawResult,
+) -> Result<()> {
+    register_font();
+    let svg = prefix.with_extension("svg");
+    let png = prefix.with_extension("png");
+    {
+        let root = SVGBackend::new(&svg, (900, 600)).into_drawing_area();
+        svg_draw(&root).map_err(|e| chart_err(&svg, e))?;
+        root.present().map_err(|e| chart_err(&svg, e))?;
+    }
+    let root = BitMapBackend::new(&png, (900, 600)).into_drawing_area();
+    png_draw(&root).map_err(|e| chart_err(&png, e))?;
+    root.present().map_err(|e| chart_err(&png, e))?;
+    Ok(())
+}
+
+/// The sweep's two charts: `PREFIX-objects.{svg,png}` and `PREFIX-largest.{svg,png}`.
+pub fn sweep_charts(prefix: &Path, cells: &[Cell]) -> Result<Vec<std::path::PathBuf>> {
+    let name = prefix
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let objects = prefix.with_file_name(format!("{name}-objects"));
+    let largest = prefix.with_file_name(format!("{name}-largest"));
+    render(
+        &objects,
+        |r| objects_vs_jeans(r, cells),
+        |r| objects_vs_jeans(r, cells),
+    )?;
+    render(
+        &largest,
+        |r| largest_vs_beta(r, cells),
+        |r| largest_vs_beta(r, cells),
+    )?;
+    Ok([&objects, &largest]
+        .iter()
+        .flat_map(|p| [p.with_extension("svg"), p.with_extension("png")])
+        .collect())
+}
+
+const BETA_COLORS: [RGBColor; 4] = [
+    RGBColor(200, 60, 40),
+    RGBColor(40, 120, 200),
+    RGBColor(40, 160, 80),
+    RGBColor(140, 80, 180),
+];
+
+fn palette(k: usize) -> RGBColor {
+    BETA_COLORS[k % BETA_COLORS.len()]
+}
+
+fn distinct(mut v: Vec<f64>) -> Vec<f64> {
+    v.sort_by(|a, b| b.total_cmp(a));
+    v.dedup();
+    v
+}
+
+/// Object count against M/M_J: ours (mean ± standard error) per β, Larson's
+/// Table 1 (open circles), and the line N = M/M_J.
+pub fn objects_vs_jeans<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    cells: &[Cell],
+) -> std::result::Result<(), String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let x_max = cells
+        .iter()
+        .map(|c| (2.0 * c.alpha).powf(-1.5))
+        .fold(1.0, f64::max)
+        * 1.1;
+    let y_max = cells
+        .iter()
+        .map(|c| (c.objects + c.objects_se).max(c.larson_objects.unwrap_or(0.0)))
+        .fold(1.0, f64::max)
+        * 1.15;
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            "Objects at 4.0 t_ff against the number of Jeans masses",
+            ("sans-serif", 22),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("M / M_J = (2α)^(-3/2)")
+        .y_desc("number of objects")
+        .draw()
+        .map_err(e)?;
+    chart
+        .draw_series(LineSeries::new(
+            [(0.0, 0.0), (x_max, x_max)],
+            BLACK.mix(0.4),
+        ))
+        .map_err(e)?
+        .label("N = M/M_J")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.4)));
+    for (k, beta) in distinct(cells.iter().map(|c| c.beta).collect())
+        .into_iter()
+        .enumerate()
+    {
+        let color = palette(k);
+        let mut ours: Vec<&Cell> = cells.iter().filter(|c| c.beta == beta).collect();
+        ours.sort_by(|a, b| a.alpha.total_cmp(&b.alpha));
+        let pts: Vec<(f64, f64)> = ours
+            .iter()
+            .map(|c| ((2.0 * c.alpha).powf(-1.5), c.objects))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(e)?
+            .label(format!("ours, β = {beta:.2}"))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+            .map_err(e)?;
+        chart
+            .draw_series(ours.iter().map(|c| {
+                let x = (2.0 * c.alpha).powf(-1.5);
+                PathElement::new(
+                    [(x, c.objects - c.objects_se), (x, c.objects + c.objects_se)],
+                    color,
+                )
+            }))
+            .map_err(e)?;
+        let larson: Vec<(f64, f64)> = TABLE_1
+            .iter()
+            .filter(|t| (t.1 - beta).abs() < 1e-9)
+            .map(|t| ((2.0 * t.0).powf(-1.5), t.2))
+            .collect();
+        chart
+            .draw_series(
+                larson
+                    .iter()
+                    .map(|&p| Circle::new(p, 6, color.stroke_width(2))),
+            )
+            .map_err(e)?
+            .label(format!("Larson, β = {beta:.2}"))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}
+
+/// Largest share against β for each α: ours (filled, mean ± standard error)
+/// and Larson's Table 2 (open circles, dashed).
+pub fn largest_vs_beta<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    cells: &[Cell],
+) -> std::result::Result<(), String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let y_max = cells
+        .iter()
+        .map(|c| (c.largest_pct + c.largest_pct_se).max(c.larson_largest_pct.unwrap_or(0.0)))
+        .fold(10.0, f64::max)
+        * 1.15;
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            "Mass in the largest object at 4.0 t_ff against β",
+            ("sans-serif", 22),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.05..0.35, 0.0..y_max)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("β = E_rot / |W|")
+        .y_desc("largest object, % of the mass")
+        .draw()
+        .map_err(e)?;
+    let alphas = distinct(cells.iter().map(|c| c.alpha).collect());
+    for (k, alpha) in alphas.into_iter().enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        let mut ours: Vec<&Cell> = cells.iter().filter(|c| c.alpha == alpha).collect();
+        ours.sort_by(|a, b| a.beta.total_cmp(&b.beta));
+        let pts: Vec<(f64, f64)> = ours.iter().map(|c| (c.beta, c.largest_pct)).collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(e)?
+            .label(format!("α = {alpha:.2}"))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+            .map_err(e)?;
+        chart
+            .draw_series(ours.iter().map(|c| {
+                PathElement::new(
+                    [
+                        (c.beta, c.largest_pct - c.largest_pct_se),
+                        (c.beta, c.largest_pct + c.largest_pct_se),
+                    ],
+                    color,
+                )
+            }))
+            .map_err(e)?;
+        let mut larson: Vec<(f64, f64)> = TABLE_2
+            .iter()
+            .filter(|t| (t.0 - alpha).abs() < 1e-9)
+            .map(|t| (t.1, t.2))
+            .collect();
+        larson.sort_by(|a, b| a.0.total_cmp(&b.0));
+        chart
+            .draw_series(DashedLineSeries::new(
+                larson.clone(),
+                6,
+                4,
+                color.stroke_width(1),
+            ))
+            .map_err(e)?;
+        chart
+            .draw_series(
+                larson
+                    .iter()
+                    .map(|&p| Circle::new(p, 6, color.stroke_width(2))),
+            )
+            .map_err(e)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}
+
+const METHOD_COLORS: [(u8, u8, u8); 5] = [
+    (200, 60, 40),
+    (230, 150, 30),
+    (40, 120, 200),
+    (40, 160, 80),
+    (140, 80, 180),
+];
+
+/// The colour of the k-th method of [`crate::studies::precision::Method::ALL`] (chart and recording alike).
+pub fn method_color(k: usize) -> (u8, u8, u8) {
+    METHOD_COLORS[k % METHOD_COLORS.len()]
+}
+
+/// The work-precision chart to `PREFIX.{svg,png}`: error against median wall
+/// time, log-log, one curve per method, failed runs left out.
+pub fn precision_chart(
+    prefix: &Path,
+    title: &str,
+    rows: &[crate::studies::precision::Row],
+) -> Result<()> {
+    render(
+        prefix,
+        |r| draw_precision(r, title, rows),
+        |r| draw_precision(r, title, rows),
+    )
+}
+
+fn draw_precision<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    rows: &[crate::studies::precision::Row],
+) -> DrawResult {
+    use crate::studies::precision::Method;
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let ok: Vec<_> = rows
+        .iter()
+        .filter(|r| r.outcome == "ok" && r.error > 0.0 && r.wall_secs > 0.0)
+        .collect();
+    let range = |f: &dyn Fn(&crate::studies::precision::Row) -> f64| {
+        let (lo, hi) = ok.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
+            (lo.min(f(r)), hi.max(f(r)))
+        });
+        if ok.is_empty() {
+            (1e-3, 1.0)
+        } else {
+            (lo / 2.0, hi * 2.0)
+        }
+    };
+    let (x0, x1) = range(&|r| r.wall_secs);
+    let (y0, y1) = range(&|r| r.error);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("median wall time, s")
+        .y_desc("error")
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .draw()
+        .map_err(e)?;
+    for (k, method) in Method::ALL.iter().enumerate() {
+        let mut pts: Vec<(f64, f64)> = ok
+            .iter()
+            .filter(|r| r.method == method.name())
+            .map(|r| (r.wall_secs, r.error))
+            .collect();
+        if pts.is_empty() {
+            continue;
+        }
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (cr, cg, cb) = method_color(k);
+        let color = RGBColor(cr, cg, cb);
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(e)?
+            .label(method.name())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+            .map_err(e)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}

@@ -1,0 +1,258 @@
+//! Paper-style pictures of one moment (Larson 1978, Figs 1–6): the bodies
+//! projected on the equatorial XY plane (and the XZ plane, rotation axis
+//! vertical, where the paper shows it: Fig. 1c), gas particles as small dots,
+//! coalesced objects as large dots whose *area* is proportional to the number
+//! of particles they hold, that number written beside them; α and β in the
+//! upper left, t/t_ff in the upper right, as in every caption.
+//!
+//! A dot of n particles has radius `GAS_DOT_PX × sqrt(n)` pixels, so its area
+//! is n times a gas dot's. The frame is a square of half-width `extent` (R0 = 1)
+//! centred on the origin; [`auto_extent`] picks the smallest of a few round
+//! values that holds every body, so every body is drawn. The renderer counts the
+//! dots it draws ([`Rendered::dots_per_view`]), which the tests hold against the
+//! number of bodies. No physics here: a list of bodies in, pictures out.
+
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+
+/// Radius of a gas particle's dot, pixels; an n-particle object has √n times it.
+pub const GAS_DOT_PX: f64 = 2.0;
+
+/// Side of one square panel, pixels.
+pub const PANEL_PX: u32 = 600;
+
+/// Round half-widths the frame may take, R0.
+pub const EXTENTS: [f64; 9] = [0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0];
+
+/// One body to draw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FigureBody {
+    /// Position, code units (R0 = 1).
+    pub position: [f64; 3],
+    /// Original particles it holds (1 for gas).
+    pub particles: u32,
+}
+
+/// A projection.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum View {
+    /// The equatorial plane, seen along the rotation axis (every figure).
+    Xy,
+    /// A perpendicular plane, rotation axis vertical (Fig. 1c).
+    Xz,
+}
+
+impl View {
+    fn project(self, p: [f64; 3]) -> (f64, f64) {
+        match self {
+            View::Xy => (p[0], p[1]),
+            View::Xz => (p[0], p[2]),
+        }
+    }
+
+    fn axes(self) -> (&'static str, &'static str) {
+        match self {
+            View::Xy => ("x / R0", "y / R0"),
+            View::Xz => ("x / R0", "z / R0"),
+        }
+    }
+}
+
+/// What to draw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// The bodies.
+    pub bodies: Vec<FigureBody>,
+    /// Initial α (upper left).
+    pub alpha: f64,
+    /// Initial β (upper left).
+    pub beta: f64,
+    /// Time, t_ff (upper right).
+    pub time_tff: f64,
+    /// The panels, left to right.
+    pub views: Vec<View>,
+    /// Half-width of each panel, R0.
+    pub extent: f64,
+}
+
+/// What was written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rendered {
+    /// The SVG file.
+    pub svg: PathBuf,
+    /// The PNG file.
+    pub png: PathBuf,
+    /// Dots drawn in each panel (gas and objects), one entry per view.
+    pub dots_per_view: Vec<usize>,
+}
+
+/// The smallest of [`EXTENTS`] that holds every body in every view (the
+/// largest if none does).
+pub fn auto_extent(bodies: &[FigureBody], views: &[View]) -> f64 {
+    let reach = bodies
+        .iter()
+        .flat_map(|b| views.iter().map(move |v| v.project(b.position)))
+        .map(|(x, y)| x.abs().max(y.abs()))
+        .fold(0.0, f64::max);
+    EXTENTS
+        .iter()
+        .copied()
+        .find(|&e| reach <= 0.97 * e)
+        .unwrap_or(EXTENTS[EXTENTS.len() - 1])
+}
+
+fn draw_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Recorder(format!("figure {}: {e}", path.display()))
+}
+
+type Dots = std::result::Result<Vec<usize>, String>;
+
+/// Renders `PREFIX.svg` and `PREFIX.png`; refuses a figure with no view or a
+/// non-positive extent.
+pub fn render(prefix: &Path, fig: &Figure) -> Result<Rendered> {
+    if fig.views.is_empty() {
+        return Err(Error::invalid("views", 0, "at least one view (XY, XZ)"));
+    }
+    if !(fig.extent > 0.0 && fig.extent.is_finite()) {
+        return Err(Error::invalid(
+            "--extent",
+            fig.extent,
+            "a half-width > 0 (R0)",
+        ));
+    }
+    crate::render::chart::register_font();
+    // Appended, not `with_extension`: a stem such as `fig2-t2.3` has a dot.
+    let with = |ext: &str| {
+        let mut p = prefix.as_os_str().to_owned();
+        p.push(ext);
+        PathBuf::from(p)
+    };
+    let (svg, png) = (with(".svg"), with(".png"));
+    let size = (PANEL_PX * fig.views.len() as u32, PANEL_PX);
+    let dots_svg = {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        let dots = draw(&root, fig).map_err(|e| draw_err(&svg, e))?;
+        root.present().map_err(|e| draw_err(&svg, e))?;
+        dots
+    };
+    let dots_png = {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        let dots = draw(&root, fig).map_err(|e| draw_err(&png, e))?;
+        root.present().map_err(|e| draw_err(&png, e))?;
+        dots
+    };
+    debug_assert_eq!(dots_svg, dots_png);
+    Ok(Rendered {
+        svg,
+        png,
+        dots_per_view: dots_svg,
+    })
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Dots {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let panels = root.split_evenly((1, fig.views.len()));
+    let mut counts = Vec::new();
+    for (area, &view) in panels.iter().zip(&fig.views) {
+        counts.push(panel(area, fig, view)?);
+    }
+    Ok(counts)
+}
+
+fn panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+    view: View,
+) -> std::result::Result<usize, String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let w = fig.extent;
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(48)
+        .build_cartesian_2d(-w..w, -w..w)
+        .map_err(e)?;
+    let (xl, yl) = view.axes();
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_labels(5)
+        .y_labels(5)
+        .x_desc(xl)
+        .y_desc(yl)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    let inside = |(x, y): (f64, f64)| x.abs() <= w && y.abs() <= w;
+    let mut dots = 0;
+    let gas: Vec<(f64, f64)> = fig
+        .bodies
+        .iter()
+        .filter(|b| b.particles <= 1)
+        .map(|b| view.project(b.position))
+        .filter(|&p| inside(p))
+        .collect();
+    dots += gas.len();
+    chart
+        .draw_series(
+            gas.iter()
+                .map(|&p| Circle::new(p, GAS_DOT_PX as i32, BLACK.filled())),
+        )
+        .map_err(e)?;
+    let mut objects: Vec<(f64, f64, u32)> = fig
+        .bodies
+        .iter()
+        .filter(|b| b.particles > 1)
+        .map(|b| {
+            let (x, y) = view.project(b.position);
+            (x, y, b.particles)
+        })
+        .filter(|&(x, y, _)| inside((x, y)))
+        .collect();
+    // Largest first, so a small object next to a big one stays visible on top.
+    objects.sort_by_key(|o| std::cmp::Reverse(o.2));
+    dots += objects.len();
+    chart
+        .draw_series(objects.iter().map(|&(x, y, n)| {
+            let r = (GAS_DOT_PX * (n as f64).sqrt()).round() as i32;
+            EmptyElement::at((x, y))
+                + Circle::new((0, 0), r, BLACK.filled())
+                + Text::new(n.to_string(), (r + 3, -r - 4), ("sans-serif", 16))
+        }))
+        .map_err(e)?;
+    let plot = chart.plotting_area().strip_coord_spec();
+    let (px, _) = plot.dim_in_pixel();
+    let font: TextStyle = ("sans-serif", 18).into();
+    let left = format!("α = {}   β = {}", fig.alpha, fig.beta);
+    plot.draw(&Text::new(left, (8, 8), font.clone()))
+        .map_err(e)?;
+    let right = format!("t/t_ff = {:.1}", fig.time_tff);
+    let (tw, _) = plot.estimate_text_size(&right, &font).map_err(e)?;
+    plot.draw(&Text::new(right, (px as i32 - tw as i32 - 8, 8), font))
+        .map_err(e)?;
+    Ok(dots)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn body(x: f64, n: u32) -> FigureBody {
+        FigureBody {
+            position: [x, 0.0, 0.0],
+            particles: n,
+        }
+    }
+
+    #[test]
+    fn the_extent_is_the_smallest_round_frame_holding_every_body() {
+        assert_eq!(auto_extent(&[body(0.3, 1)], &[View::Xy]), 0.5);
+        assert_eq!(auto_extent(&[body(-0.99, 1)], &[View::Xy]), 1.5);
+        assert_eq!(auto_extent(&[body(50.0, 1)], &[View::Xy]), 10.0);
+    }
+}

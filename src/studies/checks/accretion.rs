@@ -1,0 +1,353 @@
+//! Fig. 1's accretion disc (Larson 1978 §2–3): "an accretion disc with a
+//! thickness as small as ≈ 10 per cent of its diameter", and "the rate at
+//! which the particles in the disc spiral into the central object provides an
+//! empirical estimate of the Reynolds number … R ≈ 50, which corresponds to a
+//! spiralling-in time of the order of 5–10 orbital periods".
+//!
+//! One fig1 trajectory is chaotic: its disc holds a handful of bodies and
+//! its numbers change with round-off (a 1e-15 change in the gravity kernel
+//! moved seed 1's thickness from 0.16 to 0.24). Both checks therefore pool
+//! many runs of fig1's parameters (N = 100, α = 0.35, β = 0.19; seeds
+//! [`SEEDS_FULL`] for `larson validate`, [`SEEDS_FAST`] for the tests) and
+//! state their sample size; a sample below the stated minimum is a FAIL with
+//! "too few …" in the detail, never a number.
+//!
+//! **Disc thickness.** Each run at [`T_SELECT`] (4.2 t_ff, Fig. 1's disc):
+//! the members are the disc proper — the gas particles within
+//! [`crate::analysis::disc::DISC_RADIUS`] (0.25 R0) of the largest merged body whose
+//! motion about it is mostly rotation (v_φ > |v_r|), the same selection as the
+//! Reynolds number's — in the frame of their angular momentum about it (+z).
+//! The pooled thickness / diameter is z_rms / R_rms over all members of all
+//! runs, each member weighted equally:
+//! sqrt(Σ z'² / Σ R'²). At least [`MIN_DISC_MEMBERS`] pooled members.
+//! Expected: PHYSICS.md's H/R ≈ 1.2 αβ, which is 0.080 at fig1's αβ = 0.0665
+//! (the paper: ≈ 10 %); accepted 0.05 – 0.2. Measured (README): 0.46 at N = 100,
+//! 0.32 at 200, 0.35 at 400 (`--particles`); 0.42, 0.46, 0.35 at f = 0.45,
+//! 0.60, 0.732 (`--pressure-calibration`), where a pressure-supported sheet
+//! (H = c²/πGΣ ∝ f) would thin as f falls: a FAIL that more particles do not
+//! cure and that the pressure does not set. The detail gives the members'
+//! vertical velocity dispersion in the disc frame, σ_z = 1.80 c: supersonic,
+//! so the thickness is kinematic.
+//!
+//! **Reynolds number.** With t_in ~ r²/ν the spiral-in time from radius r and
+//! R = v_φ r / ν, each particle gives R = Ω t_in, Ω = v_φ / r its angular
+//! velocity about the central object. Each run goes to [`T_SELECT`]; the gas
+//! particles then within 0.25 R0 of the central (largest) body whose motion
+//! about it is mostly rotation (v_φ > |v_r|) are its disc sample, each with
+//! its r and Ω. The run continues to [`T_FOLLOW`]; a particle's t_in is the
+//! time until it is absorbed by the central body (directly or inside a body
+//! the centre later absorbs). R is the median of Ω t_in over the pooled
+//! sample, particles never absorbed counting as +∞ (censored: their Ω t_in is
+//! at least Ω (T_FOLLOW − T_SELECT)). At least [`MIN_DISC_PARTICLES`] pooled
+//! particles; if half or more were never absorbed the median is only bounded
+//! below, and the check FAILs with that bound as its measured value (stated in
+//! the detail). Expected ≈ 50 (spiral-in in 5–10 orbits); accepted 25 – 100.
+
+use std::collections::BTreeMap;
+
+use super::{advance, recorded, CheckResult, Fidelity, Recorders, Settings};
+use crate::analysis::disc::{self, DISC_RADIUS};
+use crate::error::Result;
+use crate::physics::events::Event;
+use crate::physics::scenes::Scene;
+use crate::physics::units;
+use crate::{InitialConditions, Simulation};
+
+/// When the disc sample is taken, t_ff.
+pub const T_SELECT: f64 = 4.2;
+/// How long the sample is followed, t_ff.
+pub const T_FOLLOW: f64 = 10.0;
+/// Seeds of fig1's parameters pooled by `larson validate`.
+pub const SEEDS_FULL: std::ops::RangeInclusive<u64> = 1..=16;
+/// Seeds pooled by the tests.
+pub const SEEDS_FAST: std::ops::RangeInclusive<u64> = 1..=8;
+/// Fewest pooled disc members for a thickness.
+pub const MIN_DISC_MEMBERS: usize = 30;
+/// Fewest pooled disc particles for a Reynolds number.
+pub const MIN_DISC_PARTICLES: usize = 20;
+
+/// fig1's α β; H/R ≈ 1.2 α β (PHYSICS.md).
+const FIG1_ALPHA_BETA: f64 = 0.35 * 0.19;
+
+fn fig1(seed: Option<u64>, settings: &Settings) -> Result<Simulation> {
+    let (scene, fig_seed) = Scene::find("fig1")?;
+    let params = settings.apply(crate::Params {
+        t_end_tff: T_FOLLOW,
+        ..scene.params(seed.unwrap_or(fig_seed))
+    });
+    Simulation::new(params, InitialConditions::Sphere)
+}
+
+/// N of the fig1-parameter runs, as [`fig1`] builds them.
+fn fig1_n(settings: &Settings) -> Result<usize> {
+    let (scene, seed) = Scene::find("fig1")?;
+    Ok(settings.apply(scene.params(seed)).n)
+}
+
+/// Thickness / diameter of fig1's inner envelope at 4.2 t_ff, 0.05 – 0.2.
+pub fn disc_thickness(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
+    disc_thickness_over(seeds(settings.fidelity), settings, recorders)
+}
+
+/// [`disc_thickness`] pooled over the given seeds of fig1's parameters.
+pub fn disc_thickness_over(
+    seeds: std::ops::RangeInclusive<u64>,
+    settings: &Settings,
+    recorders: &mut Recorders,
+) -> Result<CheckResult> {
+    let (mut z2, mut r2, mut members, mut discs) = (0.0, 0.0, 0usize, 0usize);
+    let (mut all_z2, mut all_r2) = (0.0, 0.0);
+    // Σ v_z² of the members in their disc frame, and Σ c² over them.
+    let (mut vz2, mut c2) = (0.0, 0.0);
+    let mut per_run = Vec::new();
+    for seed in seeds.clone() {
+        let mut sim = fig1(Some(seed), settings)?;
+        let label = format!("disc-thickness-seed{seed}");
+        recorded(recorders, &label, &mut sim, |sim, rec| {
+            advance(sim, rec, units::tff_to_code(T_SELECT), |_| {})
+        })?;
+        if let Some(d) = disc::analyse(sim.bodies(), DISC_RADIUS) {
+            all_z2 += d.edge_on.iter().map(|p| p[1] * p[1]).sum::<f64>();
+            all_r2 += d
+                .face_on
+                .iter()
+                .map(|p| p[0] * p[0] + p[1] * p[1])
+                .sum::<f64>();
+        }
+        let Some((z, r, k, vz)) = rotating_disc(sim.bodies()) else {
+            continue;
+        };
+        discs += 1;
+        members += k;
+        vz2 += vz;
+        c2 += k as f64 * sim.calibration().sound_speed.powi(2);
+        z2 += z;
+        r2 += r;
+        per_run.push((z / r).sqrt());
+    }
+    per_run.sort_by(f64::total_cmp);
+    let runs = seeds.clone().count();
+    let sample = format!(
+        "fig1's parameters (N = {}, alpha 0.35, beta 0.19), seeds {seeds:?}, at {T_SELECT} t_ff: {discs} of {runs} runs have a central object with >= 3 rotation-dominated gas particles within {DISC_RADIUS} R0, {members} members pooled",
+        fig1_n(settings)?,
+    );
+    let (ratio, detail) = if members < MIN_DISC_MEMBERS || r2 <= 0.0 {
+        (
+            f64::NAN,
+            format!("too few disc particles ({members} < {MIN_DISC_MEMBERS}): {sample}"),
+        )
+    } else {
+        let median = per_run[per_run.len() / 2];
+        (
+            (z2 / r2).sqrt(),
+            format!(
+                "{sample}; pooled z_rms / R_rms in each run's disc frame (per-run values {:.3}-{:.3}, median {median:.3}; all bodies within {DISC_RADIUS} R0, rotating or not: {:.3}); the members' vertical velocity dispersion sigma_z = {:.2} c; expected 1.2 alpha beta",
+                per_run[0],
+                per_run[per_run.len() - 1],
+                (all_z2 / all_r2).sqrt(),
+                (vz2 / c2).sqrt()
+            ),
+        )
+    };
+    Ok(CheckResult::new(
+        "disc-thickness",
+        "thickness / diameter",
+        ratio,
+        1.2 * FIG1_ALPHA_BETA,
+        (0.05, 0.2),
+        "0.05-0.2",
+        detail,
+    ))
+}
+
+/// The rotation-dominated gas particles (v_φ > |v_r|) within `DISC_RADIUS`
+/// of the largest merged body, in the frame of their angular momentum about
+/// it: (Σ z'², Σ R'², count, Σ v_z'²), if there are at least three.
+fn rotating_disc(b: &crate::physics::bodies::Bodies) -> Option<(f64, f64, usize, f64)> {
+    let c = (0..b.len())
+        .filter(|&c| b.particles[c] >= 2)
+        .max_by(|&x, &y| b.mass[x].total_cmp(&b.mass[y]).then(b.id[y].cmp(&b.id[x])))?;
+    let rel: Vec<(glam::DVec3, glam::DVec3)> = (0..b.len())
+        .filter(|&i| i != c && b.particles[i] == 1)
+        .map(|i| (b.pos[i] - b.pos[c], b.vel[i] - b.vel[c]))
+        .filter(|(dx, dv)| {
+            let r = dx.length();
+            r > 0.0 && r <= DISC_RADIUS && dx.cross(*dv).length() / r > (dv.dot(*dx) / r).abs()
+        })
+        .collect();
+    if rel.len() < 3 {
+        return None;
+    }
+    let l: glam::DVec3 = rel.iter().map(|(dx, dv)| dx.cross(*dv)).sum();
+    let axis = if l.length() > 0.0 {
+        l.normalize()
+    } else {
+        glam::DVec3::Z
+    };
+    let q = glam::DQuat::from_rotation_arc(axis, glam::DVec3::Z);
+    let (mut z2, mut r2, mut vz2) = (0.0, 0.0, 0.0);
+    for (dx, dv) in &rel {
+        let p = q * *dx;
+        z2 += p.z * p.z;
+        r2 += p.x * p.x + p.y * p.y;
+        vz2 += (q * *dv).z.powi(2);
+    }
+    (r2 > 0.0).then_some((z2, r2, rel.len(), vz2))
+}
+
+/// A disc particle: radius and angular velocity about the centre at selection.
+struct Member {
+    r: f64,
+    omega: f64,
+    accreted_at: Option<f64>,
+}
+
+/// Seeds of the fig1 parameters pooled by both checks.
+fn seeds(fidelity: Fidelity) -> std::ops::RangeInclusive<u64> {
+    match fidelity {
+        Fidelity::Full => SEEDS_FULL,
+        Fidelity::Fast => SEEDS_FAST,
+    }
+}
+
+/// The disc sample of one fig1-parameter run, followed to `T_FOLLOW`.
+fn disc_sample(seed: u64, settings: &Settings, recorders: &mut Recorders) -> Result<Vec<Member>> {
+    let mut sim = fig1(Some(seed), settings)?;
+    let (t_sel, t_end) = (units::tff_to_code(T_SELECT), units::tff_to_code(T_FOLLOW));
+    let mut members: BTreeMap<u32, Member> = BTreeMap::new();
+    let mut centre = 0;
+    let mut host: BTreeMap<u32, u32> = BTreeMap::new();
+    let label = format!("reynolds-number-seed{seed}");
+    recorded(recorders, &label, &mut sim, |sim, rec| {
+        advance(sim, rec, t_sel, |_| {})?;
+        let b = sim.bodies();
+        let c = (0..b.len())
+            .max_by(|&x, &y| b.mass[x].total_cmp(&b.mass[y]).then(b.id[y].cmp(&b.id[x])))
+            .filter(|&c| b.particles[c] >= 2);
+        let Some(c) = c else { return Ok(()) };
+        centre = b.id[c];
+        for i in 0..b.len() {
+            let (dx, dv) = (b.pos[i] - b.pos[c], b.vel[i] - b.vel[c]);
+            let r = dx.length();
+            let omega = if r > 0.0 {
+                dx.cross(dv).length() / (r * r)
+            } else {
+                0.0
+            };
+            let v_r = if r > 0.0 { dv.dot(dx) / r } else { 0.0 };
+            // Disc particles: gas near the centre whose motion is mostly rotation.
+            if i != c && b.particles[i] == 1 && r <= DISC_RADIUS && omega * r > v_r.abs() {
+                members.insert(
+                    b.id[i],
+                    Member {
+                        r,
+                        omega,
+                        accreted_at: None,
+                    },
+                );
+                host.insert(b.id[i], b.id[i]);
+            }
+        }
+        let t0 = sim.time();
+        advance(sim, rec, t_end, |s| {
+            for e in s.events() {
+                let Event::Merge(m) = e else { continue };
+                if m.absorbed == centre {
+                    centre = m.survivor;
+                }
+                for (id, h) in host.iter_mut() {
+                    if *h == m.absorbed {
+                        *h = m.survivor;
+                    }
+                    let mem = members.get_mut(id).expect("every host has a member");
+                    if *h == centre && mem.accreted_at.is_none() {
+                        mem.accreted_at = Some(s.time() - t0);
+                    }
+                }
+            }
+        })
+    })?;
+    Ok(members.into_values().collect())
+}
+
+/// Reynolds number Ω t_in of fig1's disc particles, 25 – 100.
+pub fn reynolds_number(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
+    reynolds_number_over(seeds(settings.fidelity), settings, recorders)
+}
+
+/// [`reynolds_number`] pooled over the given seeds of fig1's parameters.
+pub fn reynolds_number_over(
+    seeds: std::ops::RangeInclusive<u64>,
+    settings: &Settings,
+    recorders: &mut Recorders,
+) -> Result<CheckResult> {
+    let mut members = Vec::new();
+    for seed in seeds.clone() {
+        members.extend(disc_sample(seed, settings, recorders)?);
+    }
+    let followed = units::tff_to_code(T_FOLLOW) - units::tff_to_code(T_SELECT);
+    // Ω t_in, or for a particle never absorbed the bound Ω · followed.
+    let mut values: Vec<(f64, bool)> = members
+        .iter()
+        .map(|m| match m.accreted_at {
+            Some(t) => (m.omega * t, true),
+            None => (m.omega * followed, false),
+        })
+        .collect();
+    values.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let n = members.len();
+    let accreted = members.iter().filter(|m| m.accreted_at.is_some()).count();
+    let r_mean = members.iter().map(|m| m.r).sum::<f64>() / n.max(1) as f64;
+    let sample = format!(
+        "fig1's parameters (N = {}), seeds {seeds:?}: {n} rotation-dominated gas particles within {DISC_RADIUS} R0 of the central object at {T_SELECT} t_ff (mean r {r_mean:.3} R0), {accreted} absorbed by it before {T_FOLLOW} t_ff",
+        fig1_n(settings)?,
+    );
+    let (value, detail) = if n < MIN_DISC_PARTICLES {
+        (
+            f64::NAN,
+            format!("too few disc particles ({n} < {MIN_DISC_PARTICLES}): {sample}"),
+        )
+    } else if 2 * accreted <= n {
+        // The median is censored: at least the (n/2)-th smallest of the
+        // values, where a censored value is itself a lower bound.
+        let bound = values[n / 2].0;
+        (
+            bound,
+            format!(
+                "{sample}: half or more never absorbed, so the median Omega t_in is only bounded below, >= {bound:.1} (FAIL)"
+            ),
+        )
+    } else {
+        // More than half absorbed: the median is an absorbed particle's
+        // Omega t_in (the censored ones lie above every bound, so above it).
+        let mut exact: Vec<f64> = values
+            .iter()
+            .map(|&(v, absorbed)| if absorbed { v } else { f64::INFINITY })
+            .collect();
+        exact.sort_by(f64::total_cmp);
+        let median = if n % 2 == 1 {
+            exact[n / 2]
+        } else {
+            0.5 * (exact[n / 2 - 1] + exact[n / 2])
+        };
+        (
+            median,
+            format!(
+                "{sample}; median Omega t_in (spiral-in in {:.1} orbits)",
+                median / std::f64::consts::TAU
+            ),
+        )
+    };
+    let mut r = CheckResult::new(
+        "reynolds-number",
+        "Reynolds number Omega t_in",
+        value,
+        50.0,
+        (25.0, 100.0),
+        "25-100",
+        detail,
+    );
+    // A lower bound is not a measurement.
+    r.passed &= 2 * accreted > n;
+    Ok(r)
+}

@@ -1,0 +1,501 @@
+//! The bounded gas sphere (Larson 1978 §2, after Larson 1978b): the scheme
+//! "represents both the static pressure and the period of radial oscillation
+//! of a bounded gas sphere with an accuracy of the order of 5 per cent for a
+//! system of 100–150 particles".
+//!
+//! **Set-up.** N particles (150; 100 fast; `--particles` overrides) placed
+//! uniformly at random inside a rigid reflecting wall of radius R = R0 = 1
+//! ([`crate::physics::wall`]), at rest, with pressure and viscosity on and gravity off
+//! (a gas in a box), no merging. C² is calibrated exactly as in every run:
+//! C² = f × α|W0| / Σ μ_ij on the initial neighbour pairs (f = the global
+//! 0.60 unless `--pressure-calibration` says otherwise, α = 0.25; W0 is the
+//! configuration's gravitational energy, used only to set the scale of C²).
+//!
+//! **The sound speed c.** The one every run uses: α|W0| = (3/2) M c², the
+//! temperature the user asks for with α and that the calibrated C² stands for
+//! (`Calibration::sound_speed`). Nothing is fitted: the checks hold the
+//! calibration that makes Tables 1 and 2 against the gas's own behaviour.
+//! The detail also gives the pair virial's own speed, c_C² = C² n_b0 / 6 =
+//! f c²: a pair force F = 2μC²/r has r·F = 2μC² at any separation, so the
+//! pressure virial is Σ_pairs 2μC² = 3 M c_C² on the initial n_b0 partners per
+//! particle (PHYSICS.md's C² = 6c²/n_b). Relaxed, the gas has more pairs (n_b
+//! 1.35 → 1.59) and keeps ≈ 16 % of (3/2)M c_C² as random motion, so its wall
+//! pressure is ≈ 1.37 ρ c_C²; the whole dynamics scales with C, so P ∝ f.
+//!
+//! **Wall pressure.** The gas relaxes for `RELAX` sound-crossing times R/c,
+//! then the momentum the wall receives is summed over `MEASURE` crossing times:
+//! P = Σ 2 m v_r / (4πR² T), held against ρc² = 3Mc²/(4πR³), ±5 %. As P ∝ f,
+//! the detail names the f that would give ρc²: probably Larson 1978b's way of
+//! fixing the C–c factor (README, "Two calibrations").
+//!
+//! **Oscillation period.** Each of `OSC_SEEDS_FULL` seeds (8; 4 fast) gives its
+//! own relaxed sphere (as above, `RELAX` R/c), and the gas is given the
+//! fundamental mode of a rigid-walled isothermal sphere,
+//! v = A c j1(kr)/max(j1) r̂ with kR = 4.4934 (the radial velocity vanishes at
+//! the wall: j1(kR) = 0) and A = 0.5. The mode's amplitude
+//! a(t) = Σ m v_r j1(kr) is sampled every `SAMPLE` R/c for `PERIODS` expected
+//! periods, in units of the kick's own (coherent) part a_kick = Σ m A c j1²/max j1.
+//! *Why an ensemble:* one sphere's leftover random motion (≈ 16 % of
+//! (3/2)M c_C², i.e. ≈ 10 % of (3/2)Mc) puts noise of a sizeable fraction of
+//! a_kick on a(t) (a third, measured when the kick was 0.5 c_C), and the viscosity damps the
+//! mode within a period, so one run shows a single clean zero crossing. The
+//! random motion is uncorrelated between seeds and averages out of the mean;
+//! the imposed mode, the same in every seed, does not. The ensemble mean is
+//! fitted by least squares with a damped cosine a0 e^(−γt) cos(ωt + φ) + d
+//! (linear in a0 cos φ, a0 sin φ, d for given (ω, γ); (ω, γ) by a refined grid
+//! search over ω ≤ 4 and γ ≤ 4 times the expected ω = kc). The period 2π/ω, in
+//! units of R/c (each seed's own c, as in the wall-pressure check), is
+//! held against 2π/(kR) = 1.398 R/c, ±5 %; γ/ω is reported. A damped
+//! oscillator crosses zero once or more per half period, an overdamped one at
+//! most once: if the fitted cosine has fewer than two zeros in the window the
+//! mean does not oscillate, and the check FAILs as "overdamped". The two seed
+//! halves (1–4, 5–8) are fitted separately as the spread of the estimate. The
+//! detail also gives the period in units of R/c_eff, c_eff² = P_wall/ρ measured
+//! over the last `MEASURE` R/c of each relaxation (static against dynamic);
+//! PASS/FAIL is against c.
+//!
+//! What this measures (README): at the paper's 100–150 particles the mean
+//! rings at 0.83 R/c, 0.6 of the acoustic period, with γ/ω ≈ 0.35–0.4. The
+//! period converges to the acoustic one with N (8 seeds each, in R/c):
+//! 0.83 (N = 100), 0.83 (150), 1.03 (250), 1.28 (400), 1.39 (1000, −0.6 %),
+//! 1.45 (2000, +3.4 %).
+//! With wavelength 2π/k = 1.4 R and spacing ≈ 0.3 R at N = 150, the mode spans
+//! under five particle spacings, so resolution limits the period at the
+//! paper's N. Where it settles is open (it lengthens past 1.398 R/c): in the static
+//! c_eff = sqrt(P_wall/ρ) = 0.89 c the acoustic period would be 1.57 R/c.
+
+use glam::DVec3;
+
+use super::{advance, recorded, CheckResult, Fidelity, Recorders, Settings};
+use crate::error::Result;
+use crate::physics::initial;
+use crate::physics::params::{ForceSwitches, Params};
+use crate::{InitialConditions, Simulation};
+
+/// Wall radius R, code units.
+pub const R_WALL: f64 = 1.0;
+/// Sound-crossing times R/c of relaxation before measuring.
+pub const RELAX: f64 = 40.0;
+/// Sound-crossing times over which the wall pressure is averaged.
+pub const MEASURE: f64 = 10.0;
+/// Oscillation periods followed.
+pub const PERIODS: f64 = 3.0;
+/// First zero of the spherical Bessel function j1: kR of the fundamental mode.
+pub const K_R: f64 = 4.493_409_457_909_064;
+/// Sampling interval of the mode amplitude, R/c.
+pub const SAMPLE: f64 = 0.05;
+/// Seeds of the oscillation ensemble ([`Fidelity::Full`]).
+pub const OSC_SEEDS_FULL: u64 = 8;
+/// Seeds of the oscillation ensemble ([`Fidelity::Fast`]).
+pub const OSC_SEEDS_FAST: u64 = 4;
+/// Amplitude of the imposed mode, in units of c.
+pub const AMPLITUDE: f64 = 0.5;
+
+fn particles(settings: &Settings) -> usize {
+    settings.particles.unwrap_or(match settings.fidelity {
+        Fidelity::Full => 150,
+        Fidelity::Fast => 100,
+    })
+}
+
+/// The bounded sphere (seed `seed`), relaxed for `RELAX` R/c; returns it, the
+/// sound speed c and the static c_eff = sqrt(P_wall/ρ), P_wall measured over
+/// the last `MEASURE` R/c of the relaxation (stepping is the same either way).
+fn relaxed_sphere(
+    n: usize,
+    seed: u64,
+    settings: &Settings,
+    recorders: &mut Recorders,
+    label: &str,
+) -> Result<(Simulation, f64, f64)> {
+    let params = settings.apply(Params {
+        n,
+        alpha: 0.25,
+        beta: 0.0,
+        seed,
+        capture_radius: 0.0,
+        wall_radius: R_WALL,
+        t_end_tff: 100.0,
+        forces: ForceSwitches {
+            gravity: false,
+            pressure: true,
+            viscosity: true,
+        },
+        ..Params::default()
+    });
+    let bodies = initial::rotating_sphere(n, 0.0, params.seed, 0.0);
+    let mut sim = Simulation::new(params, InitialConditions::Bodies(bodies))?;
+    let c = sound_speed(&sim);
+    let t = RELAX * R_WALL / c;
+    let t_from = (RELAX - MEASURE) * R_WALL / c;
+    let mut from: Option<(f64, f64)> = None;
+    recorded(recorders, label, &mut sim, |sim, rec| {
+        advance(sim, rec, t, |s| {
+            if from.is_none() && s.time() >= t_from {
+                from = Some((s.time(), s.wall_impulse()));
+            }
+        })
+    })?;
+    let (t0, j0) = from.unwrap_or((0.0, 0.0));
+    let area = 4.0 * std::f64::consts::PI * R_WALL * R_WALL;
+    let p = (sim.wall_impulse() - j0) / (area * (sim.time() - t0));
+    let rho = 3.0 * sim.bodies().total_mass() / (4.0 * std::f64::consts::PI * R_WALL.powi(3));
+    Ok((sim, c, (p / rho).sqrt()))
+}
+
+/// The gas's sound speed c as every run defines it: α|W0| = (3/2) M c², the
+/// temperature the calibrated C² stands for (module docs).
+pub fn sound_speed(sim: &Simulation) -> f64 {
+    sim.calibration().sound_speed
+}
+
+/// The sound speed the applied C² alone implies by the pair virial on the
+/// initial pairs: c_C² = 2C² Σμ / (3M) = C² n_b0 / 6 = f c² (module docs).
+pub fn virial_sound_speed(sim: &Simulation) -> f64 {
+    let cal = sim.calibration();
+    (cal.c2 * cal.mean_neighbours / 6.0).sqrt()
+}
+
+/// Mean wall pressure against ρc², ±5 %.
+pub fn wall_pressure(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
+    let n = particles(settings);
+    let (mut sim, c, _) = relaxed_sphere(n, 1, settings, recorders, "wall-pressure-relax")?;
+    let (j0, t0) = (sim.wall_impulse(), sim.time());
+    let t1 = t0 + MEASURE * R_WALL / c;
+    let mut nb = (0.0, 0usize);
+    recorded(recorders, "wall-pressure", &mut sim, |sim, rec| {
+        advance(sim, rec, t1, |s| {
+            nb.0 += s.field().mean_neighbours();
+            nb.1 += 1;
+        })
+    })?;
+    let area = 4.0 * std::f64::consts::PI * R_WALL * R_WALL;
+    let p = (sim.wall_impulse() - j0) / (area * (sim.time() - t0));
+    let mass = sim.bodies().total_mass();
+    let rho = 3.0 * mass / (4.0 * std::f64::consts::PI * R_WALL.powi(3));
+    let expected = rho * c * c;
+    let ratio = p / expected;
+    let nb_mean = nb.0 / nb.1.max(1) as f64;
+    let f = sim.calibration().pressure_calibration;
+    let c_c = virial_sound_speed(&sim);
+    Ok(CheckResult::new(
+        "wall-pressure",
+        "P_wall / (rho c^2)",
+        ratio,
+        1.0,
+        CheckResult::relative(1.0, 0.05),
+        "±5 %",
+        format!(
+            "N = {n} in a reflecting wall R = 1, gravity off; alpha = 0.25 sets c = {c:.4} (alpha |W0| = 3/2 M c²), C² = f x virial, f = {f:.3}; P = {p:.4e} over {MEASURE} R/c after {RELAX} R/c; rho c² = {expected:.4e}; against the pair virial's own c_C² = C² n_b0/6 = f c² (n_b0 = {:.3} initially, {nb_mean:.3} mean while measuring) P / (rho c_C²) = {:.3}; kinetic energy left {:.2e} of (3/2) M c_C²; P scales as f, so f = {:.3} would give rho c²",
+            sim.calibration().mean_neighbours,
+            p / (rho * c_c * c_c),
+            sim.bodies().kinetic_energy() / (1.5 * mass * c_c * c_c),
+            f / ratio,
+        ),
+    ))
+}
+
+/// j1(x) = sin x / x² − cos x / x.
+fn j1(x: f64) -> f64 {
+    if x.abs() < 1e-4 {
+        x / 3.0
+    } else {
+        x.sin() / (x * x) - x.cos() / x
+    }
+}
+
+/// The mode's velocity amplitude Σ m v_r j1(k r).
+fn mode_amplitude(sim: &Simulation, k: f64) -> f64 {
+    let b = sim.bodies();
+    (0..b.len())
+        .map(|i| {
+            let r = b.pos[i].length();
+            let v_r = if r > 0.0 {
+                b.vel[i].dot(b.pos[i]) / r
+            } else {
+                0.0
+            };
+            b.mass[i] * v_r * j1(k * r)
+        })
+        .sum()
+}
+
+/// One seed of the oscillation ensemble: its sound speed c, the static
+/// c_eff² = P_wall/ρ measured over the last `MEASURE` R/c of the relaxation,
+/// and the mode amplitude a(τ)/a_kick at τ = t c/R = `SAMPLE` · j after the kick,
+/// a_kick = Σ m v_kick,r j1(kr) being the imposed (coherent) part of a(0).
+struct Ringing {
+    c: f64,
+    c_eff: f64,
+    samples: Vec<f64>,
+}
+
+fn ring(n: usize, seed: u64, settings: &Settings, recorders: &mut Recorders) -> Result<Ringing> {
+    let (mut sim, c, c_eff) = relaxed_sphere(
+        n,
+        seed,
+        settings,
+        recorders,
+        &format!("oscillation-relax-seed{seed}"),
+    )?;
+    let k = K_R / R_WALL;
+    // max of j1 on [0, kR]: at x ≈ 2.0816.
+    let j1_max = j1(2.081_575_977_818_101);
+    let kick: Vec<DVec3> = sim
+        .bodies()
+        .pos
+        .iter()
+        .map(|x| {
+            let r = x.length();
+            if r > 0.0 {
+                AMPLITUDE * c * j1(k * r) / j1_max * (*x / r)
+            } else {
+                DVec3::ZERO
+            }
+        })
+        .collect();
+    let b = sim.bodies();
+    let a_kick: f64 = (0..b.len())
+        .map(|i| {
+            let r = b.pos[i].length();
+            b.mass[i] * AMPLITUDE * c * j1(k * r).powi(2) / j1_max
+        })
+        .sum();
+    sim = perturbed(sim, &kick)?;
+    let t0 = sim.time();
+    let expected_period = 2.0 * std::f64::consts::PI / K_R;
+    let count = (PERIODS * expected_period / SAMPLE).round() as usize;
+    let mut samples = vec![mode_amplitude(&sim, k) / a_kick];
+    recorded(
+        recorders,
+        &format!("oscillation-period-seed{seed}"),
+        &mut sim,
+        |sim, rec| {
+            for j in 1..=count {
+                advance(sim, rec, t0 + j as f64 * SAMPLE * R_WALL / c, |_| {})?;
+                samples.push(mode_amplitude(sim, k) / a_kick);
+            }
+            Ok(())
+        },
+    )?;
+    Ok(Ringing { c, c_eff, samples })
+}
+
+/// A least-squares fit of a(τ) = a0 e^(−γτ) cos(ωτ + φ) + d to samples at
+/// τ = `SAMPLE` · j.
+#[derive(Debug, Clone, Copy)]
+pub struct DampedCosine {
+    /// Angular frequency ω, per unit of τ.
+    pub omega: f64,
+    /// Damping rate γ, per unit of τ.
+    pub gamma: f64,
+    /// Amplitude a0 (≥ 0).
+    pub a0: f64,
+    /// Phase φ.
+    pub phase: f64,
+    /// Constant offset d.
+    pub offset: f64,
+    /// Fraction of the samples' variance the fit explains.
+    pub r2: f64,
+}
+
+impl DampedCosine {
+    /// Zeros of cos(ωτ + φ) in (0, τ_end].
+    pub fn zeros_within(&self, tau_end: f64) -> usize {
+        // ωτ + φ = π/2 + mπ.
+        let lo = (self.phase - std::f64::consts::FRAC_PI_2) / std::f64::consts::PI;
+        let hi = (self.omega * tau_end + self.phase - std::f64::consts::FRAC_PI_2)
+            / std::f64::consts::PI;
+        (hi.floor() - lo.floor()).max(0.0) as usize
+    }
+}
+
+/// For fixed (ω, γ) the model e^(−γτ)(p cos ωτ + q sin ωτ) + d is linear in
+/// (p, q, d): solved exactly; (ω, γ) by a grid search over ω ∈ (0, 4ω_ref],
+/// γ ∈ [0, 4ω_ref], refined twice about the best point.
+pub fn fit_damped_cosine(samples: &[f64], dt: f64, omega_ref: f64) -> DampedCosine {
+    let linear = |omega: f64, gamma: f64| -> (f64, [f64; 3]) {
+        let mut ata = [[0.0; 3]; 3];
+        let mut aty = [0.0; 3];
+        for (j, &y) in samples.iter().enumerate() {
+            let t = j as f64 * dt;
+            let e = (-gamma * t).exp();
+            let row = [e * (omega * t).cos(), e * (omega * t).sin(), 1.0];
+            for a in 0..3 {
+                aty[a] += row[a] * y;
+                for b in 0..3 {
+                    ata[a][b] += row[a] * row[b];
+                }
+            }
+        }
+        let x = solve3(ata, aty);
+        let rss: f64 = samples
+            .iter()
+            .enumerate()
+            .map(|(j, &y)| {
+                let t = j as f64 * dt;
+                let e = (-gamma * t).exp();
+                let m = e * (x[0] * (omega * t).cos() + x[1] * (omega * t).sin()) + x[2];
+                (y - m).powi(2)
+            })
+            .sum();
+        (rss, x)
+    };
+    let mut best = (f64::INFINITY, 0.0, 0.0);
+    let (mut w_lo, mut w_hi, mut g_lo, mut g_hi) =
+        (0.01 * omega_ref, 4.0 * omega_ref, 0.0, 4.0 * omega_ref);
+    for _ in 0..3 {
+        let steps = 120;
+        for i in 0..=steps {
+            let w = w_lo + (w_hi - w_lo) * i as f64 / steps as f64;
+            for l in 0..=steps {
+                let g = g_lo + (g_hi - g_lo) * l as f64 / steps as f64;
+                let (rss, _) = linear(w, g);
+                if rss < best.0 {
+                    best = (rss, w, g);
+                }
+            }
+        }
+        let (dw, dg) = (4.0 * (w_hi - w_lo) / 120.0, 4.0 * (g_hi - g_lo) / 120.0);
+        w_lo = (best.1 - dw).max(1e-3 * omega_ref);
+        w_hi = best.1 + dw;
+        g_lo = (best.2 - dg).max(0.0);
+        g_hi = best.2 + dg;
+    }
+    let (rss, w, g) = best;
+    let (_, x) = linear(w, g);
+    let mean = samples.iter().sum::<f64>() / samples.len() as f64;
+    let tss: f64 = samples.iter().map(|y| (y - mean).powi(2)).sum();
+    DampedCosine {
+        omega: w,
+        gamma: g,
+        a0: x[0].hypot(x[1]),
+        // p cos + q sin = a0 cos(ωτ + φ) with φ = atan2(−q, p).
+        phase: (-x[1]).atan2(x[0]),
+        offset: x[2],
+        r2: 1.0 - rss / tss,
+    }
+}
+
+/// Solves a 3 × 3 linear system by Cramer's rule (zeros if singular).
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
+    let det = |m: [[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(a);
+    if d.abs() < 1e-300 {
+        return [0.0; 3];
+    }
+    let mut x = [0.0; 3];
+    for (col, xc) in x.iter_mut().enumerate() {
+        let mut m = a;
+        for row in 0..3 {
+            m[row][col] = b[row];
+        }
+        *xc = det(m) / d;
+    }
+    x
+}
+
+/// The ensemble mean of the seeds' samples.
+fn ensemble_mean(runs: &[&Ringing]) -> Vec<f64> {
+    let len = runs.iter().map(|r| r.samples.len()).min().unwrap_or(0);
+    (0..len)
+        .map(|j| runs.iter().map(|r| r.samples[j]).sum::<f64>() / runs.len() as f64)
+        .collect()
+}
+
+/// Fundamental radial period against 1.398 R/c, ±5 %.
+pub fn oscillation_period(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
+    let n = particles(settings);
+    let seeds = match settings.fidelity {
+        Fidelity::Full => OSC_SEEDS_FULL,
+        Fidelity::Fast => OSC_SEEDS_FAST,
+    };
+    let runs: Vec<Ringing> = (1..=seeds)
+        .map(|seed| ring(n, seed, settings, recorders))
+        .collect::<Result<_>>()?;
+    let expected = 2.0 * std::f64::consts::PI / K_R;
+    let omega_ref = K_R;
+    let tau_end = PERIODS * expected;
+    let all: Vec<&Ringing> = runs.iter().collect();
+    let fit = fit_damped_cosine(&ensemble_mean(&all), SAMPLE, omega_ref);
+    let half = runs.len() / 2;
+    let halves = [
+        fit_damped_cosine(&ensemble_mean(&all[..half]), SAMPLE, omega_ref),
+        fit_damped_cosine(&ensemble_mean(&all[half..]), SAMPLE, omega_ref),
+    ];
+    let oscillates = |f: &DampedCosine| f.zeros_within(tau_end) >= 2;
+    let period = |f: &DampedCosine| 2.0 * std::f64::consts::PI / f.omega;
+    let measured = if oscillates(&fit) {
+        period(&fit)
+    } else {
+        f64::NAN
+    };
+    let c_mean = runs.iter().map(|r| r.c).sum::<f64>() / runs.len() as f64;
+    let c_ratio = runs.iter().map(|r| r.c_eff / r.c).sum::<f64>() / runs.len() as f64;
+    let describe = |f: &DampedCosine| {
+        if oscillates(f) {
+            format!("{:.3} (gamma/omega {:.3})", period(f), f.gamma / f.omega)
+        } else {
+            format!("overdamped (omega {:.3}, gamma {:.3})", f.omega, f.gamma)
+        }
+    };
+    let verdict = if oscillates(&fit) {
+        format!(
+            "period {:.4} R/c, gamma/omega = {:.3} (amplitude e-folds in {:.2} periods), a0 = {:.3}, offset {:+.3}, R² = {:.3}, {} zeros in the window",
+            period(&fit),
+            fit.gamma / fit.omega,
+            fit.omega / (fit.gamma * 2.0 * std::f64::consts::PI),
+            fit.a0,
+            fit.offset,
+            fit.r2,
+            fit.zeros_within(tau_end),
+        )
+    } else {
+        format!(
+            "OVERDAMPED: no oscillation in the ensemble mean ({} zeros of the fitted cosine in the window; omega = {:.3}, gamma = {:.3} per R/c, R² = {:.3})",
+            fit.zeros_within(tau_end),
+            fit.omega,
+            fit.gamma,
+            fit.r2
+        )
+    };
+    Ok(CheckResult::new(
+        "oscillation-period",
+        "period / (R/c)",
+        measured,
+        expected,
+        CheckResult::relative(expected, 0.05),
+        "±5 %",
+        format!(
+            "mean of a(t)/a_kick, a = Σ m v_r j1(kr), over seeds 1..={seeds} of the relaxed N = {n} sphere given v = {AMPLITUDE} c j1(kr)/max j1 (kR = 4.4934), sampled every {SAMPLE} R/c for {PERIODS} expected periods; fit a0 e^(-gamma t) cos(omega t + phi) + d: {verdict}; seed halves: {} and {}; c = {c_mean:.4} (mean); static c_eff = sqrt(P_wall/rho) = {c_ratio:.3} c, so period = {:.3} R/c_eff",
+            describe(&halves[0]),
+            describe(&halves[1]),
+            measured * c_ratio,
+        ),
+    ))
+}
+
+/// The same simulation with velocities changed: a fresh [`Simulation`] from
+/// the bodies, keeping C² (the calibration is redone on the same α, so the
+/// factor is rescaled to give the same applied C²).
+fn perturbed(sim: Simulation, kick: &[DVec3]) -> Result<Simulation> {
+    let c2 = sim.calibration().c2;
+    let mut bodies = sim.bodies().clone();
+    for (v, dv) in bodies.vel.iter_mut().zip(kick) {
+        *v += *dv;
+    }
+    let probe = Simulation::new(
+        sim.params().clone(),
+        InitialConditions::Bodies(bodies.clone()),
+    )?;
+    let factor = sim.params().pressure_calibration * c2 / probe.calibration().c2;
+    let params = Params {
+        pressure_calibration: factor,
+        ..sim.params().clone()
+    };
+    Simulation::new(params, InitialConditions::Bodies(bodies))
+}

@@ -1,0 +1,231 @@
+//! The paper's own checks of its scheme (Larson 1978, §2; the derivations are
+//! in `../shared/PHYSICS.md`, "Analytic expectations"). Each check runs the
+//! scheme, measures one number and holds it against the analytic expectation
+//! with a stated tolerance; each module documents its boundary and measurement.
+//!
+//! - [`bounded`]: a static gas sphere in a reflecting wall — the wall pressure
+//!   against ρc², and the fundamental radial oscillation period against 1.398 R/c;
+//! - [`collapse`]: the isothermal collapse's ρ ∝ r⁻² envelope, the critical
+//!   temperature α + β = ½, and the cold pressure-free collapse at t_ff;
+//! - [`accretion`]: Fig. 1's disc thickness (≈ 10 % of its diameter) and the
+//!   Reynolds number from the spiral-in time of its particles (≈ 50).
+//!
+//! Every check runs the same code at [`Fidelity::Full`] (`larson validate`) or
+//! [`Fidelity::Fast`] (the tests): fewer particles or seeds, the same tolerance.
+
+pub mod accretion;
+pub mod bounded;
+pub mod collapse;
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::physics::observer::Observer;
+
+/// How much work a check does; the tolerance is the same at both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fidelity {
+    /// `larson validate`: the sizes stated in each check's docs.
+    Full,
+    /// The tests: fewer particles, seeds or scan points.
+    Fast,
+}
+
+/// How a check runs: its [`Fidelity`], and what a user may override to see how
+/// a check responds (the tolerance never changes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Sizes and seeds.
+    pub fidelity: Fidelity,
+    /// Particles N in every check's runs instead of the fidelity's (bounded
+    /// sphere 150, density slope 1000, critical scan 150, fig1 100); not the
+    /// cold collapse's lattice. For resolution studies.
+    pub particles: Option<usize>,
+    /// The pressure calibration factor f instead of the default
+    /// ([`crate::physics::params::DEFAULT_PRESSURE_CALIBRATION`]), in every check's runs.
+    pub pressure_calibration: Option<f64>,
+}
+
+impl From<Fidelity> for Settings {
+    fn from(fidelity: Fidelity) -> Self {
+        Self {
+            fidelity,
+            particles: None,
+            pressure_calibration: None,
+        }
+    }
+}
+
+impl Settings {
+    /// `params` with the overridden N and calibration, if any.
+    pub(crate) fn apply(&self, params: crate::Params) -> crate::Params {
+        crate::Params {
+            n: self.particles.unwrap_or(params.n),
+            pressure_calibration: self
+                .pressure_calibration
+                .unwrap_or(params.pressure_calibration),
+            ..params
+        }
+    }
+
+    /// Refuses fewer than 10 particles or more than 20 000, and a calibration
+    /// outside (0, 5]: `larson run` accepts up to 10, but the oscillation check
+    /// rescales f by the relaxed gas's pair count (about 1.2×) to keep C².
+    pub fn check(&self) -> Result<()> {
+        if let Some(n) = self.particles {
+            if !(10..=20_000).contains(&n) {
+                return Err(Error::invalid("--particles", n, "10 to 20000"));
+            }
+        }
+        if let Some(f) = self.pressure_calibration {
+            if !(f > 0.0 && f <= 5.0) {
+                return Err(Error::invalid(
+                    "--pressure-calibration",
+                    f,
+                    "0 < pressure-calibration <= 5",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The outcome of one check.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CheckResult {
+    /// Short name (`larson validate --only NAME`).
+    pub name: &'static str,
+    /// What is measured, with its unit.
+    pub quantity: &'static str,
+    /// The measured value.
+    pub measured: f64,
+    /// The expected value.
+    pub expected: f64,
+    /// The accepted range, inclusive.
+    pub accepted: (f64, f64),
+    /// The tolerance in words (e.g. "±5 %").
+    pub tolerance: &'static str,
+    /// measured ∈ accepted.
+    pub passed: bool,
+    /// How it was measured, and anything worth knowing.
+    pub detail: String,
+}
+
+impl CheckResult {
+    fn new(
+        name: &'static str,
+        quantity: &'static str,
+        measured: f64,
+        expected: f64,
+        accepted: (f64, f64),
+        tolerance: &'static str,
+        detail: String,
+    ) -> Self {
+        let passed = measured.is_finite() && measured >= accepted.0 && measured <= accepted.1;
+        Self {
+            name,
+            quantity,
+            measured,
+            expected,
+            accepted,
+            tolerance,
+            passed,
+            detail,
+        }
+    }
+
+    /// A check whose run stopped with an error: FAIL, the error as detail.
+    pub fn failed_run(name: &'static str, error: Error) -> Self {
+        Self {
+            name,
+            quantity: "(run failed)",
+            measured: f64::NAN,
+            expected: f64::NAN,
+            accepted: (f64::NAN, f64::NAN),
+            tolerance: "-",
+            passed: false,
+            detail: format!("the run stopped: {error}"),
+        }
+    }
+
+    /// A range of ± `fraction` about `expected`.
+    fn relative(expected: f64, fraction: f64) -> (f64, f64) {
+        (expected * (1.0 - fraction), expected * (1.0 + fraction))
+    }
+}
+
+/// Makes the recorder for one run of a check, given a label such as
+/// `critical-temperature-alpha0.40`; the no-op recorder when not recording.
+pub type Recorders<'a> = dyn FnMut(&str) -> Result<Box<dyn Observer>> + 'a;
+
+/// The checks' names, in the order they run.
+pub const CHECKS: [&str; 7] = [
+    "wall-pressure",
+    "oscillation-period",
+    "density-slope",
+    "critical-temperature",
+    "disc-thickness",
+    "reynolds-number",
+    "cold-collapse",
+];
+
+/// Runs the named check.
+pub fn run(
+    name: &str,
+    settings: impl Into<Settings>,
+    recorders: &mut Recorders,
+) -> Result<CheckResult> {
+    let s = &settings.into();
+    s.check()?;
+    match name {
+        "wall-pressure" => bounded::wall_pressure(s, recorders),
+        "oscillation-period" => bounded::oscillation_period(s, recorders),
+        "density-slope" => collapse::density_slope(s, recorders),
+        "critical-temperature" => collapse::critical_temperature(s, recorders),
+        "disc-thickness" => accretion::disc_thickness(s, recorders),
+        "reynolds-number" => accretion::reynolds_number(s, recorders),
+        "cold-collapse" => collapse::cold_collapse(s, recorders),
+        other => Err(Error::invalid(
+            "--only",
+            other,
+            format!("one of {}", CHECKS.join(", ")),
+        )),
+    }
+}
+
+/// Recorders that record nothing.
+pub fn no_recorders(_label: &str) -> Result<Box<dyn Observer>> {
+    Ok(Box::new(()))
+}
+
+/// Steps `sim` to `t_code` (code units), recording every step and calling
+/// `each` after it.
+pub(crate) fn advance(
+    sim: &mut crate::Simulation,
+    rec: &mut dyn Observer,
+    t_code: f64,
+    mut each: impl FnMut(&crate::Simulation),
+) -> Result<()> {
+    while sim.time() < t_code * (1.0 - 1e-12) {
+        sim.step(t_code)?;
+        rec.record(sim)?;
+        each(sim);
+    }
+    Ok(())
+}
+
+/// Runs `body` with a recorder from `recorders`, finishing it on every path.
+pub(crate) fn recorded<T>(
+    recorders: &mut Recorders,
+    label: &str,
+    sim: &mut crate::Simulation,
+    body: impl FnOnce(&mut crate::Simulation, &mut dyn Observer) -> Result<T>,
+) -> Result<T> {
+    let mut rec = recorders(label)?;
+    rec.start(sim)?;
+    let out = body(sim, rec.as_mut());
+    let finished = rec.finish(sim);
+    let out = out?;
+    finished?;
+    Ok(out)
+}

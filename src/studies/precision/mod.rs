@@ -1,0 +1,336 @@
+//! Work against precision: each integrator run over a range of step sizes
+//! (fixed step) or accuracy parameters (the adaptive step's η), its wall time
+//! measured (median of repeats) and its error against a reference run at
+//! tight tolerance. Used by `larson bench precision`; the numbers behind
+//! `--integrator auto` ([`crate::physics::integrator::Integrator::Auto`]).
+//!
+//! The errors, per run:
+//! - `error`: the final |energy-budget residual| relative to |E0|. For a
+//!   gravity-only run with merging off that is the relative energy error
+//!   |E(T) − E0| / |E0|; for a full run it is what the budget leaves unexplained
+//!   after the work of pressure and viscosity and the merging offset;
+//! - `position_rms`: the rms distance of the bodies from where the reference
+//!   run put them at T (defined only when both runs end with the same bodies);
+//! - the outcome's drift from the reference: objects and largest share.
+
+pub mod recording;
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::Result;
+use crate::physics::integrator::{Integrator, StepSize};
+use crate::physics::observer::EventLog;
+use crate::physics::params::Params;
+use crate::physics::run::{self, RunOptions};
+use crate::physics::simulation::{InitialConditions, Simulation};
+
+/// A method of the chart: an integrator and how its step is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Explicit Euler on the adaptive step (parameter η).
+    Euler,
+    /// Kick-drift-kick leapfrog on a fixed step (parameter dt, code units).
+    LeapfrogFixed,
+    /// Kick-drift-kick leapfrog on the adaptive step (parameter η): the core's scheme.
+    Leapfrog,
+    /// Classical RK4 on the adaptive step (parameter η).
+    Rk4,
+    /// Yoshida's fourth-order leapfrog composition on the adaptive step (parameter η).
+    Yoshida4,
+}
+
+impl Method {
+    /// Every method, in chart order.
+    pub const ALL: [Method; 5] = [
+        Method::Euler,
+        Method::LeapfrogFixed,
+        Method::Leapfrog,
+        Method::Rk4,
+        Method::Yoshida4,
+    ];
+
+    /// Its name in the CSV and the chart.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Euler => "euler",
+            Method::LeapfrogFixed => "leapfrog-fixed",
+            Method::Leapfrog => "leapfrog",
+            Method::Rk4 => "rk4",
+            Method::Yoshida4 => "yoshida4",
+        }
+    }
+
+    /// Parses a name as [`Method::name`] spells it.
+    pub fn parse(name: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// What its parameter is: `dt` (fixed step) or `eta` (adaptive step).
+    pub fn param_name(self) -> &'static str {
+        match self {
+            Method::LeapfrogFixed => "dt",
+            _ => "eta",
+        }
+    }
+
+    /// The integrator it runs.
+    pub fn integrator(self) -> Integrator {
+        match self {
+            Method::Euler => Integrator::Euler,
+            Method::LeapfrogFixed | Method::Leapfrog => Integrator::Leapfrog,
+            Method::Rk4 => Integrator::Rk4,
+            Method::Yoshida4 => Integrator::Yoshida4,
+        }
+    }
+
+    /// `params` set up to run this method at parameter `value`.
+    pub fn configure(self, params: &Params, value: f64) -> Params {
+        let mut p = params.clone();
+        p.integrator = self.integrator();
+        match self {
+            Method::LeapfrogFixed => p.step_size = StepSize::Fixed(value),
+            _ => {
+                p.step_size = StepSize::Adaptive;
+                p.step_control.eta = value;
+            }
+        }
+        p
+    }
+}
+
+/// The problem every run of a chart solves.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// For the chart's title: the scene or the IC file.
+    pub label: String,
+    /// The parameters (integrator and step are set per run).
+    pub params: Params,
+    /// The initial state.
+    pub ic: InitialConditions,
+    /// Snapshot times the steps land on (a scene's caption times).
+    pub stop_times_tff: Vec<f64>,
+}
+
+/// What a run ended with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// Final |energy-budget residual| / |E0|.
+    pub error: f64,
+    /// Objects at the end.
+    pub objects: usize,
+    /// The largest object's share of the mass at the end.
+    pub largest_share: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Final positions by body id (ids sorted), for the position error.
+    pub positions: Vec<(u32, glam::DVec3)>,
+}
+
+/// Runs `params` on the problem once; returns the outcome and the run loop's wall time.
+pub fn run_once(problem: &Problem, params: Params) -> Result<(Outcome, f64)> {
+    let mut sim = Simulation::new(params, problem.ic.clone())?;
+    let options = RunOptions {
+        stop_times_tff: problem.stop_times_tff.clone(),
+        ..RunOptions::default()
+    };
+    let start = Instant::now();
+    let summary = run::run(&mut sim, &mut EventLog::default(), options)?;
+    let wall = start.elapsed().as_secs_f64();
+    let b = sim.bodies();
+    let positions = b.id.iter().copied().zip(b.pos.iter().copied()).collect();
+    Ok((
+        Outcome {
+            error: summary.energy_budget_residual.abs(),
+            objects: summary.object_count,
+            largest_share: summary.largest_share,
+            steps: summary.steps,
+            positions,
+        },
+        wall,
+    ))
+}
+
+/// One row of the chart's CSV.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// The method's name.
+    pub method: String,
+    /// `dt` or `eta`.
+    pub param_name: String,
+    /// The parameter's value.
+    pub param: f64,
+    /// Median wall time of the repeats, seconds.
+    pub wall_secs: f64,
+    /// Final |energy-budget residual| / |E0| (relative energy error for gravity only).
+    pub error: f64,
+    /// Rms distance from the reference's positions at T (NaN if the bodies differ).
+    pub position_rms: f64,
+    /// Objects at the end.
+    pub objects: usize,
+    /// Largest share at the end.
+    pub largest_share: f64,
+    /// objects − the reference's objects.
+    pub objects_drift: i64,
+    /// largest_share − the reference's.
+    pub share_drift: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// `ok`, or `failed: <why>` (then the numbers are NaN or 0).
+    pub outcome: String,
+}
+
+/// Rms distance between two runs' final positions, NaN if their bodies differ.
+pub fn position_rms(a: &[(u32, glam::DVec3)], b: &[(u32, glam::DVec3)]) -> f64 {
+    if a.len() != b.len() || a.iter().zip(b).any(|(x, y)| x.0 != y.0) {
+        return f64::NAN;
+    }
+    let sum: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| x.1.distance_squared(y.1))
+        .sum();
+    (sum / a.len().max(1) as f64).sqrt()
+}
+
+/// Measures `method` at `value`: median wall time over `repeats`, errors
+/// against `reference`. A run that fails (step collapse, a non-finite state)
+/// gives a row with outcome `failed: …`, not an error.
+pub fn measure(
+    problem: &Problem,
+    method: Method,
+    value: f64,
+    repeats: usize,
+    reference: &Outcome,
+) -> Row {
+    let params = method.configure(&problem.params, value);
+    let mut walls = Vec::with_capacity(repeats);
+    let mut last = None;
+    let mut failure = None;
+    for _ in 0..repeats.max(1) {
+        match run_once(problem, params.clone()) {
+            Ok((outcome, wall)) => {
+                walls.push(wall);
+                last = Some(outcome);
+            }
+            Err(e) => {
+                failure = Some(e.to_string());
+                break;
+            }
+        }
+    }
+    walls.sort_by(f64::total_cmp);
+    let base = Row {
+        method: method.name().to_string(),
+        param_name: method.param_name().to_string(),
+        param: value,
+        wall_secs: f64::NAN,
+        error: f64::NAN,
+        position_rms: f64::NAN,
+        objects: 0,
+        largest_share: f64::NAN,
+        objects_drift: 0,
+        share_drift: f64::NAN,
+        steps: 0,
+        outcome: String::new(),
+    };
+    match (failure, last) {
+        (None, Some(o)) => Row {
+            wall_secs: walls[walls.len() / 2],
+            error: o.error,
+            position_rms: position_rms(&o.positions, &reference.positions),
+            objects: o.objects,
+            largest_share: o.largest_share,
+            objects_drift: o.objects as i64 - reference.objects as i64,
+            share_drift: o.largest_share - reference.largest_share,
+            steps: o.steps,
+            outcome: "ok".to_string(),
+            ..base
+        },
+        (why, _) => Row {
+            outcome: format!(
+                "failed: {}",
+                why.unwrap_or_else(|| "no run".to_string())
+                    .replace(['\n', ','], ";")
+            ),
+            ..base
+        },
+    }
+}
+
+/// The reference: adaptive leapfrog at η = `eta` (gas present: the
+/// higher-order methods gain nothing against one-sided viscosity and merging)
+/// or Yoshida-4 at η = `eta` (gravity only).
+pub fn reference(problem: &Problem, eta: f64) -> Result<Outcome> {
+    let method = if problem.params.forces.pressure || problem.params.forces.viscosity {
+        Method::Leapfrog
+    } else {
+        Method::Yoshida4
+    };
+    Ok(run_once(problem, method.configure(&problem.params, eta))?.0)
+}
+
+/// The default parameter values of a method: η from loose to tight for the
+/// adaptive step; for the fixed step, dt from the reference run's mean step
+/// × 8 down to × 1.
+pub fn default_values(method: Method, reference: &Outcome, t_end: f64) -> Vec<f64> {
+    match method {
+        Method::LeapfrogFixed => {
+            let mean = t_end / reference.steps.max(1) as f64;
+            [8.0, 4.0, 2.0, 1.0].iter().map(|k| k * mean).collect()
+        }
+        _ => vec![0.2, 0.1, 0.05, 0.025],
+    }
+}
+
+/// The fit of log error against log wall time of one method's rows: slope
+/// (how many decades of error a decade of time buys). NaN with fewer than two
+/// successful rows.
+pub fn loglog_slope(rows: &[&Row]) -> f64 {
+    let pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.outcome == "ok" && r.error > 0.0 && r.wall_secs > 0.0)
+        .map(|r| (r.wall_secs.log10(), r.error.log10()))
+        .collect();
+    if pts.len() < 2 {
+        return f64::NAN;
+    }
+    let n = pts.len() as f64;
+    let (mx, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / n,
+        pts.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn methods_round_trip_their_names_and_set_their_parameter() {
+        for m in Method::ALL {
+            assert_eq!(Method::parse(m.name()), Some(m));
+            let p = m.configure(&Params::default(), 0.01);
+            assert_eq!(p.integrator, m.integrator());
+            match m {
+                Method::LeapfrogFixed => assert_eq!(p.step_size, StepSize::Fixed(0.01)),
+                _ => assert_eq!(p.step_control.eta, 0.01),
+            }
+        }
+        assert_eq!(Method::parse("verlet"), None);
+    }
+
+    #[test]
+    fn position_rms_needs_the_same_bodies() {
+        use glam::DVec3;
+        let a = vec![(1, DVec3::ZERO), (2, DVec3::X)];
+        let b = vec![(1, DVec3::new(0.0, 3.0, 4.0)), (2, DVec3::X)];
+        assert!((position_rms(&a, &b) - (12.5f64).sqrt()).abs() < 1e-15);
+        assert!(position_rms(&a, &b[..1]).is_nan());
+    }
+}

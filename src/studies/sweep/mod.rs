@@ -1,0 +1,424 @@
+//! The Tables 1 and 2 sweep: every (α, β, seed) run of a grid at 4.0 t_ff,
+//! in parallel, streamed to CSV as each run finishes (a crash loses nothing),
+//! resumable (finished rows are skipped), and shardable (`--shard I/N` takes a
+//! stable 1/N of the runs, by a hash of the run's key, so shards are the same
+//! whatever the lists' order or the thread count).
+//!
+//! Each run is single-threaded and deterministic, so a row does not depend on
+//! how many runs go at once; rows hold no wall times for the same reason.
+
+pub mod larson_tables;
+pub mod tables;
+
+use std::collections::BTreeSet;
+use std::io::Write;
+use std::path::Path;
+use std::sync::Mutex;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::physics::params::Params;
+use crate::physics::run::{self, RunOptions};
+use crate::physics::simulation::{InitialConditions, Simulation};
+
+/// The paper's α values (Table 1).
+pub const PAPER_ALPHAS: [f64; 7] = [0.35, 0.30, 0.25, 0.20, 0.15, 0.10, 0.07];
+/// The paper's β values.
+pub const PAPER_BETAS: [f64; 3] = [0.30, 0.19, 0.11];
+
+/// What to sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepSpec {
+    /// α values, each in (0, 1).
+    pub alphas: Vec<f64>,
+    /// β values, each in [0, 1).
+    pub betas: Vec<f64>,
+    /// Seeds per cell: 1 ..= seeds.
+    pub seeds: u64,
+    /// Particles per run.
+    pub n: usize,
+    /// k of the neighbour rule.
+    pub neighbours: usize,
+    /// End time, t_ff.
+    pub t_end_tff: f64,
+    /// Particles a body needs to count as an object.
+    pub min_particles: u32,
+    /// Skip the paper's empty cell (α = 0.07, β = 0.11). True for the default grid.
+    pub skip_paper_gap: bool,
+    /// Run only the runs of shard I of N (0-based).
+    pub shard: Option<(u64, u64)>,
+}
+
+impl Default for SweepSpec {
+    fn default() -> Self {
+        Self {
+            alphas: PAPER_ALPHAS.to_vec(),
+            betas: PAPER_BETAS.to_vec(),
+            seeds: 8,
+            n: 150,
+            neighbours: 1,
+            t_end_tff: 4.0,
+            min_particles: 3,
+            skip_paper_gap: true,
+            shard: None,
+        }
+    }
+}
+
+/// One run of the sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Job {
+    /// α.
+    pub alpha: f64,
+    /// β.
+    pub beta: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Particles.
+    pub n: usize,
+    /// Neighbour rule k.
+    pub neighbours: usize,
+    /// Particles a body needs to count as an object.
+    pub min_particles: u32,
+}
+
+fn default_min_particles() -> u32 {
+    3
+}
+
+/// One finished run: a CSV row.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// α.
+    pub alpha: f64,
+    /// β.
+    pub beta: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Particles.
+    pub n: usize,
+    /// Neighbour rule k.
+    pub neighbours: usize,
+    /// Particles a body needs to count as an object (3 in files without the column).
+    #[serde(default = "default_min_particles")]
+    pub min_particles: u32,
+    /// End time reached, t_ff.
+    pub t_end_tff: f64,
+    /// Objects at the end.
+    pub object_count: usize,
+    /// Largest object's share of the mass, 0–1.
+    pub largest_share: f64,
+    /// Mass in all objects, 0–1 (the accreted fraction).
+    pub accreted_share: f64,
+    /// The objects' particle counts, largest first, separated by ';'.
+    pub object_particles: String,
+    /// Steps taken.
+    pub steps: u64,
+    /// Final energy-budget residual.
+    pub energy_budget_residual: f64,
+}
+
+/// The key a row is known by (for resume, shards and merge).
+pub type Key = (u64, u64, u64, usize, usize, u32);
+
+impl Job {
+    /// The key, with α and β as their bit patterns.
+    pub fn key(&self) -> Key {
+        (
+            self.alpha.to_bits(),
+            self.beta.to_bits(),
+            self.seed,
+            self.n,
+            self.neighbours,
+            self.min_particles,
+        )
+    }
+
+    /// Shard of this job among `of`, stable: FNV-1a of the key.
+    pub fn shard(&self, of: u64) -> u64 {
+        let text = format!(
+            "{}|{}|{}|{}|{}",
+            self.alpha, self.beta, self.seed, self.n, self.neighbours
+        );
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in text.bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        h % of
+    }
+
+    /// The run's parameters.
+    pub fn params(&self, t_end_tff: f64) -> Params {
+        Params {
+            n: self.n,
+            alpha: self.alpha,
+            beta: self.beta,
+            seed: self.seed,
+            neighbours: self.neighbours,
+            min_particles: self.min_particles,
+            t_end_tff,
+            ..Params::default()
+        }
+    }
+}
+
+impl Row {
+    /// The row's key.
+    pub fn key(&self) -> Key {
+        Job {
+            alpha: self.alpha,
+            beta: self.beta,
+            seed: self.seed,
+            n: self.n,
+            neighbours: self.neighbours,
+            min_particles: self.min_particles,
+        }
+        .key()
+    }
+}
+
+impl SweepSpec {
+    /// Refuses bad lists and shards, naming the flag.
+    pub fn validate(&self) -> Result<()> {
+        if self.alphas.is_empty() {
+            return Err(Error::invalid(
+                "--alpha",
+                "(empty)",
+                "a comma-separated list of values in (0, 1)",
+            ));
+        }
+        if self.betas.is_empty() {
+            return Err(Error::invalid(
+                "--beta",
+                "(empty)",
+                "a comma-separated list of values in [0, 1)",
+            ));
+        }
+        if let Some(a) = self.alphas.iter().find(|a| !(**a > 0.0 && **a < 1.0)) {
+            return Err(Error::invalid("--alpha", a, "values in (0, 1)"));
+        }
+        if let Some(b) = self.betas.iter().find(|b| !(**b >= 0.0 && **b < 1.0)) {
+            return Err(Error::invalid("--beta", b, "values in [0, 1)"));
+        }
+        if self.seeds < 1 {
+            return Err(Error::invalid("--seeds", self.seeds, "an integer >= 1"));
+        }
+        if let Some((i, n)) = self.shard {
+            if n == 0 || i >= n {
+                return Err(Error::invalid(
+                    "--shard",
+                    format!("{i}/{n}"),
+                    "I/N with 0 <= I < N",
+                ));
+            }
+        }
+        // Every run's parameters must be valid too (N, k, t-end).
+        self.jobs_all()
+            .first()
+            .map_or(Ok(()), |j| j.params(self.t_end_tff).validate())
+    }
+
+    /// Every job of the grid, in grid order, ignoring the shard.
+    pub fn jobs_all(&self) -> Vec<Job> {
+        let mut jobs = Vec::new();
+        for &alpha in &self.alphas {
+            for &beta in &self.betas {
+                if self.skip_paper_gap && alpha == 0.07 && beta == 0.11 {
+                    continue;
+                }
+                for seed in 1..=self.seeds {
+                    jobs.push(Job {
+                        alpha,
+                        beta,
+                        seed,
+                        n: self.n,
+                        neighbours: self.neighbours,
+                        min_particles: self.min_particles,
+                    });
+                }
+            }
+        }
+        jobs
+    }
+
+    /// The jobs of this spec's shard.
+    pub fn jobs(&self) -> Vec<Job> {
+        let all = self.jobs_all();
+        match self.shard {
+            Some((i, n)) => all.into_iter().filter(|j| j.shard(n) == i).collect(),
+            None => all,
+        }
+    }
+}
+
+/// Runs one job.
+pub fn run_job(job: &Job, t_end_tff: f64) -> Result<Row> {
+    let mut sim = Simulation::new(job.params(t_end_tff), InitialConditions::Sphere)?;
+    let s = run::run(&mut sim, &mut (), RunOptions::default())?;
+    Ok(Row {
+        alpha: job.alpha,
+        beta: job.beta,
+        seed: job.seed,
+        n: job.n,
+        neighbours: job.neighbours,
+        min_particles: job.min_particles,
+        t_end_tff: s.time_tff,
+        object_count: s.object_count,
+        largest_share: s.largest_share,
+        accreted_share: s.objects.iter().map(|o| o.mass_share).sum::<f64>() + 0.0,
+        object_particles: s
+            .objects
+            .iter()
+            .map(|o| o.particles.to_string())
+            .collect::<Vec<_>>()
+            .join(";"),
+        steps: s.steps,
+        energy_budget_residual: s.energy_budget_residual,
+    })
+}
+
+/// Reads rows from a sweep CSV; a missing file is no rows.
+pub fn read_rows(path: &Path) -> Result<Vec<Row>> {
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let fail = |message: String| Error::InitialConditions {
+        path: path.to_path_buf(),
+        message,
+    };
+    let mut reader = csv::Reader::from_path(path).map_err(|e| fail(format!("cannot read: {e}")))?;
+    let mut rows = Vec::new();
+    for (k, r) in reader.deserialize::<Row>().enumerate() {
+        match r {
+            Ok(row) => rows.push(row),
+            // A crash mid-write may leave a partial last line: ignore only that.
+            Err(_) if k + 2 >= count_lines(path) => break,
+            Err(e) => return Err(fail(format!("line {}: {e}", k + 2))),
+        }
+    }
+    Ok(rows)
+}
+
+fn count_lines(path: &Path) -> usize {
+    std::fs::read_to_string(path).map_or(0, |t| t.lines().count())
+}
+
+/// Runs the spec's jobs not already in `out`, appending each finished row to
+/// `out` at once. `progress` is called after every run. Returns all rows of
+/// the spec's jobs (old and new).
+pub fn sweep(
+    spec: &SweepSpec,
+    out: &Path,
+    threads: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<Row>> {
+    spec.validate()?;
+    let io = |source: std::io::Error| Error::Io {
+        path: out.to_path_buf(),
+        source,
+    };
+    let existing = read_rows(out)?;
+    let done: BTreeSet<Key> = existing.iter().map(Row::key).collect();
+    let todo: Vec<Job> = spec
+        .jobs()
+        .into_iter()
+        .filter(|j| !done.contains(&j.key()))
+        .collect();
+    let needs_header = !out.exists() || std::fs::metadata(out).map_err(io)?.len() == 0;
+    let mut file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(out)
+        .map_err(io)?;
+    if needs_header {
+        writeln!(file, "{}", HEADER).map_err(io)?;
+    }
+    let file = Mutex::new(file);
+    let total = todo.len();
+    let finished = std::sync::atomic::AtomicUsize::new(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Recorder(format!("thread pool: {e}")))?;
+    let new_rows: Result<Vec<Row>> = pool.install(|| {
+        todo.par_iter()
+            .map(|job| {
+                let row = run_job(job, spec.t_end_tff)?;
+                let line = row_line(&row);
+                {
+                    let mut f = file
+                        .lock()
+                        .map_err(|_| Error::Recorder("CSV lock poisoned".into()))?;
+                    writeln!(f, "{line}").and_then(|_| f.flush()).map_err(io)?;
+                }
+                let k = finished.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+                progress(k, total);
+                Ok(row)
+            })
+            .collect()
+    });
+    let keys: BTreeSet<Key> = spec.jobs().iter().map(Job::key).collect();
+    let mut rows: Vec<Row> = existing
+        .into_iter()
+        .filter(|r| keys.contains(&r.key()))
+        .collect();
+    rows.extend(new_rows?);
+    sort_rows(&mut rows);
+    Ok(rows)
+}
+
+/// The CSV header.
+pub const HEADER: &str = "alpha,beta,seed,n,neighbours,min_particles,t_end_tff,object_count,largest_share,accreted_share,object_particles,steps,energy_budget_residual";
+
+/// One CSV line (floats in shortest round-trip form).
+pub fn row_line(r: &Row) -> String {
+    format!(
+        "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        r.alpha,
+        r.beta,
+        r.seed,
+        r.n,
+        r.neighbours,
+        r.min_particles,
+        r.t_end_tff,
+        r.object_count,
+        r.largest_share,
+        r.accreted_share,
+        r.object_particles,
+        r.steps,
+        r.energy_budget_residual
+    )
+}
+
+/// Sorts rows by key, so outputs do not depend on completion order.
+pub fn sort_rows(rows: &mut [Row]) {
+    rows.sort_by(|a, b| {
+        (a.alpha, a.beta, a.seed, a.n, a.neighbours, a.min_particles)
+            .partial_cmp(&(b.alpha, b.beta, b.seed, b.n, b.neighbours, b.min_particles))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+}
+
+/// Combines the rows of several sweep CSVs (shards); a row present twice is kept once.
+pub fn merge(paths: &[std::path::PathBuf]) -> Result<Vec<Row>> {
+    let mut seen = BTreeSet::new();
+    let mut rows = Vec::new();
+    for p in paths {
+        if !p.exists() {
+            return Err(Error::Io {
+                path: p.clone(),
+                source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such shard output"),
+            });
+        }
+        for r in read_rows(p)? {
+            if seen.insert(r.key()) {
+                rows.push(r);
+            }
+        }
+    }
+    sort_rows(&mut rows);
+    Ok(rows)
+}
