@@ -1,9 +1,36 @@
 //! The command line (clap derive). No logic here: [`crate::commands`] turns
 //! these into typed, validated options before any work is done.
+//!
+//! One vocabulary in every subcommand: `--n` is the particle count, `--out` a
+//! file, `--out-dir` a folder, `--prefix` a file-name prefix, `--t-end` a time
+//! in free-fall times; closed choices list their values in `--help`. Old
+//! spellings kept for one release are hidden and print a deprecation warning.
 
 use std::path::PathBuf;
 
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
+use larson::choice::Choice;
+use larson::physics::forces::gravity::Kernel;
+use larson::physics::integrator::Integrator;
+use larson::physics::scenes::SCENE_NAMES;
+use larson::record::Format;
+use larson::studies::checks::CHECKS;
+use larson::studies::precision::Method;
+
+/// A value parser for a library choice: clap lists [`Choice::NAMES`] in
+/// `--help` and refuses any other name, and the name becomes the value.
+fn choice<T: Choice + std::str::FromStr + Clone + Send + Sync>() -> impl TypedValueParser<Value = T>
+where
+    T::Err: std::error::Error + Send + Sync + 'static,
+{
+    PossibleValuesParser::new(T::NAMES).try_map(|name| name.parse::<T>())
+}
+
+/// A value parser for a scene name (fig1 … fig6, fig6a, fig6b).
+fn scene() -> PossibleValuesParser {
+    PossibleValuesParser::new(SCENE_NAMES)
+}
 
 /// Larson (1978): collapse and fragmentation of an isothermal rotating cloud.
 #[derive(Debug, Parser)]
@@ -38,17 +65,23 @@ pub enum Command {
 /// `larson validate`.
 #[derive(Debug, Args)]
 pub struct ValidateArgs {
-    /// Only these checks (comma-separated names, see the table) [default: all].
-    #[arg(long, value_delimiter = ',', value_name = "NAMES")]
+    /// Only these checks (comma-separated) [default: all].
+    #[arg(long, value_delimiter = ',', value_name = "NAMES", value_parser = PossibleValuesParser::new(CHECKS))]
     pub only: Vec<String>,
     /// Record each check's run(s) as DIR/CHECK.rrd.
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
+    #[arg(long, value_name = "DIR", conflicts_with = "old_out")]
+    pub out_dir: Option<PathBuf>,
+    /// Deprecated spelling of --out-dir.
+    #[arg(long = "out", value_name = "DIR", hide = true)]
+    pub old_out: Option<PathBuf>,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
     /// Particles N in every check's runs, for resolution studies [default: each check's own; the cold collapse's lattice is fixed].
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", conflicts_with = "particles")]
+    pub n: Option<usize>,
+    /// Deprecated spelling of --n.
+    #[arg(long, value_name = "N", hide = true)]
     pub particles: Option<usize>,
     /// The pressure calibration factor f in every check's runs, 0 < F <= 5 [default: 0.60, as `larson run`].
     #[arg(long, value_name = "F")]
@@ -65,8 +98,8 @@ pub struct FigureArgs {
     /// With FILE: the time in t_ff (the last recorded step at or before it) [default: the end].
     #[arg(long, value_name = "T_FF", requires = "file")]
     pub at: Option<f64>,
-    /// Run a scene (fig1 … fig6, fig6a, fig6b) and draw it at each of its caption's times.
-    #[arg(long)]
+    /// Run a scene and draw it at each of its caption's times.
+    #[arg(long, value_parser = scene())]
     pub scene: Option<String>,
     /// Add the XZ view (always on for fig1 at 4.2 t_ff, as Fig. 1c).
     #[arg(long)]
@@ -75,8 +108,11 @@ pub struct FigureArgs {
     #[arg(long, value_name = "R0")]
     pub extent: Option<f64>,
     /// Folder the SVG and PNG files go to.
-    #[arg(long, value_name = "DIR", default_value = "figures")]
-    pub out: PathBuf,
+    #[arg(long, value_name = "DIR", default_value = "figures", conflicts_with = "old_out")]
+    pub out_dir: PathBuf,
+    /// Deprecated spelling of --out-dir.
+    #[arg(long = "out", value_name = "DIR", hide = true)]
+    pub old_out: Option<PathBuf>,
 }
 
 /// The grid of a sweep (shared by `sweep` and `sweep merge`).
@@ -84,11 +120,11 @@ pub struct FigureArgs {
 #[command(allow_negative_numbers = true)]
 pub struct GridArgs {
     /// Comma-separated alpha values in (0, 1) [default: the paper's 0.35 … 0.07].
-    #[arg(long, value_name = "LIST")]
-    pub alpha: Option<String>,
+    #[arg(long, value_name = "LIST", value_delimiter = ',', num_args = 1..)]
+    pub alpha: Vec<f64>,
     /// Comma-separated beta values in [0, 1) [default: 0.30,0.19,0.11].
-    #[arg(long, value_name = "LIST")]
-    pub beta: Option<String>,
+    #[arg(long, value_name = "LIST", value_delimiter = ',', num_args = 1..)]
+    pub beta: Vec<f64>,
     /// Seeds per cell (1 ..= K).
     #[arg(long, value_name = "K", default_value_t = 8)]
     pub seeds: u64,
@@ -125,8 +161,14 @@ pub struct SweepArgs {
     /// Parallel runs [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Chart and table prefix [default: the CSV's path without .csv]; `none` for no charts.
-    #[arg(long, value_name = "PREFIX")]
+    /// The charts and tables as PREFIX-objects.svg, PREFIX-tables.md, … [default: the CSV's path without .csv].
+    #[arg(long, value_name = "PREFIX", conflicts_with_all = ["no_charts", "charts"])]
+    pub prefix: Option<PathBuf>,
+    /// Write no charts or table files (the tables still print).
+    #[arg(long)]
+    pub no_charts: bool,
+    /// Deprecated spelling of --prefix (`--charts none`: --no-charts).
+    #[arg(long, value_name = "PREFIX", hide = true)]
     pub charts: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
@@ -155,8 +197,14 @@ pub struct MergeArgs {
     /// Write the merged rows to this CSV.
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
-    /// Chart and table prefix; `none` for no charts [default: merged next to the first input].
-    #[arg(long, value_name = "PREFIX")]
+    /// The charts and tables as PREFIX-objects.svg, PREFIX-tables.md, … [default: `merged` next to the first input].
+    #[arg(long, value_name = "PREFIX", conflicts_with_all = ["no_charts", "charts"])]
+    pub prefix: Option<PathBuf>,
+    /// Write no charts or table files (the tables still print).
+    #[arg(long)]
+    pub no_charts: bool,
+    /// Deprecated spelling of --prefix (`--charts none`: --no-charts).
+    #[arg(long, value_name = "PREFIX", hide = true)]
     pub charts: Option<PathBuf>,
 }
 
@@ -216,8 +264,8 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 1.0)]
         secs: f64,
         /// The pair kernel [default: the fastest this CPU runs].
-        #[arg(long, value_enum)]
-        kernel: Option<larson::physics::forces::gravity::Kernel>,
+        #[arg(long, value_parser = choice::<Kernel>())]
+        kernel: Option<Kernel>,
         /// Parallel blocks from this N [default: the built-in threshold]; with
         /// `RAYON_NUM_THREADS=1` the blocks run on one thread.
         #[arg(long, value_name = "N")]
@@ -226,10 +274,10 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
-    /// Recording overhead: a scene recorded to .rrd at every step against the same run unrecorded.
+    /// Recording overhead: a scene recorded at every step against the same run unrecorded.
     Record {
         /// The scene.
-        #[arg(long, default_value = "fig2")]
+        #[arg(long, default_value = "fig2", value_parser = scene())]
         scene: String,
         /// Repeats (medians are compared).
         #[arg(long, default_value_t = 3)]
@@ -237,17 +285,17 @@ pub enum BenchCommand {
         /// Record without neighbour pairs and acceleration arrows.
         #[arg(long)]
         no_force_diagnostics: bool,
-        /// The format: rrd or mcap.
-        #[arg(long, default_value = "rrd", value_parser = ["rrd", "mcap"])]
-        format: String,
+        /// The recording format.
+        #[arg(long, default_value = "rrd", value_parser = choice::<Format>())]
+        format: Format,
         /// Print JSON.
         #[arg(long)]
         json: bool,
     },
-    /// Wall time of a whole scene run, unrecorded (median of repeats).
+    /// Wall time of a whole scene run, unrecorded (median of repeats), and its time per stage.
     Run {
         /// The scene.
-        #[arg(long, default_value = "fig2")]
+        #[arg(long, default_value = "fig2", value_parser = scene())]
         scene: String,
         /// Repeats.
         #[arg(long, default_value_t = 3)]
@@ -266,9 +314,9 @@ pub enum BenchCommand {
 #[derive(Debug, Args)]
 pub struct PrecisionArgs {
     /// A named scene [default: fig2 unless --ic].
-    #[arg(long)]
+    #[arg(long, value_parser = scene())]
     pub scene: Option<String>,
-    /// Initial conditions from a CSV file `id,mass,x,y,z,vx,vy,vz` (G = 1); needs --t-end.
+    /// Initial conditions from a CSV file `id,mass,x,y,z,vx,vy,vz` (G = 1); needs --t-end or --t-end-code.
     #[arg(long, value_name = "FILE.csv", conflicts_with = "scene")]
     pub ic: Option<PathBuf>,
     /// Gravity only: no pressure, no viscosity and no merging (for comparison with N-body codes).
@@ -277,12 +325,15 @@ pub struct PrecisionArgs {
     /// Plummer softening length, code units [default: 0].
     #[arg(long)]
     pub softening: Option<f64>,
-    /// End time: in t_ff for a scene [default: the scene's], in code units for an IC file (required).
-    #[arg(long, value_name = "T")]
+    /// End time in free-fall times [default: the scene's] (1 t_ff = π/(2√2) ≈ 1.1107 code units).
+    #[arg(long, value_name = "T_FF", conflicts_with = "t_end_code")]
     pub t_end: Option<f64>,
-    /// Comma-separated methods [default: all]: euler, leapfrog-fixed, leapfrog, rk4, yoshida4.
-    #[arg(long, value_delimiter = ',')]
-    pub methods: Option<Vec<String>>,
+    /// End time in code units (G = M = R0 = 1), for IC files whose times are given so.
+    #[arg(long, value_name = "T")]
+    pub t_end_code: Option<f64>,
+    /// Comma-separated methods [default: all].
+    #[arg(long, value_delimiter = ',', value_parser = choice::<Method>())]
+    pub methods: Vec<Method>,
     /// Comma-separated η of the adaptive methods [default: 0.2,0.1,0.05,0.025].
     #[arg(long, value_delimiter = ',')]
     pub eta: Option<Vec<f64>>,
@@ -296,8 +347,11 @@ pub struct PrecisionArgs {
     #[arg(long, default_value_t = 3)]
     pub repeats: usize,
     /// Output prefix: PREFIX.csv, PREFIX.svg, PREFIX.png, PREFIX.rrd.
-    #[arg(long, value_name = "PREFIX", default_value = "recordings/precision")]
-    pub out: PathBuf,
+    #[arg(long, value_name = "PREFIX", default_value = "recordings/precision", conflicts_with = "old_out")]
+    pub prefix: PathBuf,
+    /// Deprecated spelling of --prefix.
+    #[arg(long = "out", value_name = "PREFIX", hide = true)]
+    pub old_out: Option<PathBuf>,
 }
 
 /// `larson scenes`.
@@ -312,8 +366,8 @@ pub struct ScenesArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct RunArgs {
-    /// A named scene: fig1 … fig6 (fig6a, fig6b). Without it: a custom run (fig2's defaults).
-    #[arg(long)]
+    /// A named scene. Without it: a custom run (fig2's defaults).
+    #[arg(long, value_parser = scene())]
     pub scene: Option<String>,
     /// Initial conditions from a CSV file `id,mass,x,y,z,vx,vy,vz` (G = 1) instead of the sphere.
     #[arg(long, value_name = "FILE.csv", conflicts_with_all = ["scene", "n", "beta", "seed"])]
@@ -349,12 +403,12 @@ pub struct RunArgs {
     #[arg(long)]
     pub dt: Option<f64>,
     /// The time integrator [default: auto, the cheapest meeting --tolerance].
-    #[arg(long, value_enum)]
-    pub integrator: Option<larson::physics::integrator::Integrator>,
+    #[arg(long, value_parser = choice::<Integrator>())]
+    pub integrator: Option<Integrator>,
     /// The gravity pair kernel [default: the fastest this CPU runs]; `scalar`
     /// reproduces a run bitwise on any CPU.
-    #[arg(long, value_enum)]
-    pub kernel: Option<larson::physics::forces::gravity::Kernel>,
+    #[arg(long, value_parser = choice::<Kernel>())]
+    pub kernel: Option<Kernel>,
     /// Energy error the run should stay within, for `--integrator auto`
     /// [default: --max-energy-error if given, else 1e-3].
     #[arg(long)]
@@ -368,8 +422,8 @@ pub struct RunArgs {
     /// Particles a merged body needs to count as an object [default: 3].
     #[arg(long)]
     pub min_particles: Option<u32>,
-    /// Gravity only: no pressure, no viscosity (for comparison with N-body codes).
-    #[arg(long)]
+    /// Gravity only: no pressure, no viscosity and no merging (for comparison with N-body codes).
+    #[arg(long, conflicts_with_all = ["capture_radius", "no_gravity"])]
     pub gravity_only: bool,
     /// Switch pressure off.
     #[arg(long)]

@@ -10,7 +10,7 @@ use larson::{InitialConditions, Simulation};
 use serde_json::json;
 use std::time::Instant;
 
-use larson::record::{McapRecorder, RecordOptions, RerunRecorder};
+use larson::record::{self, RecordOptions};
 
 /// The scene's snapshot times, as `larson run --scene` lands on them, so the
 /// benchmark times the same trajectory.
@@ -91,6 +91,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             let (s, seed) = Scene::find(&scene)?;
             let dir = tempfile_dir()?;
             let path = dir.join(format!("{scene}-bench.{format}"));
+            let format = format.name();
             let options = RecordOptions {
                 log_every: 1,
                 force_diagnostics: !no_force_diagnostics,
@@ -103,11 +104,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 plain.push(t.elapsed().as_secs_f64());
                 let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
                 let t = Instant::now();
-                let mut rec = if format == "mcap" {
-                    McapRecorder::create(&path, &scene, options)?
-                } else {
-                    RerunRecorder::create(&path, &scene, options)?
-                };
+                let mut rec = record::create(&path, &scene, options)?;
                 run::run(&mut sim, &mut rec, scene_stops(&s))?;
                 recorded.push(t.elapsed().as_secs_f64());
                 bytes = std::fs::metadata(&path)?.len();
@@ -169,9 +166,32 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                     "{scene}: median {median:.3} s over {repeats} runs, {} steps",
                     summary.steps
                 );
-                println!("stages (last run): {:#?}", summary.stage_secs);
+                print_stages(&summary.stage_secs, median);
             }
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The last run's time per stage, each second booked once, and their sum
+/// against the run's wall time (the rest is the run loop and observers).
+fn print_stages(t: &larson::physics::timers::StageTimers, median: f64) {
+    println!("stages (last run):");
+    for (name, secs) in [
+        ("timestep", t.timestep_secs),
+        ("neighbours", t.neighbours_secs),
+        ("pair forces", t.pair_forces_secs),
+        ("gravity", t.gravity_secs),
+        ("kick/drift", t.kick_drift_secs),
+        ("wall", t.wall_reflection_secs),
+        ("merge", t.merge_secs),
+        ("diagnostics", t.diagnostics_secs),
+    ] {
+        println!("  {name:<12} {secs:>8.4} s");
+    }
+    println!(
+        "  {:<12} {:>8.4} s (median run {median:.3} s)",
+        "sum",
+        t.total_secs()
+    );
 }

@@ -135,10 +135,12 @@ pub fn figure(args: FigureArgs) -> anyhow::Result<ExitCode> {
         (None, Some(scene)) => from_scene(scene, &args)?,
         (None, None) => anyhow::bail!("give a recording FILE or --scene figN"),
     };
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create --out {}", args.out.display()))?;
+    let dir = crate::commands::deprecated(None, args.old_out.clone(), "--out DIR", "--out-dir DIR")
+        .unwrap_or_else(|| args.out_dir.clone());
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("cannot create --out-dir {}", dir.display()))?;
     for (stem, fig) in jobs {
-        let r = figure::render(&args.out.join(&stem), &fig)?;
+        let r = figure::render(&dir.join(&stem), &fig)?;
         println!(
             "{} and {}: t = {:.2} t_ff, {} bodies, {} dots drawn per view, half-width {} R0",
             r.svg.display(),

@@ -3,6 +3,7 @@
 use std::io::Write;
 use std::process::ExitCode;
 
+use larson::choice::Choice;
 use larson::physics::initial;
 use larson::physics::scenes::Scene;
 use larson::physics::units;
@@ -15,19 +16,32 @@ use crate::cli::PrecisionArgs;
 
 /// Builds the problem from the arguments, refusing bad values before any run.
 fn problem(args: &PrecisionArgs) -> anyhow::Result<Problem> {
-    let (label, mut params, stops, ic) = match (&args.ic, &args.scene) {
-        (Some(path), _) => {
-            let t = args.t_end.ok_or_else(|| {
-                anyhow::anyhow!(
-                    "--ic needs --t-end T (code units, > 0): the IC file has no end time"
-                )
-            })?;
+    let t_end_tff = match (args.t_end, args.t_end_code) {
+        (Some(t), _) => {
             anyhow::ensure!(
                 t > 0.0 && t.is_finite(),
-                "--t-end = {t} is not accepted: a finite time > 0 (code units)"
+                "--t-end = {t} is not accepted: a finite time > 0 (free-fall times)"
             );
+            Some(t)
+        }
+        (None, Some(t)) => {
+            anyhow::ensure!(
+                t > 0.0 && t.is_finite(),
+                "--t-end-code = {t} is not accepted: a finite time > 0 (code units)"
+            );
+            Some(units::code_to_tff(t))
+        }
+        (None, None) => None,
+    };
+    let (label, mut params, stops, ic) = match (&args.ic, &args.scene) {
+        (Some(path), _) => {
+            let t = t_end_tff.ok_or_else(|| {
+                anyhow::anyhow!(
+                    "--ic needs --t-end T_FF (free-fall times) or --t-end-code T (code units): the IC file has no end time"
+                )
+            })?;
             let p = larson::Params {
-                t_end_tff: units::code_to_tff(t),
+                t_end_tff: t,
                 ..larson::Params::default()
             };
             let bodies = initial::read_csv(path)?;
@@ -42,11 +56,7 @@ fn problem(args: &PrecisionArgs) -> anyhow::Result<Problem> {
             let name = scene.as_deref().unwrap_or("fig2");
             let (s, seed) = Scene::find(name)?;
             let mut p = s.params(seed);
-            if let Some(t) = args.t_end {
-                anyhow::ensure!(
-                    t > 0.0 && t.is_finite(),
-                    "--t-end = {t} is not accepted: a finite time > 0 (t_ff)"
-                );
+            if let Some(t) = t_end_tff {
                 p.t_end_tff = t;
             }
             let stops = s
@@ -75,22 +85,12 @@ fn problem(args: &PrecisionArgs) -> anyhow::Result<Problem> {
     })
 }
 
-fn methods(args: &PrecisionArgs) -> anyhow::Result<Vec<Method>> {
-    let Some(names) = &args.methods else {
-        return Ok(Method::ALL.to_vec());
-    };
-    names
-        .iter()
-        .map(|n| {
-            Method::parse(n.trim()).ok_or_else(|| {
-                let all: Vec<_> = Method::ALL.iter().map(|m| m.name()).collect();
-                anyhow::anyhow!(
-                    "--methods {n}: unknown method; accepted are {}",
-                    all.join(", ")
-                )
-            })
-        })
-        .collect()
+fn methods(args: &PrecisionArgs) -> Vec<Method> {
+    if args.methods.is_empty() {
+        Method::ALL.to_vec()
+    } else {
+        args.methods.clone()
+    }
 }
 
 fn check_values(
@@ -111,7 +111,7 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
         "--repeats = 0 is not accepted: at least 1"
     );
     let problem = problem(&args)?;
-    let methods = methods(&args)?;
+    let methods = methods(&args);
     let etas = args
         .eta
         .clone()
@@ -135,11 +135,12 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
         "0 < η <= 1",
     )?;
 
-    let prefix = &args.out;
+    let prefix = &crate::commands::deprecated(None, args.old_out.clone(), "--out", "--prefix")
+        .unwrap_or_else(|| args.prefix.clone());
     if let Some(dir) = prefix.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| {
             anyhow::anyhow!(
-                "--out {}: cannot create {}: {e}",
+                "--prefix {}: cannot create {}: {e}",
                 prefix.display(),
                 dir.display()
             )
@@ -147,7 +148,7 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
     }
     let csv_path = prefix.with_extension("csv");
     let mut csv = csv::Writer::from_path(&csv_path)
-        .map_err(|e| anyhow::anyhow!("--out {}: cannot write: {e}", csv_path.display()))?;
+        .map_err(|e| anyhow::anyhow!("--prefix {}: cannot write: {e}", csv_path.display()))?;
 
     eprintln!("reference: η = {reference_eta} …");
     let reference = match precision::reference(&problem, reference_eta) {
@@ -196,9 +197,9 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
         }
     }
     drop(csv);
-    let end = match &args.ic {
-        Some(_) => format!("t = {} (code units)", t_end),
-        None => format!("t = {:.2} t_ff", problem.params.t_end_tff),
+    let end = match (&args.ic, args.t_end_code) {
+        (Some(_), Some(t)) => format!("t = {t} (code units)"),
+        _ => format!("t = {:.2} t_ff", problem.params.t_end_tff),
     };
     let title = format!(
         "Work against precision: {}{}, to {end}",
@@ -209,7 +210,7 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
             ""
         },
     );
-    chart::precision_chart(prefix, &title, &rows)?;
+    chart::precision_chart(prefix, &title, &precision::curves(&rows))?;
     recording::write(&prefix.with_extension("rrd"), &title, &rows)?;
     let mut out = std::io::stdout().lock();
     writeln!(

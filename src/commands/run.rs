@@ -11,7 +11,7 @@ use larson::physics::integrator::StepSize;
 use larson::physics::observer::Observer;
 use larson::physics::run::{self, Ending, RunOptions, Summary};
 use larson::physics::scenes::Scene;
-use larson::record::{McapRecorder, RecordOptions, RerunRecorder};
+use larson::record::{self, RecordOptions};
 use larson::{InitialConditions, Params, Simulation};
 
 use crate::cli::RunArgs;
@@ -78,6 +78,7 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
         p.step_control.eta = v;
     }
     if let Some(v) = args.pressure_calibration {
+        larson::physics::params::check_pressure_calibration(v)?;
         p.pressure_calibration = v;
     }
     if let Some(v) = args.min_particles {
@@ -91,6 +92,10 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
     }
     if args.no_gravity {
         p.forces.gravity = false;
+    }
+    if args.gravity_only {
+        // Gravity alone, as in `bench precision --gravity-only`: no merging either.
+        p.capture_radius = 0.0;
     }
     if let Some(x) = args.max_energy_error {
         if !(x > 0.0 && x.is_finite()) {
@@ -124,13 +129,7 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
         "--log-every = 0 is not accepted: an integer >= 1"
     );
     for path in &args.out {
-        match path.extension().and_then(|e| e.to_str()) {
-            Some("rrd") | Some("mcap") => {}
-            _ => anyhow::bail!(
-                "--out {}: unknown format; accepted are FILE.rrd (Rerun) and FILE.mcap (MCAP)",
-                path.display()
-            ),
-        }
+        record::Format::of("--out", path)?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| {
                 anyhow::anyhow!(
@@ -151,12 +150,7 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     let mut sim = Simulation::new(plan.params.clone(), plan.ic)?;
     let mut recorders: Vec<Box<dyn Observer>> = Vec::new();
     for path in &args.out {
-        let recorder = if path.extension().is_some_and(|e| e == "mcap") {
-            McapRecorder::create(path, &plan.label, options)?
-        } else {
-            RerunRecorder::create(path, &plan.label, options)?
-        };
-        recorders.push(Box::new(recorder));
+        recorders.push(Box::new(record::create(path, &plan.label, options)?));
     }
     let bar = progress_bar(args.quiet);
     let t_end = plan.params.t_end_tff;

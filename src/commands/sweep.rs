@@ -4,46 +4,23 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use larson::studies::sweep::larson_tables::{TABLE_1, TABLE_2};
 use larson::studies::sweep::{self, tables, Row, SweepSpec};
 
 use crate::cli::{GridArgs, MergeArgs, SweepArgs, SweepCommand};
 
-fn parse_list(
-    flag: &'static str,
-    text: &Option<String>,
-    default: &[f64],
-    accepted: &str,
-) -> anyhow::Result<Vec<f64>> {
-    let Some(text) = text else {
-        return Ok(default.to_vec());
-    };
-    if text.trim().is_empty() {
-        anyhow::bail!("{flag} = (empty) is not accepted: {accepted}");
-    }
-    text.split(',')
-        .map(|t| {
-            t.trim()
-                .parse::<f64>()
-                .map_err(|_| anyhow::anyhow!("{flag} = {t} is not accepted: {accepted}"))
-        })
-        .collect()
-}
-
 fn spec(grid: &GridArgs, shard: Option<(u64, u64)>) -> anyhow::Result<SweepSpec> {
-    let alphas = parse_list(
-        "--alpha",
-        &grid.alpha,
-        &sweep::PAPER_ALPHAS,
-        "a comma-separated list of values in (0, 1)",
-    )?;
-    let betas = parse_list(
-        "--beta",
-        &grid.beta,
-        &sweep::PAPER_BETAS,
-        "a comma-separated list of values in [0, 1)",
-    )?;
+    let or_paper = |given: &[f64], paper: &[f64]| {
+        if given.is_empty() {
+            paper.to_vec()
+        } else {
+            given.to_vec()
+        }
+    };
+    let alphas = or_paper(&grid.alpha, &sweep::PAPER_ALPHAS);
+    let betas = or_paper(&grid.beta, &sweep::PAPER_BETAS);
     let spec = SweepSpec {
-        skip_paper_gap: grid.alpha.is_none() && grid.beta.is_none(),
+        skip_paper_gap: grid.alpha.is_empty() && grid.beta.is_empty(),
         alphas,
         betas,
         seeds: grid.seeds,
@@ -70,11 +47,24 @@ fn parse_shard(text: &str) -> anyhow::Result<(u64, u64)> {
     Ok((i, n))
 }
 
-fn prefix_for(charts: &Option<PathBuf>, csv: &Path) -> Option<PathBuf> {
-    match charts {
-        Some(p) if p.as_os_str() == "none" => None,
-        Some(p) => Some(p.clone()),
-        None => Some(csv.with_extension("")),
+/// Where the charts and table files go: `--prefix`, none with `--no-charts`
+/// (or the deprecated `--charts none`), else `default`.
+fn prefix_for(
+    prefix: &Option<PathBuf>,
+    no_charts: bool,
+    charts: &Option<PathBuf>,
+    default: PathBuf,
+) -> Option<PathBuf> {
+    let old = charts.clone();
+    if old.is_some() {
+        eprintln!("warning: --charts is deprecated and goes in the next release; use --prefix PREFIX or --no-charts");
+    }
+    match (prefix, no_charts, old) {
+        (_, true, _) => None,
+        (Some(p), _, _) => Some(p.clone()),
+        (None, _, Some(p)) if p.as_os_str() == "none" => None,
+        (None, _, Some(p)) => Some(p),
+        (None, _, None) => Some(default),
     }
 }
 
@@ -94,7 +84,8 @@ fn report(rows: &[Row], prefix: Option<&Path>) -> anyhow::Result<()> {
                 .unwrap_or_default()
         ));
         std::fs::write(&md, &text).map_err(|e| anyhow::anyhow!("{}: {e}", md.display()))?;
-        let files = larson::render::chart::sweep_charts(prefix, &cells)?;
+        let drawn: Vec<_> = cells.iter().map(|c| c.drawn()).collect();
+        let files = larson::render::chart::sweep_charts(prefix, &drawn, &TABLE_1, &TABLE_2)?;
         println!("tables: {}", md.display());
         for f in files {
             println!("chart: {}", f.display());
@@ -110,6 +101,12 @@ pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
     }
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let spec = spec(&args.grid, shard)?;
+    let prefix = prefix_for(
+        &args.prefix,
+        args.no_charts,
+        &args.charts,
+        args.out.with_extension(""),
+    );
     let threads = args
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -145,11 +142,19 @@ pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
         args.out.display(),
         already.min(rows.len())
     );
-    report(&rows, prefix_for(&args.charts, &args.out).as_deref())?;
+    report(&rows, prefix.as_deref())?;
     Ok(ExitCode::SUCCESS)
 }
 
 fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
+    let prefix = |first: &Path| {
+        prefix_for(
+            &args.prefix,
+            args.no_charts,
+            &args.charts,
+            first.with_file_name("merged"),
+        )
+    };
     let mut files = Vec::new();
     for input in &args.inputs {
         if input.is_dir() {
@@ -169,6 +174,7 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
         "no shard CSVs found in {:?}",
         args.inputs
     );
+    let prefix = prefix(&files[0]);
     let rows = sweep::merge(&files)?;
     let spec = spec(&args.grid, None)?;
     let have: std::collections::BTreeSet<_> = rows.iter().map(Row::key).collect();
@@ -213,7 +219,6 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
         }
         std::fs::write(out, text).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
     }
-    let first = files[0].with_file_name("merged.csv");
-    report(&rows, prefix_for(&args.charts, &first).as_deref())?;
+    report(&rows, prefix.as_deref())?;
     Ok(code)
 }

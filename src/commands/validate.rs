@@ -6,48 +6,45 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use larson::physics::observer::Observer;
-use larson::record::{RecordOptions, RerunRecorder};
+use larson::record::{self, RecordOptions};
 use larson::studies::checks::{self, CheckResult, Fidelity};
 
 use crate::cli::ValidateArgs;
+use crate::commands::deprecated;
 
-fn chosen(args: &ValidateArgs) -> anyhow::Result<Vec<&'static str>> {
+/// The checks to run: all in the table's order, or those `--only` names, in
+/// its order (clap has refused unknown names).
+fn chosen(args: &ValidateArgs) -> Vec<&'static str> {
     if args.only.is_empty() {
-        return Ok(checks::CHECKS.to_vec());
+        return checks::CHECKS.to_vec();
     }
     args.only
         .iter()
-        .map(|name| {
-            checks::CHECKS
-                .iter()
-                .copied()
-                .find(|c| c == name)
-                .ok_or_else(|| {
-                    anyhow::anyhow!(
-                        "--only {name} is not accepted: one of {}",
-                        checks::CHECKS.join(", ")
-                    )
-                })
-        })
+        .filter_map(|name| checks::CHECKS.iter().copied().find(|c| c == name))
         .collect()
 }
 
 pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
-    let names = chosen(&args)?;
+    let names = chosen(&args);
     let settings = checks::Settings {
         fidelity: Fidelity::Full,
-        particles: args.particles,
+        n: deprecated(args.n, args.particles, "--particles", "--n"),
         pressure_calibration: args.pressure_calibration,
     };
     settings.check()?;
-    if let Some(dir) = &args.out {
+    let out: Option<PathBuf> = deprecated(
+        args.out_dir.clone(),
+        args.old_out.clone(),
+        "--out DIR",
+        "--out-dir DIR",
+    );
+    if let Some(dir) = &out {
         std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create --out {}", dir.display()))?;
+            .with_context(|| format!("cannot create --out-dir {}", dir.display()))?;
     }
-    let out: Option<PathBuf> = args.out.clone();
     let mut recorders = |label: &str| -> larson::Result<Box<dyn Observer>> {
         match &out {
-            Some(dir) => Ok(Box::new(RerunRecorder::create(
+            Some(dir) => Ok(Box::new(record::create(
                 &dir.join(format!("{label}.rrd")),
                 label,
                 RecordOptions {

@@ -156,6 +156,22 @@ impl Default for Params {
     }
 }
 
+/// The largest factor `--pressure-calibration` accepts, wherever it is given
+/// (`run`, `validate`): the flag's range is (0, 5]. The library's own guard in
+/// [`Params::validate`] goes to 10, because the oscillation check rescales f by
+/// the relaxed gas's pair count (about 1.2×) to hold C².
+pub const PRESSURE_CALIBRATION_MAX: f64 = 5.0;
+
+/// Refuses a `--pressure-calibration` outside (0, [`PRESSURE_CALIBRATION_MAX`]].
+pub fn check_pressure_calibration(f: f64) -> Result<()> {
+    check(
+        "--pressure-calibration",
+        f,
+        f > 0.0 && f <= PRESSURE_CALIBRATION_MAX,
+        "0 < pressure-calibration <= 5",
+    )
+}
+
 fn check(name: &'static str, value: f64, ok: bool, accepted: &str) -> Result<()> {
     if ok && value.is_finite() {
         Ok(())
@@ -214,10 +230,10 @@ impl Params {
             "0 <= softening < 1",
         )?;
         check(
-            "--pressure-calibration",
+            "Params::pressure_calibration",
             self.pressure_calibration,
             self.pressure_calibration > 0.0 && self.pressure_calibration <= 10.0,
-            "0 < pressure-calibration <= 10",
+            "0 < pressure_calibration <= 10 (the library's guard; the flag accepts up to 5)",
         )?;
         check(
             "--tolerance",
@@ -233,10 +249,10 @@ impl Params {
             ));
         }
         check(
-            "--wall-radius",
+            "Params::wall_radius",
             self.wall_radius,
             (0.0..=100.0).contains(&self.wall_radius),
-            "0 (no wall) or 0 < wall-radius <= 100",
+            "0 (no wall) or 0 < wall_radius <= 100 (R0)",
         )?;
         if self.min_particles < 2 {
             return Err(Error::invalid(
@@ -261,17 +277,22 @@ impl Params {
             "0 < eta <= 1",
         )?;
         check(
-            "--eta-viscous",
+            "Params::step_control.eta_viscous",
             sc.eta_viscous,
             sc.eta_viscous > 0.0 && sc.eta_viscous <= 1.0,
-            "0 < eta-viscous <= 1",
+            "0 < eta_viscous <= 1",
         )?;
-        check("dt_max", sc.dt_max, sc.dt_max > 0.0, "dt_max > 0")?;
         check(
-            "dt_min",
+            "Params::step_control.dt_max",
+            sc.dt_max,
+            sc.dt_max > 0.0,
+            "dt_max > 0 (code units)",
+        )?;
+        check(
+            "Params::step_control.dt_min",
             sc.dt_min,
             sc.dt_min > 0.0 && sc.dt_min < sc.dt_max,
-            "0 < dt_min < dt_max",
+            "0 < dt_min < dt_max (code units)",
         )?;
         Ok(())
     }

@@ -92,6 +92,12 @@ pub const SCENES: [Scene; 6] = [
     },
 ];
 
+/// Every name [`Scene::find`] accepts: the six scenes, and fig6's two seeds
+/// as `fig6a` and `fig6b`.
+pub const SCENE_NAMES: [&str; 8] = [
+    "fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig6a", "fig6b",
+];
+
 impl Scene {
     /// Looks a scene up by name; `fig6a` and `fig6b` select fig6's seeds.
     /// Returns the scene and the seed to use.

@@ -1,4 +1,7 @@
-//! Wall time per stage of the step, reported by the benchmark.
+//! Wall time per stage of the step, reported by the benchmark. Each second is
+//! booked under exactly one stage: the step's own stages exclude the force
+//! evaluations they trigger, which the force field books under neighbours,
+//! pair forces and gravity.
 
 use std::time::{Duration, Instant};
 
@@ -17,6 +20,8 @@ pub enum Stage {
     Gravity,
     /// Kicks and drifts.
     KickDrift,
+    /// Reflection at the wall.
+    Wall,
     /// Capture and merging.
     Merge,
     /// Energies, momenta, objects.
@@ -36,6 +41,9 @@ pub struct StageTimers {
     pub gravity_secs: f64,
     /// Kicks and drifts.
     pub kick_drift_secs: f64,
+    /// Reflection at the wall (0 without one).
+    #[serde(default)]
+    pub wall_reflection_secs: f64,
     /// Merging.
     pub merge_secs: f64,
     /// Diagnostics.
@@ -51,9 +59,13 @@ impl StageTimers {
     /// Adds the time since `since` to `stage` and returns now.
     pub fn lap(&mut self, stage: Stage, since: Instant) -> Instant {
         let now = Instant::now();
-        let secs = now.duration_since(since).as_secs_f64();
-        *self.slot(stage) += secs;
+        self.add_secs(stage, now.duration_since(since).as_secs_f64());
         now
+    }
+
+    /// Adds `secs` to `stage` (a negative rounding remainder counts as 0).
+    pub fn add_secs(&mut self, stage: Stage, secs: f64) {
+        *self.slot(stage) += secs.max(0.0);
     }
 
     fn slot(&mut self, stage: Stage) -> &mut f64 {
@@ -63,6 +75,7 @@ impl StageTimers {
             Stage::PairForces => &mut self.pair_forces_secs,
             Stage::Gravity => &mut self.gravity_secs,
             Stage::KickDrift => &mut self.kick_drift_secs,
+            Stage::Wall => &mut self.wall_reflection_secs,
             Stage::Merge => &mut self.merge_secs,
             Stage::Diagnostics => &mut self.diagnostics_secs,
         }
@@ -75,20 +88,25 @@ impl StageTimers {
         self.pair_forces_secs += other.pair_forces_secs;
         self.gravity_secs += other.gravity_secs;
         self.kick_drift_secs += other.kick_drift_secs;
+        self.wall_reflection_secs += other.wall_reflection_secs;
         self.merge_secs += other.merge_secs;
         self.diagnostics_secs += other.diagnostics_secs;
     }
 
+    /// Total, seconds.
+    pub fn total_secs(&self) -> f64 {
+        self.timestep_secs
+            + self.neighbours_secs
+            + self.pair_forces_secs
+            + self.gravity_secs
+            + self.kick_drift_secs
+            + self.wall_reflection_secs
+            + self.merge_secs
+            + self.diagnostics_secs
+    }
+
     /// Total.
     pub fn total(&self) -> Duration {
-        Duration::from_secs_f64(
-            self.timestep_secs
-                + self.neighbours_secs
-                + self.pair_forces_secs
-                + self.gravity_secs
-                + self.kick_drift_secs
-                + self.merge_secs
-                + self.diagnostics_secs,
-        )
+        Duration::from_secs_f64(self.total_secs())
     }
 }

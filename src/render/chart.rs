@@ -8,8 +8,41 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::studies::sweep::larson_tables::{TABLE_1, TABLE_2};
-use crate::studies::sweep::tables::Cell;
+
+/// One cell of a sweep as the charts draw it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cell {
+    /// α.
+    pub alpha: f64,
+    /// β.
+    pub beta: f64,
+    /// Mean object count.
+    pub objects: f64,
+    /// Its standard error.
+    pub objects_se: f64,
+    /// Mean largest share, percent.
+    pub largest_pct: f64,
+    /// Its standard error.
+    pub largest_pct_se: f64,
+    /// The paper's object count for the cell, if it has one.
+    pub paper_objects: Option<f64>,
+    /// The paper's largest share for the cell, percent, if it has one.
+    pub paper_largest_pct: Option<f64>,
+}
+
+/// A paper's table: (α, β, value) rows.
+pub type PaperTable<'a> = &'a [(f64, f64, f64)];
+
+/// One curve of the work-precision chart: a method's (wall time, error) points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    /// The legend's name.
+    pub name: String,
+    /// Its colour.
+    pub color: (u8, u8, u8),
+    /// (median wall time in s, error), any order.
+    pub points: Vec<(f64, f64)>,
+}
 
 static FONT: Once = Once::new();
 
@@ -24,7 +57,7 @@ pub(crate) fn register_font() {
 }
 
 fn chart_err(path: &Path, e: impl std::fmt::Display) -> Error {
-    Error::Recorder(format!("chart {}: {e}", path.display()))
+    Error::output(path, format!("cannot draw the chart: {e}"))
 }
 
 type DrawResult = std::result::Result<(), String>;
@@ -50,8 +83,15 @@ pub fn render(
     Ok(())
 }
 
-/// The sweep's two charts: `PREFIX-objects.{svg,png}` and `PREFIX-largest.{svg,png}`.
-pub fn sweep_charts(prefix: &Path, cells: &[Cell]) -> Result<Vec<std::path::PathBuf>> {
+/// The sweep's two charts: `PREFIX-objects.{svg,png}` (object count against
+/// M/M_J, with the paper's `table_1`) and `PREFIX-largest.{svg,png}` (largest
+/// share against β, with the paper's `table_2`).
+pub fn sweep_charts(
+    prefix: &Path,
+    cells: &[Cell],
+    table_1: PaperTable,
+    table_2: PaperTable,
+) -> Result<Vec<std::path::PathBuf>> {
     let name = prefix
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
@@ -60,13 +100,13 @@ pub fn sweep_charts(prefix: &Path, cells: &[Cell]) -> Result<Vec<std::path::Path
     let largest = prefix.with_file_name(format!("{name}-largest"));
     render(
         &objects,
-        |r| objects_vs_jeans(r, cells),
-        |r| objects_vs_jeans(r, cells),
+        |r| objects_vs_jeans(r, cells, table_1),
+        |r| objects_vs_jeans(r, cells, table_1),
     )?;
     render(
         &largest,
-        |r| largest_vs_beta(r, cells),
-        |r| largest_vs_beta(r, cells),
+        |r| largest_vs_beta(r, cells, table_2),
+        |r| largest_vs_beta(r, cells, table_2),
     )?;
     Ok([&objects, &largest]
         .iter()
@@ -96,6 +136,7 @@ fn distinct(mut v: Vec<f64>) -> Vec<f64> {
 pub fn objects_vs_jeans<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     cells: &[Cell],
+    table_1: PaperTable,
 ) -> std::result::Result<(), String> {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
@@ -106,7 +147,7 @@ pub fn objects_vs_jeans<DB: DrawingBackend>(
         * 1.1;
     let y_max = cells
         .iter()
-        .map(|c| (c.objects + c.objects_se).max(c.larson_objects.unwrap_or(0.0)))
+        .map(|c| (c.objects + c.objects_se).max(c.paper_objects.unwrap_or(0.0)))
         .fold(1.0, f64::max)
         * 1.15;
     let mut chart = ChartBuilder::on(root)
@@ -161,7 +202,7 @@ pub fn objects_vs_jeans<DB: DrawingBackend>(
                 )
             }))
             .map_err(e)?;
-        let larson: Vec<(f64, f64)> = TABLE_1
+        let larson: Vec<(f64, f64)> = table_1
             .iter()
             .filter(|t| (t.1 - beta).abs() < 1e-9)
             .map(|t| ((2.0 * t.0).powf(-1.5), t.2))
@@ -191,12 +232,13 @@ pub fn objects_vs_jeans<DB: DrawingBackend>(
 pub fn largest_vs_beta<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     cells: &[Cell],
+    table_2: PaperTable,
 ) -> std::result::Result<(), String> {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
     let y_max = cells
         .iter()
-        .map(|c| (c.largest_pct + c.largest_pct_se).max(c.larson_largest_pct.unwrap_or(0.0)))
+        .map(|c| (c.largest_pct + c.largest_pct_se).max(c.paper_largest_pct.unwrap_or(0.0)))
         .fold(10.0, f64::max)
         * 1.15;
     let mut chart = ChartBuilder::on(root)
@@ -240,7 +282,7 @@ pub fn largest_vs_beta<DB: DrawingBackend>(
                 )
             }))
             .map_err(e)?;
-        let mut larson: Vec<(f64, f64)> = TABLE_2
+        let mut larson: Vec<(f64, f64)> = table_2
             .iter()
             .filter(|t| (t.0 - alpha).abs() < 1e-9)
             .map(|t| (t.1, t.2))
@@ -272,57 +314,36 @@ pub fn largest_vs_beta<DB: DrawingBackend>(
     Ok(())
 }
 
-const METHOD_COLORS: [(u8, u8, u8); 5] = [
-    (200, 60, 40),
-    (230, 150, 30),
-    (40, 120, 200),
-    (40, 160, 80),
-    (140, 80, 180),
-];
-
-/// The colour of the k-th method of [`crate::studies::precision::Method::ALL`] (chart and recording alike).
-pub fn method_color(k: usize) -> (u8, u8, u8) {
-    METHOD_COLORS[k % METHOD_COLORS.len()]
-}
-
 /// The work-precision chart to `PREFIX.{svg,png}`: error against median wall
-/// time, log-log, one curve per method, failed runs left out.
-pub fn precision_chart(
-    prefix: &Path,
-    title: &str,
-    rows: &[crate::studies::precision::Row],
-) -> Result<()> {
+/// time, log-log, one curve per method (curves without points are left out).
+pub fn precision_chart(prefix: &Path, title: &str, curves: &[Curve]) -> Result<()> {
     render(
         prefix,
-        |r| draw_precision(r, title, rows),
-        |r| draw_precision(r, title, rows),
+        |r| draw_precision(r, title, curves),
+        |r| draw_precision(r, title, curves),
     )
 }
 
 fn draw_precision<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
-    rows: &[crate::studies::precision::Row],
+    curves: &[Curve],
 ) -> DrawResult {
-    use crate::studies::precision::Method;
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
-    let ok: Vec<_> = rows
-        .iter()
-        .filter(|r| r.outcome == "ok" && r.error > 0.0 && r.wall_secs > 0.0)
-        .collect();
-    let range = |f: &dyn Fn(&crate::studies::precision::Row) -> f64| {
-        let (lo, hi) = ok.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
-            (lo.min(f(r)), hi.max(f(r)))
+    let all: Vec<(f64, f64)> = curves.iter().flat_map(|c| c.points.clone()).collect();
+    let range = |f: &dyn Fn(&(f64, f64)) -> f64| {
+        let (lo, hi) = all.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), p| {
+            (lo.min(f(p)), hi.max(f(p)))
         });
-        if ok.is_empty() {
+        if all.is_empty() {
             (1e-3, 1.0)
         } else {
             (lo / 2.0, hi * 2.0)
         }
     };
-    let (x0, x1) = range(&|r| r.wall_secs);
-    let (y0, y1) = range(&|r| r.error);
+    let (x0, x1) = range(&|p| p.0);
+    let (y0, y1) = range(&|p| p.1);
     let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 20))
         .margin(15)
@@ -337,22 +358,18 @@ fn draw_precision<DB: DrawingBackend>(
         .y_label_formatter(&|v| format!("{v:.0e}"))
         .draw()
         .map_err(e)?;
-    for (k, method) in Method::ALL.iter().enumerate() {
-        let mut pts: Vec<(f64, f64)> = ok
-            .iter()
-            .filter(|r| r.method == method.name())
-            .map(|r| (r.wall_secs, r.error))
-            .collect();
+    for curve in curves {
+        let mut pts = curve.points.clone();
         if pts.is_empty() {
             continue;
         }
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let (cr, cg, cb) = method_color(k);
+        let (cr, cg, cb) = curve.color;
         let color = RGBColor(cr, cg, cb);
         chart
             .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
             .map_err(e)?
-            .label(method.name())
+            .label(curve.name.as_str())
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
         chart
             .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))

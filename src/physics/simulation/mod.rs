@@ -1,17 +1,15 @@
-//! The simulation: state, calibration and the step.
-//!
-//! [`Simulation::step`] reads like the algorithm: choose the step → kick, drift,
-//! [neighbours → pressure and viscosity → gravity], kick → merge → diagnostics.
-//! With a reflecting wall ([`crate::physics::wall`]) bodies that crossed it are
-//! mirrored back after the drift. Each stage is timed. Merging comes after the closing kick, so a captured
-//! pair has received all its kicks before its energy is booked (PHYSICS.md).
+//! The simulation: its state (this file), the calibration of C
+//! ([`calibration`]) and the step as named stages ([`step`]).
+
+mod calibration;
+mod step;
+
+pub use calibration::Calibration;
 
 use glam::DVec3;
-use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::physics::bodies::Bodies;
-use crate::physics::capture;
 use crate::physics::diagnostics::Diagnostics;
 use crate::physics::events::Event;
 use crate::physics::field::{ForceConstants, ForceField};
@@ -21,10 +19,9 @@ use crate::physics::initial;
 use crate::physics::integrator::{StepSize, StepWork};
 use crate::physics::objects;
 use crate::physics::params::Params;
-use crate::physics::timers::{Stage, StageTimers};
-use crate::physics::timestep::{self, Limiter};
+use crate::physics::timers::StageTimers;
+use crate::physics::timestep::Limiter;
 use crate::physics::units;
-use crate::physics::wall;
 
 /// Where the initial state comes from.
 #[derive(Debug, Clone)]
@@ -33,35 +30,6 @@ pub enum InitialConditions {
     Sphere,
     /// Given bodies (e.g. read from CSV); `Params::alpha` calibrates C.
     Bodies(Bodies),
-}
-
-/// What the initial configuration realised, and the derived constants.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Calibration {
-    /// Bodies at the start.
-    pub n: usize,
-    /// Gravitational energy W0 of the initial configuration (softened as the force is).
-    pub w0: f64,
-    /// E0 = K0 + W0 (W0 counted only when gravity acts).
-    pub e0: f64,
-    /// Realised α: half the virial of the pressure force at C²_virial over |W0|.
-    pub alpha: f64,
-    /// Realised β: K0 / |W0| (all initial motion is rotation for the sphere).
-    pub beta: f64,
-    /// Isothermal sound speed c, from α|W0| = (3/2) M c².
-    pub sound_speed: f64,
-    /// The virial value of C² on the initial neighbour pairs.
-    pub c2_virial: f64,
-    /// The calibration factor applied.
-    pub pressure_calibration: f64,
-    /// The applied C² = factor × C²_virial (0 with pressure off).
-    pub c2: f64,
-    /// C / c.
-    pub c_over_sound_speed: f64,
-    /// Mean interacting partners per particle at the start.
-    pub mean_neighbours: f64,
-    /// Number of Jeans masses (2α)^(-3/2).
-    pub jeans_masses: f64,
 }
 
 /// A running simulation.
@@ -133,27 +101,8 @@ impl Simulation {
         };
         field.constants.c2 = c2;
         field.evaluate(&bodies);
-        let sound_speed = (2.0 * params.alpha * w_ref.abs() / (3.0 * mass)).sqrt();
-        let k0 = bodies.kinetic_energy();
-        let e0 = k0 + field.potential;
-        let calibration = Calibration {
-            n: bodies.len(),
-            w0: w_ref,
-            e0,
-            alpha: pressure::thermal_equivalent(&bodies, &field.pairs, c2_virial) / w_ref.abs(),
-            beta: k0 / w_ref.abs(),
-            sound_speed,
-            c2_virial,
-            pressure_calibration: params.pressure_calibration,
-            c2,
-            c_over_sound_speed: if sound_speed > 0.0 {
-                c2.sqrt() / sound_speed
-            } else {
-                0.0
-            },
-            mean_neighbours: field.mean_neighbours(),
-            jeans_masses: params.jeans_masses(),
-        };
+        let calibration = Calibration::measure(&params, &bodies, &field, w_ref, c2_virial, c2);
+        let e0 = calibration.e0;
         let p_scale = (mass * w_ref.abs()).sqrt().max(f64::MIN_POSITIVE);
         let r_rms = ((0..bodies.len())
             .map(|i| bodies.mass[i] * bodies.pos[i].length_squared())
@@ -193,147 +142,6 @@ impl Simulation {
         };
         sim.diagnostics = sim.measure(0.0, Limiter::Maximum);
         Ok(sim)
-    }
-
-    /// One step, never past `t_limit` (code units); returns this step's events.
-    pub fn step(&mut self, t_limit: f64) -> Result<&[Event]> {
-        let t = self.timers.start();
-        let (dt, limiter) = match self.params.step_size {
-            StepSize::Fixed(h) => (h, Limiter::Fixed),
-            StepSize::Adaptive => {
-                let (h, why) =
-                    timestep::adaptive(&self.bodies, &self.field, &self.params.step_control);
-                if h < self.params.step_control.dt_min {
-                    return Err(Error::StepCollapsed {
-                        step: self.step,
-                        time_tff: self.time_tff(),
-                        dt: h,
-                        floor: self.params.step_control.dt_min,
-                    });
-                }
-                (h, why)
-            }
-        };
-        let dt = dt.min(t_limit - self.time).max(0.0);
-        let t = self.timers.lap(Stage::Timestep, t);
-
-        let field_before = self.field.timers.total();
-        self.work += self
-            .params
-            .integrator
-            .advance(&mut self.bodies, &mut self.field, dt);
-        self.time += dt;
-        self.step += 1;
-        if self.params.wall_radius > 0.0 {
-            let hit = wall::reflect(&mut self.bodies, self.params.wall_radius);
-            if hit.count > 0 {
-                self.wall_impulse += hit.impulse;
-                self.wall_bounces += hit.count as u64;
-                self.field.evaluate(&self.bodies);
-            }
-        }
-        let t = {
-            let now = self.timers.start();
-            let in_field = (self.field.timers.total() - field_before).as_secs_f64();
-            self.timers.kick_drift_secs += (now - t).as_secs_f64() - in_field;
-            now
-        };
-
-        // The field was evaluated at these positions (kicks do not move bodies),
-        // so its nearest-neighbour distances say whether any pair is captured:
-        // the O(N²) capture search runs only when one is.
-        let rc = self.params.capture_radius;
-        self.events.clear();
-        // (A little slack, so the square root's rounding never hides a capture.)
-        if self.field.nearest.iter().any(|&d| d < rc * (1.0 + 1e-12)) {
-            let energy_before = self.bodies.kinetic_energy() + self.field.potential;
-            self.events = capture::merge_captured(
-                &mut self.bodies,
-                rc,
-                self.params.min_particles,
-                self.step,
-                units::code_to_tff(self.time),
-            );
-            if !self.events.is_empty() {
-                self.field.evaluate(&self.bodies);
-                let energy_after = self.bodies.kinetic_energy() + self.field.potential;
-                self.energy_offset += energy_before - energy_after;
-            }
-        }
-        let t = self.timers.lap(Stage::Merge, t);
-
-        self.check_finite()?;
-        self.diagnostics = self.measure(dt, limiter);
-        self.timers.lap(Stage::Diagnostics, t);
-        Ok(&self.events)
-    }
-
-    /// True when every position and velocity is finite.
-    pub fn is_finite(&self) -> bool {
-        self.check_finite().is_ok()
-    }
-
-    fn check_finite(&self) -> Result<()> {
-        for i in 0..self.bodies.len() {
-            let quantity = if !self.bodies.pos[i].is_finite() {
-                "position"
-            } else if !self.bodies.vel[i].is_finite() {
-                "velocity"
-            } else {
-                continue;
-            };
-            return Err(Error::NonFinite {
-                step: self.step,
-                time_tff: self.time_tff(),
-                id: self.bodies.id[i],
-                quantity,
-            });
-        }
-        Ok(())
-    }
-
-    fn measure(&self, dt: f64, limiter: Limiter) -> Diagnostics {
-        let b = &self.bodies;
-        let kinetic = b.kinetic_energy();
-        let potential = self.field.potential;
-        let budget =
-            kinetic + potential + self.energy_offset - self.work.pressure - self.work.viscosity;
-        let p = b.momentum();
-        let l = b.angular_momentum();
-        let (object_count, largest_share) =
-            objects::count_and_largest_share(b, self.params.min_particles);
-        Diagnostics {
-            step: self.step,
-            time_tff: self.time_tff(),
-            dt,
-            limiter,
-            kinetic,
-            potential,
-            thermal_equivalent: pressure::thermal_equivalent(
-                b,
-                &self.field.pairs,
-                self.field.constants.c2,
-            ),
-            energy_offset: self.energy_offset,
-            work_pressure: self.work.pressure,
-            work_viscosity: self.work.viscosity,
-            energy_budget_residual: (budget - self.calibration.e0) / self.e_scale,
-            momentum: p.to_array(),
-            angular_momentum: l.to_array(),
-            momentum_error: (p - self.p0).length() / self.p_scale,
-            angular_momentum_error: (l - self.l0).length() / self.l_scale,
-            mean_neighbours: self.field.mean_neighbours(),
-            bodies: b.len(),
-            gas: b.particles.iter().filter(|&&p| p == 1).count(),
-            object_count,
-            largest_share,
-            max_pair_force: self
-                .field
-                .pair_forces
-                .iter()
-                .map(|f| f.pressure + f.viscosity)
-                .fold(0.0, f64::max),
-        }
     }
 
     /// The parameters.

@@ -92,7 +92,7 @@ pub const OSC_SEEDS_FAST: u64 = 4;
 pub const AMPLITUDE: f64 = 0.5;
 
 fn particles(settings: &Settings) -> usize {
-    settings.particles.unwrap_or(match settings.fidelity {
+    settings.n.unwrap_or(match settings.fidelity {
         Fidelity::Full => 150,
         Fidelity::Fast => 100,
     })

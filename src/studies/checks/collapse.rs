@@ -99,7 +99,7 @@ pub fn log_slope(points: &[(f64, f64)]) -> f64 {
 
 /// ρ ∝ r^s in the collapsing envelope, s = −2 ± 0.3.
 pub fn density_slope(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
-    let n = settings.particles.unwrap_or(match settings.fidelity {
+    let n = settings.n.unwrap_or(match settings.fidelity {
         Fidelity::Full => 1000,
         Fidelity::Fast => 400,
     });

@@ -40,7 +40,7 @@ pub struct Settings {
     /// Particles N in every check's runs instead of the fidelity's (bounded
     /// sphere 150, density slope 1000, critical scan 150, fig1 100); not the
     /// cold collapse's lattice. For resolution studies.
-    pub particles: Option<usize>,
+    pub n: Option<usize>,
     /// The pressure calibration factor f instead of the default
     /// ([`crate::physics::params::DEFAULT_PRESSURE_CALIBRATION`]), in every check's runs.
     pub pressure_calibration: Option<f64>,
@@ -50,7 +50,7 @@ impl From<Fidelity> for Settings {
     fn from(fidelity: Fidelity) -> Self {
         Self {
             fidelity,
-            particles: None,
+            n: None,
             pressure_calibration: None,
         }
     }
@@ -60,7 +60,7 @@ impl Settings {
     /// `params` with the overridden N and calibration, if any.
     pub(crate) fn apply(&self, params: crate::Params) -> crate::Params {
         crate::Params {
-            n: self.particles.unwrap_or(params.n),
+            n: self.n.unwrap_or(params.n),
             pressure_calibration: self
                 .pressure_calibration
                 .unwrap_or(params.pressure_calibration),
@@ -69,22 +69,15 @@ impl Settings {
     }
 
     /// Refuses fewer than 10 particles or more than 20 000, and a calibration
-    /// outside (0, 5]: `larson run` accepts up to 10, but the oscillation check
-    /// rescales f by the relaxed gas's pair count (about 1.2×) to keep C².
+    /// outside the flag's range, (0, 5] ([`crate::physics::params::PRESSURE_CALIBRATION_MAX`]).
     pub fn check(&self) -> Result<()> {
-        if let Some(n) = self.particles {
+        if let Some(n) = self.n {
             if !(10..=20_000).contains(&n) {
-                return Err(Error::invalid("--particles", n, "10 to 20000"));
+                return Err(Error::invalid("--n", n, "10 to 20000"));
             }
         }
         if let Some(f) = self.pressure_calibration {
-            if !(f > 0.0 && f <= 5.0) {
-                return Err(Error::invalid(
-                    "--pressure-calibration",
-                    f,
-                    "0 < pressure-calibration <= 5",
-                ));
-            }
+            crate::physics::params::check_pressure_calibration(f)?;
         }
         Ok(())
     }

@@ -15,6 +15,8 @@
 
 pub mod recording;
 
+use crate::choice::Choice;
+use crate::render::chart::Curve;
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
@@ -26,46 +28,57 @@ use crate::physics::params::Params;
 use crate::physics::run::{self, RunOptions};
 use crate::physics::simulation::{InitialConditions, Simulation};
 
-/// A method of the chart: an integrator and how its step is chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Method {
-    /// Explicit Euler on the adaptive step (parameter η).
-    Euler,
-    /// Kick-drift-kick leapfrog on a fixed step (parameter dt, code units).
-    LeapfrogFixed,
-    /// Kick-drift-kick leapfrog on the adaptive step (parameter η): the core's scheme.
-    Leapfrog,
-    /// Classical RK4 on the adaptive step (parameter η).
-    Rk4,
-    /// Yoshida's fourth-order leapfrog composition on the adaptive step (parameter η).
-    Yoshida4,
+crate::choice! {
+    /// A method of the chart: an integrator and how its step is chosen.
+    #[derive(Serialize, Deserialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum Method: "method" {
+        /// Explicit Euler on the adaptive step (parameter η).
+        Euler => "euler",
+        /// Kick-drift-kick leapfrog on a fixed step (parameter dt, code units).
+        LeapfrogFixed => "leapfrog-fixed",
+        /// Kick-drift-kick leapfrog on the adaptive step (parameter η): the core's scheme.
+        Leapfrog => "leapfrog",
+        /// Classical RK4 on the adaptive step (parameter η).
+        Rk4 => "rk4",
+        /// Yoshida's fourth-order leapfrog composition on the adaptive step (parameter η).
+        Yoshida4 => "yoshida4",
+    }
+}
+
+/// Each method's colour, chart and recording alike, in [`Choice::ALL`] order.
+const METHOD_COLORS: [(u8, u8, u8); 5] = [
+    (200, 60, 40),
+    (230, 150, 30),
+    (40, 120, 200),
+    (40, 160, 80),
+    (140, 80, 180),
+];
+
+/// The chart's curves: per method, in [`Choice::ALL`] order, the (median wall
+/// time, error) of its runs that finished with an error above 0.
+pub fn curves(rows: &[Row]) -> Vec<Curve> {
+    Method::ALL
+        .iter()
+        .map(|&method| Curve {
+            name: method.name().to_string(),
+            color: method.color(),
+            points: rows
+                .iter()
+                .filter(|r| {
+                    r.method == method.name() && r.outcome == "ok" && r.error > 0.0 && r.wall_secs > 0.0
+                })
+                .map(|r| (r.wall_secs, r.error))
+                .collect(),
+        })
+        .collect()
 }
 
 impl Method {
-    /// Every method, in chart order.
-    pub const ALL: [Method; 5] = [
-        Method::Euler,
-        Method::LeapfrogFixed,
-        Method::Leapfrog,
-        Method::Rk4,
-        Method::Yoshida4,
-    ];
-
-    /// Its name in the CSV and the chart.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Euler => "euler",
-            Method::LeapfrogFixed => "leapfrog-fixed",
-            Method::Leapfrog => "leapfrog",
-            Method::Rk4 => "rk4",
-            Method::Yoshida4 => "yoshida4",
-        }
-    }
-
-    /// Parses a name as [`Method::name`] spells it.
-    pub fn parse(name: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.name() == name)
+    /// Its colour in the chart and the recording.
+    pub fn color(self) -> (u8, u8, u8) {
+        let k = Method::ALL.iter().position(|&m| m == self).unwrap_or(0);
+        METHOD_COLORS[k % METHOD_COLORS.len()]
     }
 
     /// What its parameter is: `dt` (fixed step) or `eta` (adaptive step).

@@ -9,7 +9,7 @@ use rerun::blueprint::{Blueprint, Spatial2DView};
 
 use crate::error::Result;
 use crate::record::rerun::{rerun_err, APP_ID};
-use crate::render::chart::method_color;
+use crate::choice::Choice;
 use crate::studies::precision::{Method, Row};
 
 /// Writes the curves of `rows` to `path` (`.rrd`).
@@ -35,7 +35,7 @@ pub fn write(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
         .with_media_type(rerun::MediaType::markdown()),
     )
     .map_err(err)?;
-    for (k, method) in Method::ALL.iter().enumerate() {
+    for method in Method::ALL {
         let mut runs: Vec<&Row> = rows
             .iter()
             .filter(|r| r.method == method.name() && r.outcome == "ok" && r.error > 0.0)
@@ -50,7 +50,7 @@ pub fn write(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
             .iter()
             .map(|r| [r.wall_secs.log10() as f32, -(r.error.log10() as f32)])
             .collect();
-        let c = method_color(k);
+        let c = method.color();
         let color = rerun::Color::from_rgb(c.0, c.1, c.2);
         rec.log_static(
             format!("precision/{}/curve", method.name()),

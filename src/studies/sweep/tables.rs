@@ -33,6 +33,20 @@ pub struct Cell {
 }
 
 impl Cell {
+    /// The cell as the sweep's charts draw it.
+    pub fn drawn(&self) -> crate::render::chart::Cell {
+        crate::render::chart::Cell {
+            alpha: self.alpha,
+            beta: self.beta,
+            objects: self.objects,
+            objects_se: self.objects_se,
+            largest_pct: self.largest_pct,
+            largest_pct_se: self.largest_pct_se,
+            paper_objects: self.larson_objects,
+            paper_largest_pct: self.larson_largest_pct,
+        }
+    }
+
     /// Table 1 target: within max(1, 25 %) of Larson's.
     pub fn objects_ok(&self) -> Option<bool> {
         self.larson_objects

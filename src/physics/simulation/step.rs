@@ -1,0 +1,193 @@
+//! The step, as the paper's section 2 reads: choose the step → kick, drift
+//! (evaluating neighbours → pressure and viscosity → gravity), kick → reflect
+//! at the wall → capture → check that the state is finite → measure.
+//!
+//! Each stage is a function of its own, timed once by [`Simulation::timed`]:
+//! a stage's time excludes the force evaluations it triggers, which the field
+//! books under its own stages (neighbours, pair forces, gravity), so
+//! [`Simulation::timers`] adds the two without counting anything twice.
+//! Capture comes after the closing kick, so a captured pair has received all
+//! its kicks before its energy is booked (PHYSICS.md, "Merging").
+
+use std::time::Instant;
+
+use super::Simulation;
+use crate::error::{Error, Result};
+use crate::physics::capture;
+use crate::physics::diagnostics::Diagnostics;
+use crate::physics::events::Event;
+use crate::physics::forces::pressure;
+use crate::physics::integrator::StepSize;
+use crate::physics::objects;
+use crate::physics::timers::Stage;
+use crate::physics::timestep::{self, Limiter};
+use crate::physics::units;
+use crate::physics::wall;
+
+impl Simulation {
+    /// One step, never past `t_limit` (code units); returns this step's events.
+    pub fn step(&mut self, t_limit: f64) -> Result<&[Event]> {
+        let (dt, limiter) = self.timed(Stage::Timestep, |s| s.choose_step(t_limit))?;
+        self.timed(Stage::KickDrift, |s| s.kick_drift(dt));
+        self.timed(Stage::Wall, Self::reflect_at_wall);
+        self.timed(Stage::Merge, Self::capture);
+        self.timed(Stage::Diagnostics, |s| {
+            s.check_finite()?;
+            s.diagnostics = s.measure(dt, limiter);
+            Ok::<_, Error>(())
+        })?;
+        Ok(&self.events)
+    }
+
+    /// Runs one stage and books its wall time, less the time the force field
+    /// booked under its own stages meanwhile.
+    fn timed<T>(&mut self, stage: Stage, f: impl FnOnce(&mut Self) -> T) -> T {
+        let start = Instant::now();
+        let in_field_before = self.field.timers.total_secs();
+        let out = f(self);
+        let in_field = self.field.timers.total_secs() - in_field_before;
+        self.timers
+            .add_secs(stage, start.elapsed().as_secs_f64() - in_field);
+        out
+    }
+
+    /// The step size: fixed, or the adaptive criteria of
+    /// [`crate::physics::timestep`], refused below the floor; never past `t_limit`.
+    fn choose_step(&self, t_limit: f64) -> Result<(f64, Limiter)> {
+        let (dt, limiter) = match self.params.step_size {
+            StepSize::Fixed(h) => (h, Limiter::Fixed),
+            StepSize::Adaptive => {
+                let (h, why) =
+                    timestep::adaptive(&self.bodies, &self.field, &self.params.step_control);
+                if h < self.params.step_control.dt_min {
+                    return Err(Error::StepCollapsed {
+                        step: self.step,
+                        time_tff: self.time_tff(),
+                        dt: h,
+                        floor: self.params.step_control.dt_min,
+                    });
+                }
+                (h, why)
+            }
+        };
+        Ok((dt.min(t_limit - self.time).max(0.0), limiter))
+    }
+
+    /// The integrator's kicks and drifts (and the force evaluations between them).
+    fn kick_drift(&mut self, dt: f64) {
+        self.work += self
+            .params
+            .integrator
+            .advance(&mut self.bodies, &mut self.field, dt);
+        self.time += dt;
+        self.step += 1;
+    }
+
+    /// Mirrors bodies that crossed the reflecting wall (none without one),
+    /// books the impulse, and re-evaluates the forces if any bounced.
+    fn reflect_at_wall(&mut self) {
+        if self.params.wall_radius > 0.0 {
+            let hit = wall::reflect(&mut self.bodies, self.params.wall_radius);
+            if hit.count > 0 {
+                self.wall_impulse += hit.impulse;
+                self.wall_bounces += hit.count as u64;
+                self.field.evaluate(&self.bodies);
+            }
+        }
+    }
+
+    /// Merges pairs closer than the capture radius, books the energy the
+    /// mergers remove in the offset, and re-evaluates the forces after any.
+    ///
+    /// The field was evaluated at these positions (kicks do not move bodies),
+    /// so its nearest-neighbour distances say whether any pair is captured:
+    /// the O(N²) capture search runs only when one is.
+    fn capture(&mut self) {
+        let rc = self.params.capture_radius;
+        self.events.clear();
+        // (A little slack, so the square root's rounding never hides a capture.)
+        if self.field.nearest.iter().any(|&d| d < rc * (1.0 + 1e-12)) {
+            let energy_before = self.bodies.kinetic_energy() + self.field.potential;
+            self.events = capture::merge_captured(
+                &mut self.bodies,
+                rc,
+                self.params.min_particles,
+                self.step,
+                units::code_to_tff(self.time),
+            );
+            if !self.events.is_empty() {
+                self.field.evaluate(&self.bodies);
+                let energy_after = self.bodies.kinetic_energy() + self.field.potential;
+                self.energy_offset += energy_before - energy_after;
+            }
+        }
+    }
+
+    /// True when every position and velocity is finite.
+    pub fn is_finite(&self) -> bool {
+        self.check_finite().is_ok()
+    }
+
+    fn check_finite(&self) -> Result<()> {
+        for i in 0..self.bodies.len() {
+            let quantity = if !self.bodies.pos[i].is_finite() {
+                "position"
+            } else if !self.bodies.vel[i].is_finite() {
+                "velocity"
+            } else {
+                continue;
+            };
+            return Err(Error::NonFinite {
+                step: self.step,
+                time_tff: self.time_tff(),
+                id: self.bodies.id[i],
+                quantity,
+            });
+        }
+        Ok(())
+    }
+
+    pub(super) fn measure(&self, dt: f64, limiter: Limiter) -> Diagnostics {
+        let b = &self.bodies;
+        let kinetic = b.kinetic_energy();
+        let potential = self.field.potential;
+        let budget =
+            kinetic + potential + self.energy_offset - self.work.pressure - self.work.viscosity;
+        let p = b.momentum();
+        let l = b.angular_momentum();
+        let (object_count, largest_share) =
+            objects::count_and_largest_share(b, self.params.min_particles);
+        Diagnostics {
+            step: self.step,
+            time_tff: self.time_tff(),
+            dt,
+            limiter,
+            kinetic,
+            potential,
+            thermal_equivalent: pressure::thermal_equivalent(
+                b,
+                &self.field.pairs,
+                self.field.constants.c2,
+            ),
+            energy_offset: self.energy_offset,
+            work_pressure: self.work.pressure,
+            work_viscosity: self.work.viscosity,
+            energy_budget_residual: (budget - self.calibration.e0) / self.e_scale,
+            momentum: p.to_array(),
+            angular_momentum: l.to_array(),
+            momentum_error: (p - self.p0).length() / self.p_scale,
+            angular_momentum_error: (l - self.l0).length() / self.l_scale,
+            mean_neighbours: self.field.mean_neighbours(),
+            bodies: b.len(),
+            gas: b.particles.iter().filter(|&&p| p == 1).count(),
+            object_count,
+            largest_share,
+            max_pair_force: self
+                .field
+                .pair_forces
+                .iter()
+                .map(|f| f.pressure + f.viscosity)
+                .fold(0.0, f64::max),
+        }
+    }
+}
