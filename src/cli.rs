@@ -108,7 +108,12 @@ pub struct FigureArgs {
     #[arg(long, value_name = "R0")]
     pub extent: Option<f64>,
     /// Folder the SVG and PNG files go to.
-    #[arg(long, value_name = "DIR", default_value = "figures", conflicts_with = "old_out")]
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "figures",
+        conflicts_with = "old_out"
+    )]
     pub out_dir: PathBuf,
     /// Deprecated spelling of --out-dir.
     #[arg(long = "out", value_name = "DIR", hide = true)]
@@ -347,7 +352,12 @@ pub struct PrecisionArgs {
     #[arg(long, default_value_t = 3)]
     pub repeats: usize,
     /// Output prefix: PREFIX.csv, PREFIX.svg, PREFIX.png, PREFIX.rrd.
-    #[arg(long, value_name = "PREFIX", default_value = "recordings/precision", conflicts_with = "old_out")]
+    #[arg(
+        long,
+        value_name = "PREFIX",
+        default_value = "recordings/precision",
+        conflicts_with = "old_out"
+    )]
     pub prefix: PathBuf,
     /// Deprecated spelling of --prefix.
     #[arg(long = "out", value_name = "PREFIX", hide = true)]

@@ -1,11 +1,9 @@
 //! The command line end to end: output, JSON, and refusals of bad input.
 
-use assert_cmd::Command;
-use predicates::prelude::*;
+mod common;
+use common::larson;
 
-fn larson() -> Command {
-    Command::cargo_bin("larson").unwrap()
-}
+use predicates::prelude::*;
 
 #[test]
 fn run_json_reports_the_summary_fields() {
@@ -103,10 +101,6 @@ fn bad_input_is_refused_with_a_one_line_error_and_no_output() {
         (vec!["--alpha".into(), "-1".into()], "--alpha = -1"),
         (vec!["--beta".into(), "1.2".into()], "--beta = 1.2"),
         (vec!["--n".into(), "1".into()], "--n = 1"),
-        (
-            vec!["--scene".into(), "nope".into()],
-            "unknown scene 'nope'",
-        ),
         (vec!["--t-end".into(), "0".into()], "--t-end = 0"),
         (vec!["--ic".into(), nan.display().to_string()], "column 'x'"),
         (
@@ -114,6 +108,18 @@ fn bad_input_is_refused_with_a_one_line_error_and_no_output() {
             "missing column 'vz'",
         ),
     ];
+    // An unknown scene is clap's refusal (exit 2), naming it and the scenes.
+    let state = dir.path().join("out.csv");
+    larson()
+        .args(["run", "--scene", "nope", "--final-state"])
+        .arg(&state)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "invalid value 'nope' for '--scene",
+        ))
+        .stderr(predicate::str::contains("fig1, fig2"));
+    assert!(!state.exists());
     for (args, expected) in cases {
         let state = dir.path().join("out.csv");
         let out = larson()
@@ -216,7 +222,10 @@ fn an_unknown_output_format_is_refused_before_any_work() {
         .arg(&out)
         .assert()
         .code(1)
-        .stderr(predicate::str::contains("accepted are FILE.rrd"));
+        .stderr(predicate::str::contains("--out = "))
+        .stderr(predicate::str::contains(
+            "x.txt is not accepted: FILE.rrd (Rerun) or FILE.mcap",
+        ));
     assert!(!out.exists());
 }
 
@@ -249,7 +258,7 @@ fn an_aborted_run_leaves_a_complete_recording() {
 fn ctrl_c_closes_the_recording_and_exits_130() {
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("int.rrd");
-    let bin = assert_cmd::cargo::cargo_bin("larson");
+    let bin = common::larson_path();
     let child = std::process::Command::new(bin)
         .args([
             "run", "--scene", "fig2", "--t-end", "50", "--quiet", "--out",
@@ -431,11 +440,18 @@ fn validate_refuses_a_bad_override_before_running_or_writing_anything() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("checks");
     for (flag, value, accepted) in [
-        ("--particles", "5", "10 to 20000"),
+        ("--n", "5", "10 to 20000"),
         ("--pressure-calibration", "7", "<= 5"),
     ] {
         larson()
-            .args(["validate", "--only", "wall-pressure", flag, value, "--out"])
+            .args([
+                "validate",
+                "--only",
+                "wall-pressure",
+                flag,
+                value,
+                "--out-dir",
+            ])
             .arg(&out)
             .assert()
             .failure()
@@ -443,6 +459,104 @@ fn validate_refuses_a_bad_override_before_running_or_writing_anything() {
             .stderr(predicate::str::contains(flag))
             .stderr(predicate::str::contains(value))
             .stderr(predicate::str::contains(accepted));
-        assert!(!out.exists(), "{flag} {value}: --out was created");
+        assert!(!out.exists(), "{flag} {value}: --out-dir was created");
     }
+}
+
+#[test]
+fn a_deprecated_spelling_still_works_and_says_what_replaces_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("checks");
+    // validate --particles is --n now: the same refusal, and a warning naming both.
+    larson()
+        .args([
+            "validate",
+            "--only",
+            "wall-pressure",
+            "--particles",
+            "5",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("--particles is deprecated"))
+        .stderr(predicate::str::contains("use --n"))
+        .stderr(predicate::str::contains("--n = 5 is not accepted"));
+    assert!(!out.exists());
+    // The old and the new spelling together are refused by clap.
+    larson()
+        .args(["validate", "--n", "20", "--particles", "20"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("cannot be used with"));
+}
+
+#[test]
+fn gravity_only_means_gravity_alone_in_run_as_in_bench_precision() {
+    let out = larson()
+        .args([
+            "run",
+            "--scene",
+            "fig2",
+            "--t-end",
+            "0.2",
+            "--gravity-only",
+            "--json",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["params"]["capture_radius"], 0.0);
+    assert_eq!(v["params"]["forces"]["pressure"], false);
+    assert_eq!(v["params"]["forces"]["viscosity"], false);
+    assert_eq!(v["calibration"]["c2"], 0.0);
+    // Merging cannot be switched back on beside it.
+    larson()
+        .args(["run", "--gravity-only", "--capture-radius", "0.01"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("cannot be used with"));
+}
+
+#[test]
+fn closed_choices_list_their_values_in_help_and_refuse_others() {
+    for (args, listed) in [
+        (
+            vec!["run", "--help"],
+            "possible values: auto, leapfrog, euler, rk4, yoshida4",
+        ),
+        (vec!["run", "--help"], "possible values: scalar, avx2"),
+        (vec!["run", "--help"], "fig6a, fig6b"),
+        (
+            vec!["validate", "--help"],
+            "wall-pressure, oscillation-period",
+        ),
+        (
+            vec!["bench", "record", "--help"],
+            "possible values: rrd, mcap",
+        ),
+        (
+            vec!["bench", "precision", "--help"],
+            "euler, leapfrog-fixed, leapfrog, rk4, yoshida4",
+        ),
+    ] {
+        larson()
+            .args(&args)
+            .assert()
+            .success()
+            .stdout(predicate::str::contains(listed));
+    }
+    larson()
+        .args(["bench", "record", "--format", "avi"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("invalid value 'avi'"))
+        .stderr(predicate::str::contains("rrd, mcap"));
 }

@@ -1,18 +1,16 @@
 //! `larson figure`: a rendered figure is a non-empty image whose drawn dot
 //! count equals the body count; bad input is refused with one line, no files.
 
+mod common;
+use common::larson;
+
 use std::path::Path;
 
-use assert_cmd::Command;
 use larson::physics::run::{self, RunOptions};
 use larson::record::Recording;
 use larson::render::figure::{self, Figure, FigureBody, View};
 use larson::{InitialConditions, Params, Simulation};
 use predicates::prelude::*;
-
-fn larson() -> Command {
-    Command::cargo_bin("larson").unwrap()
-}
 
 fn circles(svg: &Path) -> usize {
     std::fs::read_to_string(svg)
@@ -82,7 +80,7 @@ fn a_figure_from_a_recording_draws_every_body_at_that_time() {
     larson()
         .arg("figure")
         .arg(&rec)
-        .args(["--at", "1.2", "--out"])
+        .args(["--at", "1.2", "--out-dir"])
         .arg(&out)
         .assert()
         .success();
@@ -106,7 +104,7 @@ fn a_time_outside_the_recording_is_refused_and_nothing_is_written() {
     larson()
         .arg("figure")
         .arg(&rec)
-        .args(["--at", "3", "--out"])
+        .args(["--at", "3", "--out-dir"])
         .arg(&out)
         .assert()
         .failure()
@@ -121,16 +119,16 @@ fn an_unknown_scene_or_a_missing_file_is_refused_and_nothing_is_written() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("figs");
     larson()
-        .args(["figure", "--scene", "fig9", "--out"])
+        .args(["figure", "--scene", "fig9", "--out-dir"])
         .arg(&out)
         .assert()
         .failure()
-        .stderr(predicate::str::contains("unknown scene 'fig9'"))
+        .stderr(predicate::str::contains("invalid value 'fig9'"))
         .stderr(predicate::str::contains("fig1"));
     larson()
         .arg("figure")
         .arg(dir.path().join("missing.rrd"))
-        .arg("--out")
+        .arg("--out-dir")
         .arg(&out)
         .assert()
         .failure()

@@ -1,16 +1,14 @@
 //! Speed against accuracy: `--integrator auto`'s choice, and the
 //! work-precision chart end to end (`larson bench precision`).
 
-use assert_cmd::Command;
+mod common;
+use common::larson;
+
 use larson::physics::initial;
 use larson::physics::integrator::Integrator;
 use larson::studies::precision::{self, Method, Problem};
 use larson::{InitialConditions, Params};
 use predicates::prelude::*;
-
-fn larson() -> Command {
-    Command::cargo_bin("larson").unwrap()
-}
 
 #[test]
 fn auto_picks_leapfrog_with_gas_and_higher_order_only_for_tight_gravity_tolerances() {
@@ -80,7 +78,13 @@ fn bench_precision_writes_csv_chart_and_recording() {
     larson()
         .args(["bench", "precision", "--ic"])
         .arg(&ic)
-        .args(["--gravity-only", "--softening", "0.05", "--t-end", "0.2"])
+        .args([
+            "--gravity-only",
+            "--softening",
+            "0.05",
+            "--t-end-code",
+            "0.2",
+        ])
         .args([
             "--methods",
             "leapfrog,rk4,leapfrog-fixed",
@@ -89,7 +93,7 @@ fn bench_precision_writes_csv_chart_and_recording() {
             "--dt",
             "0.01",
         ])
-        .args(["--repeats", "1", "--out"])
+        .args(["--repeats", "1", "--prefix"])
         .arg(&prefix)
         .assert()
         .success()
@@ -124,7 +128,7 @@ fn bench_precision_writes_csv_chart_and_recording() {
     for ext in ["svg", "png"] {
         assert!(std::fs::metadata(prefix.with_extension(ext)).unwrap().len() > 1000);
     }
-    let paths = larson::record::read_rrd::entity_paths(&prefix.with_extension("rrd")).unwrap();
+    let paths = larson::record::rerun::reader::entity_paths(&prefix.with_extension("rrd")).unwrap();
     for m in ["leapfrog", "rk4", "leapfrog-fixed"] {
         assert!(
             paths.contains(&format!("/precision/{m}/curve")),
@@ -144,7 +148,7 @@ fn bench_precision_refuses_bad_input_before_writing() {
         (vec!["--ic", ic.to_str().unwrap()], "--ic needs --t-end"),
         (
             vec!["--methods", "verlet"],
-            "accepted are euler, leapfrog-fixed",
+            "possible values: euler, leapfrog-fixed",
         ),
         (vec!["--eta", "0"], "--eta 0 is not accepted"),
         (vec!["--scene", "fig9"], "fig9"),
@@ -153,7 +157,7 @@ fn bench_precision_refuses_bad_input_before_writing() {
         larson()
             .args(["bench", "precision"])
             .args(&args)
-            .arg("--out")
+            .arg("--prefix")
             .arg(&prefix)
             .assert()
             .failure()

@@ -4,6 +4,9 @@
 //! before the tests; where Slurm is not installed these tests say how to run
 //! them and pass without running, except in CI (`CI=true`), where they must run.
 
+mod common;
+use common::larson_path as larson;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -33,10 +36,6 @@ fn slurm_ready() -> bool {
     ready
 }
 
-fn larson() -> PathBuf {
-    assert_cmd::cargo::cargo_bin("larson")
-}
-
 fn script() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm/sweep.sbatch")
 }
@@ -64,7 +63,7 @@ fn merge(out_dir: &Path, merged: &Path) -> std::process::Output {
         .args(["sweep", "merge"])
         .arg(out_dir)
         .args(GRID)
-        .args(["--shards", "4", "--charts", "none", "--out"])
+        .args(["--shards", "4", "--no-charts", "--out"])
         .arg(merged)
         .output()
         .unwrap()
@@ -75,7 +74,7 @@ fn local_rows(dir: &Path) -> Vec<Row> {
     let status = Command::new(larson())
         .arg("sweep")
         .args(GRID)
-        .args(["--charts", "none", "--quiet", "--out"])
+        .args(["--no-charts", "--quiet", "--out"])
         .arg(&out)
         .status()
         .unwrap();

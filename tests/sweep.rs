@@ -1,5 +1,7 @@
 //! The Tables sweep: rows, resume, shards, threads, bad input.
 
+mod common;
+
 use std::path::Path;
 
 use larson::studies::sweep::{self, Row, SweepSpec};
@@ -125,15 +127,14 @@ fn bad_sweep_input_is_refused_clearly() {
     for (args, expected) in [
         (vec!["--alpha", "1.5"], "--alpha = 1.5 is not accepted"),
         (vec!["--alpha", "0"], "--alpha = 0 is not accepted"),
-        (vec!["--alpha", ""], "--alpha = (empty) is not accepted"),
-        (vec!["--beta", ""], "--beta = (empty) is not accepted"),
+        (vec!["--alpha", ""], "invalid value '' for '--alpha"),
+        (vec!["--beta", ""], "invalid value '' for '--beta"),
         (vec!["--shard", "3/2"], "--shard = 3/2 is not accepted"),
         (vec!["--seeds", "0"], "--seeds = 0 is not accepted"),
     ] {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("bad.csv");
-        let o = assert_cmd::Command::cargo_bin("larson")
-            .unwrap()
+        let o = common::larson()
             .arg("sweep")
             .args(&args)
             .arg("--out")
@@ -141,7 +142,14 @@ fn bad_sweep_input_is_refused_clearly() {
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(1), "{args:?}: {stderr}");
+        // A value clap cannot parse is clap's usage error (exit 2); a parsed
+        // value outside its range is ours (exit 1).
+        let code = if expected.starts_with("invalid value") {
+            2
+        } else {
+            1
+        };
+        assert_eq!(o.status.code(), Some(code), "{args:?}: {stderr}");
         assert!(stderr.contains(expected), "{args:?}: {stderr}");
         assert!(!out.exists(), "{args:?} left a file");
     }

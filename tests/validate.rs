@@ -15,7 +15,7 @@ fn check(name: &str) -> CheckResult {
 }
 
 fn check_with(name: &str, settings: Settings) -> CheckResult {
-    let r = validate::run(name, settings, &mut validate::no_recorders).unwrap();
+    let r = checks::run(name, settings, &mut checks::no_recorders).unwrap();
     eprintln!(
         "{name} ({settings:?}): measured {} expected {} accepted {:?} passed {}: {}",
         r.measured, r.expected, r.accepted, r.passed, r.detail
@@ -32,7 +32,7 @@ fn calibrated(f: f64) -> Settings {
 
 fn resolved(n: usize) -> Settings {
     Settings {
-        particles: Some(n),
+        n: Some(n),
         ..Fidelity::Fast.into()
     }
 }
@@ -145,15 +145,11 @@ fn cold_pressure_free_collapse_reaches_the_centre_at_t_ff() {
 
 #[test]
 fn a_bad_override_is_refused_by_name_and_value() {
-    let err = validate::run("wall-pressure", resolved(5), &mut validate::no_recorders).unwrap_err();
+    let err = checks::run("wall-pressure", resolved(5), &mut checks::no_recorders).unwrap_err();
     let msg = err.to_string();
-    assert!(msg.contains("--particles") && msg.contains('5'), "{msg}");
-    let err = validate::run(
-        "wall-pressure",
-        calibrated(-1.0),
-        &mut validate::no_recorders,
-    )
-    .unwrap_err();
+    assert!(msg.contains("--n") && msg.contains('5'), "{msg}");
+    let err =
+        checks::run("wall-pressure", calibrated(-1.0), &mut checks::no_recorders).unwrap_err();
     let msg = err.to_string();
     assert!(
         msg.contains("--pressure-calibration") && msg.contains("-1"),
@@ -163,7 +159,7 @@ fn a_bad_override_is_refused_by_name_and_value() {
 
 #[test]
 fn an_unknown_check_is_refused_by_name() {
-    let err = validate::run("nope", Fidelity::Fast, &mut validate::no_recorders).unwrap_err();
+    let err = checks::run("nope", Fidelity::Fast, &mut checks::no_recorders).unwrap_err();
     let msg = err.to_string();
     assert!(
         msg.contains("nope") && msg.contains("wall-pressure"),

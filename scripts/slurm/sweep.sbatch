@@ -25,4 +25,4 @@ exec "$LARSON" sweep \
   --shard "${SLURM_ARRAY_TASK_ID}/${SHARDS}" \
   --threads "${SLURM_CPUS_PER_TASK:-1}" \
   --out "$OUT_DIR/shard-${SLURM_ARRAY_TASK_ID}-of-${SHARDS}.csv" \
-  --charts none --quiet ${SWEEP_ARGS:-}
+  --no-charts --quiet ${SWEEP_ARGS:-}

@@ -14,11 +14,14 @@ use std::process::ExitCode;
 
 /// Takes a deprecated spelling's value (with a warning on stderr) when the
 /// new one was not given.
-pub(crate) fn deprecated<T>(new: Option<T>, old: Option<T>, old_flag: &str, new_flag: &str) -> Option<T> {
+pub(crate) fn deprecated<T>(
+    new: Option<T>,
+    old: Option<T>,
+    old_flag: &str,
+    new_flag: &str,
+) -> Option<T> {
     if old.is_some() {
-        eprintln!(
-            "warning: {old_flag} is deprecated and goes in the next release; use {new_flag}"
-        );
+        eprintln!("warning: {old_flag} is deprecated and goes in the next release; use {new_flag}");
     }
     new.or(old)
 }

@@ -212,11 +212,7 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
         code = ExitCode::from(3);
     }
     if let Some(out) = &args.out {
-        let mut text = format!("{}\n", sweep::HEADER);
-        for r in &rows {
-            text.push_str(&sweep::row_line(r));
-            text.push('\n');
-        }
+        let text = sweep::csv_text(&rows, true)?;
         std::fs::write(out, text).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
     }
     report(&rows, prefix.as_deref())?;

@@ -68,3 +68,114 @@ pub fn adaptive(bodies: &Bodies, field: &ForceField, control: &StepControl) -> (
     }
     best
 }
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec3;
+
+    use super::*;
+    use crate::physics::field::ForceConstants;
+    use crate::physics::forces::gravity::Kernel;
+    use crate::physics::forces::PairForce;
+    use crate::physics::params::ForceSwitches;
+
+    /// Two bodies 0.1 apart with the given velocities, and a field built by
+    /// hand so each criterion can be set alone.
+    fn setup(vel: [DVec3; 2], accel: DVec3, c2: f64, u_r: f64) -> (Bodies, ForceField) {
+        let mut b = Bodies::default();
+        b.push(0, 0.5, DVec3::ZERO, vel[0], 1);
+        b.push(1, 0.5, DVec3::new(0.1, 0.0, 0.0), vel[1], 1);
+        let mut f = ForceField::new(ForceConstants {
+            c2,
+            q: 0.5,
+            softening: 0.0,
+            neighbours: 1,
+            forces: ForceSwitches::default(),
+            kernel: Kernel::Scalar,
+        });
+        f.pairs = vec![(0, 1)];
+        f.nearest = vec![0.1, 0.1];
+        f.pair_forces = vec![PairForce {
+            i: 0,
+            j: 1,
+            r: 0.1,
+            u_r,
+            pressure: 0.0,
+            viscosity: 0.0,
+        }];
+        f.gravity = vec![accel, DVec3::ZERO];
+        f.pressure = vec![DVec3::ZERO; 2];
+        f.viscosity = vec![DVec3::ZERO; 2];
+        (b, f)
+    }
+
+    fn control() -> StepControl {
+        StepControl {
+            eta: 0.05,
+            eta_viscous: 0.2,
+            viscous_limit: true,
+            dt_max: 0.01,
+            dt_min: 1e-12,
+        }
+    }
+
+    #[test]
+    fn with_nothing_to_resolve_the_step_is_dt_max() {
+        let (b, f) = setup([DVec3::ZERO; 2], DVec3::ZERO, 0.0, 0.0);
+        assert_eq!(adaptive(&b, &f, &control()), (0.01, Limiter::Maximum));
+    }
+
+    #[test]
+    fn acceleration_sets_eta_sqrt_d_over_a() {
+        let (b, f) = setup([DVec3::ZERO; 2], DVec3::new(0.0, 4.0, 0.0), 0.0, 0.0);
+        let (h, why) = adaptive(&b, &f, &control());
+        assert_eq!(why, Limiter::Acceleration);
+        assert!((h - 0.05 * (0.1f64 / 4.0).sqrt()).abs() < 1e-15, "{h}");
+    }
+
+    #[test]
+    fn approach_sets_eta_r_over_relative_speed() {
+        let v = [DVec3::new(1.0, 0.0, 0.0), DVec3::new(-1.0, 0.0, 0.0)];
+        let (b, f) = setup(v, DVec3::ZERO, 0.0, 0.0);
+        let (h, why) = adaptive(&b, &f, &control());
+        assert_eq!(why, Limiter::Approach);
+        assert!((h - 0.05 * 0.1 / 2.0).abs() < 1e-15, "{h}");
+    }
+
+    #[test]
+    fn sound_sets_eta_r_over_c_only_with_pressure_on() {
+        let (b, mut f) = setup([DVec3::ZERO; 2], DVec3::ZERO, 9.0, 0.0);
+        let (h, why) = adaptive(&b, &f, &control());
+        assert_eq!(why, Limiter::Sound);
+        assert!((h - 0.05 * 0.1 / 3.0).abs() < 1e-15, "{h}");
+        f.constants.forces.pressure = false;
+        assert_eq!(adaptive(&b, &f, &control()).1, Limiter::Maximum);
+    }
+
+    #[test]
+    fn viscous_overshoot_bounds_approaching_pairs_unless_switched_off() {
+        // u_r = −30: h ≤ η_v r / (Q |u_r|) = 0.2 · 0.1 / 15.
+        let (b, f) = setup([DVec3::ZERO; 2], DVec3::ZERO, 0.0, -30.0);
+        let (h, why) = adaptive(&b, &f, &control());
+        assert_eq!(why, Limiter::Viscous);
+        assert!((h - 0.2 * 0.1 / 15.0).abs() < 1e-15, "{h}");
+        // A receding pair, or the limit switched off, leaves dt_max.
+        let (b2, f2) = setup([DVec3::ZERO; 2], DVec3::ZERO, 0.0, 30.0);
+        assert_eq!(adaptive(&b2, &f2, &control()).1, Limiter::Maximum);
+        let off = StepControl {
+            viscous_limit: false,
+            ..control()
+        };
+        assert_eq!(adaptive(&b, &f, &off).1, Limiter::Maximum);
+    }
+
+    #[test]
+    fn the_smallest_criterion_wins() {
+        // Approach gives 0.0025, sound (C = 10) 0.0005, acceleration 0.0079.
+        let v = [DVec3::new(1.0, 0.0, 0.0), DVec3::new(-1.0, 0.0, 0.0)];
+        let (b, f) = setup(v, DVec3::new(4.0, 0.0, 0.0), 100.0, 0.0);
+        let (h, why) = adaptive(&b, &f, &control());
+        assert_eq!(why, Limiter::Sound);
+        assert!((h - 0.0005).abs() < 1e-15, "{h}");
+    }
+}

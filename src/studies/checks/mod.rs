@@ -16,6 +16,7 @@
 pub mod accretion;
 pub mod bounded;
 pub mod collapse;
+pub mod fit;
 
 use serde::Serialize;
 

@@ -66,7 +66,10 @@ pub fn curves(rows: &[Row]) -> Vec<Curve> {
             points: rows
                 .iter()
                 .filter(|r| {
-                    r.method == method.name() && r.outcome == "ok" && r.error > 0.0 && r.wall_secs > 0.0
+                    r.method == method.name()
+                        && r.outcome == "ok"
+                        && r.error > 0.0
+                        && r.wall_secs > 0.0
                 })
                 .map(|r| (r.wall_secs, r.error))
                 .collect(),
@@ -326,8 +329,8 @@ mod tests {
 
     #[test]
     fn methods_round_trip_their_names_and_set_their_parameter() {
-        for m in Method::ALL {
-            assert_eq!(Method::parse(m.name()), Some(m));
+        for &m in Method::ALL {
+            assert_eq!(m.name().parse::<Method>(), Ok(m));
             let p = m.configure(&Params::default(), 0.01);
             assert_eq!(p.integrator, m.integrator());
             match m {
@@ -335,7 +338,7 @@ mod tests {
                 _ => assert_eq!(p.step_control.eta, 0.01),
             }
         }
-        assert_eq!(Method::parse("verlet"), None);
+        assert!("verlet".parse::<Method>().is_err());
     }
 
     #[test]

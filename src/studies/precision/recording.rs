@@ -7,9 +7,9 @@ use std::path::Path;
 
 use rerun::blueprint::{Blueprint, Spatial2DView};
 
+use crate::choice::Choice;
 use crate::error::Result;
 use crate::record::rerun::{rerun_err, APP_ID};
-use crate::choice::Choice;
 use crate::studies::precision::{Method, Row};
 
 /// Writes the curves of `rows` to `path` (`.rrd`).

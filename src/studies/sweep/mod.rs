@@ -88,12 +88,16 @@ fn default_min_particles() -> u32 {
     3
 }
 
-/// One finished run: a CSV row.
+/// One finished run: a CSV row. The columns are this struct's fields, in
+/// order, named as they are ([`header`], [`csv_text`]); floats are written in
+/// their shortest round-trip decimal form (`4`, `0.17333333333333298`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Row {
     /// α.
+    #[serde(serialize_with = "shortest")]
     pub alpha: f64,
     /// β.
+    #[serde(serialize_with = "shortest")]
     pub beta: f64,
     /// Seed.
     pub seed: u64,
@@ -105,18 +109,22 @@ pub struct Row {
     #[serde(default = "default_min_particles")]
     pub min_particles: u32,
     /// End time reached, t_ff.
+    #[serde(serialize_with = "shortest")]
     pub t_end_tff: f64,
     /// Objects at the end.
     pub object_count: usize,
     /// Largest object's share of the mass, 0–1.
+    #[serde(serialize_with = "shortest")]
     pub largest_share: f64,
     /// Mass in all objects, 0–1 (the accreted fraction).
+    #[serde(serialize_with = "shortest")]
     pub accreted_share: f64,
     /// The objects' particle counts, largest first, separated by ';'.
     pub object_particles: String,
     /// Steps taken.
     pub steps: u64,
     /// Final energy-budget residual.
+    #[serde(serialize_with = "shortest")]
     pub energy_budget_residual: f64,
 }
 
@@ -285,7 +293,7 @@ pub fn read_rows(path: &Path) -> Result<Vec<Row>> {
     if !path.exists() {
         return Ok(Vec::new());
     }
-    let fail = |message: String| Error::InitialConditions {
+    let fail = |message: String| Error::SweepCsv {
         path: path.to_path_buf(),
         message,
     };
@@ -334,7 +342,7 @@ pub fn sweep(
         .open(out)
         .map_err(io)?;
     if needs_header {
-        writeln!(file, "{}", HEADER).map_err(io)?;
+        writeln!(file, "{}", header()).map_err(io)?;
     }
     let file = Mutex::new(file);
     let total = todo.len();
@@ -342,16 +350,16 @@ pub fn sweep(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| Error::Recorder(format!("thread pool: {e}")))?;
+        .map_err(|e| Error::output(out, format!("cannot start the thread pool: {e}")))?;
     let new_rows: Result<Vec<Row>> = pool.install(|| {
         todo.par_iter()
             .map(|job| {
                 let row = run_job(job, spec.t_end_tff)?;
-                let line = row_line(&row);
+                let line = row_line(&row)?;
                 {
                     let mut f = file
                         .lock()
-                        .map_err(|_| Error::Recorder("CSV lock poisoned".into()))?;
+                        .map_err(|_| Error::output(out, "a run panicked while writing its row"))?;
                     writeln!(f, "{line}").and_then(|_| f.flush()).map_err(io)?;
                 }
                 let k = finished.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
@@ -370,27 +378,54 @@ pub fn sweep(
     Ok(rows)
 }
 
-/// The CSV header.
-pub const HEADER: &str = "alpha,beta,seed,n,neighbours,min_particles,t_end_tff,object_count,largest_share,accreted_share,object_particles,steps,energy_budget_residual";
+/// A float as its shortest round-trip decimal (Rust's `Display`: `4`, not `4.0`).
+fn shortest<S: serde::Serializer>(x: &f64, s: S) -> std::result::Result<S::Ok, S::Error> {
+    s.collect_str(x)
+}
 
-/// One CSV line (floats in shortest round-trip form).
-pub fn row_line(r: &Row) -> String {
-    format!(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{}",
-        r.alpha,
-        r.beta,
-        r.seed,
-        r.n,
-        r.neighbours,
-        r.min_particles,
-        r.t_end_tff,
-        r.object_count,
-        r.largest_share,
-        r.accreted_share,
-        r.object_particles,
-        r.steps,
-        r.energy_budget_residual
-    )
+/// `rows` as CSV lines (LF-terminated), with the header line first if `header`.
+pub fn csv_text(rows: &[Row], header: bool) -> Result<String> {
+    let fail = |e: &dyn std::fmt::Display| Error::output("(sweep CSV in memory)", e);
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(header)
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r).map_err(|e| fail(&e))?;
+    }
+    let bytes = w.into_inner().map_err(|e| fail(&e))?;
+    String::from_utf8(bytes).map_err(|e| fail(&e))
+}
+
+/// The CSV header line (without its line end): the [`Row`] fields' names.
+pub fn header() -> String {
+    // csv writes the header with the first record: take it from any row.
+    let any = Row {
+        alpha: 0.0,
+        beta: 0.0,
+        seed: 0,
+        n: 0,
+        neighbours: 0,
+        min_particles: 0,
+        t_end_tff: 0.0,
+        object_count: 0,
+        largest_share: 0.0,
+        accreted_share: 0.0,
+        object_particles: String::new(),
+        steps: 0,
+        energy_budget_residual: 0.0,
+    };
+    csv_text(&[any], true)
+        .ok()
+        .and_then(|t| t.lines().next().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// One CSV line, without its line end.
+pub fn row_line(r: &Row) -> Result<String> {
+    Ok(csv_text(std::slice::from_ref(r), false)?
+        .trim_end_matches('\n')
+        .to_string())
 }
 
 /// Sorts rows by key, so outputs do not depend on completion order.
@@ -421,4 +456,51 @@ pub fn merge(paths: &[std::path::PathBuf]) -> Result<Vec<Row>> {
     }
     sort_rows(&mut rows);
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(alpha: f64, seed: u64) -> Row {
+        Row {
+            alpha,
+            beta: 0.3,
+            seed,
+            n: 150,
+            neighbours: 1,
+            min_particles: 3,
+            t_end_tff: 4.0,
+            object_count: 3,
+            largest_share: 0.17333333333333298,
+            accreted_share: 0.346666666666666,
+            object_particles: "26;14;12".into(),
+            steps: 12970,
+            energy_budget_residual: -1.2e-7,
+        }
+    }
+
+    #[test]
+    fn the_columns_are_the_row_fields_and_floats_are_shortest_decimals() {
+        assert_eq!(
+            header(),
+            "alpha,beta,seed,n,neighbours,min_particles,t_end_tff,object_count,\
+             largest_share,accreted_share,object_particles,steps,energy_budget_residual"
+        );
+        assert_eq!(
+            row_line(&row(0.25, 1)).unwrap(),
+            "0.25,0.3,1,150,1,3,4,3,0.17333333333333298,0.346666666666666,26;14;12,12970,-0.00000012"
+        );
+    }
+
+    #[test]
+    fn rows_written_read_back_equal() {
+        let dir = std::env::temp_dir().join(format!("larson-sweep-rt-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("rows.csv");
+        let rows = vec![row(0.25, 1), row(0.1, 2)];
+        std::fs::write(&path, csv_text(&rows, true).unwrap()).unwrap();
+        assert_eq!(read_rows(&path).unwrap(), rows);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

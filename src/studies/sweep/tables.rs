@@ -199,3 +199,91 @@ pub fn markdown(cells: &[Cell], t_end: f64) -> String {
     ));
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(alpha: f64, beta: f64, seed: u64, objects: usize, largest: f64) -> Row {
+        Row {
+            alpha,
+            beta,
+            seed,
+            n: 150,
+            neighbours: 1,
+            min_particles: 3,
+            t_end_tff: 4.0,
+            object_count: objects,
+            largest_share: largest,
+            accreted_share: 0.5,
+            object_particles: String::new(),
+            steps: 1,
+            energy_budget_residual: 0.0,
+        }
+    }
+
+    #[test]
+    fn a_cell_holds_the_mean_and_its_standard_error() {
+        let rows = [
+            row(0.25, 0.3, 1, 2, 0.10),
+            row(0.25, 0.3, 2, 4, 0.20),
+            row(0.25, 0.3, 3, 3, 0.30),
+            row(0.30, 0.3, 1, 2, 0.25),
+        ];
+        let cells = cells(&rows);
+        // α descending: 0.30 first.
+        assert_eq!((cells[0].alpha, cells[0].runs), (0.30, 1));
+        let c = &cells[1];
+        assert_eq!((c.alpha, c.beta, c.runs), (0.25, 0.3, 3));
+        assert!((c.objects - 3.0).abs() < 1e-12);
+        // Sample standard deviation 1, standard error 1/√3.
+        assert!((c.objects_se - 1.0 / 3f64.sqrt()).abs() < 1e-12);
+        assert!((c.largest_pct - 20.0).abs() < 1e-9);
+        assert!((c.largest_pct_se - 10.0 / 3f64.sqrt()).abs() < 1e-9);
+        // One run: no spread to estimate.
+        assert_eq!(cells[0].objects_se, 0.0);
+        assert_eq!(c.larson_objects, Some(2.9));
+        assert_eq!(c.larson_largest_pct, lookup(&TABLE_2, 0.25, 0.3));
+    }
+
+    #[test]
+    fn the_targets_are_max_1_or_25_percent_and_7_points() {
+        let cell = |objects: f64, larson: f64, largest: f64, larson_pct: f64| Cell {
+            alpha: 0.1,
+            beta: 0.3,
+            runs: 8,
+            objects,
+            objects_se: 0.0,
+            largest_pct: largest,
+            largest_pct_se: 0.0,
+            accreted_pct: 0.0,
+            larson_objects: Some(larson),
+            larson_largest_pct: Some(larson_pct),
+        };
+        // Small counts: within 1 object.
+        assert_eq!(cell(3.0, 2.1, 0.0, 0.0).objects_ok(), Some(true));
+        assert_eq!(cell(3.2, 2.1, 0.0, 0.0).objects_ok(), Some(false));
+        // Large counts: within 25 %.
+        assert_eq!(cell(10.7, 8.6, 0.0, 0.0).objects_ok(), Some(true));
+        assert_eq!(cell(6.3, 8.6, 0.0, 0.0).objects_ok(), Some(false));
+        assert_eq!(cell(0.0, 0.0, 21.9, 15.0).largest_ok(), Some(true));
+        assert_eq!(cell(0.0, 0.0, 22.1, 15.0).largest_ok(), Some(false));
+        let no_paper = Cell {
+            larson_objects: None,
+            larson_largest_pct: None,
+            ..cell(1.0, 1.0, 1.0, 1.0)
+        };
+        assert_eq!((no_paper.objects_ok(), no_paper.largest_ok()), (None, None));
+    }
+
+    #[test]
+    fn the_markdown_marks_each_missed_target() {
+        let rows = [row(0.25, 0.3, 1, 9, 0.10), row(0.25, 0.19, 1, 3, 0.3)];
+        let text = markdown(&cells(&rows), 4.0);
+        // α = 0.25, β = 0.30: 9 objects against 2.9 (missed); β = 0.19: 3 against 2.7.
+        assert!(text.contains("9.0 ± 0.0 (2.9) ✗"), "{text}");
+        assert!(text.contains("3.0 ± 0.0 (2.7) |"), "{text}");
+        assert_eq!(text.matches("Table 1.").count(), 1);
+        assert_eq!(text.matches("Table 2.").count(), 1);
+    }
+}

@@ -1,5 +1,10 @@
-//! Shared helpers of the integration tests.
+//! Shared helpers of the integration tests (`tests/common/mod.rs`, so cargo
+//! does not build it as a test binary of its own).
 #![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use assert_cmd::Command;
 
 use larson::physics::observer::EventLog;
 use larson::physics::run::{self, RunOptions, Summary};
@@ -18,4 +23,14 @@ pub fn run_to_end(params: Params) -> (Simulation, Summary, EventLog) {
     let mut log = EventLog::default();
     let summary = run::run(&mut sim, &mut log, RunOptions::default()).unwrap();
     (sim, summary, log)
+}
+
+/// The `larson` binary, as a command to run.
+pub fn larson() -> Command {
+    Command::cargo_bin("larson").unwrap()
+}
+
+/// The path of the `larson` binary (for `std::process::Command` and scripts).
+pub fn larson_path() -> PathBuf {
+    assert_cmd::cargo::cargo_bin("larson")
 }

@@ -1,0 +1,234 @@
+//! The layers the tree shows, held to their rules by reading the sources:
+//! arrows point down only (STYLE.md 11).
+//!
+//! - `physics/` imports no other layer and none of clap, rerun, mcap, foxglove,
+//!   prost, plotters, indicatif;
+//! - `analysis/` imports nothing from `record/`, `studies/` or `render/`, nor
+//!   those crates;
+//! - `record/` runs no study and draws no chart (`studies/`, `render/`), and
+//!   uses no plotters or clap;
+//! - `render/` draws data it is given: nothing from `physics/`, `analysis/`,
+//!   `record/` or `studies/`, nor rerun, mcap or clap;
+//! - `studies/` may use every layer below it, but not clap;
+//! - nothing in the library imports clap (the binary's `cli.rs` maps choices).
+
+use std::path::{Path, PathBuf};
+
+use regex::Regex;
+
+/// A layer and what it may not name.
+struct Rule {
+    layer: &'static str,
+    layers: &'static [&'static str],
+    crates: &'static [&'static str],
+}
+
+const RULES: &[Rule] = &[
+    Rule {
+        layer: "physics",
+        layers: &["analysis", "record", "studies", "render"],
+        crates: &[
+            "clap",
+            "rerun",
+            "mcap",
+            "foxglove",
+            "prost",
+            "plotters",
+            "indicatif",
+        ],
+    },
+    Rule {
+        layer: "analysis",
+        layers: &["record", "studies", "render"],
+        crates: &[
+            "clap",
+            "rerun",
+            "mcap",
+            "foxglove",
+            "prost",
+            "plotters",
+            "indicatif",
+        ],
+    },
+    Rule {
+        layer: "record",
+        layers: &["studies", "render"],
+        crates: &["clap", "plotters", "indicatif"],
+    },
+    Rule {
+        layer: "render",
+        layers: &["physics", "analysis", "record", "studies"],
+        crates: &["clap", "rerun", "mcap", "foxglove", "indicatif"],
+    },
+    Rule {
+        layer: "studies",
+        layers: &[],
+        crates: &["clap", "indicatif"],
+    },
+];
+
+/// The library's files outside any layer (error, choice, lib): no clap either.
+const ROOT_CRATES: &[&str] = &["clap", "indicatif"];
+
+/// The source with `//` comments removed (doc comments may name anything).
+fn code(text: &str) -> String {
+    text.lines()
+        .map(|l| l.find("//").map_or(l, |i| &l[..i]))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Every violation in one file's text: `file` is its path under `src/`
+/// (`physics/forces/gravity.rs`), which fixes its layer and depth.
+fn violations(file: &str, text: &str) -> Vec<String> {
+    let parts: Vec<&str> = file.split('/').collect();
+    // The module's depth below the crate root: physics/mod.rs is `physics` (1),
+    // physics/wall.rs `physics::wall` (2), physics/forces/gravity.rs 3. That
+    // many `super::` reach the root.
+    let depth = parts.len() - usize::from(parts.last() == Some(&"mod.rs"));
+    let layer = (parts.len() > 1).then(|| parts[0]);
+    let (layers, crates): (&[&str], &[&str]) = match layer {
+        Some(l) => match RULES.iter().find(|r| r.layer == l) {
+            Some(r) => (r.layers, r.crates),
+            None => return Vec::new(),
+        },
+        None => (&[], ROOT_CRATES),
+    };
+    let code = code(text);
+    let mut found = Vec::new();
+    let top = Regex::new(r"\bcrate::([a-z_]+)").unwrap();
+    for c in top.captures_iter(&code) {
+        if layers.contains(&&c[1]) {
+            found.push(format!("{file}: crate::{}", &c[1]));
+        }
+    }
+    // `super::` chains that climb out of the layer name a top-level module too.
+    if depth > 0 {
+        let sup = Regex::new(r"\b((?:super::)+)([a-z_]+)").unwrap();
+        for c in sup.captures_iter(&code) {
+            let climbs = c[1].matches("super::").count();
+            if climbs >= depth && layers.contains(&&c[2]) {
+                found.push(format!("{file}: {}{}", &c[1], &c[2]));
+            }
+        }
+    }
+    let external = Regex::new(r"(?m)(?:^|[^:\w])(?:::)?([a-z_]+)::").unwrap();
+    for c in external.captures_iter(&code) {
+        if crates.contains(&&c[1]) {
+            found.push(format!("{file}: the {} crate", &c[1]));
+        }
+    }
+    found.sort();
+    found.dedup();
+    found
+}
+
+fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            sources(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+#[test]
+fn every_layer_keeps_to_its_imports() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    sources(&src, &mut files);
+    let mut checked = 0;
+    let mut found = Vec::new();
+    for path in files {
+        let rel = path
+            .strip_prefix(&src)
+            .unwrap()
+            .to_string_lossy()
+            .replace('\\', "/");
+        // The binary (main.rs, cli.rs, commands/) is the top: it may use anything.
+        if rel == "main.rs" || rel == "cli.rs" || rel.starts_with("commands/") {
+            continue;
+        }
+        checked += 1;
+        found.extend(violations(&rel, &std::fs::read_to_string(&path).unwrap()));
+    }
+    assert!(
+        checked > 40,
+        "only {checked} library files found under src/"
+    );
+    assert!(
+        found.is_empty(),
+        "layering violations:\n{}",
+        found.join("\n")
+    );
+}
+
+#[test]
+fn every_layer_exists_as_a_folder() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    for rule in RULES {
+        assert!(
+            src.join(rule.layer).join("mod.rs").exists(),
+            "src/{}/mod.rs",
+            rule.layer
+        );
+    }
+}
+
+#[test]
+fn the_check_catches_each_kind_of_violation() {
+    // A physics file that imports a recorder, a study, a renderer, or a
+    // recording / plotting / command-line crate is caught, whatever the spelling.
+    for bad in [
+        "use crate::record::snapshot::Snapshot;",
+        "use crate::studies::sweep::Row;",
+        "use crate::render::chart;",
+        "use crate::analysis::disc;",
+        "use rerun::RecordingStream;",
+        "use ::mcap::Writer;",
+        "fn f() { let _ = plotters::prelude::WHITE; }",
+        "#[derive(clap::ValueEnum)] enum K { A }",
+        "use foxglove::Context;",
+    ] {
+        assert!(
+            !violations("physics/simulation/step.rs", bad).is_empty(),
+            "not caught in physics/: {bad}"
+        );
+    }
+    // Climbing out with super:: is caught too.
+    assert!(!violations(
+        "physics/forces/gravity.rs",
+        "use super::super::super::record::names;"
+    )
+    .is_empty());
+    assert!(!violations("physics/wall.rs", "use super::super::studies::bench;").is_empty());
+    assert!(!violations("physics/mod.rs", "use super::render::chart;").is_empty());
+    // The same lines are fine where the rules allow them, and comments say anything.
+    assert!(violations("studies/bench.rs", "use crate::record::snapshot::Snapshot;").is_empty());
+    assert!(violations("record/rerun/writer.rs", "use rerun::RecordingStream;").is_empty());
+    assert!(violations("physics/wall.rs", "use super::bodies::Bodies;").is_empty());
+    assert!(violations(
+        "physics/forces/gravity.rs",
+        "use super::super::bodies::Bodies;"
+    )
+    .is_empty());
+    assert!(violations(
+        "physics/run.rs",
+        "// rerun::RecordingStream is not used here"
+    )
+    .is_empty());
+    assert!(violations("physics/run.rs", "use crate::record::names; ").len() == 1);
+    // record/ runs no study and render/ draws no simulation.
+    assert!(!violations("record/snapshot.rs", "use crate::studies::precision::Row;").is_empty());
+    assert!(!violations(
+        "render/chart.rs",
+        "use crate::studies::sweep::larson_tables;"
+    )
+    .is_empty());
+    assert!(!violations("render/figure.rs", "use crate::physics::bodies::Bodies;").is_empty());
+    // No clap anywhere in the library.
+    assert!(!violations("choice.rs", "use clap::ValueEnum;").is_empty());
+    assert!(!violations("studies/checks/mod.rs", "use clap::Args;").is_empty());
+}
