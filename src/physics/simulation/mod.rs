@@ -1,5 +1,5 @@
 //! The simulation: its state (this file), the calibration of C
-//! ([`calibration`]) and the step as named stages ([`step`]).
+//! (`calibration.rs`) and the step as named stages (`step.rs`).
 
 mod calibration;
 mod step;

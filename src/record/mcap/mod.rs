@@ -14,7 +14,7 @@
 //! `disc_face_on` for the projections, whose points are (a, b, 0). Chunked,
 //! zstd-compressed, with summary, indexes and CRCs.
 //!
-//! - [`writer`]: the worker that writes a snapshot's messages;
+//! - `writer`: the worker that writes a snapshot's messages;
 //! - [`messages`]: the messages and their builders;
 //! - [`reader`]: reading an `.mcap` back.
 

@@ -199,18 +199,19 @@ impl SnapshotWriter for Writer {
             }
             if let Some(a) = &snap.arrows {
                 let fields = [&a.gravity, &a.pressure, &a.viscosity];
-                for k in 0..3 {
+                for ((field, (id, color)), channel) in
+                    fields.iter().zip(style::ACCELERATIONS).zip(&ch.accel)
+                {
                     let mut points = Vec::new();
-                    for (v, o) in fields[k].iter().zip(&a.origins) {
+                    for (v, o) in field.iter().zip(&a.origins) {
                         if *v != [0.0; 3] {
                             points.push(p3(*o));
                             points.push(p3([o[0] + v[0], o[1] + v[1], o[2] + v[2]]));
                         }
                     }
-                    let (id, color) = style::ACCELERATIONS[k];
                     let mut update = lines_update(ts, id, points, Vec::new());
                     update.entities[0].lines[0].color = Some(rgb(color));
-                    ch.accel[k].log_with_time(&update, ns);
+                    channel.log_with_time(&update, ns);
                 }
             }
         }

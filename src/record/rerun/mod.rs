@@ -25,7 +25,7 @@ use writer::Writer;
 /// Application id of every larson recording.
 pub const APP_ID: &str = "larson";
 
-/// Writes a `.rrd` recording: a [`ThreadedRecorder`] around the Rerun [`Writer`].
+/// Writes a `.rrd` recording: a [`ThreadedRecorder`] around the Rerun writer (`writer.rs`).
 pub struct RerunRecorder;
 
 pub(crate) fn rerun_err(path: &Path, e: impl std::fmt::Display) -> Error {
