@@ -15,6 +15,10 @@ pub const ACCEL_GRAVITY: &str = "world/accel/gravity";
 pub const ACCEL_PRESSURE: &str = "world/accel/pressure";
 /// Viscous acceleration arrows.
 pub const ACCEL_VISCOSITY: &str = "world/accel/viscosity";
+/// The equatorial projection's root (Figs 1–6).
+pub const XY: &str = "xy";
+/// The edge-on projection's root (Fig. 1c).
+pub const XZ: &str = "xz";
 /// Equatorial projection (Figs 1–6): gas.
 pub const XY_GAS: &str = "xy/gas";
 /// Equatorial projection: merged bodies.
@@ -85,6 +89,19 @@ pub const PLOTS: &str = "plots";
 
 /// Time series, each under `plots/`.
 pub mod plots {
+    /// The energies' group.
+    pub const ENERGY: &str = "plots/energy";
+    /// The conservation errors' group.
+    pub const ERRORS: &str = "plots/errors";
+    /// The objects' group.
+    pub const OBJECTS: &str = "plots/objects";
+    /// The pair forces' group.
+    pub const FORCES: &str = "plots/forces";
+    /// The time step's group.
+    pub const TIMESTEP: &str = "plots/timestep";
+    /// The disc's group.
+    pub const DISC: &str = "plots/disc";
+
     /// Kinetic energy.
     pub const KINETIC: &str = "plots/energy/kinetic";
     /// Gravitational energy.

@@ -106,7 +106,7 @@ pub fn auto_extent(bodies: &[FigureBody], views: &[View]) -> f64 {
 }
 
 fn draw_err(path: &Path, e: impl std::fmt::Display) -> Error {
-    Error::Recorder(format!("figure {}: {e}", path.display()))
+    Error::output(path, format!("cannot draw the figure: {e}"))
 }
 
 type Dots = std::result::Result<Vec<usize>, String>;

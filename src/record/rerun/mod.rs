@@ -6,6 +6,7 @@
 //! is off. Static data (view coordinates, series styles, the parameters) is
 //! logged once; the rest each recorded step. Entity paths: [`crate::record::names`].
 
+mod columns;
 pub mod reader;
 mod writer;
 
@@ -17,7 +18,7 @@ use ::rerun::blueprint::{
 };
 
 use crate::error::{Error, Result};
-use crate::record::names;
+use crate::record::names::{self, plots};
 use crate::record::snapshot::{RecordOptions, RecordedParams, Snapshot};
 use crate::record::threaded::{SnapshotWriter, ThreadedRecorder};
 use writer::Writer;
@@ -32,30 +33,39 @@ pub(crate) fn rerun_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Recorder(format!("{}: {e}", path.display()))
 }
 
+/// An entity path as a view's origin.
+fn root(path: &str) -> String {
+    format!("/{path}")
+}
+
 fn blueprint() -> Blueprint {
     Blueprint::new(Horizontal::new([
         Vertical::new([
-            Spatial3DView::new("3D").with_origin("/world").into(),
-            TextLogView::new("Events").with_origin("/events").into(),
+            Spatial3DView::new("3D")
+                .with_origin(root(names::WORLD))
+                .into(),
+            TextLogView::new("Events")
+                .with_origin(root(names::EVENTS))
+                .into(),
         ])
         .with_row_shares([3.0, 1.0])
         .into(),
         Vertical::new([
             Horizontal::new([
                 Spatial2DView::new("XY (equatorial, Figs 1–6)")
-                    .with_origin("/xy")
+                    .with_origin(root(names::XY))
                     .into(),
                 Spatial2DView::new("XZ (edge-on, Fig. 1c)")
-                    .with_origin("/xz")
+                    .with_origin(root(names::XZ))
                     .into(),
             ])
             .into(),
             Horizontal::new([
                 Spatial2DView::new("Disc edge-on")
-                    .with_origin("/disc/edge_on")
+                    .with_origin(root(names::DISC_EDGE_ON))
                     .into(),
                 Spatial2DView::new("Disc face-on")
-                    .with_origin("/disc/face_on")
+                    .with_origin(root(names::DISC_FACE_ON))
                     .into(),
             ])
             .into(),
@@ -63,16 +73,18 @@ fn blueprint() -> Blueprint {
         .into(),
         Vertical::new([
             TimeSeriesView::new("Energy")
-                .with_origin("/plots/energy")
+                .with_origin(root(plots::ENERGY))
                 .into(),
             TimeSeriesView::new("Errors")
-                .with_origin("/plots/errors")
+                .with_origin(root(plots::ERRORS))
                 .into(),
             TimeSeriesView::new("Objects")
-                .with_origin("/plots/objects")
+                .with_origin(root(plots::OBJECTS))
                 .into(),
             TimeSeriesView::new("Forces and step")
-                .with_contents(["/plots/forces/**", "/plots/timestep/**", "/plots/disc/**"])
+                .with_contents(
+                    [plots::FORCES, plots::TIMESTEP, plots::DISC].map(|p| format!("/{p}/**")),
+                )
                 .into(),
         ])
         .into(),

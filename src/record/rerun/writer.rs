@@ -11,10 +11,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use rerun::external::glam::{Vec2, Vec3};
-use rerun::{
-    AnyValues, AsComponents, Color, RecordingStream, SerializedComponentColumn, TimeColumn,
-};
+use rerun::{AnyValues, AsComponents, Color, RecordingStream, TimeColumn};
 
+use super::columns::{Kind, Rows};
 use super::rerun_err;
 use crate::error::{Error, Result};
 use crate::physics::events::Event;
@@ -37,81 +36,6 @@ fn color(c: Rgb) -> Color {
 /// second coordinate is negated so +y (or +z) is up, as in the figures.
 fn v2(a: f64, b: f64) -> Vec2 {
     Vec2::new(a as f32, -b as f32)
-}
-
-/// What an entity's rows hold.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Kind {
-    Gas3D,
-    Bodies3D,
-    Gas2D,
-    Bodies2D,
-    DiscMembers,
-    DiscCentre,
-    Pairs,
-    Arrows,
-}
-
-/// Buffered rows of one entity: instance data concatenated, with per-row lengths.
-#[derive(Default)]
-struct Rows {
-    steps: Vec<i64>,
-    times: Vec<f64>,
-    lens: Vec<usize>,
-    p3: Vec<Vec3>,
-    p2: Vec<Vec2>,
-    radii: Vec<f32>,
-    colors: Vec<Color>,
-    labels: Vec<String>,
-    class_ids: Vec<u16>,
-    strips: Vec<[Vec3; 2]>,
-    vectors: Vec<Vec3>,
-}
-
-impl Rows {
-    fn columns(self, kind: Kind) -> rerun::SerializationResult<Vec<SerializedComponentColumn>> {
-        let lens = self.lens;
-        let cols: Vec<SerializedComponentColumn> = match kind {
-            Kind::Gas3D => rerun::Points3D::update_fields()
-                .with_positions(self.p3)
-                .with_colors(self.colors)
-                .columns(lens)?
-                .collect(),
-            Kind::Bodies3D => rerun::Points3D::update_fields()
-                .with_positions(self.p3)
-                .with_radii(self.radii)
-                .with_labels(self.labels)
-                .with_class_ids(self.class_ids)
-                .columns(lens)?
-                .collect(),
-            Kind::Gas2D | Kind::DiscMembers => rerun::Points2D::update_fields()
-                .with_positions(self.p2)
-                .columns(lens)?
-                .collect(),
-            Kind::Bodies2D => rerun::Points2D::update_fields()
-                .with_positions(self.p2)
-                .with_radii(self.radii)
-                .with_labels(self.labels)
-                .columns(lens)?
-                .collect(),
-            Kind::DiscCentre => rerun::Points2D::update_fields()
-                .with_positions(self.p2)
-                .with_radii(self.radii)
-                .columns(lens)?
-                .collect(),
-            Kind::Pairs => rerun::LineStrips3D::update_fields()
-                .with_strips(self.strips)
-                .with_colors(self.colors)
-                .columns(lens)?
-                .collect(),
-            Kind::Arrows => rerun::Arrows3D::update_fields()
-                .with_vectors(self.vectors)
-                .with_origins(self.p3)
-                .columns(lens)?
-                .collect(),
-        };
-        Ok(cols)
-    }
 }
 
 /// Buffered time-series rows: steps, times (t_ff), values.
