@@ -120,6 +120,20 @@ pub struct FigureArgs {
     pub old_out: Option<PathBuf>,
 }
 
+/// Where a sweep's charts and table files go (shared by `sweep` and `sweep merge`).
+#[derive(Debug, Args, Clone)]
+pub struct ChartArgs {
+    /// The charts and tables as PREFIX-objects.svg, PREFIX-tables.md, … [default: the CSV's path without .csv; for `merge`, `merged` beside the first input].
+    #[arg(long, value_name = "PREFIX", conflicts_with_all = ["no_charts", "charts"])]
+    pub prefix: Option<PathBuf>,
+    /// Write no charts or table files (the tables still print).
+    #[arg(long)]
+    pub no_charts: bool,
+    /// Deprecated spelling of --prefix (`--charts none`: --no-charts).
+    #[arg(long, value_name = "PREFIX", hide = true)]
+    pub charts: Option<PathBuf>,
+}
+
 /// The grid of a sweep (shared by `sweep` and `sweep merge`).
 #[derive(Debug, Args, Clone)]
 #[command(allow_negative_numbers = true)]
@@ -166,15 +180,9 @@ pub struct SweepArgs {
     /// Parallel runs [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
-    /// The charts and tables as PREFIX-objects.svg, PREFIX-tables.md, … [default: the CSV's path without .csv].
-    #[arg(long, value_name = "PREFIX", conflicts_with_all = ["no_charts", "charts"])]
-    pub prefix: Option<PathBuf>,
-    /// Write no charts or table files (the tables still print).
-    #[arg(long)]
-    pub no_charts: bool,
-    /// Deprecated spelling of --prefix (`--charts none`: --no-charts).
-    #[arg(long, value_name = "PREFIX", hide = true)]
-    pub charts: Option<PathBuf>,
+    /// Where the charts and table files go.
+    #[command(flatten)]
+    pub charts: ChartArgs,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -202,15 +210,9 @@ pub struct MergeArgs {
     /// Write the merged rows to this CSV.
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
-    /// The charts and tables as PREFIX-objects.svg, PREFIX-tables.md, … [default: `merged` next to the first input].
-    #[arg(long, value_name = "PREFIX", conflicts_with_all = ["no_charts", "charts"])]
-    pub prefix: Option<PathBuf>,
-    /// Write no charts or table files (the tables still print).
-    #[arg(long)]
-    pub no_charts: bool,
-    /// Deprecated spelling of --prefix (`--charts none`: --no-charts).
-    #[arg(long, value_name = "PREFIX", hide = true)]
-    pub charts: Option<PathBuf>,
+    /// Where the charts and table files go.
+    #[command(flatten)]
+    pub charts: ChartArgs,
 }
 
 /// Which events.
@@ -453,6 +455,12 @@ pub struct RunArgs {
     /// Record every K-th step (and always the first, the last and every step with events).
     #[arg(long, value_name = "K", default_value_t = 1)]
     pub log_every: u64,
+    /// Record the first step at or past each multiple of T_FF free-fall times instead of every K-th step (the first, the last and every event step still).
+    #[arg(long, value_name = "T_FF", conflicts_with = "log_every")]
+    pub log_dt: Option<f64>,
+    /// Also record the K steps before and the K after each event step, to step through it.
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub event_window: u64,
     /// Do not record neighbour pairs and acceleration arrows.
     #[arg(long)]
     pub no_force_diagnostics: bool,

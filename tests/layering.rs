@@ -23,32 +23,28 @@ struct Rule {
     crates: &'static [&'static str],
 }
 
+/// What neither the physics nor the analysis may use: the recording, plotting,
+/// progress and command-line crates.
+const OUTSIDE_THE_CORE: &[&str] = &[
+    "clap",
+    "rerun",
+    "mcap",
+    "foxglove",
+    "prost",
+    "plotters",
+    "indicatif",
+];
+
 const RULES: &[Rule] = &[
     Rule {
         layer: "physics",
         layers: &["analysis", "record", "studies", "render"],
-        crates: &[
-            "clap",
-            "rerun",
-            "mcap",
-            "foxglove",
-            "prost",
-            "plotters",
-            "indicatif",
-        ],
+        crates: OUTSIDE_THE_CORE,
     },
     Rule {
         layer: "analysis",
         layers: &["record", "studies", "render"],
-        crates: &[
-            "clap",
-            "rerun",
-            "mcap",
-            "foxglove",
-            "prost",
-            "plotters",
-            "indicatif",
-        ],
+        crates: OUTSIDE_THE_CORE,
     },
     Rule {
         layer: "record",

@@ -1,6 +1,6 @@
 //! Each of the paper's section-2 checks (`larson validate`) at fast settings,
 //! with the same tolerances. Four checks do not pass at full settings with the
-//! default (Table 1) calibration f = 0.60 (see README, "Scheme checks"); their
+//! default (Table 1) calibration f = 0.60 (see docs/checks.md); their
 //! tests state what we measure instead, as relations where we have them: the
 //! wall pressure names the f that would pass (P ∝ f), the critical temperature
 //! is ½ in the temperature the wall implies, and the oscillation period moves
@@ -52,7 +52,10 @@ fn assert_passes(r: &CheckResult) {
 #[test]
 fn the_table_1_calibration_under_supports_the_wall_and_the_f_it_names_passes() {
     let r = check("wall-pressure");
-    assert!(!r.passed, "it passes now: update the README and this test");
+    assert!(
+        !r.passed,
+        "it passes now: update docs/checks.md and this test"
+    );
     assert!(r.measured < 1.0, "under-supported: {}", r.detail);
     let f_wall = DEFAULT_PRESSURE_CALIBRATION / r.measured;
     assert_passes(&check_with("wall-pressure", calibrated(f_wall)));
@@ -70,7 +73,7 @@ fn in_the_temperature_the_wall_implies_the_critical_temperature_is_one_half() {
     let critical = check("critical-temperature");
     assert!(
         !critical.passed,
-        "it passes now: update the README and this test"
+        "it passes now: update docs/checks.md and this test"
     );
     let in_wall_units = critical.measured * wall.measured;
     assert!(
@@ -91,7 +94,7 @@ fn the_oscillation_period_is_short_at_100_particles_and_converges_with_n() {
     let coarse = check("oscillation-period");
     assert!(
         !coarse.passed,
-        "it passes now: update the README and this test"
+        "it passes now: update docs/checks.md and this test"
     );
     assert!(
         coarse.measured < coarse.accepted.0,
@@ -122,7 +125,10 @@ fn isothermal_collapse_develops_rho_proportional_to_r_to_the_minus_two() {
 #[test]
 fn fig1_disc_is_thicker_than_a_tenth_of_its_diameter() {
     let r = check("disc-thickness");
-    assert!(!r.passed, "it passes now: update the README and this test");
+    assert!(
+        !r.passed,
+        "it passes now: update docs/checks.md and this test"
+    );
     assert!(
         (0.25..=1.0).contains(&r.measured),
         "{}: {}",

@@ -1,4 +1,4 @@
-//! `larson bench`: timings for the closing notes and the README, never for tests.
+//! `larson bench`: timings for the closing notes and docs/, never for tests.
 
 use std::process::ExitCode;
 
@@ -93,8 +93,8 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             let path = dir.join(format!("{scene}-bench.{format}"));
             let format = format.name();
             let options = RecordOptions {
-                log_every: 1,
                 force_diagnostics: !no_force_diagnostics,
+                ..RecordOptions::every_step()
             };
             let (mut plain, mut recorded, mut bytes) = (Vec::new(), Vec::new(), 0);
             for _ in 0..repeats {

@@ -124,10 +124,13 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     if let Some(path) = &args.final_state {
         check_writable(path)?;
     }
-    anyhow::ensure!(
-        args.log_every >= 1,
-        "--log-every = 0 is not accepted: an integer >= 1"
-    );
+    let options = RecordOptions {
+        log_every: args.log_every,
+        log_dt_tff: args.log_dt,
+        event_window: args.event_window,
+        force_diagnostics: !args.no_force_diagnostics,
+    };
+    options.validate()?;
     for path in &args.out {
         record::Format::of("--out", path)?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -140,10 +143,6 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
             })?;
         }
     }
-    let options = RecordOptions {
-        log_every: args.log_every,
-        force_diagnostics: !args.no_force_diagnostics,
-    };
     // Ctrl-C: finish the current step, close every output, exit 130.
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
 

@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use larson::studies::sweep::larson_tables::{TABLE_1, TABLE_2};
 use larson::studies::sweep::{self, tables, Row, SweepSpec};
 
-use crate::cli::{GridArgs, MergeArgs, SweepArgs, SweepCommand};
+use crate::cli::{ChartArgs, GridArgs, MergeArgs, SweepArgs, SweepCommand};
 
 fn spec(grid: &GridArgs, shard: Option<(u64, u64)>) -> anyhow::Result<SweepSpec> {
     let or_paper = |given: &[f64], paper: &[f64]| {
@@ -49,13 +49,9 @@ fn parse_shard(text: &str) -> anyhow::Result<(u64, u64)> {
 
 /// Where the charts and table files go: `--prefix`, none with `--no-charts`
 /// (or the deprecated `--charts none`), else `default`.
-fn prefix_for(
-    prefix: &Option<PathBuf>,
-    no_charts: bool,
-    charts: &Option<PathBuf>,
-    default: PathBuf,
-) -> Option<PathBuf> {
-    let old = charts.clone();
+fn prefix_for(args: &ChartArgs, default: PathBuf) -> Option<PathBuf> {
+    let (prefix, no_charts) = (&args.prefix, args.no_charts);
+    let old = args.charts.clone();
     if old.is_some() {
         eprintln!("warning: --charts is deprecated and goes in the next release; use --prefix PREFIX or --no-charts");
     }
@@ -101,12 +97,7 @@ pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
     }
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let spec = spec(&args.grid, shard)?;
-    let prefix = prefix_for(
-        &args.prefix,
-        args.no_charts,
-        &args.charts,
-        args.out.with_extension(""),
-    );
+    let prefix = prefix_for(&args.charts, args.out.with_extension(""));
     let threads = args
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -147,14 +138,7 @@ pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
 }
 
 fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
-    let prefix = |first: &Path| {
-        prefix_for(
-            &args.prefix,
-            args.no_charts,
-            &args.charts,
-            first.with_file_name("merged"),
-        )
-    };
+    let prefix = |first: &Path| prefix_for(&args.charts, first.with_file_name("merged"));
     let mut files = Vec::new();
     for input in &args.inputs {
         if input.is_dir() {

@@ -50,6 +50,7 @@ pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
                 RecordOptions {
                     log_every: 10,
                     force_diagnostics: false,
+                    ..RecordOptions::default()
                 },
             )?)),
             None => Ok(Box::new(())),

@@ -64,7 +64,7 @@ impl Integrator {
     /// to themselves.
     ///
     /// With gas (`gas` = pressure or viscosity on): leapfrog, whatever the
-    /// tolerance. On the fig2 chart (README, "Speed against accuracy") its
+    /// tolerance. On the fig2 chart (docs/speed-and-accuracy.md) its
     /// curve lies below every other method's at every residual measured
     /// (4·10⁻² … 3·10⁻⁴): RK4 and Yoshida-4 cost 3–4× as much for the same
     /// residual, because the one-sided viscosity and the merging, not the
@@ -111,7 +111,7 @@ impl MethodModel {
 
 /// Gravity-only models, in order of cost, fitted to
 /// `larson bench precision --ic docs/ic/plummer-150.csv --gravity-only
-/// --softening 0.01 --t-end 2` (η = 0.2 … 0.025; `docs/precision/plummer-150.csv`):
+/// --softening 0.01 --t-end-code 2` (η = 0.2 … 0.025; `docs/precision/plummer-150.csv`):
 /// leapfrog 133 µs a step, Yoshida-4 419, RK4 563.
 pub const AUTO_MODEL: [MethodModel; 3] = [
     MethodModel {

@@ -96,7 +96,7 @@ pub struct Params {
     /// [`DEFAULT_PRESSURE_CALIBRATION`]; accepted (0, 10].
     pub pressure_calibration: f64,
     /// A merged body counts as an object from this many particles. Default 3
-    /// (one-fifth of the initial Jeans mass at α = 0.1, N = 150; see README); accepted ≥ 2.
+    /// (one-fifth of the initial Jeans mass at α = 0.1, N = 150; see docs/physics.md, "Objects"); accepted ≥ 2.
     pub min_particles: u32,
     /// Radius R of a rigid, reflecting spherical wall centred on the origin
     /// (the bounded gas sphere of the paper's §2 checks; see [`crate::physics::wall`]).

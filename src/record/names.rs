@@ -50,6 +50,8 @@ pub struct Projection {
     pub gas: &'static str,
     /// Merged-body entity / topic.
     pub objects: &'static str,
+    /// Merged bodies as a point cloud (MCAP only).
+    pub object_points: &'static str,
     /// MCAP frame id.
     pub frame: &'static str,
     /// The two axes drawn (0 = x, 1 = y, 2 = z).
@@ -61,16 +63,29 @@ pub const PROJECTIONS: [Projection; 2] = [
     Projection {
         gas: XY_GAS,
         objects: XY_OBJECTS,
+        object_points: XY_OBJECT_POINTS,
         frame: "xy",
         axes: (0, 1),
     },
     Projection {
         gas: XZ_GAS,
         objects: XZ_OBJECTS,
+        object_points: XZ_OBJECT_POINTS,
         frame: "xz",
         axes: (0, 2),
     },
 ];
+
+/// MCAP topic of the frame transforms that tie every view's frame to `world`
+/// (written once, at t = 0), so viewers that resolve frames draw them all.
+pub const TRANSFORMS: &str = "tf";
+/// MCAP topic of the merged bodies as a point cloud, one point per body (for
+/// viewers that do not decode scene updates, such as Rerun's MCAP importer).
+pub const OBJECT_POINTS: &str = "world/object_points";
+/// The same in the equatorial projection.
+pub const XY_OBJECT_POINTS: &str = "xy/object_points";
+/// The same in the edge-on projection.
+pub const XZ_OBJECT_POINTS: &str = "xz/object_points";
 
 /// MCAP frame of the disc's edge-on view.
 pub const DISC_EDGE_ON_FRAME: &str = "disc_edge_on";

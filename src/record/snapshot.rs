@@ -163,11 +163,23 @@ impl RecordedParams {
     }
 }
 
-/// Options shared by the recorders.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Options shared by the recorders: what is drawn, and which steps are recorded.
+///
+/// The cadence: every step by default; every K-th step (`log_every`), or the
+/// first step at or past each multiple of `log_dt_tff` t_ff, for long runs.
+/// Whatever the cadence, the first and the last step and every step with an
+/// event are recorded, and with `event_window` = K also the K steps before and
+/// the K steps after each event step, so a fragmentation event can be stepped
+/// through step by step.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RecordOptions {
-    /// Record every K-th step (and always the first, the last, and every step with events). Default 1.
+    /// Record every K-th step. Default 1 (every step).
     pub log_every: u64,
+    /// Record the first step at or past each multiple of this simulated time,
+    /// t_ff, instead of every K-th step. Default none.
+    pub log_dt_tff: Option<f64>,
+    /// Steps recorded on each side of an event step. Default 0.
+    pub event_window: u64,
     /// Record neighbour pairs and acceleration arrows. Default true.
     pub force_diagnostics: bool,
 }
@@ -176,16 +188,114 @@ impl Default for RecordOptions {
     fn default() -> Self {
         Self {
             log_every: 1,
+            log_dt_tff: None,
+            event_window: 0,
             force_diagnostics: true,
         }
     }
 }
 
 impl RecordOptions {
-    /// Whether this step is recorded.
-    pub fn records(&self, sim: &Simulation) -> bool {
-        let step = sim.step_count();
-        step == 0 || step.is_multiple_of(self.log_every) || !sim.events().is_empty()
+    /// Every step, all content.
+    pub fn every_step() -> Self {
+        Self::default()
+    }
+
+    /// Refuses a cadence that is not one: names the flag and what it accepts.
+    pub fn validate(&self) -> crate::Result<()> {
+        if self.log_every < 1 {
+            return Err(crate::Error::invalid(
+                "--log-every",
+                self.log_every,
+                "an integer >= 1",
+            ));
+        }
+        if let Some(dt) = self.log_dt_tff {
+            if !(dt > 0.0 && dt.is_finite()) {
+                return Err(crate::Error::invalid(
+                    "--log-dt",
+                    dt,
+                    "a finite time > 0 (free-fall times)",
+                ));
+            }
+        }
+        if self.event_window > 100_000 {
+            return Err(crate::Error::invalid(
+                "--event-window",
+                self.event_window,
+                "an integer from 0 to 100000",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Which steps a recorder writes (the state of [`RecordOptions`]' cadence).
+#[derive(Debug, Clone)]
+pub struct Cadence {
+    options: RecordOptions,
+    /// The next cadence time, t_ff (with `log_dt_tff`).
+    next_tff: f64,
+    /// Steps still to record after the last event step.
+    after: u64,
+}
+
+/// What to do with a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Decision {
+    /// Record it.
+    Record,
+    /// Record it, after the held steps before it (an event step).
+    RecordWithHeld,
+    /// Skip it, but hold it: an event may follow within the window.
+    Hold,
+    /// Skip it.
+    Skip,
+}
+
+impl Cadence {
+    /// The cadence of these options, before the first step.
+    pub fn new(options: RecordOptions) -> Self {
+        Self {
+            options,
+            next_tff: 0.0,
+            after: 0,
+        }
+    }
+
+    /// Decides about the step now in `sim` (call once per step, in order).
+    pub fn decide(&mut self, step: u64, time_tff: f64, has_events: bool) -> Decision {
+        let o = &self.options;
+        let on_cadence = match o.log_dt_tff {
+            Some(dt) => {
+                let due = step == 0 || time_tff >= self.next_tff * (1.0 - 1e-12);
+                if due {
+                    self.next_tff = ((time_tff / dt).floor() + 1.0) * dt;
+                }
+                due
+            }
+            None => step.is_multiple_of(o.log_every),
+        };
+        if has_events {
+            self.after = o.event_window;
+            return Decision::RecordWithHeld;
+        }
+        if self.after > 0 {
+            self.after -= 1;
+            return Decision::Record;
+        }
+        if on_cadence {
+            Decision::Record
+        } else if o.event_window > 0 {
+            Decision::Hold
+        } else {
+            Decision::Skip
+        }
+    }
+
+    /// Steps held for the window before an event.
+    pub fn window(&self) -> usize {
+        self.options.event_window as usize
     }
 }
 

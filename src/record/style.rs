@@ -31,6 +31,31 @@ pub const WHITE: Rgb = [250, 250, 250];
 /// Gas in the projections and the disc views (the 3D gas is coloured by density).
 pub const PROJECTED_GAS: Rgb = [200, 200, 200];
 
+/// Merged bodies where a format can draw them only as points (MCAP in Rerun's
+/// viewer): one point a body, in a colour no gas particle has.
+pub const BODY_POINT: Rgb = [255, 60, 200];
+
+/// Where each view's frame sits in the 3D scene of a viewer that shows every
+/// frame in one view (MCAP in Rerun): (frame, translation, rotation as a
+/// quaternion x, y, z, w). The equatorial projection lies 3 R0 below the
+/// cloud like a floor, the edge-on one stands 3.5 R0 behind it like a wall
+/// (turned 90° about x), the disc views sit beside the floor.
+pub const VIEW_PLACEMENTS: [(&str, [f64; 3], [f64; 4]); 4] = [
+    ("xy", [0.0, 0.0, -3.0], [0.0, 0.0, 0.0, 1.0]),
+    (
+        "xz",
+        [0.0, 3.5, 0.0],
+        [
+            std::f64::consts::FRAC_1_SQRT_2,
+            0.0,
+            0.0,
+            std::f64::consts::FRAC_1_SQRT_2,
+        ],
+    ),
+    ("disc_edge_on", [3.5, -3.5, -3.0], [0.0, 0.0, 0.0, 1.0]),
+    ("disc_face_on", [3.5, -2.5, -3.0], [0.0, 0.0, 0.0, 1.0]),
+];
+
 /// Radius of a gas particle's dot, R0.
 pub const GAS_RADIUS: f64 = 0.008;
 /// Radius of a disc member's dot, R0.

@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::SyncSender;
 use std::thread::JoinHandle;
 
-use super::snapshot::{RecordOptions, RecordedParams, Snapshot};
+use std::collections::VecDeque;
+
+use super::snapshot::{Cadence, Decision, RecordOptions, RecordedParams, Snapshot};
 use crate::error::{Error, Result};
 use crate::physics::observer::Observer;
 use crate::physics::simulation::Simulation;
@@ -36,6 +38,9 @@ pub struct ThreadedRecorder {
     sender: Option<SyncSender<Message>>,
     worker: Option<JoinHandle<Result<()>>>,
     last_recorded: Option<u64>,
+    cadence: Cadence,
+    /// The skipped steps since the last recorded one, at most the event window.
+    held: VecDeque<Box<Snapshot>>,
 }
 
 impl ThreadedRecorder {
@@ -65,6 +70,8 @@ impl ThreadedRecorder {
             sender: Some(sender),
             worker: Some(worker),
             last_recorded: None,
+            cadence: Cadence::new(options),
+            held: VecDeque::new(),
         })
     }
 
@@ -96,6 +103,7 @@ impl ThreadedRecorder {
 
     fn step(&mut self, sim: &Simulation) -> Result<()> {
         self.last_recorded = Some(sim.step_count());
+        self.held.clear();
         let snap = Snapshot::of(sim, self.options.force_diagnostics);
         self.send(Message::Step(Box::new(snap)))
     }
@@ -105,14 +113,33 @@ impl Observer for ThreadedRecorder {
     fn start(&mut self, sim: &Simulation) -> Result<()> {
         let params = RecordedParams::of(&self.label, sim);
         self.send(Message::Static(Box::new(params)))?;
+        self.cadence
+            .decide(sim.step_count(), sim.time_tff(), !sim.events().is_empty());
         self.step(sim)
     }
 
     fn record(&mut self, sim: &Simulation) -> Result<()> {
-        if self.options.records(sim) {
-            self.step(sim)?;
+        let decision =
+            self.cadence
+                .decide(sim.step_count(), sim.time_tff(), !sim.events().is_empty());
+        match decision {
+            Decision::Record => self.step(sim),
+            Decision::RecordWithHeld => {
+                while let Some(held) = self.held.pop_front() {
+                    self.send(Message::Step(held))?;
+                }
+                self.step(sim)
+            }
+            Decision::Hold => {
+                if self.held.len() == self.cadence.window() {
+                    self.held.pop_front();
+                }
+                let snap = Snapshot::of(sim, self.options.force_diagnostics);
+                self.held.push_back(Box::new(snap));
+                Ok(())
+            }
+            Decision::Skip => Ok(()),
         }
-        Ok(())
     }
 
     /// Records the final step if it was skipped (and finite), then closes the file.

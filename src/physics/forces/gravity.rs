@@ -31,7 +31,7 @@ use crate::physics::bodies::Bodies;
 /// by N = 300 clearly (3.50 against 5.09). The threshold is 300 all the same:
 /// the paper's runs have N ≤ 150, sweeps run one per core, and the blocked sum
 /// rounds differently, so those results keep the single-threaded order
-/// (README, "The force kernel").
+/// (docs/speed-and-accuracy.md, "The force kernel").
 pub const PARALLEL_MIN_N: usize = 300;
 
 /// Blocks of rows in the parallel loop (fixed, so the summation order never

@@ -4,9 +4,10 @@
 
 use foxglove::bytes::Bytes;
 use foxglove::messages::{
-    line_primitive, packed_element_field::NumericType, scene_entity_deletion, Color, LinePrimitive,
-    PackedElementField, Point3, PointCloud, Pose, Quaternion, SceneEntity, SceneEntityDeletion,
-    SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3,
+    line_primitive, packed_element_field::NumericType, scene_entity_deletion, Color,
+    FrameTransform, FrameTransforms, LinePrimitive, PackedElementField, Point3, PointCloud, Pose,
+    Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, SpherePrimitive, TextPrimitive,
+    Timestamp, Vector3,
 };
 use serde::{Deserialize, Serialize};
 
@@ -120,6 +121,34 @@ pub(super) fn cloud(
             f("alpha", 15, NumericType::Uint8),
         ],
         data: Bytes::from(data),
+    }
+}
+
+/// The transforms that place every view's frame in `world`
+/// ([`style::VIEW_PLACEMENTS`]): written once at t = 0, so a viewer that
+/// resolves frames (Rerun's MCAP importer needs one root to draw anything in
+/// its 3D view; Foxglove lets each panel pick its display frame) has them all.
+pub(super) fn view_transforms() -> FrameTransforms {
+    FrameTransforms {
+        transforms: style::VIEW_PLACEMENTS
+            .iter()
+            .map(|(frame, t, q)| FrameTransform {
+                timestamp: Some(Timestamp::new(0, 0)),
+                parent_frame_id: names::WORLD.into(),
+                child_frame_id: (*frame).into(),
+                translation: Some(Vector3 {
+                    x: t[0],
+                    y: t[1],
+                    z: t[2],
+                }),
+                rotation: Some(Quaternion {
+                    x: q[0],
+                    y: q[1],
+                    z: q[2],
+                    w: q[3],
+                }),
+            })
+            .collect(),
     }
 }
 

@@ -14,6 +14,9 @@ use mcap::sans_io::LinearReaderOptions;
 use prost::Message as _;
 
 use super::messages::SummaryMessage;
+
+/// The smallest limit on one record's length, bytes (the writer's chunks are 256 KiB).
+const RECORD_LIMIT: usize = 64 << 20;
 use crate::error::{Error, Result};
 use crate::record::names;
 use crate::record::recording::{Recording, StepRecord};
@@ -44,8 +47,11 @@ pub fn read(path: &Path) -> Result<Recording> {
             }
         }
     }
+    // A record (or a chunk once decompressed) longer than this is corruption.
+    // Not the file's size: a zstd chunk of a sparse recording decompresses to
+    // more than the whole file holds (a 150 kB file with a 263 kB chunk).
     let options = LinearReaderOptions::default()
-        .with_record_length_limit(buf.len())
+        .with_record_length_limit(buf.len().saturating_mul(64).max(RECORD_LIMIT))
         .with_validate_chunk_crcs(true)
         .with_prevalidate_chunk_crcs(true);
     let messages = mcap::io::MessageReader::new_with_options(Cursor::new(&buf[..]), options);

@@ -7,7 +7,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use foxglove::messages::{log, Log, PointCloud, SceneUpdate};
+use foxglove::messages::{log, FrameTransforms, Log, PointCloud, SceneUpdate};
 use foxglove::{
     Channel, Context, McapCompression, McapWriteOptions, McapWriterHandle, PartialMetadata,
     RawChannel, Schema,
@@ -15,7 +15,8 @@ use foxglove::{
 use serde::Serialize;
 
 use super::messages::{
-    bodies_update, cloud, lines_update, mcap_err, p3, rgb, timestamp, Energies, SummaryMessage,
+    bodies_update, cloud, lines_update, mcap_err, p3, rgb, timestamp, view_transforms, Energies,
+    SummaryMessage,
 };
 use crate::error::{Error, Result};
 use crate::record::names;
@@ -36,6 +37,8 @@ pub(super) struct Channels {
     pairs_viscous: Channel<SceneUpdate>,
     accel: [Channel<SceneUpdate>; 3],
     events: Channel<Log>,
+    transforms: Channel<FrameTransforms>,
+    object_points: [Channel<PointCloud>; 3],
     plots: Arc<RawChannel>,
     summary: Arc<RawChannel>,
 }
@@ -93,6 +96,12 @@ impl Writer {
                 context.channel_builder(names::ACCEL_VISCOSITY).build(),
             ],
             events: context.channel_builder(names::EVENTS).build(),
+            transforms: context.channel_builder(names::TRANSFORMS).build(),
+            object_points: [
+                context.channel_builder(names::OBJECT_POINTS).build(),
+                context.channel_builder(names::XY_OBJECT_POINTS).build(),
+                context.channel_builder(names::XZ_OBJECT_POINTS).build(),
+            ],
             plots: json(names::PLOTS, "larson.Plots")?,
             summary: json(names::SUMMARY, "larson.Summary")?,
         };
@@ -125,7 +134,11 @@ impl SnapshotWriter for Writer {
         }
         self.handle
             .write_metadata(names::PARAMS, map)
-            .map_err(|e| mcap_err(&self.path, e))
+            .map_err(|e| mcap_err(&self.path, e))?;
+        self.channels
+            .transforms
+            .log_with_time(&view_transforms(), 0);
+        Ok(())
     }
 
     fn write_step(&mut self, snap: &Snapshot) -> Result<()> {
@@ -145,6 +158,29 @@ impl SnapshotWriter for Writer {
         );
         ch.objects
             .log_with_time(&bodies_update(ts, names::WORLD, &snap.bodies, |p| *p), ns);
+        // The bodies again as one point each, in every frame, for viewers
+        // without scene updates (Rerun's MCAP importer).
+        for (channel, (frame, axes)) in ch.object_points.iter().zip([
+            (names::WORLD, None),
+            (
+                names::PROJECTIONS[0].frame,
+                Some(names::PROJECTIONS[0].axes),
+            ),
+            (
+                names::PROJECTIONS[1].frame,
+                Some(names::PROJECTIONS[1].axes),
+            ),
+        ]) {
+            let points = snap.bodies.iter().map(|b| {
+                let p = b.position;
+                let xyz = match axes {
+                    None => f32s(p),
+                    Some((a, c)) => [p[a] as f32, p[c] as f32, 0.0],
+                };
+                (xyz, style::BODY_POINT)
+            });
+            channel.log_with_time(&cloud(ts, frame, points), ns);
+        }
         let grey = style::PROJECTED_GAS;
         for (projection, gas, objects) in [
             (names::PROJECTIONS[0], &ch.xy_gas, &ch.xy_objects),

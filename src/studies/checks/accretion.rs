@@ -21,7 +21,7 @@
 //! runs, each member weighted equally:
 //! sqrt(Σ z'² / Σ R'²). At least [`MIN_DISC_MEMBERS`] pooled members.
 //! Expected: PHYSICS.md's H/R ≈ 1.2 αβ, which is 0.080 at fig1's αβ = 0.0665
-//! (the paper: ≈ 10 %); accepted 0.05 – 0.2. Measured (README): 0.46 at N = 100,
+//! (the paper: ≈ 10 %); accepted 0.05 – 0.2. Measured (docs/checks.md): 0.46 at N = 100,
 //! 0.32 at 200, 0.35 at 400 (`--particles`); 0.42, 0.46, 0.35 at f = 0.45,
 //! 0.60, 0.732 (`--pressure-calibration`), where a pressure-supported sheet
 //! (H = c²/πGΣ ∝ f) would thin as f falls: a FAIL that more particles do not

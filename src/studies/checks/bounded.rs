@@ -26,7 +26,7 @@
 //! then the momentum the wall receives is summed over `MEASURE` crossing times:
 //! P = Σ 2 m v_r / (4πR² T), held against ρc² = 3Mc²/(4πR³), ±5 %. As P ∝ f,
 //! the detail names the f that would give ρc²: probably Larson 1978b's way of
-//! fixing the C–c factor (README, "Two calibrations").
+//! fixing the C–c factor (docs/checks.md, "Two calibrations").
 //!
 //! **Oscillation period.** Each of `OSC_SEEDS_FULL` seeds (8; 4 fast) gives its
 //! own relaxed sphere (as above, `RELAX` R/c), and the gas is given the
@@ -54,7 +54,7 @@
 //! over the last `MEASURE` R/c of each relaxation (static against dynamic);
 //! PASS/FAIL is against c.
 //!
-//! What this measures (README): at the paper's 100–150 particles the mean
+//! What this measures (docs/checks.md): at the paper's 100–150 particles the mean
 //! rings at 0.83 R/c, 0.6 of the acoustic period, with γ/ω ≈ 0.35–0.4. The
 //! period converges to the acoustic one with N (8 seeds each, in R/c):
 //! 0.83 (N = 100), 0.83 (150), 1.03 (250), 1.28 (400), 1.39 (1000, −0.6 %),

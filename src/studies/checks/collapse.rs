@@ -18,11 +18,11 @@
 //! Uncertainty, in the detail: the binomial standard error of a fraction ½ over
 //! n seeds, sqrt(1/(4n)), divided by the fraction's slope across the crossing
 //! interval; and the thresholds of the disjoint seed halves (1–4, 5–8).
-//! Measured (README): 0.6125, binomial ±0.018, halves 0.625 and 0.600 — a FAIL
+//! Measured (docs/checks.md): 0.6125, binomial ±0.018, halves 0.625 and 0.600 — a FAIL
 //! by 0.0125, less than one standard error beyond the accepted 0.6. It is the
 //! wall pressure's 0.82 ρc² seen from the other side (0.6125 × 0.82 = 0.50):
 //! at the wall's own f = 0.732 (`--pressure-calibration`) the threshold is
-//! 0.4950 ± 0.007, a PASS (README, "Two calibrations").
+//! 0.4950 ± 0.007, a PASS (docs/checks.md, "Two calibrations").
 //!
 //! **Cold collapse.** A cold, pressure-free, non-rotating uniform sphere on a
 //! cubic lattice (spacing 0.16 R0, 1 × 10³ particles; 0.2 fast; a quiet start,
