@@ -45,9 +45,8 @@ fn expected(all: &[(u64, f64, bool)], dt: f64, k: usize) -> Vec<u64> {
             }
         }
         if event {
-            for j in i.saturating_sub(k)..=(i + k).min(all.len() - 1) {
-                keep[j] = true;
-            }
+            let window = i.saturating_sub(k)..=(i + k).min(all.len() - 1);
+            keep[window].iter_mut().for_each(|kept| *kept = true);
         }
     }
     *keep.last_mut().unwrap() = true;
