@@ -1,6 +1,8 @@
-//! Lists the chunks of a `.rrd` file: entity, rows, step range. A debugging aid.
+//! Lists the chunks of a `.rrd` file: entity, rows, step range, and their
+//! uncompressed Arrow size; then the size per entity, largest first. A
+//! debugging aid (where a recording's bytes go).
 //!
-//! cargo run --example rrd_chunks -- FILE.rrd
+//! cargo run --example rrd_chunks -- FILE.rrd [--totals]
 
 use std::io::BufReader;
 
@@ -12,6 +14,8 @@ fn main() -> anyhow::Result<()> {
     let path = std::env::args()
         .nth(1)
         .ok_or_else(|| anyhow::anyhow!("usage: rrd_chunks FILE.rrd"))?;
+    let totals_only = std::env::args().any(|a| a == "--totals");
+    let mut per_entity: std::collections::BTreeMap<String, usize> = Default::default();
     let mut it = DecoderApp::decode_lazy(BufReader::new(std::fs::File::open(&path)?));
     for msg in &mut it {
         match msg {
@@ -20,7 +24,12 @@ fn main() -> anyhow::Result<()> {
                 break;
             }
             Ok(LogMsg::ArrowMsg(store, arrow)) => {
+                let bytes = arrow.batch.get_array_memory_size();
                 let chunk = Chunk::from_arrow_msg(&arrow)?;
+                *per_entity.entry(chunk.entity_path().to_string()).or_default() += bytes;
+                if totals_only {
+                    continue;
+                }
                 let steps = chunk.timelines().get(&TimelineName::from("step")).map(|c| {
                     (
                         c.times_raw().first().copied(),
@@ -28,7 +37,7 @@ fn main() -> anyhow::Result<()> {
                     )
                 });
                 println!(
-                    "{:?} {} rows={} steps={steps:?}",
+                    "{:?} {} rows={} steps={steps:?} bytes={bytes}",
                     store.kind(),
                     chunk.entity_path(),
                     chunk.num_rows()
@@ -42,6 +51,13 @@ fn main() -> anyhow::Result<()> {
                 }
             ),
         }
+    }
+    let mut sizes: Vec<_> = per_entity.into_iter().collect();
+    sizes.sort_by(|a, b| b.1.cmp(&a.1));
+    let total: usize = sizes.iter().map(|s| s.1).sum();
+    println!("uncompressed Arrow bytes per entity (total {:.1} MB):", total as f64 / 1e6);
+    for (entity, bytes) in sizes.iter().take(20) {
+        println!("  {:>9.2} MB  {entity}", *bytes as f64 / 1e6);
     }
     println!(
         "footer: {}",
