@@ -26,7 +26,9 @@ fn main() -> anyhow::Result<()> {
             Ok(LogMsg::ArrowMsg(store, arrow)) => {
                 let bytes = arrow.batch.get_array_memory_size();
                 let chunk = Chunk::from_arrow_msg(&arrow)?;
-                *per_entity.entry(chunk.entity_path().to_string()).or_default() += bytes;
+                *per_entity
+                    .entry(chunk.entity_path().to_string())
+                    .or_default() += bytes;
                 if totals_only {
                     continue;
                 }
@@ -55,7 +57,10 @@ fn main() -> anyhow::Result<()> {
     let mut sizes: Vec<_> = per_entity.into_iter().collect();
     sizes.sort_by(|a, b| b.1.cmp(&a.1));
     let total: usize = sizes.iter().map(|s| s.1).sum();
-    println!("uncompressed Arrow bytes per entity (total {:.1} MB):", total as f64 / 1e6);
+    println!(
+        "uncompressed Arrow bytes per entity (total {:.1} MB):",
+        total as f64 / 1e6
+    );
     for (entity, bytes) in sizes.iter().take(20) {
         println!("  {:>9.2} MB  {entity}", *bytes as f64 / 1e6);
     }

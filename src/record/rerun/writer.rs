@@ -48,7 +48,66 @@ pub struct Writer {
     force_diagnostics: bool,
     rows: BTreeMap<&'static str, (Kind, Rows)>,
     series: BTreeMap<&'static str, SeriesRows>,
+    summary: SummaryRows,
     pending: usize,
+}
+
+/// Buffered rows of the per-step summary: one value per step, or one list
+/// per step for the bodies, sent as columns like everything else.
+#[derive(Default)]
+struct SummaryRows {
+    steps: Vec<i64>,
+    times: Vec<f64>,
+    /// (name, values) of the one-value components, in logging order.
+    scalars: Vec<(&'static str, Vec<f64>)>,
+    /// (name, values) of the per-body components.
+    lists: Vec<(&'static str, Vec<f64>)>,
+    /// Bodies per step.
+    lens: Vec<usize>,
+}
+
+impl SummaryRows {
+    fn push(
+        &mut self,
+        step: i64,
+        time: f64,
+        scalars: [(&'static str, f64); 5],
+        lists: [(&'static str, Vec<f64>); 3],
+    ) {
+        if self.scalars.is_empty() {
+            self.scalars = scalars.iter().map(|(n, _)| (*n, Vec::new())).collect();
+            self.lists = lists.iter().map(|(n, _)| (*n, Vec::new())).collect();
+        }
+        self.steps.push(step);
+        self.times.push(time);
+        for (slot, (_, v)) in self.scalars.iter_mut().zip(scalars) {
+            slot.1.push(v);
+        }
+        self.lens.push(lists[0].1.len());
+        for (slot, (_, v)) in self.lists.iter_mut().zip(lists) {
+            slot.1.extend(v);
+        }
+    }
+
+    /// The summary's columns: the same components, by the same names, as a
+    /// row logged with `AnyValues` holds.
+    fn columns(self) -> rerun::SerializationResult<Vec<rerun::SerializedComponentColumn>> {
+        use rerun::components::Scalar;
+        let mut out = Vec::new();
+        for (name, values) in self.scalars {
+            let any = AnyValues::default().with_component::<Scalar>(name, values);
+            for batch in any.as_serialized_batches() {
+                out.push(batch.column_of_unit_batches()?);
+            }
+        }
+        for (name, values) in self.lists {
+            let any = AnyValues::default().with_component::<Scalar>(name, values);
+            for batch in any.as_serialized_batches() {
+                out.push(batch.partitioned(self.lens.iter().copied())?);
+            }
+        }
+        Ok(out)
+    }
 }
 
 impl Writer {
@@ -60,6 +119,7 @@ impl Writer {
             force_diagnostics,
             rows: BTreeMap::new(),
             series: BTreeMap::new(),
+            summary: SummaryRows::default(),
             pending: 0,
         }
     }
@@ -110,6 +170,14 @@ impl Writer {
                 .map_err(|e| self.err(e))?;
             self.rec
                 .send_columns(path, Self::indexes(steps, times), columns)
+                .map_err(|e| self.err(e))?;
+        }
+        let summary = std::mem::take(&mut self.summary);
+        if !summary.steps.is_empty() {
+            let indexes = Self::indexes(summary.steps.clone(), summary.times.clone());
+            let columns = summary.columns().map_err(|e| self.err(e))?;
+            self.rec
+                .send_columns(names::SUMMARY, indexes, columns)
                 .map_err(|e| self.err(e))?;
         }
         self.pending = 0;
@@ -274,10 +342,12 @@ impl Writer {
             }
         }
 
-        self.rec
-            .set_time_sequence(names::TIMELINE_STEP, step as i64);
-        self.rec.set_duration_secs(names::TIMELINE_TFF, t);
-        self.log_events(&snap.events)?;
+        if !snap.events.is_empty() {
+            self.rec
+                .set_time_sequence(names::TIMELINE_STEP, step as i64);
+            self.rec.set_duration_secs(names::TIMELINE_TFF, t);
+            self.log_events(&snap.events)?;
+        }
         let checksum = step_checksum(
             t,
             &gas.iter().map(|v| v.to_array()).collect::<Vec<_>>(),
@@ -289,22 +359,31 @@ impl Writer {
                 .map(|((b, p), r)| (p.to_array(), *r, b.id, b.particles, b.mass_share))
                 .collect::<Vec<_>>(),
         );
-        use rerun::components::Scalar;
-        let summary = AnyValues::default()
-            .with_component::<Scalar>("checksum", [checksum as f64])
-            .with_component::<Scalar>("time_tff", [t])
-            .with_component::<Scalar>("gas", [snap.gas.len() as f64])
-            .with_component::<Scalar>("object_count", [d.object_count as f64])
-            .with_component::<Scalar>("largest_share", [d.largest_share])
-            .with_component::<Scalar>("body_ids", snap.bodies.iter().map(|b| b.id as f64))
-            .with_component::<Scalar>(
-                "body_particles",
-                snap.bodies.iter().map(|b| b.particles as f64),
-            )
-            .with_component::<Scalar>("body_mass_shares", snap.bodies.iter().map(|b| b.mass_share));
-        self.rec
-            .log(names::SUMMARY, &summary)
-            .map_err(|e| self.err(e))?;
+        self.summary.push(
+            step as i64,
+            t,
+            [
+                ("checksum", checksum as f64),
+                ("time_tff", t),
+                ("gas", snap.gas.len() as f64),
+                ("object_count", d.object_count as f64),
+                ("largest_share", d.largest_share),
+            ],
+            [
+                (
+                    "body_ids",
+                    snap.bodies.iter().map(|b| b.id as f64).collect(),
+                ),
+                (
+                    "body_particles",
+                    snap.bodies.iter().map(|b| b.particles as f64).collect(),
+                ),
+                (
+                    "body_mass_shares",
+                    snap.bodies.iter().map(|b| b.mass_share).collect(),
+                ),
+            ],
+        );
 
         self.pending += 1;
         if self.pending >= BATCH {
