@@ -55,7 +55,7 @@ fn main() -> anyhow::Result<()> {
         }
     }
     let mut sizes: Vec<_> = per_entity.into_iter().collect();
-    sizes.sort_by(|a, b| b.1.cmp(&a.1));
+    sizes.sort_by_key(|s| std::cmp::Reverse(s.1));
     let total: usize = sizes.iter().map(|s| s.1).sum();
     println!(
         "uncompressed Arrow bytes per entity (total {:.1} MB):",
