@@ -560,3 +560,39 @@ fn closed_choices_list_their_values_in_help_and_refuse_others() {
         .stderr(predicate::str::contains("invalid value 'avi'"))
         .stderr(predicate::str::contains("rrd, mcap"));
 }
+
+#[test]
+fn bench_record_reports_wall_and_cpu_time_of_both_runs() {
+    let out = larson()
+        .args([
+            "bench",
+            "record",
+            "--scene",
+            "fig1",
+            "--repeats",
+            "1",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let f = |k: &str| v[k].as_f64().unwrap_or_else(|| panic!("{k} in {v}"));
+    for k in [
+        "unrecorded_secs",
+        "recorded_secs",
+        "unrecorded_cpu_secs",
+        "recorded_cpu_secs",
+    ] {
+        assert!(f(k) > 0.0, "{k} = {}", f(k));
+    }
+    // Writing a file every step costs CPU time on top of the same run.
+    assert!(f("recorded_cpu_secs") > f("unrecorded_cpu_secs"), "{v}");
+    assert!((f("cpu_ratio") - f("recorded_cpu_secs") / f("unrecorded_cpu_secs")).abs() < 1e-9);
+    assert!(v["file_bytes"].as_u64().unwrap() > 100_000, "{v}");
+    assert_eq!(v["format"], "rrd");
+}

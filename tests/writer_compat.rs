@@ -48,7 +48,11 @@ fn same_content(ext: &str) {
         Recording::open(&fixture(ext)).unwrap(),
         Recording::open(&now).unwrap(),
     );
-    assert!(old.steps.len() > 20, "{} steps in the fixture", old.steps.len());
+    assert!(
+        old.steps.len() > 20,
+        "{} steps in the fixture",
+        old.steps.len()
+    );
     assert_eq!(old.steps.len(), new.steps.len(), "{ext}: recorded steps");
     for (a, b) in old.steps.iter().zip(&new.steps) {
         let key = |s: &larson::record::StepRecord| {

@@ -97,16 +97,19 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 ..RecordOptions::every_step()
             };
             let (mut plain, mut recorded, mut bytes) = (Vec::new(), Vec::new(), 0);
+            let (mut plain_cpu, mut recorded_cpu) = (Vec::new(), Vec::new());
             for _ in 0..repeats {
                 let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
-                let t = Instant::now();
+                let (t, c) = (Instant::now(), cpu_secs());
                 run::run(&mut sim, &mut (), scene_stops(&s))?;
                 plain.push(t.elapsed().as_secs_f64());
+                plain_cpu.push(cpu_secs() - c);
                 let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
-                let t = Instant::now();
+                let (t, c) = (Instant::now(), cpu_secs());
                 let mut rec = record::create(&path, &scene, options)?;
                 run::run(&mut sim, &mut rec, scene_stops(&s))?;
                 recorded.push(t.elapsed().as_secs_f64());
+                recorded_cpu.push(cpu_secs() - c);
                 bytes = std::fs::metadata(&path)?.len();
             }
             let _ = std::fs::remove_dir_all(&dir);
@@ -115,13 +118,15 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 v[v.len() / 2]
             };
             let (p, r) = (median(&mut plain), median(&mut recorded));
+            let (pc, rc) = (median(&mut plain_cpu), median(&mut recorded_cpu));
             if json {
                 println!(
                     "{}",
                     serde_json::to_string_pretty(&json!({
                         "scene": scene, "unrecorded_secs": p, "recorded_secs": r,
                         "ratio": r / p, "file_bytes": bytes, "force_diagnostics": !no_force_diagnostics,
-                        "format": format,
+                        "format": format, "unrecorded_cpu_secs": pc, "recorded_cpu_secs": rc,
+                        "cpu_ratio": rc / pc,
                     }))?
                 );
             } else {
@@ -130,6 +135,10 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                     r / p,
                     bytes as f64 / 1e6,
                     if no_force_diagnostics { " (no force diagnostics)" } else { "" }
+                );
+                println!(
+                    "  cpu time (all threads): unrecorded {pc:.3} s, recorded {rc:.3} s, ratio {:.2}x",
+                    rc / pc
                 );
             }
         }
@@ -194,4 +203,17 @@ fn print_stages(t: &larson::physics::timers::StageTimers, median: f64) {
         "sum",
         t.total_secs()
     );
+}
+
+/// CPU time of the whole process so far (user + system, all threads), seconds:
+/// steadier than wall time on a shared machine (`bench record` prints both).
+fn cpu_secs() -> f64 {
+    // SAFETY: getrusage writes into the zeroed struct it is given and nothing else.
+    let usage = unsafe {
+        let mut u: libc::rusage = std::mem::zeroed();
+        libc::getrusage(libc::RUSAGE_SELF, &mut u);
+        u
+    };
+    let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    secs(usage.ru_utime) + secs(usage.ru_stime)
 }
