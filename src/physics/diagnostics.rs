@@ -62,3 +62,32 @@ pub struct Diagnostics {
     /// The largest pressure + viscous pair force.
     pub max_pair_force: f64,
 }
+
+/// Nothing measured yet (before the first step).
+impl Default for Diagnostics {
+    fn default() -> Self {
+        Diagnostics {
+            step: 0,
+            time_tff: 0.0,
+            dt: 0.0,
+            limiter: Limiter::Maximum,
+            kinetic: 0.0,
+            potential: 0.0,
+            thermal_equivalent: 0.0,
+            energy_offset: 0.0,
+            work_pressure: 0.0,
+            work_viscosity: 0.0,
+            energy_budget_residual: 0.0,
+            momentum: [0.0; 3],
+            angular_momentum: [0.0; 3],
+            momentum_error: 0.0,
+            angular_momentum_error: 0.0,
+            mean_neighbours: 0.0,
+            bodies: 0,
+            gas: 0,
+            object_count: 0,
+            largest_share: 0.0,
+            max_pair_force: 0.0,
+        }
+    }
+}
