@@ -166,3 +166,114 @@ fn the_default_grid_is_the_papers() {
     );
     assert!(!jobs.iter().any(|j| j.alpha == 0.07 && j.beta == 0.11));
 }
+
+/// The file's rows, sorted (a resume appends in the order runs finish).
+fn file_rows(out: &Path) -> Vec<Row> {
+    let mut rows = sweep::read_rows(out).unwrap();
+    sweep::sort_rows(&mut rows);
+    rows
+}
+
+#[test]
+fn a_torn_garbage_or_nul_padded_last_line_is_set_aside_and_its_run_done_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("torn.csv");
+    let whole = run(&tiny(), &out, 2);
+    let text = std::fs::read_to_string(&out).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let last = lines[lines.len() - 1];
+    let intact: String = lines[..lines.len() - 1]
+        .iter()
+        .map(|l| format!("{l}\n"))
+        .collect();
+    for tail in [
+        last[..20].to_string(),                 // cut mid-line, no line end
+        format!("{}\0\0\0\0\0\0", &last[..12]), // NUL padding
+        "0.3,0.1,garbage,@@@\n".to_string(),    // a garbage last line
+    ] {
+        std::fs::write(&out, format!("{intact}{tail}")).unwrap();
+        let torn = sweep::file::torn_path(&out);
+        let _ = std::fs::remove_file(&torn);
+        // Resume twice: the first repairs and reruns, the second finds all done.
+        let once = sweep::sweep_report(&tiny(), &out, 2, &|_, _| {}).unwrap();
+        let aside = once.set_aside.expect("the torn line is reported");
+        assert_eq!(aside.path, torn);
+        assert!(std::fs::read_to_string(&torn)
+            .unwrap()
+            .contains(tail.trim_end_matches('\n')));
+        assert_eq!(once.already, whole.len() - 1, "{tail:?}");
+        let twice = sweep::sweep_report(&tiny(), &out, 2, &|_, _| panic!("nothing left")).unwrap();
+        assert!(twice.set_aside.is_none());
+        assert_eq!(twice.rows, whole, "{tail:?}");
+        // Every line of the file is a whole row again, and merge reads it.
+        assert_eq!(file_rows(&out), whole, "{tail:?}");
+        assert_eq!(sweep::merge(std::slice::from_ref(&out)).unwrap(), whole);
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert_eq!(text.lines().count(), whole.len() + 1, "{text}");
+    }
+}
+
+#[test]
+fn a_file_that_is_not_a_sweep_csv_of_these_columns_is_refused_untouched() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("other.csv");
+    std::fs::write(&out, "foo,bar\n1,2\n").unwrap();
+    let o = common::larson()
+        .args([
+            "sweep", "--alpha", "0.25", "--beta", "0.3", "--seeds", "1", "--t-end", "0.2",
+        ])
+        .args(["--quiet", "--no-charts", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("not a sweep CSV") && stderr.contains("foo,bar"),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "foo,bar\n1,2\n");
+}
+
+#[test]
+fn a_second_writer_is_refused_while_the_first_holds_the_lock() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("locked.csv");
+    run(&SweepSpec { seeds: 1, ..tiny() }, &out, 1);
+    let before = std::fs::read_to_string(&out).unwrap();
+    // Stand in for a running sweep: hold the same advisory lock.
+    let holder = std::fs::OpenOptions::new().read(true).open(&out).unwrap();
+    holder.try_lock().unwrap();
+    let err = sweep::sweep(&tiny(), &out, 1, &|_, _| panic!("must not run")).unwrap_err();
+    assert!(err.to_string().contains("another larson sweep"), "{err}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), before);
+    drop(holder);
+    assert_eq!(run(&tiny(), &out, 1).len(), 4);
+}
+
+#[test]
+fn rows_of_another_grid_are_named_and_duplicates_counted_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("grid.csv");
+    let small = SweepSpec {
+        seeds: 1,
+        t_end_tff: 0.3,
+        ..tiny()
+    };
+    let rows = run(&small, &out, 2);
+    // Duplicate every row in the file, as two unlocked writers once did.
+    let text = std::fs::read_to_string(&out).unwrap();
+    let body: String = text.lines().skip(1).map(|l| format!("{l}\n")).collect();
+    std::fs::write(&out, format!("{text}{body}")).unwrap();
+    let again = sweep::sweep_report(&small, &out, 2, &|_, _| panic!("all done")).unwrap();
+    assert_eq!(
+        (again.rows.clone(), again.duplicates),
+        (rows.clone(), rows.len())
+    );
+    // Another N into the same file: its rows are not "already there".
+    let other = SweepSpec { n: 100, ..small };
+    let o = sweep::sweep_report(&other, &out, 2, &|_, _| {}).unwrap();
+    assert_eq!((o.already, o.other_grid), (0, rows.len()));
+    assert_eq!(o.rows.len(), rows.len());
+    assert!(o.rows.iter().all(|r| r.n == 100));
+}

@@ -121,17 +121,39 @@ pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
             bar.set_style(style);
         }
     }
-    let already = sweep::read_rows(&args.out)?.len();
     bar.set_position(0);
-    let rows = sweep::sweep(&spec, &args.out, threads, &|done, _| {
+    let swept = sweep::sweep_report(&spec, &args.out, threads, &|done, _| {
         bar.set_position(done as u64)
     })?;
     bar.finish_and_clear();
+    if let Some(aside) = &swept.set_aside {
+        eprintln!(
+            "warning: the last line of {} was torn ('{}'): set aside in {}; its run was done again",
+            args.out.display(),
+            aside.fragment.chars().take(60).collect::<String>(),
+            aside.path.display()
+        );
+    }
+    if swept.other_grid > 0 {
+        eprintln!(
+            "note: {} rows in {} belong to another grid (another N, k, t_end, min-particles or α, β, seed): kept in the file, left out of these tables",
+            swept.other_grid,
+            args.out.display()
+        );
+    }
+    if swept.duplicates > 0 {
+        eprintln!(
+            "note: {} rows were in {} more than once: each run counted once",
+            swept.duplicates,
+            args.out.display()
+        );
+    }
+    let rows = swept.rows;
     eprintln!(
         "{} runs in {} ({} were already there)",
         rows.len(),
         args.out.display(),
-        already.min(rows.len())
+        swept.already
     );
     report(&rows, prefix.as_deref())?;
     Ok(ExitCode::SUCCESS)

@@ -7,6 +7,7 @@
 //! Each run is single-threaded and deterministic, so a row does not depend on
 //! how many runs go at once; rows hold no wall times for the same reason.
 
+pub mod file;
 pub mod larson_tables;
 pub mod tables;
 
@@ -314,6 +315,23 @@ fn count_lines(path: &Path) -> usize {
     std::fs::read_to_string(path).map_or(0, |t| t.lines().count())
 }
 
+/// What a sweep found in its output and did.
+#[derive(Debug, Clone)]
+pub struct Swept {
+    /// All rows of the spec's jobs (old and new), sorted, each run once.
+    pub rows: Vec<Row>,
+    /// Runs of the spec that were already in the file.
+    pub already: usize,
+    /// Rows in the file that belong to another grid (kept in the file, left
+    /// out of `rows`).
+    pub other_grid: usize,
+    /// Rows that were in the file twice or more (counted once).
+    pub duplicates: usize,
+    /// A torn last line that was cut from the file and set aside; its run is
+    /// done again.
+    pub set_aside: Option<file::SetAside>,
+}
+
 /// Runs the spec's jobs not already in `out`, appending each finished row to
 /// `out` at once. `progress` is called after every run. Returns all rows of
 /// the spec's jobs (old and new).
@@ -323,27 +341,42 @@ pub fn sweep(
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<Row>> {
+    Ok(sweep_report(spec, out, threads, progress)?.rows)
+}
+
+/// [`sweep`], saying what it found in the file ([`Swept`]). The file is
+/// locked for the whole sweep and checked first ([`file::SweepFile`]).
+pub fn sweep_report(
+    spec: &SweepSpec,
+    out: &Path,
+    threads: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Swept> {
     spec.validate()?;
     let io = |source: std::io::Error| Error::Io {
         path: out.to_path_buf(),
         source,
     };
-    let existing = read_rows(out)?;
+    let opened = file::SweepFile::open(out)?;
+    let keys: BTreeSet<Key> = spec.jobs_all().iter().map(Job::key).collect();
+    let mut seen = BTreeSet::new();
+    let (mut existing, mut duplicates, mut other_grid) = (Vec::new(), 0, 0);
+    for row in opened.rows {
+        if !seen.insert(row.key()) {
+            duplicates += 1;
+        } else if keys.contains(&row.key()) {
+            existing.push(row);
+        } else {
+            other_grid += 1;
+        }
+    }
     let done: BTreeSet<Key> = existing.iter().map(Row::key).collect();
     let todo: Vec<Job> = spec
         .jobs()
         .into_iter()
         .filter(|j| !done.contains(&j.key()))
         .collect();
-    let needs_header = !out.exists() || std::fs::metadata(out).map_err(io)?.len() == 0;
-    let mut file = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(out)
-        .map_err(io)?;
-    if needs_header {
-        writeln!(file, "{}", header()).map_err(io)?;
-    }
+    let file = opened.file;
     let file = Mutex::new(file);
     let total = todo.len();
     let finished = std::sync::atomic::AtomicUsize::new(0);
@@ -368,14 +401,21 @@ pub fn sweep(
             })
             .collect()
     });
-    let keys: BTreeSet<Key> = spec.jobs().iter().map(Job::key).collect();
+    let mine: BTreeSet<Key> = spec.jobs().iter().map(Job::key).collect();
     let mut rows: Vec<Row> = existing
         .into_iter()
-        .filter(|r| keys.contains(&r.key()))
+        .filter(|r| mine.contains(&r.key()))
         .collect();
+    let already = rows.len();
     rows.extend(new_rows?);
     sort_rows(&mut rows);
-    Ok(rows)
+    Ok(Swept {
+        rows,
+        already,
+        other_grid,
+        duplicates,
+        set_aside: opened.set_aside,
+    })
 }
 
 /// A float as its shortest round-trip decimal (Rust's `Display`: `4`, not `4.0`).
