@@ -286,6 +286,79 @@ fn ctrl_c_closes_the_recording_and_exits_130() {
     assert!(rec.steps.len() > 1);
 }
 
+/// SIGTERM (kill, timeout, Slurm's time limit) and SIGHUP (a closed terminal)
+/// stop a run as Ctrl-C does: the step finishes, both recordings are closed
+/// complete, the exit code is 128 + the signal.
+#[test]
+fn sigterm_and_sighup_close_every_recording_and_exit_128_plus_the_signal() {
+    for (signal, code) in [("TERM", 143), ("HUP", 129)] {
+        let dir = tempfile::tempdir().unwrap();
+        let rrd = dir.path().join("term.rrd");
+        let mcap = dir.path().join("term.mcap");
+        let child = std::process::Command::new(common::larson_path())
+            .args([
+                "run", "--scene", "fig2", "--t-end", "50", "--quiet", "--out",
+            ])
+            .arg(&rrd)
+            .arg("--out")
+            .arg(&mcap)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        let killed = std::process::Command::new("kill")
+            .args([format!("-{signal}"), child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "SIG{signal}: {stderr}");
+        assert!(
+            stderr.contains(&format!("interrupted by SIG{signal}")),
+            "{stderr}"
+        );
+        for path in [&rrd, &mcap] {
+            let rec = larson::record::Recording::open(path).unwrap();
+            assert!(
+                rec.complete,
+                "SIG{signal}: {} closed complete",
+                path.display()
+            );
+            assert!(rec.steps.len() > 1);
+        }
+    }
+}
+
+#[test]
+fn two_outputs_that_name_one_file_are_refused_before_anything_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.rrd");
+    let same = dir.path().join(".").join("a.rrd");
+    let via_parent = dir.path().join("sub").join("..").join("a.rrd");
+    for args in [
+        vec!["--final-state".into(), a.clone(), "--out".into(), a.clone()],
+        vec!["--out".into(), a.clone(), "--out".into(), same.clone()],
+        vec![
+            "--out".into(),
+            a.clone(),
+            "--final-state".into(),
+            via_parent.clone(),
+        ],
+    ] {
+        let out = larson()
+            .args(["run", "--t-end", "0.1", "--quiet"])
+            .args(&args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains("are the same file"), "{stderr}");
+        assert!(!a.exists(), "{args:?} wrote {}", a.display());
+    }
+}
+
 /// One run written to both formats: `events` and `inspect` print the same answers.
 #[test]
 fn one_run_to_both_formats_reads_back_identically() {

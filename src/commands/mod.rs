@@ -41,3 +41,59 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Figure(args) => figure::figure(args),
     }
 }
+
+/// The file a path names, spelled one way: absolute, `.` and `..` resolved,
+/// links followed as far as the path exists (so `a.rrd`, `./a.rrd` and
+/// `dir/../a.rrd` compare equal before any of them is written).
+pub(crate) fn canonical(path: &std::path::Path) -> std::path::PathBuf {
+    if let Ok(p) = std::fs::canonicalize(path) {
+        return p;
+    }
+    let absolute = std::env::current_dir()
+        .map(|d| d.join(path))
+        .unwrap_or_else(|_| path.to_path_buf());
+    let mut out = std::path::PathBuf::new();
+    for part in absolute.components() {
+        match part {
+            std::path::Component::CurDir => {}
+            std::path::Component::ParentDir => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    // The longest existing ancestor, with its links resolved.
+    let mut existing = out.clone();
+    let mut rest = Vec::new();
+    while !existing.exists() {
+        match existing.file_name() {
+            Some(name) => rest.push(name.to_owned()),
+            None => break,
+        }
+        if !existing.pop() {
+            break;
+        }
+    }
+    let mut resolved = std::fs::canonicalize(&existing).unwrap_or(existing);
+    for name in rest.into_iter().rev() {
+        resolved.push(name);
+    }
+    resolved
+}
+
+/// Refuses two outputs that name one file (by [`canonical`] path), before
+/// anything is written: `outputs` are (flag, path).
+pub(crate) fn distinct_outputs(outputs: &[(&str, &std::path::Path)]) -> anyhow::Result<()> {
+    for (i, (flag_a, a)) in outputs.iter().enumerate() {
+        for (flag_b, b) in &outputs[i + 1..] {
+            if canonical(a) == canonical(b) {
+                anyhow::bail!(
+                    "{flag_a} {} and {flag_b} {} are the same file: give each output its own path",
+                    a.display(),
+                    b.display()
+                );
+            }
+        }
+    }
+    Ok(())
+}

@@ -2,7 +2,7 @@
 
 use std::io::IsTerminal;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -17,6 +17,25 @@ use larson::{InitialConditions, Params, Simulation};
 use crate::cli::RunArgs;
 
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+/// The signal that asked the run to stop (SIGINT, SIGTERM or SIGHUP).
+static STOP_SIGNAL: AtomicI32 = AtomicI32::new(0);
+
+/// Finishes the current step, closes every output and exits 128 + the
+/// signal, for SIGINT (Ctrl-C, 130), SIGTERM (`kill`, `timeout`, Slurm's time
+/// limit, containers: 143) and SIGHUP (a closed terminal: 129).
+fn on_stop_signals() {
+    extern "C" fn stop(signal: libc::c_int) {
+        // Only atomic stores: async-signal-safe.
+        STOP_SIGNAL.store(signal, Ordering::SeqCst);
+        INTERRUPTED.store(true, Ordering::SeqCst);
+    }
+    for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+        // SAFETY: `stop` is an extern "C" handler that only stores atomics.
+        unsafe {
+            libc::signal(signal, stop as *const () as libc::sighandler_t);
+        }
+    }
+}
 
 /// The validated plan of a run.
 struct Plan {
@@ -121,6 +140,12 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
 
 pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     let plan = plan(&args)?;
+    let mut outputs: Vec<(&str, &std::path::Path)> =
+        args.out.iter().map(|p| ("--out", p.as_path())).collect();
+    if let Some(path) = &args.final_state {
+        outputs.push(("--final-state", path.as_path()));
+    }
+    crate::commands::distinct_outputs(&outputs)?;
     if let Some(path) = &args.final_state {
         check_writable(path)?;
     }
@@ -143,8 +168,8 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
             })?;
         }
     }
-    // Ctrl-C: finish the current step, close every output, exit 130.
-    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+    // Ctrl-C, SIGTERM, SIGHUP: finish the current step, close every output, exit 128 + signal.
+    on_stop_signals();
 
     let mut sim = Simulation::new(plan.params.clone(), plan.ic)?;
     let mut recorders: Vec<Box<dyn Observer>> = Vec::new();
@@ -188,11 +213,17 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     Ok(match summary.ending {
         Ending::Completed => ExitCode::SUCCESS,
         Ending::Interrupted => {
+            let signal = STOP_SIGNAL.load(Ordering::SeqCst);
+            let name = match signal {
+                libc::SIGTERM => "SIGTERM",
+                libc::SIGHUP => "SIGHUP",
+                _ => "SIGINT",
+            };
             eprintln!(
-                "interrupted at t = {:.3} t_ff: outputs closed",
+                "interrupted by {name} at t = {:.3} t_ff: outputs closed",
                 summary.time_tff
             );
-            ExitCode::from(130)
+            ExitCode::from(128 + if signal > 0 { signal as u8 } else { 2 })
         }
     })
 }
