@@ -116,8 +116,44 @@ impl Error {
     pub fn invalid(name: &'static str, value: impl ToString, accepted: impl Into<String>) -> Self {
         Self::InvalidParameter {
             name,
-            value: value.to_string(),
+            value: compact(value.to_string()),
             accepted: accepted.into(),
         }
+    }
+}
+
+/// A number as the user would write it: `1e300`, not its 301 digits (Rust's
+/// `Display` for floats never uses an exponent). Anything else is unchanged.
+fn compact(text: String) -> String {
+    match text.parse::<f64>() {
+        Ok(x) if text.len() > 16 && x.is_finite() => format!("{x:e}"),
+        _ => text,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn huge_and_tiny_values_print_with_an_exponent() {
+        let e = Error::invalid("--extent", 1e300, "at most 1000");
+        assert_eq!(
+            e.to_string(),
+            "--extent = 1e300 is not accepted: at most 1000"
+        );
+        assert!(Error::invalid("--dt", 1e-300, "x")
+            .to_string()
+            .starts_with("--dt = 1e-300 "));
+        // Ordinary values and non-numbers as given.
+        assert!(Error::invalid("--alpha", 1.5, "x")
+            .to_string()
+            .starts_with("--alpha = 1.5 "));
+        assert!(Error::invalid("--seeds", 99999999999u64, "x")
+            .to_string()
+            .starts_with("--seeds = 99999999999 "));
+        assert!(Error::invalid("--kernel", "avx9", "x")
+            .to_string()
+            .starts_with("--kernel = avx9 "));
     }
 }

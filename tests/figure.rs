@@ -136,3 +136,24 @@ fn an_unknown_scene_or_a_missing_file_is_refused_and_nothing_is_written() {
         .stderr(predicate::str::contains("cannot open"));
     assert!(!out.exists());
 }
+
+#[test]
+fn an_extent_beyond_1000_r0_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("figs");
+    larson()
+        .args([
+            "figure",
+            "--scene",
+            "fig1",
+            "--extent",
+            "1e300",
+            "--out-dir",
+        ])
+        .arg(&out)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("--extent = "))
+        .stderr(predicate::str::contains("from 0 to 1000 R0"));
+    assert!(!out.exists());
+}

@@ -150,7 +150,7 @@ fn bench_precision_refuses_bad_input_before_writing() {
             vec!["--methods", "verlet"],
             "possible values: euler, leapfrog-fixed",
         ),
-        (vec!["--eta", "0"], "--eta 0 is not accepted"),
+        (vec!["--eta", "0"], "--eta = 0 is not accepted"),
         (vec!["--scene", "fig9"], "fig9"),
         (vec!["--repeats", "0"], "--repeats = 0"),
     ] {

@@ -131,6 +131,19 @@ fn bad_sweep_input_is_refused_clearly() {
         (vec!["--beta", ""], "invalid value '' for '--beta"),
         (vec!["--shard", "3/2"], "--shard = 3/2 is not accepted"),
         (vec!["--seeds", "0"], "--seeds = 0 is not accepted"),
+        // Bounded before any allocation or thread (were 24 GB and 16 405 threads).
+        (
+            vec!["--seeds", "99999999999"],
+            "--seeds = 99999999999 is not accepted: an integer from 1 to 100000",
+        ),
+        (
+            vec!["--threads", "100000"],
+            "--threads = 100000 is not accepted: 1 to 1024",
+        ),
+        (
+            vec!["--min-particles", "200"],
+            "--min-particles = 200 is not accepted: at most N = 150",
+        ),
     ] {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("bad.csv");
@@ -276,4 +289,17 @@ fn rows_of_another_grid_are_named_and_duplicates_counted_once() {
     assert_eq!((o.already, o.other_grid), (0, rows.len()));
     assert_eq!(o.rows.len(), rows.len());
     assert!(o.rows.iter().all(|r| r.n == 100));
+}
+
+#[test]
+fn merge_refuses_zero_shards() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = common::larson()
+        .args(["sweep", "merge"])
+        .arg(dir.path())
+        .args(["--shards", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--shards = 0 is not accepted"));
 }

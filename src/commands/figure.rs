@@ -25,8 +25,13 @@ fn views(xz: bool) -> Vec<View> {
 
 fn check_extent(extent: Option<f64>) -> anyhow::Result<()> {
     if let Some(e) = extent {
-        if !(e > 0.0 && e.is_finite()) {
-            return Err(Error::invalid("--extent", e, "a half-width > 0 (R0)").into());
+        if !(e > 0.0 && e <= 1000.0) {
+            return Err(Error::invalid(
+                "--extent",
+                e,
+                "a half-width from 0 to 1000 R0 (0 excluded)",
+            )
+            .into());
         }
     }
     Ok(())

@@ -18,17 +18,26 @@ use crate::cli::PrecisionArgs;
 fn problem(args: &PrecisionArgs) -> anyhow::Result<Problem> {
     let t_end_tff = match (args.t_end, args.t_end_code) {
         (Some(t), _) => {
-            anyhow::ensure!(
-                t > 0.0 && t.is_finite(),
-                "--t-end = {t} is not accepted: a finite time > 0 (free-fall times)"
-            );
+            if !(t > 0.0 && t <= 100.0) {
+                return Err(larson::Error::invalid(
+                    "--t-end",
+                    t,
+                    "0 < t-end <= 100 (free-fall times)",
+                )
+                .into());
+            }
             Some(t)
         }
         (None, Some(t)) => {
-            anyhow::ensure!(
-                t > 0.0 && t.is_finite(),
-                "--t-end-code = {t} is not accepted: a finite time > 0 (code units)"
-            );
+            let most = units::tff_to_code(100.0);
+            if !(t > 0.0 && t <= most) {
+                return Err(larson::Error::invalid(
+                    "--t-end-code",
+                    t,
+                    format!("0 < t-end-code <= {most:.2} (code units; 100 free-fall times)"),
+                )
+                .into());
+            }
             Some(units::code_to_tff(t))
         }
         (None, None) => None,
@@ -94,15 +103,15 @@ fn methods(args: &PrecisionArgs) -> Vec<Method> {
 }
 
 fn check_values(
-    flag: &str,
+    flag: &'static str,
     values: &[f64],
     ok: impl Fn(f64) -> bool,
     accepted: &str,
 ) -> anyhow::Result<()> {
-    for &v in values {
-        anyhow::ensure!(ok(v), "--{flag} {v} is not accepted: {accepted}");
+    match values.iter().find(|&&v| !ok(v)) {
+        Some(&v) => Err(larson::Error::invalid(flag, v, accepted).into()),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
@@ -116,10 +125,10 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
         .eta
         .clone()
         .unwrap_or_else(|| vec![0.2, 0.1, 0.05, 0.025]);
-    check_values("eta", &etas, |v| v > 0.0 && v <= 1.0, "0 < η <= 1")?;
+    check_values("--eta", &etas, |v| v > 0.0 && v <= 1.0, "0 < η <= 1")?;
     if let Some(dt) = &args.dt {
         check_values(
-            "dt",
+            "--dt",
             dt,
             |v| v > 0.0 && v.is_finite(),
             "a finite step > 0 (code units)",
@@ -129,7 +138,7 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
         .reference_eta
         .unwrap_or_else(|| etas.iter().copied().fold(f64::INFINITY, f64::min) / 2.0);
     check_values(
-        "reference-eta",
+        "--reference-eta",
         &[reference_eta],
         |v| v > 0.0 && v <= 1.0,
         "0 < η <= 1",

@@ -101,7 +101,12 @@ pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
     let threads = args
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    anyhow::ensure!(threads >= 1, "--threads = 0 is not accepted: at least 1");
+    anyhow::ensure!(
+        (1..=sweep::MAX_THREADS).contains(&threads),
+        "--threads = {threads} is not accepted: 1 to {} (each thread runs one simulation; the machine has {} cores)",
+        sweep::MAX_THREADS,
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
     anyhow::ensure!(
         args.out.extension().is_some_and(|e| e == "csv"),
         "--out {}: accepted is a FILE.csv",
@@ -160,6 +165,10 @@ pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
 }
 
 fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
+    anyhow::ensure!(
+        args.shards != Some(0),
+        "--shards = 0 is not accepted: the number of shards the sweep was split into, >= 1"
+    );
     let prefix = |first: &Path| prefix_for(&args.charts, first.with_file_name("merged"));
     let mut files = Vec::new();
     for input in &args.inputs {

@@ -29,6 +29,13 @@ pub const PAPER_ALPHAS: [f64; 7] = [0.35, 0.30, 0.25, 0.20, 0.15, 0.10, 0.07];
 /// The paper's β values.
 pub const PAPER_BETAS: [f64; 3] = [0.30, 0.19, 0.11];
 
+/// The most seeds a cell may have in one sweep.
+pub const MAX_SEEDS: u64 = 100_000;
+/// The most runs one sweep may hold (the job list is built in memory).
+pub const MAX_RUNS: usize = 1_000_000;
+/// The most worker threads a sweep starts (each runs one simulation).
+pub const MAX_THREADS: usize = 1024;
+
 /// What to sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepSpec {
@@ -212,8 +219,27 @@ impl SweepSpec {
         if let Some(b) = self.betas.iter().find(|b| !(**b >= 0.0 && **b < 1.0)) {
             return Err(Error::invalid("--beta", b, "values in [0, 1)"));
         }
-        if self.seeds < 1 {
-            return Err(Error::invalid("--seeds", self.seeds, "an integer >= 1"));
+        if !(1..=MAX_SEEDS).contains(&self.seeds) {
+            return Err(Error::invalid(
+                "--seeds",
+                self.seeds,
+                format!("an integer from 1 to {MAX_SEEDS}"),
+            ));
+        }
+        let runs = self.alphas.len() * self.betas.len() * self.seeds as usize;
+        if runs > MAX_RUNS {
+            return Err(Error::invalid(
+                "--alpha × --beta × --seeds",
+                runs,
+                format!("at most {MAX_RUNS} runs in one sweep (split it with --shard, or several files)"),
+            ));
+        }
+        if self.min_particles as usize > self.n {
+            return Err(Error::invalid(
+                "--min-particles",
+                self.min_particles,
+                format!("at most N = {} (no object could form)", self.n),
+            ));
         }
         if let Some((i, n)) = self.shard {
             if n == 0 || i >= n {
