@@ -332,6 +332,56 @@ fn sigterm_and_sighup_close_every_recording_and_exit_128_plus_the_signal() {
 }
 
 #[test]
+fn an_output_that_cannot_be_written_is_refused_before_any_other_is_created() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.rrd");
+    for (flag, bad) in [("--out", "/proc/x.mcap"), ("--final-state", "/proc/x.csv")] {
+        let out = larson()
+            .args(["run", "--t-end", "0.1", "--quiet", "--out"])
+            .arg(&a)
+            .args([flag, bad])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{flag} {bad}: {stderr}");
+        assert!(
+            stderr.contains(bad) && stderr.contains("cannot write"),
+            "{stderr}"
+        );
+        assert!(!a.exists(), "{flag} {bad} left {}", a.display());
+    }
+}
+
+#[test]
+fn a_run_that_fails_midway_keeps_its_recording_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("mid.rrd");
+    let out = larson()
+        .args([
+            "run",
+            "--scene",
+            "fig2",
+            "--quiet",
+            "--max-energy-error",
+            "1e-6",
+            "--out",
+        ])
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("exceeds --max-energy-error"), "{stderr}");
+    assert!(
+        stderr.contains("is complete up to the step before"),
+        "{stderr}"
+    );
+    assert!(stderr.contains(&rrd.display().to_string()), "{stderr}");
+    let rec = larson::record::Recording::open(&rrd).unwrap();
+    assert!(rec.complete && rec.steps.len() > 1);
+}
+
+#[test]
 fn two_outputs_that_name_one_file_are_refused_before_anything_is_written() {
     let dir = tempfile::tempdir().unwrap();
     let a = dir.path().join("a.rrd");

@@ -146,9 +146,6 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
         outputs.push(("--final-state", path.as_path()));
     }
     crate::commands::distinct_outputs(&outputs)?;
-    if let Some(path) = &args.final_state {
-        check_writable(path)?;
-    }
     let options = RecordOptions {
         log_every: args.log_every,
         log_dt_tff: args.log_dt,
@@ -168,13 +165,28 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
             })?;
         }
     }
+    // Every output can be written, before anything is.
+    for (flag, path) in &outputs {
+        check_writable(flag, path)?;
+    }
     // Ctrl-C, SIGTERM, SIGHUP: finish the current step, close every output, exit 128 + signal.
     on_stop_signals();
 
     let mut sim = Simulation::new(plan.params.clone(), plan.ic)?;
     let mut recorders: Vec<Box<dyn Observer>> = Vec::new();
     for path in &args.out {
-        recorders.push(Box::new(record::create(path, &plan.label, options)?));
+        match record::create(path, &plan.label, options) {
+            Ok(r) => recorders.push(Box::new(r)),
+            Err(e) => {
+                // Nothing was recorded yet: leave no file behind.
+                let _ = recorders.finish(&sim);
+                for created in args.out.iter().take_while(|p| *p != path) {
+                    let _ = std::fs::remove_file(created);
+                }
+                let _ = std::fs::remove_file(path);
+                return Err(e.into());
+            }
+        }
     }
     let bar = progress_bar(args.quiet);
     let t_end = plan.params.t_end_tff;
@@ -198,7 +210,26 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     };
     let result = run::run(&mut sim, &mut recorders, run_options);
     bar.finish_and_clear();
-    let summary = result?;
+    let summary = match result {
+        Ok(summary) => summary,
+        Err(e) => {
+            // The recorders were closed complete up to the last good step: say so.
+            let kept: Vec<String> = args.out.iter().map(|p| p.display().to_string()).collect();
+            if kept.is_empty() {
+                return Err(e.into());
+            }
+            return Err(anyhow::Error::new(e).context(format!(
+                "the run stopped at step {} (t = {:.4} t_ff); {} complete up to the step before",
+                sim.step_count(),
+                sim.time_tff(),
+                if kept.len() == 1 {
+                    format!("the recording {} is", kept[0])
+                } else {
+                    format!("the recordings {} are", kept.join(" and "))
+                }
+            )));
+        }
+    };
     if let Some(path) = &args.final_state {
         initial::write_csv(path, sim.bodies())?;
     }
@@ -228,18 +259,40 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     })
 }
 
-fn check_writable(path: &std::path::Path) -> anyhow::Result<()> {
+/// Refuses an output whose folder is missing or cannot be written, by
+/// creating (and removing) an empty probe file beside it: `/proc/x.csv`
+/// fails here, before the run, not after it.
+fn check_writable(flag: &str, path: &std::path::Path) -> anyhow::Result<()> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => std::path::Path::new("."),
     };
     anyhow::ensure!(
         dir.is_dir(),
-        "{}: the folder {} does not exist",
+        "{flag} {}: the folder {} does not exist",
         path.display(),
         dir.display()
     );
-    Ok(())
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let probe = dir.join(format!(".{name}.larson-probe-{}", std::process::id()));
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+    {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => anyhow::bail!(
+            "{flag} {}: cannot write in {}: {e}",
+            path.display(),
+            dir.display()
+        ),
+    }
 }
 
 fn progress_bar(quiet: bool) -> ProgressBar {
