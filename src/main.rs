@@ -19,7 +19,9 @@ fn main() -> ExitCode {
     match commands::dispatch(cli) {
         Ok(code) => code,
         Err(err) => {
-            eprintln!("error: {err:#}");
+            use std::io::Write as _;
+            // Said once; if even stderr cannot take it, the exit code still does.
+            let _ = writeln!(std::io::stderr().lock(), "error: {err:#}");
             ExitCode::FAILURE
         }
     }

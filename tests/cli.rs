@@ -719,3 +719,32 @@ fn bench_record_reports_wall_and_cpu_time_of_both_runs() {
     assert!(v["file_bytes"].as_u64().unwrap() > 100_000, "{v}");
     assert_eq!(v["format"], "rrd");
 }
+
+#[test]
+fn a_full_stdout_is_an_error_said_once_not_a_panic() {
+    if !std::path::Path::new("/dev/full").exists() {
+        return; // (Linux only: nothing to write to that fails.)
+    }
+    for args in [
+        vec!["scenes"],
+        vec!["run", "--t-end", "0.1", "--json", "--quiet"],
+    ] {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let out = std::process::Command::new(common::larson_path())
+            .args(&args)
+            .stdout(full)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("cannot write to standard output"),
+            "{stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert_eq!(stderr.matches("error:").count(), 1, "{stderr}");
+    }
+}

@@ -61,15 +61,19 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 .map(|&k| bench::gravity_ns_per_pair(k, secs, kernel, parallel_from))
                 .collect();
             if json {
-                println!("{}", serde_json::to_string_pretty(&timings)?);
+                out!("{}", serde_json::to_string_pretty(&timings)?);
             } else {
-                println!(
+                out!(
                     "{:>7} {:>12} {:>12} {:>8} {:>8}",
-                    "N", "pairs", "ns/pair", "kernel", "threads"
+                    "N",
+                    "pairs",
+                    "ns/pair",
+                    "kernel",
+                    "threads"
                 );
                 for t in &timings {
                     let threads = if t.blocked { t.threads } else { 1 };
-                    println!(
+                    out!(
                         "{:>7} {:>12} {:>12.3} {:>8} {:>8}",
                         t.n,
                         t.pairs,
@@ -120,7 +124,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             let (p, r) = (median(&mut plain), median(&mut recorded));
             let (pc, rc) = (median(&mut plain_cpu), median(&mut recorded_cpu));
             if json {
-                println!(
+                out!(
                     "{}",
                     serde_json::to_string_pretty(&json!({
                         "scene": scene, "unrecorded_secs": p, "recorded_secs": r,
@@ -130,13 +134,13 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                     }))?
                 );
             } else {
-                println!(
+                out!(
                     "{scene} ({format}): unrecorded {p:.3} s, recorded every step {r:.3} s, ratio {:.2}x, file {:.1} MB{}",
                     r / p,
                     bytes as f64 / 1e6,
                     if no_force_diagnostics { " (no force diagnostics)" } else { "" }
                 );
-                println!(
+                out!(
                     "  cpu time (all threads): unrecorded {pc:.3} s, recorded {rc:.3} s, ratio {:.2}x",
                     rc / pc
                 );
@@ -161,7 +165,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             let median = walls[walls.len() / 2];
             let summary = last.expect("at least one repeat");
             if json {
-                println!(
+                out!(
                     "{}",
                     serde_json::to_string_pretty(&json!({
                         "scene": scene,
@@ -171,11 +175,11 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                     }))?
                 );
             } else {
-                println!(
+                out!(
                     "{scene}: median {median:.3} s over {repeats} runs, {} steps",
                     summary.steps
                 );
-                print_stages(&summary.stage_secs, median);
+                print_stages(&summary.stage_secs, median)?;
             }
         }
     }
@@ -184,8 +188,8 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
 
 /// The last run's time per stage, each second booked once, and their sum
 /// against the run's wall time (the rest is the run loop and observers).
-fn print_stages(t: &larson::physics::timers::StageTimers, median: f64) {
-    println!("stages (last run):");
+fn print_stages(t: &larson::physics::timers::StageTimers, median: f64) -> anyhow::Result<()> {
+    out!("stages (last run):");
     for (name, secs) in [
         ("timestep", t.timestep_secs),
         ("neighbours", t.neighbours_secs),
@@ -196,13 +200,14 @@ fn print_stages(t: &larson::physics::timers::StageTimers, median: f64) {
         ("merge", t.merge_secs),
         ("diagnostics", t.diagnostics_secs),
     ] {
-        println!("  {name:<12} {secs:>8.4} s");
+        out!("  {name:<12} {secs:>8.4} s");
     }
-    println!(
+    out!(
         "  {:<12} {:>8.4} s (median run {median:.3} s)",
         "sum",
         t.total_secs()
     );
+    Ok(())
 }
 
 /// CPU time of the whole process so far (user + system, all threads), seconds:

@@ -146,7 +146,7 @@ pub fn figure(args: FigureArgs) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("cannot create --out-dir {}", dir.display()))?;
     for (stem, fig) in jobs {
         let r = figure::render(&dir.join(&stem), &fig)?;
-        println!(
+        out!(
             "{} and {}: t = {:.2} t_ff, {} bodies, {} dots drawn per view, half-width {} R0",
             r.svg.display(),
             r.png.display(),

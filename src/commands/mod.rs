@@ -1,5 +1,26 @@
 //! One module per subcommand.
 
+/// `println!` that returns an error instead of panicking when standard output
+/// cannot be written (`> /dev/full`): the error is reported once, by `main`.
+macro_rules! out {
+    () => {
+        out!("")
+    };
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)
+            .map_err(|e| anyhow::anyhow!("cannot write to standard output: {e}"))?
+    }};
+}
+
+/// `eprintln!` that never panics: a warning that cannot be written is dropped.
+macro_rules! note {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
+
 mod bench;
 mod figure;
 mod precision;
@@ -21,7 +42,7 @@ pub(crate) fn deprecated<T>(
     new_flag: &str,
 ) -> Option<T> {
     if old.is_some() {
-        eprintln!("warning: {old_flag} is deprecated and goes in the next release; use {new_flag}");
+        note!("warning: {old_flag} is deprecated and goes in the next release; use {new_flag}");
     }
     new.or(old)
 }

@@ -159,7 +159,7 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
     let mut csv = csv::Writer::from_path(&csv_path)
         .map_err(|e| anyhow::anyhow!("--prefix {}: cannot write: {e}", csv_path.display()))?;
 
-    eprintln!("reference: η = {reference_eta} …");
+    note!("reference: η = {reference_eta} …");
     let reference = match precision::reference(&problem, reference_eta) {
         Ok(r) => r,
         Err(e) => {
@@ -169,15 +169,25 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
             return Err(e.into());
         }
     };
-    eprintln!(
+    note!(
         "reference: error {:.3e}, {} objects, largest share {:.3}, {} steps",
-        reference.error, reference.objects, reference.largest_share, reference.steps
+        reference.error,
+        reference.objects,
+        reference.largest_share,
+        reference.steps
     );
     let t_end = units::tff_to_code(problem.params.t_end_tff);
     let mut rows: Vec<Row> = Vec::new();
-    println!(
+    out!(
         "{:<15} {:>5} {:>10} {:>9} {:>10} {:>9} {:>7} {:>7}  outcome",
-        "method", "param", "value", "wall_s", "error", "pos_rms", "objects", "steps"
+        "method",
+        "param",
+        "value",
+        "wall_s",
+        "error",
+        "pos_rms",
+        "objects",
+        "steps"
     );
     for &method in &methods {
         let values = match (method, &args.dt) {
@@ -187,7 +197,7 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
         };
         for value in values {
             let row = precision::measure(&problem, method, value, args.repeats, &reference);
-            println!(
+            out!(
                 "{:<15} {:>5} {:>10.3e} {:>9.3} {:>10.3e} {:>9.2e} {:>7} {:>7}  {}",
                 row.method,
                 row.param_name,

@@ -9,7 +9,7 @@ use crate::cli::{EventKind, EventsArgs, InspectArgs};
 
 fn warn_if_truncated(rec: &Recording) {
     if !rec.complete {
-        eprintln!(
+        note!(
             "warning: {}: {}; showing {} steps to t = {:.4} t_ff",
             rec.path.display(),
             rec.problem.as_deref().unwrap_or("incomplete"),
@@ -32,12 +32,14 @@ pub fn events(args: EventsArgs) -> anyhow::Result<ExitCode> {
         })
         .collect();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&chosen)?);
+        out!("{}", serde_json::to_string_pretty(&chosen)?);
         return Ok(ExitCode::SUCCESS);
     }
-    println!(
+    out!(
         "{:>7} {:>8}  {:<6}  ids and masses",
-        "step", "t/t_ff", "kind"
+        "step",
+        "t/t_ff",
+        "kind"
     );
     for e in chosen {
         let what = match e {
@@ -50,7 +52,7 @@ pub fn events(args: EventsArgs) -> anyhow::Result<ExitCode> {
                 f.id, f.particles, f.mass
             ),
         };
-        println!(
+        out!(
             "{:>7} {:>8.4}  {:<6}  {what}",
             e.step(),
             e.time_tff(),
@@ -68,21 +70,21 @@ pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
         .unwrap_or_else(|| rec.steps.last().map_or(0.0, |s| s.time_tff));
     let view = rec.inspect(at)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&view)?);
+        out!("{}", serde_json::to_string_pretty(&view)?);
         return Ok(ExitCode::SUCCESS);
     }
     if let Some(p) = &view.params {
         let (q, c) = (&p.params, &p.calibration);
-        println!(
+        out!(
             "{}: N = {}, alpha = {}, beta = {}, k = {}, seed {}, Q = {}, r_c = {}, min particles {} (larson {})",
             p.label, c.n, q.alpha, q.beta, q.neighbours, q.seed, q.q, q.capture_radius, q.min_particles, p.larson_version
         );
-        println!(
+        out!(
             "realised alpha = {:.4}, beta = {:.4}; C^2 = {:.4e} (factor {}), C/c = {:.3}; {:.2} neighbours per particle",
             c.alpha, c.beta, c.c2, c.pressure_calibration, c.c_over_sound_speed, c.mean_neighbours
         );
     }
-    println!(
+    out!(
         "at t = {:.4} t_ff (step {}, requested {:.4}): {} objects, largest share {:.3}; {} gas particles, {} merged bodies",
         view.time_tff, view.step, view.requested_tff, view.object_count, view.largest_share, view.gas, view.merged_bodies
     );
@@ -90,6 +92,6 @@ pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
         view.objects
             .iter()
             .map(|o| (o.id, o.particles, o.mass_share, &o.position)),
-    );
+    )?;
     Ok(ExitCode::SUCCESS)
 }

@@ -234,11 +234,11 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
         initial::write_csv(path, sim.bodies())?;
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        out!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        print_summary(&plan.label, &summary);
+        print_summary(&plan.label, &summary)?;
         for path in &args.out {
-            println!("recorded to {}", path.display());
+            out!("recorded to {}", path.display());
         }
     }
     Ok(match summary.ending {
@@ -250,7 +250,7 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
                 libc::SIGHUP => "SIGHUP",
                 _ => "SIGINT",
             };
-            eprintln!(
+            note!(
                 "interrupted by {name} at t = {:.3} t_ff: outputs closed",
                 summary.time_tff
             );
@@ -306,10 +306,10 @@ fn progress_bar(quiet: bool) -> ProgressBar {
     bar
 }
 
-fn print_summary(label: &str, s: &Summary) {
+fn print_summary(label: &str, s: &Summary) -> anyhow::Result<()> {
     let p = &s.params;
     let c = &s.calibration;
-    println!(
+    out!(
         "{label}: N = {}, alpha = {}, beta = {}, k = {}, seed {} -> t = {:.3} t_ff in {} steps ({:.2} s)",
         c.n, p.alpha, p.beta, p.neighbours, p.seed, s.time_tff, s.steps, s.wall_secs
     );
@@ -317,7 +317,7 @@ fn print_summary(label: &str, s: &Summary) {
         StepSize::Adaptive => format!("adaptive step, eta = {}", p.step_control.eta),
         StepSize::Fixed(dt) => format!("fixed step dt = {dt}"),
     };
-    println!(
+    out!(
         "integrator: {} ({step}; tolerance {:.0e}); gravity kernel {}",
         serde_json::to_value(p.integrator)
             .ok()
@@ -326,21 +326,26 @@ fn print_summary(label: &str, s: &Summary) {
         p.tolerance,
         p.kernel.map(|k| k.name()).unwrap_or("default")
     );
-    println!(
+    out!(
         "calibration: realised alpha = {:.4}, beta = {:.4}; C^2 = {:.4e} ({} x virial {:.4e}), C/c = {:.3}; {:.2} neighbours per particle at start",
         c.alpha, c.beta, c.c2, c.pressure_calibration, c.c2_virial, c.c_over_sound_speed, c.mean_neighbours
     );
-    println!(
+    out!(
         "objects: {} (at least {} particles); largest share {:.3}; gas particles {}; mergers {}",
-        s.object_count, p.min_particles, s.largest_share, s.gas, s.mergers
+        s.object_count,
+        p.min_particles,
+        s.largest_share,
+        s.gas,
+        s.mergers
     );
     super::print::objects(
         s.objects
             .iter()
             .map(|o| (o.id, o.particles, o.mass_share, &o.position)),
-    );
-    println!(
+    )?;
+    out!(
         "energy-budget residual {:+.2e} (max |r| {:.2e}); momentum error {:.1e}; angular-momentum error {:.1e}",
         s.energy_budget_residual, s.max_energy_budget_residual, s.momentum_error, s.angular_momentum_error
     );
+    Ok(())
 }

@@ -8,13 +8,13 @@ use crate::cli::ScenesArgs;
 
 pub fn scenes(args: ScenesArgs) -> anyhow::Result<ExitCode> {
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&SCENES)?);
+        out!("{}", serde_json::to_string_pretty(&SCENES)?);
         return Ok(ExitCode::SUCCESS);
     }
     for s in SCENES {
         let times: Vec<String> = s.times_tff.iter().map(|t| format!("{t}")).collect();
         let seeds: Vec<String> = s.seeds.iter().map(|t| t.to_string()).collect();
-        println!(
+        out!(
             "{}: N = {}, alpha = {}, beta = {}, M/M_J = {:.1}, k = {} neighbour(s), t = {} t_ff, seed {}",
             s.name,
             s.n,
@@ -25,7 +25,7 @@ pub fn scenes(args: ScenesArgs) -> anyhow::Result<ExitCode> {
             times.join(", "),
             seeds.join(" / "),
         );
-        println!("    the paper saw: {}", s.paper_saw);
+        out!("    the paper saw: {}", s.paper_saw);
     }
     Ok(ExitCode::SUCCESS)
 }

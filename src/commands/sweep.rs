@@ -53,7 +53,7 @@ fn prefix_for(args: &ChartArgs, default: PathBuf) -> Option<PathBuf> {
     let (prefix, no_charts) = (&args.prefix, args.no_charts);
     let old = args.charts.clone();
     if old.is_some() {
-        eprintln!("warning: --charts is deprecated and goes in the next release; use --prefix PREFIX or --no-charts");
+        note!("warning: --charts is deprecated and goes in the next release; use --prefix PREFIX or --no-charts");
     }
     match (prefix, no_charts, old) {
         (_, true, _) => None,
@@ -70,7 +70,7 @@ fn report(rows: &[Row], prefix: Option<&Path>) -> anyhow::Result<()> {
         .first()
         .map_or(4.0, |r| (r.t_end_tff * 100.0).round() / 100.0);
     let text = tables::markdown(&cells, t_end);
-    println!("{text}");
+    out!("{text}");
     if let Some(prefix) = prefix {
         let md = prefix.with_file_name(format!(
             "{}-tables.md",
@@ -82,9 +82,9 @@ fn report(rows: &[Row], prefix: Option<&Path>) -> anyhow::Result<()> {
         std::fs::write(&md, &text).map_err(|e| anyhow::anyhow!("{}: {e}", md.display()))?;
         let drawn: Vec<_> = cells.iter().map(|c| c.drawn()).collect();
         let files = larson::render::chart::sweep_charts(prefix, &drawn, &TABLE_1, &TABLE_2)?;
-        println!("tables: {}", md.display());
+        out!("tables: {}", md.display());
         for f in files {
-            println!("chart: {}", f.display());
+            out!("chart: {}", f.display());
         }
     }
     Ok(())
@@ -132,7 +132,7 @@ pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
     })?;
     bar.finish_and_clear();
     if let Some(aside) = &swept.set_aside {
-        eprintln!(
+        note!(
             "warning: the last line of {} was torn ('{}'): set aside in {}; its run was done again",
             args.out.display(),
             aside.fragment.chars().take(60).collect::<String>(),
@@ -140,21 +140,21 @@ pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
         );
     }
     if swept.other_grid > 0 {
-        eprintln!(
+        note!(
             "note: {} rows in {} belong to another grid (another N, k, t_end, min-particles or α, β, seed): kept in the file, left out of these tables",
             swept.other_grid,
             args.out.display()
         );
     }
     if swept.duplicates > 0 {
-        eprintln!(
+        note!(
             "note: {} rows were in {} more than once: each run counted once",
             swept.duplicates,
             args.out.display()
         );
     }
     let rows = swept.rows;
-    eprintln!(
+    note!(
         "{} runs in {} ({} were already there)",
         rows.len(),
         args.out.display(),
@@ -208,7 +208,7 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
             .iter()
             .map(|s| format!("{s}/{}", args.shards.unwrap_or(0)))
             .collect();
-        eprintln!(
+        note!(
             "missing: {} of {} runs{}",
             missing.len(),
             spec.jobs_all().len(),
@@ -219,9 +219,11 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
             }
         );
         for j in missing.iter().take(20) {
-            eprintln!(
+            note!(
                 "  missing run: alpha = {}, beta = {}, seed = {}",
-                j.alpha, j.beta, j.seed
+                j.alpha,
+                j.beta,
+                j.seed
             );
         }
         code = ExitCode::from(3);

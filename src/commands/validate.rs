@@ -58,9 +58,14 @@ pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
     };
     let mut results: Vec<CheckResult> = Vec::new();
     if !args.json {
-        println!(
+        out!(
             "{:<21} {:<32} {:>10} {:>10} {:>21} {:>8}  result",
-            "check", "quantity", "measured", "expected", "accepted", "tol."
+            "check",
+            "quantity",
+            "measured",
+            "expected",
+            "accepted",
+            "tol."
         );
     }
     for name in names {
@@ -68,7 +73,7 @@ pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         let r = checks::run(name, settings, &mut recorders)
             .unwrap_or_else(|e| checks::CheckResult::failed_run(name, e));
         if !args.json {
-            println!(
+            out!(
                 "{:<21} {:<32} {:>10.4} {:>10.4} {:>21} {:>8}  {}",
                 r.name,
                 r.quantity,
@@ -78,16 +83,16 @@ pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
                 r.tolerance,
                 if r.passed { "PASS" } else { "FAIL" }
             );
-            println!("    {}", r.detail);
+            out!("    {}", r.detail);
         }
         results.push(r);
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&results)?);
+        out!("{}", serde_json::to_string_pretty(&results)?);
     }
     let failed = results.iter().filter(|r| !r.passed).count();
     if !args.json {
-        println!(
+        out!(
             "{} of {} checks passed",
             results.len() - failed,
             results.len()
