@@ -411,9 +411,12 @@ pub struct RunArgs {
     /// Plummer softening length [default: 0].
     #[arg(long)]
     pub softening: Option<f64>,
-    /// Fixed time step in code units instead of the adaptive step.
+    /// Fixed time step in code units instead of the adaptive step (refused above 10 million steps unless --force).
     #[arg(long)]
     pub dt: Option<f64>,
+    /// Run a fixed step that needs more than 10 million steps all the same.
+    #[arg(long)]
+    pub force: bool,
     /// The time integrator [default: auto, the cheapest meeting --tolerance].
     #[arg(long, value_parser = choice::<Integrator>())]
     pub integrator: Option<Integrator>,

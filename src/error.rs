@@ -124,7 +124,7 @@ impl Error {
 
 /// A number as the user would write it: `1e300`, not its 301 digits (Rust's
 /// `Display` for floats never uses an exponent). Anything else is unchanged.
-fn compact(text: String) -> String {
+pub fn compact(text: String) -> String {
     match text.parse::<f64>() {
         Ok(x) if text.len() > 16 && x.is_finite() => format!("{x:e}"),
         _ => text,

@@ -748,3 +748,47 @@ fn a_full_stdout_is_an_error_said_once_not_a_panic() {
         assert_eq!(stderr.matches("error:").count(), 1, "{stderr}");
     }
 }
+
+#[test]
+fn a_fixed_step_of_more_than_ten_million_steps_needs_force() {
+    for dt in ["1e-300", "1e-9"] {
+        larson()
+            .args(["run", "--dt", dt, "--quiet"])
+            .assert()
+            .code(1)
+            .stderr(predicate::str::contains(format!(
+                "--dt = {}",
+                if dt == "1e-9" { "0.000000001" } else { dt }
+            )))
+            .stderr(predicate::str::contains("without --force"))
+            .stderr(predicate::str::contains("more than 1e7"));
+    }
+    // A step that needs few steps runs, with or without --force.
+    larson()
+        .args([
+            "run", "--dt", "1e-3", "--t-end", "0.05", "--force", "--quiet",
+        ])
+        .assert()
+        .success();
+}
+
+#[test]
+fn an_ic_file_is_held_to_the_same_body_limit_as_n() {
+    let dir = tempfile::tempdir().unwrap();
+    let ic = dir.path().join("big.csv");
+    let mut text = String::from("id,mass,x,y,z,vx,vy,vz\n");
+    for i in 0..100_001u32 {
+        let x = f64::from(i) * 1e-5;
+        text.push_str(&format!("{i},1e-5,{x},0,0,0,0,0\n"));
+    }
+    std::fs::write(&ic, text).unwrap();
+    larson()
+        .args(["run", "--t-end", "0.01", "--quiet", "--ic"])
+        .arg(&ic)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains(
+            "--ic = a file of 100001 bodies is not accepted",
+        ))
+        .stderr(predicate::str::contains("at most 100000 bodies"));
+}

@@ -17,6 +17,8 @@ use larson::{InitialConditions, Params, Simulation};
 use crate::cli::RunArgs;
 
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+/// The most steps a fixed `--dt` may take without `--force`.
+const MAX_FIXED_STEPS: f64 = 1e7;
 /// The signal that asked the run to stop (SIGINT, SIGTERM or SIGHUP).
 static STOP_SIGNAL: AtomicI32 = AtomicI32::new(0);
 
@@ -122,6 +124,19 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
         }
     }
     params.validate()?;
+    if let StepSize::Fixed(dt) = params.step_size {
+        let steps = larson::physics::units::tff_to_code(params.t_end_tff) / dt;
+        if steps > MAX_FIXED_STEPS && !args.force {
+            anyhow::bail!(
+                "--dt = {} is not accepted without --force: it needs {} steps to reach {} t_ff, \
+                 more than {:e} (the adaptive step, without --dt, takes about 17 000 for fig2)",
+                larson::error::compact(dt.to_string()),
+                format!("{steps:.3e}"),
+                params.t_end_tff,
+                MAX_FIXED_STEPS
+            );
+        }
+    }
     let ic = match &args.ic {
         Some(path) => InitialConditions::Bodies(initial::read_csv(path)?),
         None => InitialConditions::Sphere,

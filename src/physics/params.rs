@@ -183,7 +183,7 @@ fn check(name: &'static str, value: f64, ok: bool, accepted: &str) -> Result<()>
 impl Params {
     /// Refuses any value outside its documented range, naming the flag.
     pub fn validate(&self) -> Result<()> {
-        if !(2..=100_000).contains(&self.n) {
+        if !(2..=crate::physics::simulation::MAX_BODIES).contains(&self.n) {
             return Err(Error::invalid("--n", self.n, "an integer from 2 to 100000"));
         }
         check(

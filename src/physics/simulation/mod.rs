@@ -23,6 +23,9 @@ use crate::physics::timers::StageTimers;
 use crate::physics::timestep::Limiter;
 use crate::physics::units;
 
+/// The most bodies a simulation holds, from `--n` or an `--ic` file alike.
+pub const MAX_BODIES: usize = 100_000;
+
 /// Where the initial state comes from.
 #[derive(Debug, Clone)]
 pub enum InitialConditions {
@@ -74,6 +77,13 @@ impl Simulation {
             }
             InitialConditions::Bodies(b) => b,
         };
+        if bodies.len() > MAX_BODIES {
+            return Err(Error::invalid(
+                "--ic",
+                format!("a file of {} bodies", bodies.len()),
+                format!("at most {MAX_BODIES} bodies, as --n"),
+            ));
+        }
         if params.neighbours >= bodies.len() {
             return Err(Error::invalid(
                 "--neighbours",
