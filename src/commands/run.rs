@@ -128,12 +128,10 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
         let steps = larson::physics::units::tff_to_code(params.t_end_tff) / dt;
         if steps > MAX_FIXED_STEPS && !args.force {
             anyhow::bail!(
-                "--dt = {} is not accepted without --force: it needs {} steps to reach {} t_ff, \
-                 more than {:e} (the adaptive step, without --dt, takes about 17 000 for fig2)",
+                "--dt = {} is not accepted without --force: it needs {steps:.3e} steps to reach {} t_ff, \
+                 more than {MAX_FIXED_STEPS:e} (the adaptive step, without --dt, takes about 17 000 for fig2)",
                 larson::error::compact(dt.to_string()),
-                format!("{steps:.3e}"),
                 params.t_end_tff,
-                MAX_FIXED_STEPS
             );
         }
     }
