@@ -792,3 +792,40 @@ fn an_ic_file_is_held_to_the_same_body_limit_as_n() {
         ))
         .stderr(predicate::str::contains("at most 100000 bodies"));
 }
+
+#[test]
+fn huge_initial_values_are_refused_by_line_and_column_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("o.rrd");
+    for (row, column, shown) in [
+        ("1,0.5,1e300,0,0,0,0,0", "'x'", "1e300"),
+        ("1,1e308,1,0,0,0,0,0", "'mass'", "1e308"),
+        ("1,0.5,1,0,0,0,-2e7,0", "'vy'", "-20000000"),
+    ] {
+        let ic = dir.path().join("huge.csv");
+        std::fs::write(
+            &ic,
+            format!("id,mass,x,y,z,vx,vy,vz\n0,0.5,0,0,0,0,0,0\n{row}\n"),
+        )
+        .unwrap();
+        let out = larson()
+            .args(["run", "--t-end", "0.1", "--quiet", "--ic"])
+            .arg(&ic)
+            .arg("--out")
+            .arg(&rrd)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{row}: {stderr}");
+        assert!(
+            stderr.contains("line 3") && stderr.contains(column),
+            "{stderr}"
+        );
+        assert!(
+            stderr.contains(shown) && stderr.contains("<= 1e6"),
+            "{stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(!rrd.exists());
+    }
+}

@@ -92,6 +92,9 @@ pub fn plummer(n: usize, seed: u64) -> Bodies {
 
 const COLUMNS: [&str; 8] = ["id", "mass", "x", "y", "z", "vx", "vy", "vz"];
 
+/// The largest |coordinate|, |velocity| or mass an IC file may give, code units.
+pub const IC_LIMIT: f64 = 1e6;
+
 /// Reads bodies from a CSV file with the header `id,mass,x,y,z,vx,vy,vz`
 /// (any order; an optional `particles` column gives merged bodies' particle counts).
 pub fn read_csv(path: &Path) -> Result<Bodies> {
@@ -133,6 +136,14 @@ pub fn read_csv(path: &Path) -> Result<Bodies> {
                 return Err(fail(format!(
                     "line {line}, column '{}': {text} is not finite; accepted are finite numbers",
                     COLUMNS[k]
+                )));
+            }
+            // Beyond this, squared distances, forces and energies overflow.
+            if v.abs() > IC_LIMIT {
+                return Err(fail(format!(
+                    "line {line}, column '{}': {} is not accepted: |value| <= 1e6 (code units)",
+                    COLUMNS[k],
+                    crate::error::compact(v.to_string())
                 )));
             }
             Ok(v)

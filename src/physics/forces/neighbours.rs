@@ -58,6 +58,11 @@ pub fn find_pairs(
         }
         for (i, &(d2, j)) in best.iter().enumerate() {
             nearest[i] = d2.sqrt();
+            // No finite distance to any body (NaN or infinite positions):
+            // no neighbour, rather than the sentinel index.
+            if j == u32::MAX {
+                continue;
+            }
             let i = i as u32;
             pairs.push(if i < j { (i, j) } else { (j, i) });
         }
@@ -125,5 +130,29 @@ mod tests {
         // 0↔1 mutual, 2→1, 3→2.
         assert_eq!(pairs, vec![(0, 1), (1, 2), (2, 3)]);
         assert_eq!(nearest, vec![1.0, 1.0, 2.0, 4.0]);
+    }
+
+    #[test]
+    fn bodies_with_no_finite_distance_get_no_neighbour_and_no_bad_index() {
+        let mut b = Bodies::default();
+        b.push(0, 0.5, DVec3::new(f64::NAN, 0.0, 0.0), DVec3::ZERO, 1);
+        b.push(1, 0.5, DVec3::new(1.0, 0.0, 0.0), DVec3::ZERO, 1);
+        b.push(2, 0.5, DVec3::new(f64::INFINITY, 0.0, 0.0), DVec3::ZERO, 1);
+        for k in [1, 2] {
+            let (mut pairs, mut nearest) = (Vec::new(), Vec::new());
+            find_pairs(
+                &b,
+                k,
+                &mut NeighbourScratch::default(),
+                &mut pairs,
+                &mut nearest,
+            );
+            assert!(
+                pairs
+                    .iter()
+                    .all(|&(i, j)| (i as usize) < b.len() && (j as usize) < b.len()),
+                "k = {k}: {pairs:?}"
+            );
+        }
     }
 }
