@@ -63,13 +63,15 @@ pub enum Error {
         /// The limit.
         limit: f64,
     },
-    /// An I/O failure, with the file it concerned.
-    #[error("{path}: {source}")]
+    /// An I/O failure, with the file it concerned. (The I/O error is part of
+    /// the message, not a separate `source`, so a chain printed with `{:#}`
+    /// does not say it twice.)
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
         /// The underlying error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A recording that cannot be read (missing, not a recording, corrupted).
     #[error("{path}: {message}")]

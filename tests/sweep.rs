@@ -303,3 +303,21 @@ fn merge_refuses_zero_shards() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--shards = 0 is not accepted"));
 }
+
+#[test]
+fn a_missing_shard_is_named_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("missing.csv");
+    let o = common::larson()
+        .args(["sweep", "merge"])
+        .arg(&missing)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert_eq!(
+        stderr.matches("no such shard output").count(),
+        1,
+        "{stderr}"
+    );
+}

@@ -209,7 +209,7 @@ pub fn read_csv(path: &Path) -> Result<Bodies> {
 pub fn write_csv(path: &Path, bodies: &Bodies) -> Result<()> {
     let io = |source: std::io::Error| Error::Io {
         path: path.to_path_buf(),
-        source,
+        error: source,
     };
     let tmp = path.with_extension("csv.part");
     let mut text = String::from("id,mass,x,y,z,vx,vy,vz,particles\n");

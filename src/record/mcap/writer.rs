@@ -56,7 +56,7 @@ impl Writer {
     pub(super) fn open(path: &Path, force_diagnostics: bool) -> Result<Self> {
         let file = File::create(path).map_err(|source| Error::Io {
             path: path.to_path_buf(),
-            source,
+            error: source,
         })?;
         let context = Context::new();
         let options = McapWriteOptions::new()

@@ -53,7 +53,7 @@ impl SweepFile {
     pub fn open(path: &Path) -> Result<Self> {
         let io = |source: std::io::Error| Error::Io {
             path: path.to_path_buf(),
-            source,
+            error: source,
         };
         let mut file = OpenOptions::new()
             .read(true)
@@ -109,7 +109,7 @@ impl SweepFile {
                 .open(&torn)
                 .map_err(|source| Error::Io {
                     path: torn.clone(),
-                    source,
+                    error: source,
                 })?;
             aside
                 .write_all(&bytes[keep..])
@@ -122,7 +122,7 @@ impl SweepFile {
                 })
                 .map_err(|source| Error::Io {
                     path: torn.clone(),
-                    source,
+                    error: source,
                 })?;
             file.set_len(keep as u64).map_err(io)?;
             file.seek(SeekFrom::End(0)).map_err(io)?;

@@ -381,7 +381,7 @@ pub fn sweep_report(
     spec.validate()?;
     let io = |source: std::io::Error| Error::Io {
         path: out.to_path_buf(),
-        source,
+        error: source,
     };
     let opened = file::SweepFile::open(out)?;
     let keys: BTreeSet<Key> = spec.jobs_all().iter().map(Job::key).collect();
@@ -511,7 +511,7 @@ pub fn merge(paths: &[std::path::PathBuf]) -> Result<Vec<Row>> {
         if !p.exists() {
             return Err(Error::Io {
                 path: p.clone(),
-                source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such shard output"),
+                error: std::io::Error::new(std::io::ErrorKind::NotFound, "no such shard output"),
             });
         }
         for r in read_rows(p)? {
