@@ -6,6 +6,7 @@
 
 use std::collections::BTreeMap;
 use std::io::BufReader;
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
 use rerun::components::{Position3D, Radius, Scalar, Text};
@@ -47,8 +48,47 @@ fn texts(chunk: &Chunk, name: ComponentIdentifier, row: usize) -> Option<Vec<Str
     }
 }
 
-/// Reads a `.rrd` file.
+/// While alive, panics print nothing (the reader catches the decoder's own and
+/// reports a corrupted file once); the previous hook is restored on drop.
+struct QuietPanics {
+    previous: Option<Box<dyn Fn(&std::panic::PanicHookInfo<'_>) + Sync + Send + 'static>>,
+}
+
+impl QuietPanics {
+    fn new() -> Self {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        Self {
+            previous: Some(previous),
+        }
+    }
+}
+
+impl Drop for QuietPanics {
+    fn drop(&mut self) {
+        // (set_hook may not be called while this thread is panicking.)
+        if let Some(previous) = self.previous.take().filter(|_| !std::thread::panicking()) {
+            std::panic::set_hook(previous);
+        }
+    }
+}
+
+/// Reads a `.rrd` file: the steps up to the first message that is damaged
+/// (the decoder's own panics on corrupted data included: a panic while a
+/// message is decoded ends the read there; one anywhere else is a corrupted
+/// file, reported as an error, never a panic of the caller).
 pub fn read(path: &Path) -> Result<Recording> {
+    let _quiet = QuietPanics::new();
+    match catch_unwind(AssertUnwindSafe(|| read_inner(path))) {
+        Ok(result) => result,
+        Err(_) => Err(Error::Recording {
+            path: path.to_path_buf(),
+            message: "corrupted: the Rerun decoder failed on a damaged message".into(),
+        }),
+    }
+}
+
+fn read_inner(path: &Path) -> Result<Recording> {
     let fail = |message: String| Error::Recording {
         path: path.to_path_buf(),
         message,
@@ -65,22 +105,30 @@ pub fn read(path: &Path) -> Result<Recording> {
     let summary_path = format!("/{}", names::SUMMARY);
     let events_path = format!("/{}", names::EVENTS);
     let params_path = format!("/__properties/{}", names::PARAMS);
-    for (seen, msg) in (&mut messages).enumerate() {
-        let msg = match msg {
-            Ok(m) => m,
-            Err(e) if seen == 0 => return Err(fail(format!("not a Rerun recording: {e}"))),
-            Err(_) => {
+    let mut seen = 0;
+    loop {
+        // The arrow decoder underneath panics on some corrupted schemas
+        // (`unimplemented!` for an unknown type id): a panic there is a
+        // corrupted message like any other, and what came before it is kept.
+        let msg = match catch_unwind(AssertUnwindSafe(|| messages.next())) {
+            Ok(None) => break,
+            Ok(Some(Ok(m))) => m,
+            Ok(Some(Err(e))) if seen == 0 => {
+                return Err(fail(format!("not a Rerun recording: {e}")))
+            }
+            Ok(Some(Err(_))) | Err(_) => {
                 broken = true;
                 break;
             }
         };
+        seen += 1;
         let LogMsg::ArrowMsg(store, arrow) = msg else {
             continue;
         };
         if store.kind() != StoreKind::Recording {
             continue;
         }
-        let Ok(chunk) = Chunk::from_arrow_msg(&arrow) else {
+        let Ok(Ok(chunk)) = catch_unwind(AssertUnwindSafe(|| Chunk::from_arrow_msg(&arrow))) else {
             broken = true;
             break;
         };

@@ -1,0 +1,146 @@
+//! The readers against damaged input, deterministically (a seeded ChaCha
+//! stream, so a failure names a reproducible case): every truncation offset
+//! near the start of a small recording and a spread of offsets through it,
+//! single-byte flips, random bytes, and the same for the IC CSV reader.
+//! Nothing may panic; a truncated recording that opens holds a prefix of the
+//! steps of the whole one, each step as it was.
+//!
+//! `FUZZ_TRACE=1 cargo test --test fuzz_readers -- --nocapture` names each
+//! case on stderr and keeps the last one in the temp folder as
+//! `last-case.{rrd,mcap}`, to replay a crash with `larson events FILE`.
+//! (This found two: arrow's IPC decoder panics, `unimplemented!`, on a
+//! corrupted type id; and a panic hook restored while unwinding aborted.)
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+
+use larson::physics::initial;
+use larson::physics::run::{self, RunOptions};
+use larson::physics::scenes::Scene;
+use larson::record::{self, RecordOptions, Recording};
+use larson::{InitialConditions, Simulation};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn small_recording(path: &Path) {
+    let (scene, seed) = Scene::find("fig2").unwrap();
+    let mut params = scene.params(seed);
+    params.t_end_tff = 2.1;
+    let mut sim = Simulation::new(params, InitialConditions::Sphere).unwrap();
+    let options = RecordOptions {
+        log_every: 40,
+        force_diagnostics: false,
+        ..RecordOptions::default()
+    };
+    let mut rec = record::create(path, "fuzz", options).unwrap();
+    run::run(&mut sim, &mut rec, RunOptions::default()).unwrap();
+}
+
+/// Opens `bytes` as a recording: Ok(steps) or Err; a panic fails the test.
+fn open(dir: &Path, ext: &str, bytes: &[u8], case: &str) -> Option<Recording> {
+    let path = dir.join(format!("case.{ext}"));
+    std::fs::write(&path, bytes).unwrap();
+    if std::env::var_os("FUZZ_TRACE").is_some() {
+        eprintln!("{ext}: {case}");
+        let _ = std::fs::copy(&path, std::env::temp_dir().join(format!("last-case.{ext}")));
+    }
+    match catch_unwind(AssertUnwindSafe(|| Recording::open(&path))) {
+        Ok(result) => result.ok(),
+        Err(_) => panic!("{ext}: the reader panicked on {case}"),
+    }
+}
+
+fn same_step(a: &larson::record::StepRecord, b: &larson::record::StepRecord) -> bool {
+    (
+        a.step,
+        a.time_tff,
+        a.gas,
+        &a.gas_positions,
+        &a.bodies,
+        a.object_count,
+    ) == (
+        b.step,
+        b.time_tff,
+        b.gas,
+        &b.gas_positions,
+        &b.bodies,
+        b.object_count,
+    )
+}
+
+fn damaged_recordings(ext: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let whole_path = dir.path().join(format!("whole.{ext}"));
+    small_recording(&whole_path);
+    let bytes = std::fs::read(&whole_path).unwrap();
+    let whole = Recording::open(&whole_path).unwrap();
+    assert!(whole.steps.len() > 10, "{} steps", whole.steps.len());
+    let mut rng = ChaCha8Rng::seed_from_u64(0x1a75_0978);
+    // Truncations: every offset of the first 2 kB, then 300 spread through the file.
+    let mut offsets: Vec<usize> = (0..2048.min(bytes.len())).collect();
+    offsets.extend((0..300).map(|_| rng.random_range(0..bytes.len())));
+    let mut opened = 0;
+    for &cut in &offsets {
+        if let Some(rec) = open(dir.path(), ext, &bytes[..cut], &format!("a cut at {cut}")) {
+            opened += 1;
+            assert!(rec.steps.len() <= whole.steps.len(), "cut at {cut}");
+            for (a, b) in rec.steps.iter().zip(&whole.steps) {
+                assert!(
+                    same_step(a, b),
+                    "cut at {cut}: step {} is not the whole file's",
+                    a.step
+                );
+            }
+        }
+    }
+    assert!(opened > 0, "{ext}: no truncated file opened at all");
+    // Single-byte flips anywhere: an error or a recording, never a panic.
+    for _ in 0..300 {
+        let mut damaged = bytes.clone();
+        let at = rng.random_range(0..damaged.len());
+        damaged[at] ^= 1 << rng.random_range(0..8);
+        open(dir.path(), ext, &damaged, &format!("a bit flip at {at}"));
+    }
+    // Random bytes, and random bytes behind the right magic.
+    for k in 0..100 {
+        let len = rng.random_range(0..4096);
+        let mut junk: Vec<u8> = (0..len).map(|_| rng.random()).collect();
+        if k % 2 == 0 {
+            let head = &bytes[..16.min(bytes.len())];
+            junk.splice(0..0, head.iter().copied());
+        }
+        open(dir.path(), ext, &junk, &format!("random bytes #{k}"));
+    }
+}
+
+#[test]
+fn a_damaged_rrd_never_panics_and_a_truncated_one_holds_a_prefix() {
+    damaged_recordings("rrd");
+}
+
+#[test]
+fn a_damaged_mcap_never_panics_and_a_truncated_one_holds_a_prefix() {
+    damaged_recordings("mcap");
+}
+
+#[test]
+fn a_damaged_ic_file_never_panics() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.csv");
+    initial::write_csv(&good, &initial::plummer(20, 3)).unwrap();
+    let bytes = std::fs::read(&good).unwrap();
+    let path = dir.path().join("case.csv");
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut cases: Vec<Vec<u8>> = (0..bytes.len()).map(|cut| bytes[..cut].to_vec()).collect();
+    for _ in 0..500 {
+        let mut d = bytes.clone();
+        let at = rng.random_range(0..d.len());
+        d[at] = rng.random();
+        cases.push(d);
+    }
+    for (k, case) in cases.iter().enumerate() {
+        std::fs::write(&path, case).unwrap();
+        let result = catch_unwind(|| initial::read_csv(&path));
+        assert!(result.is_ok(), "read_csv panicked on case {k}");
+    }
+}
