@@ -51,8 +51,11 @@ fn texts(chunk: &Chunk, name: ComponentIdentifier, row: usize) -> Option<Vec<Str
 /// While alive, panics print nothing (the reader catches the decoder's own and
 /// reports a corrupted file once); the previous hook is restored on drop.
 struct QuietPanics {
-    previous: Option<Box<dyn Fn(&std::panic::PanicHookInfo<'_>) + Sync + Send + 'static>>,
+    previous: Option<PanicHook>,
 }
+
+/// A panic hook, as `std::panic::take_hook` returns it.
+type PanicHook = Box<dyn Fn(&std::panic::PanicHookInfo<'_>) + Sync + Send + 'static>;
 
 impl QuietPanics {
     fn new() -> Self {
