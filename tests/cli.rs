@@ -373,10 +373,9 @@ fn a_run_that_fails_midway_keeps_its_recording_and_says_so() {
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("exceeds --max-energy-error"), "{stderr}");
     assert!(
-        stderr.contains("is complete up to the step before"),
+        stderr.contains(&format!("{} reads back", rrd.display())),
         "{stderr}"
     );
-    assert!(stderr.contains(&rrd.display().to_string()), "{stderr}");
     let rec = larson::record::Recording::open(&rrd).unwrap();
     assert!(rec.complete && rec.steps.len() > 1);
 }
@@ -827,5 +826,53 @@ fn huge_initial_values_are_refused_by_line_and_column_not_a_panic() {
         );
         assert!(!stderr.contains("panicked"), "{stderr}");
         assert!(!rrd.exists());
+    }
+}
+
+/// A full disk: the error names the file, says the device is full and what
+/// the file reads back to. Needs root to mount a 1 MB tmpfs (CI runs as root);
+/// elsewhere it returns at once.
+#[test]
+fn a_full_disk_is_named_with_what_the_recording_still_holds() {
+    let dir = tempfile::tempdir().unwrap();
+    let mnt = dir.path().join("tiny");
+    std::fs::create_dir(&mnt).unwrap();
+    let mounted = std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=1m", "tmpfs"])
+        .arg(&mnt)
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        return;
+    }
+    let mut results = Vec::new();
+    for ext in ["rrd", "mcap"] {
+        let path = mnt.join(format!("full.{ext}"));
+        let out = larson()
+            .args(["run", "--scene", "fig2", "--t-end", "3", "--quiet", "--out"])
+            .arg(&path)
+            .output()
+            .unwrap();
+        results.push((
+            ext,
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).to_string(),
+        ));
+        let _ = std::fs::remove_file(&path);
+    }
+    let _ = std::process::Command::new("umount").arg(&mnt).status();
+    for (ext, code, stderr) in results {
+        assert_eq!(code, Some(1), "{ext}: {stderr}");
+        assert!(stderr.contains(&format!("full.{ext}")), "{ext}: {stderr}");
+        assert!(
+            stderr.contains("no space left on the device"),
+            "{ext}: {stderr}"
+        );
+        assert!(
+            stderr.contains("reads back") || stderr.contains("cannot be read back"),
+            "{stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
     }
 }

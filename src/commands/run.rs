@@ -11,7 +11,7 @@ use larson::physics::integrator::StepSize;
 use larson::physics::observer::Observer;
 use larson::physics::run::{self, Ending, RunOptions, Summary};
 use larson::physics::scenes::Scene;
-use larson::record::{self, RecordOptions};
+use larson::record::{self, RecordOptions, Recording};
 use larson::{InitialConditions, Params, Simulation};
 
 use crate::cli::RunArgs;
@@ -226,20 +226,16 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     let summary = match result {
         Ok(summary) => summary,
         Err(e) => {
-            // The recorders were closed complete up to the last good step: say so.
-            let kept: Vec<String> = args.out.iter().map(|p| p.display().to_string()).collect();
-            if kept.is_empty() {
+            // Say what each recording holds now, read back as a user would.
+            if args.out.is_empty() {
                 return Err(e.into());
             }
+            let held: Vec<String> = args.out.iter().map(|p| recording_state(p)).collect();
             return Err(anyhow::Error::new(e).context(format!(
-                "the run stopped at step {} (t = {:.4} t_ff); {} complete up to the step before",
+                "the run stopped at step {} (t = {:.4} t_ff); {}",
                 sim.step_count(),
                 sim.time_tff(),
-                if kept.len() == 1 {
-                    format!("the recording {} is", kept[0])
-                } else {
-                    format!("the recordings {} are", kept.join(" and "))
-                }
+                held.join("; ")
             )));
         }
     };
@@ -270,6 +266,46 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
             ExitCode::from(128 + if signal > 0 { signal as u8 } else { 2 })
         }
     })
+}
+
+/// What a recording holds after a failed run: the steps it reads back to, or
+/// why it cannot be read, and whether its file system is full.
+fn recording_state(path: &std::path::Path) -> String {
+    let full = free_bytes(path).is_some_and(|free| free < 64 * 1024);
+    let disk = if full {
+        " (no space left on the device that holds it)"
+    } else {
+        ""
+    };
+    match Recording::open(path) {
+        Ok(rec) => match rec.steps.last() {
+            Some(last) => format!(
+                "{} reads back {} steps, to step {} (t = {:.4} t_ff){disk}",
+                path.display(),
+                rec.steps.len(),
+                last.step,
+                last.time_tff
+            ),
+            None => format!("{} holds no readable step{disk}", path.display()),
+        },
+        Err(err) => format!("{} cannot be read back ({err}){disk}", path.display()),
+    }
+}
+
+/// Free bytes on the file system holding `path` (statvfs), if it can be asked.
+fn free_bytes(path: &std::path::Path) -> Option<u64> {
+    use std::os::unix::ffi::OsStrExt;
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    let c = std::ffi::CString::new(dir.as_os_str().as_bytes()).ok()?;
+    // SAFETY: statvfs writes only into the zeroed struct it is given.
+    let stat = unsafe {
+        let mut st: libc::statvfs = std::mem::zeroed();
+        (libc::statvfs(c.as_ptr(), &mut st) == 0).then_some(st)?
+    };
+    Some(stat.f_bavail as u64 * stat.f_frsize as u64)
 }
 
 /// Refuses an output whose folder is missing or cannot be written, by
