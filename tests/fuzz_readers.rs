@@ -8,8 +8,11 @@
 //! `FUZZ_TRACE=1 cargo test --test fuzz_readers -- --nocapture` names each
 //! case on stderr and keeps the last one in the temp folder as
 //! `last-case.{rrd,mcap}`, to replay a crash with `larson events FILE`.
-//! (This found two: arrow's IPC decoder panics, `unimplemented!`, on a
-//! corrupted type id; and a panic hook restored while unwinding aborted.)
+//! (This found three: arrow's IPC decoder panics, `unimplemented!`, on a
+//! corrupted type id; a panic hook restored while unwinding aborted; and a
+//! flipped bit in a frame's or an Arrow message's size field made the decoder
+//! allocate terabytes, an abort. The last shows only on some runs, because a
+//! `.rrd` holds random chunk ids, so the same flip lands on other content.)
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;

@@ -48,6 +48,100 @@ fn texts(chunk: &Chunk, name: ComponentIdentifier, row: usize) -> Option<Vec<Str
     }
 }
 
+/// Bytes of the stream header ("RRF2", version, options) before the first frame.
+const STREAM_HEADER: usize = 12;
+
+/// How far the `.rrd` framing holds together: the offset of the first frame
+/// whose header is not a known kind, whose length runs past the file, or (an
+/// Arrow message) whose declared uncompressed size no compression could give
+/// (more than 256 × its payload and 64 MiB); the whole file if none. After
+/// the end-of-stream frame the footer is left as it is. A file that does not
+/// start like a stream is passed whole, for the decoder to refuse. The flag
+/// says whether the cut is damage (a bad kind or size) rather than an end.
+fn sane_prefix(bytes: &[u8]) -> (usize, bool) {
+    if bytes.len() < STREAM_HEADER || !bytes.starts_with(b"RRF") {
+        return (bytes.len(), false);
+    }
+    let mut at = STREAM_HEADER;
+    while bytes.len() - at >= 16 {
+        let word = |k: usize| {
+            u64::from_le_bytes(bytes[at + k..at + k + 8].try_into().unwrap_or([0xff; 8]))
+        };
+        let (kind, len) = (word(0), word(8));
+        let room = (bytes.len() - at - 16) as u64;
+        if kind > 3 {
+            return (at, true);
+        }
+        if len > room {
+            // Runs past the end: a truncated file (or a damaged length, which
+            // reads the same), for the decoder to report as truncated.
+            return (at, false);
+        }
+        let body = &bytes[at + 16..at + 16 + len as usize];
+        if kind == 2 && !sane_arrow_msg(body) {
+            return (at, true);
+        }
+        at += 16 + len as usize;
+        if kind == 0 {
+            return (bytes.len(), false); // the end frame: the footer follows
+        }
+    }
+    // A tail shorter than a frame header: the decoder reports the break.
+    (bytes.len(), false)
+}
+
+/// Whether an Arrow message's protobuf declares an uncompressed size its
+/// payload could have (field 3, against the length of field 5).
+fn sane_arrow_msg(mut body: &[u8]) -> bool {
+    let (mut declared, mut payload) = (0u64, 0u64);
+    while !body.is_empty() {
+        let Some((key, rest)) = varint(body) else {
+            return false;
+        };
+        body = rest;
+        let (field, wire) = (key >> 3, key & 7);
+        match wire {
+            0 => {
+                let Some((v, rest)) = varint(body) else {
+                    return false;
+                };
+                if field == 3 {
+                    declared = v;
+                }
+                body = rest;
+            }
+            2 => {
+                let Some((n, rest)) = varint(body) else {
+                    return false;
+                };
+                if n > rest.len() as u64 {
+                    return false;
+                }
+                if field == 5 {
+                    payload = n;
+                }
+                body = &rest[n as usize..];
+            }
+            1 if body.len() >= 8 => body = &body[8..],
+            5 if body.len() >= 4 => body = &body[4..],
+            _ => return false,
+        }
+    }
+    declared <= payload.saturating_mul(256).max(64 << 20)
+}
+
+/// A protobuf varint and the bytes after it.
+fn varint(bytes: &[u8]) -> Option<(u64, &[u8])> {
+    let mut value = 0u64;
+    for (k, &b) in bytes.iter().enumerate().take(10) {
+        value |= u64::from(b & 0x7f) << (7 * k);
+        if b & 0x80 == 0 {
+            return Some((value, &bytes[k + 1..]));
+        }
+    }
+    None
+}
+
 /// While alive, panics print nothing (the reader catches the decoder's own and
 /// reports a corrupted file once); the previous hook is restored on drop.
 struct QuietPanics {
@@ -96,12 +190,16 @@ fn read_inner(path: &Path) -> Result<Recording> {
         path: path.to_path_buf(),
         message,
     };
-    let file = std::fs::File::open(path).map_err(|e| fail(format!("cannot open: {e}")))?;
-    let mut messages = DecoderApp::decode_lazy(BufReader::new(file));
+    let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot open: {e}")))?;
+    // Only the frames whose lengths are sane reach the decoder: it allocates
+    // what a length field says before reading, and a flipped bit there is an
+    // allocation of terabytes, which aborts the process (no panic to catch).
+    let (sane, damaged) = sane_prefix(&bytes);
+    let mut messages = DecoderApp::decode_lazy(std::io::Cursor::new(&bytes[..sane]));
     let mut steps: BTreeMap<u64, Partial> = BTreeMap::new();
     let mut events: Vec<(u64, usize, Event)> = Vec::new();
     let mut params: Option<RecordedParams> = None;
-    let mut broken = false;
+    let mut broken = damaged;
     let step_timeline = TimelineName::from(names::TIMELINE_STEP);
     let gas_path = format!("/{}", names::GAS);
     let objects_path = format!("/{}", names::OBJECTS);
