@@ -150,6 +150,7 @@ pub fn torn_path(path: &Path) -> PathBuf {
 /// file is whole: everything, or the start of a last line that is torn (no
 /// line end) or does not parse. A bad line before the last is an error.
 fn parse(bytes: &[u8], start: usize, path: &Path) -> Result<(Vec<Row>, usize)> {
+    let columns = csv::StringRecord::from(header().split(',').collect::<Vec<_>>());
     let mut rows = Vec::new();
     let mut at = start;
     let mut line_no = 2;
@@ -157,7 +158,11 @@ fn parse(bytes: &[u8], start: usize, path: &Path) -> Result<(Vec<Row>, usize)> {
         let end = bytes[at..].iter().position(|&b| b == b'\n').map(|i| at + i);
         let line = &bytes[at..end.unwrap_or(bytes.len())];
         let last = end.is_none_or(|e| e + 1 >= bytes.len());
-        let parsed = if end.is_none() { None } else { parse_row(line) };
+        let parsed = if end.is_none() {
+            None
+        } else {
+            parse_row(line, &columns)
+        };
         match parsed {
             Some(row) => rows.push(row),
             None if last => return Ok((rows, at)),
@@ -181,10 +186,11 @@ fn parse(bytes: &[u8], start: usize, path: &Path) -> Result<(Vec<Row>, usize)> {
     Ok((rows, bytes.len()))
 }
 
-fn parse_row(line: &[u8]) -> Option<Row> {
-    let mut text = header().into_bytes();
-    text.push(b'\n');
-    text.extend_from_slice(line);
-    let mut reader = csv::Reader::from_reader(&text[..]);
-    reader.deserialize::<Row>().next()?.ok()
+/// One line as a row of these `columns`, or `None`.
+fn parse_row(line: &[u8], columns: &csv::StringRecord) -> Option<Row> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(line);
+    let record = reader.records().next()?.ok()?;
+    record.deserialize(Some(columns)).ok()
 }
