@@ -128,14 +128,21 @@ pub const PAIRS: [(&str, bool, [f64; 3]); 2] = [
     (names::PAIRS_VISCOUS, true, PAIR_VISCOUS),
 ];
 
+/// Steps of a pair's brightness between the floor (0.3) and full (1.0).
+pub const PAIR_BRIGHTNESS_STEPS: f64 = 20.0;
+
 /// A pair's colour: its kind's colour, brighter the closer its force is to the
-/// step's largest (`max_force`).
+/// step's largest (`max_force`): a quarter of the range per decade, floored
+/// at 0.3 (10⁻² ·⁸ of the largest), in steps of 1/20, so a step's pairs come
+/// in at most 15 colours of each kind (the MCAP draws each colour as one line
+/// list rather than a colour per vertex).
 pub fn pair_color(base: [f64; 3], force: f64, max_force: f64) -> Rgb {
     let s = if max_force > 0.0 {
         (1.0 + (force / max_force).log10() / 4.0).clamp(0.3, 1.0)
     } else {
         0.3
     };
+    let s = (s * PAIR_BRIGHTNESS_STEPS).round() / PAIR_BRIGHTNESS_STEPS;
     [
         (base[0] * s) as u8,
         (base[1] * s) as u8,
@@ -305,6 +312,16 @@ mod tests {
         // A tenth of the largest: brightness 0.75.
         assert_eq!(pair_color(PAIR_PRESSURE, 0.1, 1.0), [52, 105, 191]);
         assert_eq!(pair_color(PAIR_PRESSURE, 0.0, 0.0), [21, 42, 76]);
+        // Brightness comes in steps of 1/20: 0.3, 0.35, …, 1.0.
+        let colours: std::collections::BTreeSet<Rgb> = (0..=4000)
+            .map(|i| pair_color(PAIR_PRESSURE, 10f64.powf(-i as f64 / 1000.0), 1.0))
+            .collect();
+        assert_eq!(colours.len(), 15);
+        // 10^-0.15 of the largest: 0.9625, drawn at 0.95.
+        assert_eq!(
+            pair_color(PAIR_PRESSURE, 10f64.powf(-0.15), 1.0),
+            [66, 133, 242]
+        );
     }
 
     #[test]

@@ -163,7 +163,8 @@ pub(super) fn bodies_update(
     let entities = bodies
         .iter()
         .map(|b| {
-            let p = project(&b.position);
+            let p = f32_precision(project(&b.position));
+            let r = b.radius as f32 as f64;
             SceneEntity {
                 timestamp: Some(ts),
                 frame_id: frame.into(),
@@ -171,14 +172,14 @@ pub(super) fn bodies_update(
                 spheres: vec![SpherePrimitive {
                     pose: Some(pose(p[0], p[1], p[2])),
                     size: Some(Vector3 {
-                        x: 2.0 * b.radius,
-                        y: 2.0 * b.radius,
-                        z: 2.0 * b.radius,
+                        x: 2.0 * r,
+                        y: 2.0 * r,
+                        z: 2.0 * r,
                     }),
                     color: Some(rgb(style::WHITE)),
                 }],
                 texts: vec![TextPrimitive {
-                    pose: Some(pose(p[0] + b.radius, p[1] + b.radius, p[2])),
+                    pose: Some(pose(p[0] + r, p[1] + r, p[2])),
                     billboard: true,
                     font_size: style::LABEL_FONT_PX,
                     scale_invariant: true,
@@ -199,38 +200,43 @@ pub(super) fn bodies_update(
     }
 }
 
-/// One line list as a scene update (entity id = the topic).
-pub(super) fn lines_update(
-    ts: Timestamp,
-    id: &str,
-    points: Vec<Point3>,
-    colors: Vec<Color>,
-) -> SceneUpdate {
+/// Line lists as one scene update (entity id = the topic): one primitive
+/// per colour, so no vertex carries a colour of its own.
+pub(super) fn lines_update(ts: Timestamp, id: &str, lists: Vec<(Rgb, Vec<Point3>)>) -> SceneUpdate {
+    let lines = lists
+        .into_iter()
+        .map(|(color, points)| LinePrimitive {
+            r#type: line_primitive::Type::LineList as i32,
+            pose: Some(pose(0.0, 0.0, 0.0)),
+            thickness: style::LINE_THICKNESS_PX,
+            scale_invariant: true,
+            points,
+            color: Some(rgb(color)),
+            colors: Vec::new(),
+            indices: Vec::new(),
+        })
+        .collect();
     SceneUpdate {
         deletions: Vec::new(),
         entities: vec![SceneEntity {
             timestamp: Some(ts),
             frame_id: names::WORLD.into(),
             id: id.into(),
-            lines: vec![LinePrimitive {
-                r#type: line_primitive::Type::LineList as i32,
-                pose: Some(pose(0.0, 0.0, 0.0)),
-                thickness: style::LINE_THICKNESS_PX,
-                scale_invariant: true,
-                points,
-                color: Some(rgb(style::WHITE)),
-                colors,
-                indices: Vec::new(),
-            }],
+            lines,
             ..Default::default()
         }],
     }
 }
 
+/// A point at single precision (stored as protobuf doubles): what the
+/// `.rrd` and the point clouds hold, and the low mantissa bytes are zeros
+/// that the chunk compression removes.
 pub(super) fn p3(x: [f64; 3]) -> Point3 {
-    Point3 {
-        x: x[0],
-        y: x[1],
-        z: x[2],
-    }
+    let [x, y, z] = f32_precision(x);
+    Point3 { x, y, z }
+}
+
+/// Coordinates rounded to single precision.
+pub(super) fn f32_precision(x: [f64; 3]) -> [f64; 3] {
+    x.map(|c| c as f32 as f64)
 }

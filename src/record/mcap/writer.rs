@@ -7,7 +7,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use foxglove::messages::{log, FrameTransforms, Log, PointCloud, SceneUpdate};
+use foxglove::messages::{log, FrameTransforms, Log, Point3, PointCloud, SceneUpdate};
 use foxglove::{
     Channel, Context, McapCompression, McapWriteOptions, McapWriterHandle, PartialMetadata,
     RawChannel, Schema,
@@ -15,13 +15,13 @@ use foxglove::{
 use serde::Serialize;
 
 use super::messages::{
-    bodies_update, cloud, lines_update, mcap_err, p3, rgb, timestamp, view_transforms, Energies,
+    bodies_update, cloud, lines_update, mcap_err, p3, timestamp, view_transforms, Energies,
     SummaryMessage,
 };
 use crate::error::{Error, Result};
 use crate::record::names;
 use crate::record::snapshot::{BodyView, RecordedParams, Snapshot};
-use crate::record::style::{self, EventLevel};
+use crate::record::style::{self, EventLevel, Rgb};
 use crate::record::threaded::SnapshotWriter;
 
 pub(super) struct Channels {
@@ -225,13 +225,12 @@ impl SnapshotWriter for Writer {
                 .into_iter()
                 .zip([&ch.pairs_pressure, &ch.pairs_viscous])
             {
-                let (mut points, mut colors) = (Vec::new(), Vec::new());
+                let mut lists: BTreeMap<Rgb, Vec<Point3>> = BTreeMap::new();
                 for p in snap.pairs.iter().filter(|p| p.viscous == viscous) {
-                    let c = rgb(style::pair_color(base, p.force, max_force));
-                    points.extend([p3(p.a), p3(p.b)]);
-                    colors.extend([c, c]);
+                    let c = style::pair_color(base, p.force, max_force);
+                    lists.entry(c).or_default().extend([p3(p.a), p3(p.b)]);
                 }
-                channel.log_with_time(&lines_update(ts, id, points, colors), ns);
+                channel.log_with_time(&lines_update(ts, id, lists.into_iter().collect()), ns);
             }
             if let Some(a) = &snap.arrows {
                 let fields = [&a.gravity, &a.pressure, &a.viscosity];
@@ -245,9 +244,7 @@ impl SnapshotWriter for Writer {
                             points.push(p3([o[0] + v[0], o[1] + v[1], o[2] + v[2]]));
                         }
                     }
-                    let mut update = lines_update(ts, id, points, Vec::new());
-                    update.entities[0].lines[0].color = Some(rgb(color));
-                    channel.log_with_time(&update, ns);
+                    channel.log_with_time(&lines_update(ts, id, vec![(color, points)]), ns);
                 }
             }
         }
