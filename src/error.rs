@@ -40,7 +40,7 @@ pub enum Error {
         quantity: &'static str,
     },
     /// The adaptive step fell below its floor.
-    #[error("time step {dt:.3e} fell below the floor {floor:.1e} at step {step} (t = {time_tff:.4} t_ff): enable merging (--capture-radius) or add --softening")]
+    #[error("time step {dt:.3e} fell below the floor {floor:.1e} at step {step} (t = {time_tff:.4} t_ff): {hint}")]
     StepCollapsed {
         /// The step.
         step: u64,
@@ -50,6 +50,8 @@ pub enum Error {
         dt: f64,
         /// The floor.
         floor: f64,
+        /// What to change, from the closest pair and the merging setting.
+        hint: String,
     },
     /// The energy-budget residual exceeded the user's limit.
     #[error("energy-budget residual {residual:.3e} exceeds --max-energy-error {limit:.3e} at step {step} (t = {time_tff:.4} t_ff)")]

@@ -11,9 +11,13 @@ fn main() -> ExitCode {
     // A closed pipe (`larson run | head`) ends the process quietly, as it does
     // for other Unix tools, instead of a panic in println!.
     #[cfg(unix)]
+    // A non-interactive shell starts background jobs with SIGINT ignored
+    // (`larson sweep … &` in a script): Ctrl-C and `kill -INT` must still stop
+    // them, so SIGINT gets its default back (`run` then installs its own).
     // SAFETY: called before any thread starts; SIG_DFL is a valid disposition.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+        libc::signal(libc::SIGINT, libc::SIG_DFL);
     }
     let cli = cli::Cli::parse();
     match commands::dispatch(cli) {

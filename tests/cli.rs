@@ -829,6 +829,193 @@ fn huge_initial_values_are_refused_by_line_and_column_not_a_panic() {
     }
 }
 
+#[test]
+fn coincident_bodies_are_refused_before_the_run_naming_both() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ic, rrd) = (dir.path().join("two.csv"), dir.path().join("o.rrd"));
+    // -0 and 0 are one position.
+    std::fs::write(
+        &ic,
+        "id,mass,x,y,z,vx,vy,vz\n0,0.5,0.25,0,0,0,0,0\n1,0.5,1,0,0,0,0,0\n7,0.5,0.25,-0,0,0,0,0\n",
+    )
+    .unwrap();
+    let out = larson()
+        .args(["run", "--t-end", "0.1", "--quiet", "--ic"])
+        .arg(&ic)
+        .arg("--out")
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("bodies 0 and 7 are both at (0.25, 0, 0): positions must differ"),
+        "{stderr}"
+    );
+    assert!(!rrd.exists(), "nothing is created for a refused IC file");
+}
+
+#[test]
+fn a_collapsed_step_names_the_closest_pair_and_what_merging_can_do() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ic, rrd) = (dir.path().join("close.csv"), dir.path().join("o.rrd"));
+    std::fs::write(
+        &ic,
+        "id,mass,x,y,z,vx,vy,vz\n0,0.5,0,0,0,0,0,0\n1,0.5,1,0,0,0,0,0\n2,0.5,1e-13,0,0,0,0,0\n",
+    )
+    .unwrap();
+    let run = |extra: &[&str]| {
+        let out = larson()
+            .args(["run", "--t-end", "0.1", "--quiet", "--ic"])
+            .arg(&ic)
+            .args(extra)
+            .arg("--out")
+            .arg(&rrd)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1));
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    // Merging is on by default: the hint must not ask to enable it.
+    let merging = run(&[]);
+    assert!(merging.contains("fell below the floor"), "{merging}");
+    assert!(
+        merging.contains("bodies 0 and 2 are 1.000e-13 apart, inside the capture radius (0.005)"),
+        "{merging}"
+    );
+    assert!(!merging.contains("enable merging"), "{merging}");
+    assert!(merging.contains("reads back 1 step,"), "{merging}");
+    let off = run(&["--capture-radius", "0"]);
+    assert!(off.contains("enable merging (--capture-radius)"), "{off}");
+}
+
+/// A command whose child starts with `signal` ignored, as a non-interactive
+/// shell starts a background job (SIGINT) or `nohup` does (SIGHUP).
+fn with_ignored(signal: libc::c_int) -> std::process::Command {
+    use std::os::unix::process::CommandExt as _;
+    let mut cmd = std::process::Command::new(common::larson_path());
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        cmd.pre_exec(move || {
+            libc::signal(signal, libc::SIG_IGN);
+            Ok(())
+        });
+    }
+    cmd
+}
+
+#[test]
+fn a_sweep_started_with_sigint_ignored_still_stops_on_sigint() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("bg.csv");
+    let mut child = with_ignored(libc::SIGINT)
+        .args(["sweep", "--seeds", "64", "--quiet", "--no-charts", "--out"])
+        .arg(&csv)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    // SAFETY: a signal to our own child.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > std::time::Duration::from_secs(60) {
+            child.kill().unwrap();
+            panic!("the sweep ignored SIGINT");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    use std::os::unix::process::ExitStatusExt as _;
+    assert_eq!(status.signal(), Some(libc::SIGINT), "{status:?}");
+}
+
+#[test]
+fn a_run_under_nohup_keeps_running_through_a_hang_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("nohup.rrd");
+    let child = with_ignored(libc::SIGHUP)
+        .args([
+            "run", "--scene", "fig2", "--t-end", "50", "--quiet", "--out",
+        ])
+        .arg(&rrd)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    let pid = child.id() as i32;
+    // SAFETY: signals to our own child.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGHUP) }, 0);
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGTERM) }, 0);
+    let out = child.wait_with_output().unwrap();
+    // Stopped by the SIGTERM (143), not by the ignored hang-up (129).
+    assert_eq!(
+        out.status.code(),
+        Some(143),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(larson::record::Recording::open(&rrd).unwrap().complete);
+}
+
+#[test]
+fn a_run_of_minutes_says_how_long_it_will_take_and_a_short_one_does_not() {
+    use std::io::BufRead as _;
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("long.rrd");
+    // A fixed step of 1e-6 code units: minutes to 4 t_ff on any machine here.
+    let mut child = std::process::Command::new(common::larson_path())
+        .args([
+            "run",
+            "--dt",
+            "1e-6",
+            "--force",
+            "--log-every",
+            "10000",
+            "--out",
+        ])
+        .arg(&rrd)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut said = None;
+    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        if line.starts_with("estimated: about ") {
+            said = Some(line);
+            break;
+        }
+    }
+    // SAFETY: a signal to our own child.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
+    // (Read on, so its last words do not meet a closed pipe.)
+    let rest: Vec<String> = lines.map(Result::unwrap).collect();
+    assert_eq!(child.wait().unwrap().code(), Some(143), "{rest:?}");
+    let said = said.expect("a run of minutes says how long it will take");
+    assert!(
+        said.contains(" min to go") || said.contains(" h to go"),
+        "{said}"
+    );
+    assert!(said.contains("of 4 t_ff after"), "{said}");
+    // The fixed step needs no caveat about the adaptive one.
+    assert!(!said.contains("adaptive"), "{said}");
+
+    let short = larson()
+        .args(["run", "--scene", "fig2", "--t-end", "1", "--out"])
+        .arg(dir.path().join("short.rrd"))
+        .output()
+        .unwrap();
+    assert!(short.status.success());
+    assert!(!String::from_utf8_lossy(&short.stderr).contains("estimated"));
+}
+
 /// A full disk: the error names the file, says the device is full and what
 /// the file reads back to. Needs root to mount a 1 MB tmpfs (CI runs as root);
 /// elsewhere it returns at once.

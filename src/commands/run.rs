@@ -32,10 +32,24 @@ fn on_stop_signals() {
         INTERRUPTED.store(true, Ordering::SeqCst);
     }
     for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+        // A hang-up ignored on purpose (`nohup`) stays ignored.
+        if signal == libc::SIGHUP && ignored(signal) {
+            continue;
+        }
         // SAFETY: `stop` is an extern "C" handler that only stores atomics.
         unsafe {
             libc::signal(signal, stop as *const () as libc::sighandler_t);
         }
+    }
+}
+
+/// Whether `signal` is ignored (inherited as SIG_IGN).
+fn ignored(signal: libc::c_int) -> bool {
+    // SAFETY: a query (null new action) into a zeroed, owned sigaction.
+    unsafe {
+        let mut old: libc::sigaction = std::mem::zeroed();
+        libc::sigaction(signal, std::ptr::null(), &mut old) == 0
+            && old.sa_sigaction == libc::SIG_IGN
     }
 }
 
@@ -204,9 +218,28 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     let bar = progress_bar(args.quiet);
     let t_end = plan.params.t_end_tff;
     let started = Instant::now();
+    let mut estimated = args.quiet;
+    // (wall time, simulated time) at the last look, and when to look next.
+    let mut last_look = (Duration::ZERO, 0.0);
+    let mut next_look = ESTIMATE_AFTER;
+    let fixed_step = matches!(plan.params.step_size, StepSize::Fixed(_));
     let mut on_step = |s: &Simulation| {
         if bar.is_hidden() && started.elapsed() > Duration::from_secs(1) && !args.quiet {
             bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+        let elapsed = started.elapsed();
+        if !estimated && elapsed > next_look {
+            let pace = (elapsed - last_look.0, s.time_tff() - last_look.1);
+            last_look = (elapsed, s.time_tff());
+            next_look = elapsed * 2;
+            if let Some(line) = estimate(s.time_tff(), t_end, elapsed, pace, fixed_step) {
+                estimated = true;
+                if bar.is_hidden() {
+                    note!("{line}");
+                } else {
+                    bar.println(line);
+                }
+            }
         }
         bar.set_position((s.time_tff() / t_end * 1000.0) as u64);
         bar.set_message(format!(
@@ -280,9 +313,10 @@ fn recording_state(path: &std::path::Path) -> String {
     match Recording::open(path) {
         Ok(rec) => match rec.steps.last() {
             Some(last) => format!(
-                "{} reads back {} steps, to step {} (t = {:.4} t_ff){disk}",
+                "{} reads back {} step{}, to step {} (t = {:.4} t_ff){disk}",
                 path.display(),
                 rec.steps.len(),
+                if rec.steps.len() == 1 { "" } else { "s" },
                 last.step,
                 last.time_tff
             ),
@@ -342,6 +376,44 @@ fn check_writable(flag: &str, path: &std::path::Path) -> anyhow::Result<()> {
             dir.display()
         ),
     }
+}
+
+/// When a run first looks at its pace (then at twice the wall time, and so
+/// on), to say how long it will take once that is a minute or more.
+const ESTIMATE_AFTER: Duration = Duration::from_secs(3);
+
+/// The estimated rest of a run from its recent pace (`pace`: wall time and
+/// simulated time since the last look), said once if a minute or more:
+/// simulated time is the measure, about right for a fixed step and a lower
+/// bound for the adaptive one, whose step shrinks as the cloud collapses.
+fn estimate(
+    t_tff: f64,
+    t_end: f64,
+    elapsed: Duration,
+    pace: (Duration, f64),
+    fixed_step: bool,
+) -> Option<String> {
+    if pace.1 <= 0.0 || t_tff >= t_end {
+        return None;
+    }
+    let rest = pace.0.as_secs_f64() * (t_end - t_tff) / pace.1;
+    if rest < 60.0 {
+        return None;
+    }
+    let rest = if rest < 7200.0 {
+        format!("{:.0} min", rest / 60.0)
+    } else {
+        format!("{:.1} h", rest / 3600.0)
+    };
+    let caveat = if fixed_step {
+        ""
+    } else {
+        "; likely longer: the adaptive step shrinks as the cloud collapses"
+    };
+    Some(format!(
+        "estimated: about {rest} to go (t = {t_tff:.3} of {t_end} t_ff after {:.0} s{caveat}; Ctrl-C stops it with the recording complete)",
+        elapsed.as_secs_f64()
+    ))
 }
 
 fn progress_bar(quiet: bool) -> ProgressBar {

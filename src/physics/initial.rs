@@ -188,6 +188,25 @@ pub fn read_csv(path: &Path) -> Result<Bodies> {
             w[0]
         )));
     }
+    // Two bodies at one position: C²/r and the step criteria divide by zero.
+    let mut by_position: Vec<usize> = (0..bodies.len()).collect();
+    // (+ 0.0 makes -0 and 0 one key.)
+    let key = |i: usize| bodies.pos[i].to_array().map(|c| (c + 0.0).to_bits());
+    by_position.sort_unstable_by_key(|&i| key(i));
+    if let Some(w) = by_position
+        .windows(2)
+        .find(|w| bodies.pos[w[0]] == bodies.pos[w[1]])
+    {
+        let (a, b) = (
+            bodies.id[w[0]].min(bodies.id[w[1]]),
+            bodies.id[w[0]].max(bodies.id[w[1]]),
+        );
+        let p = bodies.pos[w[0]];
+        return Err(fail(format!(
+            "bodies {a} and {b} are both at ({}, {}, {}): positions must differ",
+            p.x, p.y, p.z
+        )));
+    }
     // Keep the invariant that bodies are sorted by id.
     let mut order: Vec<usize> = (0..bodies.len()).collect();
     order.sort_by_key(|&i| bodies.id[i]);

@@ -65,12 +65,47 @@ impl Simulation {
                         time_tff: self.time_tff(),
                         dt: h,
                         floor: self.params.step_control.dt_min,
+                        hint: self.collapse_hint(),
                     });
                 }
                 (h, why)
             }
         };
         Ok((dt.min(t_limit - self.time).max(0.0), limiter))
+    }
+
+    /// What to change when the step collapses: said from the closest pair
+    /// (found once, by brute force, only on this error) and whether merging is on.
+    fn collapse_hint(&self) -> String {
+        let pos = &self.bodies.pos;
+        let mut closest: Option<(f64, usize, usize)> = None;
+        for i in 0..pos.len() {
+            for j in i + 1..pos.len() {
+                let r = pos[i].distance(pos[j]);
+                if closest.is_none_or(|(best, _, _)| r < best) {
+                    closest = Some((r, i, j));
+                }
+            }
+        }
+        let capture = self.params.capture_radius;
+        match closest {
+            Some((r, i, j)) if r == 0.0 => format!(
+                "bodies {} and {} are at the same position: bodies must not coincide (separate them)",
+                self.bodies.id[i], self.bodies.id[j]
+            ),
+            _ if capture == 0.0 => "enable merging (--capture-radius) or add --softening".into(),
+            Some((r, i, j)) if r < capture => format!(
+                "bodies {} and {} are {r:.3e} apart, inside the capture radius ({capture}), but merging acts after a step: separate them in the initial conditions or add --softening",
+                self.bodies.id[i], self.bodies.id[j]
+            ),
+            Some((r, i, j)) => format!(
+                "merging is on (capture radius {capture}) and the closest bodies, {} and {}, are {} apart; add --softening, or a larger --capture-radius",
+                self.bodies.id[i],
+                self.bodies.id[j],
+                format!("{r:.3e}")
+            ),
+            None => "add --softening".into(),
+        }
     }
 
     /// The integrator's kicks and drifts (and the force evaluations between them).
