@@ -89,7 +89,7 @@ impl Simulation {
         }
         let capture = self.params.capture_radius;
         match closest {
-            Some((r, i, j)) if r == 0.0 => format!(
+            Some((0.0, i, j)) => format!(
                 "bodies {} and {} are at the same position: bodies must not coincide (separate them)",
                 self.bodies.id[i], self.bodies.id[j]
             ),
@@ -99,10 +99,8 @@ impl Simulation {
                 self.bodies.id[i], self.bodies.id[j]
             ),
             Some((r, i, j)) => format!(
-                "merging is on (capture radius {capture}) and the closest bodies, {} and {}, are {} apart; add --softening, or a larger --capture-radius",
-                self.bodies.id[i],
-                self.bodies.id[j],
-                format!("{r:.3e}")
+                "merging is on (capture radius {capture}) and the closest bodies, {} and {}, are {r:.3e} apart; add --softening, or a larger --capture-radius",
+                self.bodies.id[i], self.bodies.id[j]
             ),
             None => "add --softening".into(),
         }
