@@ -79,23 +79,14 @@ fn damaged_recordings(ext: &str) {
     let whole = Recording::open(&whole_path).unwrap();
     assert!(whole.steps.len() > 10, "{} steps", whole.steps.len());
     let mut rng = ChaCha8Rng::seed_from_u64(0x1a75_0978);
-    // Truncations: every offset of the first 2 kB, then 300 spread through the file.
+    // Truncations: every offset of the first 2 kB, the offsets that stand
+    // for every other one (below), then 300 spread through the file.
     let mut offsets: Vec<usize> = (0..2048.min(bytes.len())).collect();
-    offsets.extend((0..300).map(|_| rng.random_range(0..bytes.len())));
-    let mut opened = 0;
-    for &cut in &offsets {
-        if let Some(rec) = open(dir.path(), ext, &bytes[..cut], &format!("a cut at {cut}")) {
-            opened += 1;
-            assert!(rec.steps.len() <= whole.steps.len(), "cut at {cut}");
-            for (a, b) in rec.steps.iter().zip(&whole.steps) {
-                assert!(
-                    same_step(a, b),
-                    "cut at {cut}: step {} is not the whole file's",
-                    a.step
-                );
-            }
-        }
+    if ext == "rrd" {
+        offsets.extend(rrd_cuts(&bytes));
     }
+    offsets.extend((0..300).map(|_| rng.random_range(0..bytes.len())));
+    let opened = truncations(dir.path(), ext, &bytes, &whole, &offsets);
     assert!(opened > 0, "{ext}: no truncated file opened at all");
     // Single-byte flips anywhere: an error or a recording, never a panic.
     for _ in 0..300 {
@@ -114,6 +105,96 @@ fn damaged_recordings(ext: &str) {
         }
         open(dir.path(), ext, &junk, &format!("random bytes #{k}"));
     }
+}
+
+/// Opens `bytes` cut at each offset: a file that opens holds a prefix of
+/// `whole`'s steps, each as it was. Returns how many opened.
+fn truncations(dir: &Path, ext: &str, bytes: &[u8], whole: &Recording, offsets: &[usize]) -> usize {
+    let mut opened = 0;
+    for &cut in offsets {
+        if let Some(rec) = open(dir, ext, &bytes[..cut], &format!("a cut at {cut}")) {
+            opened += 1;
+            assert!(rec.steps.len() <= whole.steps.len(), "cut at {cut}");
+            for (a, b) in rec.steps.iter().zip(&whole.steps) {
+                assert!(
+                    same_step(a, b),
+                    "cut at {cut}: step {} is not the whole file's",
+                    a.step
+                );
+            }
+        }
+    }
+    opened
+}
+
+/// Cuts that stand for every offset of a `.rrd`: the reader ends a file that
+/// stops inside a frame at that frame's start, so within a frame's body
+/// every cut reads alike; each frame is cut at its start, inside and just
+/// past its 16-byte header, in the middle and one byte before its end, and
+/// the footer after the end-of-stream frame at every offset.
+fn rrd_cuts(bytes: &[u8]) -> Vec<usize> {
+    let mut cuts = Vec::new();
+    let mut at = 12; // the stream header
+    while at + 16 <= bytes.len() {
+        let kind = u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
+        let len = u64::from_le_bytes(bytes[at + 8..at + 16].try_into().unwrap()) as usize;
+        let end = at + 16 + len;
+        cuts.extend([
+            at,
+            at + 1,
+            at + 8,
+            at + 15,
+            at + 16,
+            at + 16 + len / 2,
+            end - 1,
+        ]);
+        at = end;
+        if kind == 0 {
+            cuts.extend(at..bytes.len());
+            break;
+        }
+    }
+    assert_eq!(at.min(bytes.len()), at, "the framing walk left the file");
+    cuts
+}
+
+#[test]
+fn every_truncation_of_a_tiny_mcap_holds_a_prefix() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tiny.mcap");
+    let mut params = larson::Params {
+        n: 20,
+        t_end_tff: 0.3,
+        ..larson::Params::default()
+    };
+    params.seed = 2;
+    let mut sim = Simulation::new(params, InitialConditions::Sphere).unwrap();
+    let options = RecordOptions {
+        log_every: 3,
+        force_diagnostics: false,
+        ..RecordOptions::default()
+    };
+    let mut rec = record::create(&path, "fuzz", options).unwrap();
+    run::run(&mut sim, &mut rec, RunOptions::default()).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let whole = Recording::open(&path).unwrap();
+    assert!(
+        whole.steps.len() > 10 && bytes.len() < 40_000,
+        "{} steps, {} bytes",
+        whole.steps.len(),
+        bytes.len()
+    );
+    let every: Vec<usize> = (0..bytes.len()).collect();
+    let opened = truncations(dir.path(), "mcap", &bytes, &whole, &every);
+    assert!(opened > 0, "no cut of {} bytes opened", bytes.len());
+    let short = open(
+        dir.path(),
+        "mcap",
+        &bytes[..bytes.len() - 1],
+        "one byte short",
+    )
+    .unwrap();
+    assert!(!short.complete && !short.steps.is_empty());
 }
 
 #[test]

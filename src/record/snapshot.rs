@@ -299,35 +299,79 @@ impl Cadence {
     }
 }
 
-/// FNV-1a (32 bit) over what a step's recorded gas, bodies and time hold, as
-/// written (positions and radii in f32). Stored in the step's summary so the
-/// reader can tell a corrupted step from a good one: `.rrd` has no checksums.
-pub fn step_checksum(
-    time_tff: f64,
-    gas: &[[f32; 3]],
-    bodies: &[([f32; 3], f32, u32, u32, f64)],
-) -> u32 {
+/// The version of [`step_checksum`] the writer stores beside it
+/// (`checksum_version` in the summary); a summary without one holds
+/// version 1, which covered only the time, the gas and the bodies.
+pub const CHECKSUM_VERSION: u32 = 2;
+
+/// What a step's checksum covers: everything `larson events` and `inspect`
+/// report of it, as written (positions and radii in f32).
+pub struct StepContent<'a> {
+    /// The step number.
+    pub step: u64,
+    /// Simulated time, t_ff.
+    pub time_tff: f64,
+    /// Gas positions.
+    pub gas: &'a [[f32; 3]],
+    /// Bodies: position, radius, id, particles, mass share.
+    pub bodies: &'a [([f32; 3], f32, u32, u32, f64)],
+    /// Objects, as the run counted them.
+    pub object_count: usize,
+    /// The largest object's mass share.
+    pub largest_share: f64,
+    /// The step's events as their recorded JSON, in any order.
+    pub events: &'a [String],
+}
+
+fn fnv1a(h: &mut u32, bytes: &[u8]) {
+    for &b in bytes {
+        *h ^= b as u32;
+        *h = h.wrapping_mul(0x0100_0193);
+    }
+}
+
+/// FNV-1a (32 bit) over a step's content, at `version` (1 or 2; `None` for
+/// another). Stored in the step's summary so the reader can tell a corrupted
+/// step from a good one: `.rrd` has no checksums. Version 2 adds the step
+/// number, the object count, the largest share and the events (each hashed
+/// alone, the hashes sorted: the order rows come back in does not matter).
+pub fn step_checksum(c: &StepContent, version: u32) -> Option<u32> {
+    if !(1..=CHECKSUM_VERSION).contains(&version) {
+        return None;
+    }
     let mut h: u32 = 0x811c_9dc5;
-    let mut eat = |bytes: &[u8]| {
-        for &b in bytes {
-            h ^= b as u32;
-            h = h.wrapping_mul(0x0100_0193);
-        }
-    };
-    eat(&time_tff.to_le_bytes());
-    for p in gas {
-        for c in p {
-            eat(&c.to_le_bytes());
+    fnv1a(&mut h, &c.time_tff.to_le_bytes());
+    for p in c.gas {
+        for x in p {
+            fnv1a(&mut h, &x.to_le_bytes());
         }
     }
-    for (p, r, id, particles, share) in bodies {
-        for c in p {
-            eat(&c.to_le_bytes());
+    for (p, r, id, particles, share) in c.bodies {
+        for x in p {
+            fnv1a(&mut h, &x.to_le_bytes());
         }
-        eat(&r.to_le_bytes());
-        eat(&id.to_le_bytes());
-        eat(&particles.to_le_bytes());
-        eat(&share.to_le_bytes());
+        fnv1a(&mut h, &r.to_le_bytes());
+        fnv1a(&mut h, &id.to_le_bytes());
+        fnv1a(&mut h, &particles.to_le_bytes());
+        fnv1a(&mut h, &share.to_le_bytes());
     }
-    h
+    if version >= 2 {
+        fnv1a(&mut h, &c.step.to_le_bytes());
+        fnv1a(&mut h, &(c.object_count as u64).to_le_bytes());
+        fnv1a(&mut h, &c.largest_share.to_le_bytes());
+        let mut events: Vec<u32> = c
+            .events
+            .iter()
+            .map(|json| {
+                let mut e: u32 = 0x811c_9dc5;
+                fnv1a(&mut e, json.as_bytes());
+                e
+            })
+            .collect();
+        events.sort_unstable();
+        for e in events {
+            fnv1a(&mut h, &e.to_le_bytes());
+        }
+    }
+    Some(h)
 }

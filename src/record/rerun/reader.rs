@@ -18,12 +18,20 @@ use crate::error::{Error, Result};
 use crate::physics::events::Event;
 use crate::record::names;
 use crate::record::recording::{Recording, StepRecord};
-use crate::record::snapshot::{step_checksum, BodyView, RecordedParams};
+use crate::record::snapshot::{
+    step_checksum, BodyView, RecordedParams, StepContent, CHECKSUM_VERSION,
+};
 
 #[derive(Default)]
 struct Partial {
     gas: Option<Vec<[f32; 3]>>,
     checksum: Option<u32>,
+    /// 1 when the summary names none (recordings before version 2).
+    checksum_version: Option<f64>,
+    /// The step's events as recorded (JSON), for the checksum.
+    events_json: Vec<String>,
+    /// How many events the summary says the step has (version 2 on).
+    event_count: Option<f64>,
     positions: Vec<[f64; 3]>,
     radii: Vec<f64>,
     time_tff: Option<f64>,
@@ -281,6 +289,10 @@ fn read_inner(path: &Path) -> Result<Recording> {
                 s.checksum = scalars(&chunk, "checksum", row)
                     .and_then(|v| v.first().copied())
                     .map(|c| c as u32);
+                s.checksum_version =
+                    scalars(&chunk, "checksum_version", row).and_then(|v| v.first().copied());
+                s.event_count =
+                    scalars(&chunk, "event_count", row).and_then(|v| v.first().copied());
                 s.object_count = scalars(&chunk, "object_count", row)
                     .and_then(|v| v.first().copied())
                     .unwrap_or(0.0) as usize;
@@ -297,6 +309,7 @@ fn read_inner(path: &Path) -> Result<Recording> {
                     if let Ok(e) = serde_json::from_str::<Event>(&json) {
                         events.push((step, events.len(), e));
                     }
+                    steps.entry(step).or_default().events_json.push(json);
                 }
             }
         }
@@ -321,6 +334,14 @@ fn read_inner(path: &Path) -> Result<Recording> {
         if p.ids.len() != p.positions.len() || p.radii.len() != p.positions.len() {
             continue;
         }
+        // Events are written as they happen and the summary in batches, so a
+        // truncated file may hold a step's summary without all its events:
+        // the readable prefix ends there.
+        if let Some(n) = p.event_count {
+            if (p.events_json.len() as f64) < n && problem.is_some() {
+                break;
+            }
+        }
         let bodies: Vec<BodyView> = (0..p.ids.len())
             .map(|k| BodyView {
                 id: p.ids[k] as u32,
@@ -330,18 +351,37 @@ fn read_inner(path: &Path) -> Result<Recording> {
                 radius: p.radii[k],
             })
             .collect();
-        let expected = step_checksum(
-            time_tff,
-            &gas,
-            &bodies
-                .iter()
-                .map(|b| {
-                    let q = b.position.map(|c| c as f32);
-                    (q, b.radius as f32, b.id, b.particles, b.mass_share)
-                })
-                .collect::<Vec<_>>(),
-        );
-        if p.checksum != Some(expected) {
+        let bodies_f32: Vec<_> = bodies
+            .iter()
+            .map(|b| {
+                let q = b.position.map(|c| c as f32);
+                (q, b.radius as f32, b.id, b.particles, b.mass_share)
+            })
+            .collect();
+        let version = p.checksum_version.unwrap_or(1.0);
+        let expected = (version.fract() == 0.0 && version >= 1.0)
+            .then(|| {
+                step_checksum(
+                    &StepContent {
+                        step,
+                        time_tff,
+                        gas: &gas,
+                        bodies: &bodies_f32,
+                        object_count: p.object_count,
+                        largest_share: p.largest_share,
+                        events: &p.events_json,
+                    },
+                    version as u32,
+                )
+            })
+            .flatten();
+        if expected.is_none() {
+            problem = Some(format!(
+                "step {step} carries checksum version {version}, which this larson does not know (it writes {CHECKSUM_VERSION}): read up to the step before"
+            ));
+            break;
+        }
+        if p.checksum != expected {
             problem = Some(format!(
                 "corrupted at step {step} (checksum mismatch): read up to the step before"
             ));

@@ -18,7 +18,9 @@ use super::rerun_err;
 use crate::error::{Error, Result};
 use crate::physics::events::Event;
 use crate::record::names;
-use crate::record::snapshot::{step_checksum, RecordedParams, Snapshot};
+use crate::record::snapshot::{
+    step_checksum, RecordedParams, Snapshot, StepContent, CHECKSUM_VERSION,
+};
 use crate::record::style::{self, EventLevel, Rgb};
 
 /// Per-step entities are sent as columns every this many recorded steps.
@@ -71,7 +73,7 @@ impl SummaryRows {
         &mut self,
         step: i64,
         time: f64,
-        scalars: [(&'static str, f64); 5],
+        scalars: [(&'static str, f64); 7],
         lists: [(&'static str, Vec<f64>); 3],
     ) {
         if self.scalars.is_empty() {
@@ -342,28 +344,46 @@ impl Writer {
             }
         }
 
+        let events_json = snap
+            .events
+            .iter()
+            .map(serde_json::to_string)
+            .collect::<std::result::Result<Vec<_>, _>>()
+            .map_err(|e| Error::Recorder(e.to_string()))?;
         if !snap.events.is_empty() {
             self.rec
                 .set_time_sequence(names::TIMELINE_STEP, step as i64);
             self.rec.set_duration_secs(names::TIMELINE_TFF, t);
-            self.log_events(&snap.events)?;
+            self.log_events(&snap.events, &events_json)?;
         }
+        let gas_f32: Vec<[f32; 3]> = gas.iter().map(|v| v.to_array()).collect();
+        let bodies_f32: Vec<_> = snap
+            .bodies
+            .iter()
+            .zip(&body_pos)
+            .zip(&radii)
+            .map(|((b, p), r)| (p.to_array(), *r, b.id, b.particles, b.mass_share))
+            .collect();
         let checksum = step_checksum(
-            t,
-            &gas.iter().map(|v| v.to_array()).collect::<Vec<_>>(),
-            &snap
-                .bodies
-                .iter()
-                .zip(&body_pos)
-                .zip(&radii)
-                .map(|((b, p), r)| (p.to_array(), *r, b.id, b.particles, b.mass_share))
-                .collect::<Vec<_>>(),
-        );
+            &StepContent {
+                step,
+                time_tff: t,
+                gas: &gas_f32,
+                bodies: &bodies_f32,
+                object_count: d.object_count,
+                largest_share: d.largest_share,
+                events: &events_json,
+            },
+            CHECKSUM_VERSION,
+        )
+        .unwrap_or_default();
         self.summary.push(
             step as i64,
             t,
             [
                 ("checksum", checksum as f64),
+                ("checksum_version", CHECKSUM_VERSION as f64),
+                ("event_count", snap.events.len() as f64),
                 ("time_tff", t),
                 ("gas", snap.gas.len() as f64),
                 ("object_count", d.object_count as f64),
@@ -429,16 +449,15 @@ impl Writer {
         }
     }
 
-    fn log_events(&self, events: &[Event]) -> Result<()> {
-        for event in events {
+    fn log_events(&self, events: &[Event], events_json: &[String]) -> Result<()> {
+        for (event, json) in events.iter().zip(events_json) {
             let level = match style::event_level(event) {
                 EventLevel::Info => rerun::TextLogLevel::INFO,
                 EventLevel::Warning => rerun::TextLogLevel::WARN,
             };
-            let json = serde_json::to_string(event).map_err(|e| Error::Recorder(e.to_string()))?;
             let text = rerun::TextLog::new(event.describe()).with_level(level);
             let data = AnyValues::default()
-                .with_component::<rerun::components::Text>("event_json", [json]);
+                .with_component::<rerun::components::Text>("event_json", [json.as_str()]);
             self.rec
                 .log(names::EVENTS, &[&text as &dyn AsComponents, &data])
                 .map_err(|e| self.err(e))?;
