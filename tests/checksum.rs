@@ -27,6 +27,9 @@ struct Step {
     events: Vec<String>,
 }
 
+/// A change made to a step after its checksum is taken.
+type Tamper = fn(&mut Step);
+
 fn merger(step: u64) -> String {
     serde_json::to_string(&Event::Merge(Merger {
         step,
@@ -138,7 +141,7 @@ fn an_untouched_recording_reads_back_whole_at_either_version() {
 
 #[test]
 fn a_changed_object_count_share_step_or_event_ends_the_read_at_the_step_before() {
-    let cases: [(&str, fn(&mut Step)); 4] = [
+    let cases: [(&str, Tamper); 4] = [
         ("object count", |s| {
             if s.step == 10 {
                 s.object_count = 2
