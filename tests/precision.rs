@@ -45,7 +45,6 @@ fn plummer_problem(tolerance: f64) -> Problem {
         label: "plummer".into(),
         params,
         ic: InitialConditions::Bodies(initial::plummer(150, 1)),
-        stop_times_tff: Vec::new(),
     }
 }
 

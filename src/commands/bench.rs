@@ -12,15 +12,6 @@ use std::time::Instant;
 
 use larson::record::{self, RecordOptions};
 
-/// The scene's snapshot times, as `larson run --scene` lands on them, so the
-/// benchmark times the same trajectory.
-fn scene_stops(s: &Scene) -> RunOptions<'static> {
-    RunOptions {
-        stop_times_tff: s.times_tff.to_vec(),
-        ..RunOptions::default()
-    }
-}
-
 fn tempfile_dir() -> anyhow::Result<std::path::PathBuf> {
     let dir = std::env::temp_dir().join(format!("larson-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
@@ -105,13 +96,13 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             for _ in 0..repeats {
                 let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
                 let (t, c) = (Instant::now(), cpu_secs());
-                run::run(&mut sim, &mut (), scene_stops(&s))?;
+                run::run(&mut sim, &mut (), RunOptions::default())?;
                 plain.push(t.elapsed().as_secs_f64());
                 plain_cpu.push(cpu_secs() - c);
                 let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
                 let (t, c) = (Instant::now(), cpu_secs());
                 let mut rec = record::create(&path, &scene, options)?;
-                run::run(&mut sim, &mut rec, scene_stops(&s))?;
+                run::run(&mut sim, &mut rec, RunOptions::default())?;
                 recorded.push(t.elapsed().as_secs_f64());
                 recorded_cpu.push(cpu_secs() - c);
                 bytes = std::fs::metadata(&path)?.len();
@@ -157,7 +148,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             let mut last = None;
             for _ in 0..repeats {
                 let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
-                let summary = run::run(&mut sim, &mut (), scene_stops(&s))?;
+                let summary = run::run(&mut sim, &mut (), RunOptions::default())?;
                 walls.push(summary.wall_secs);
                 last = Some(summary);
             }

@@ -107,9 +107,9 @@ fn from_scene(name: &str, args: &FigureArgs) -> anyhow::Result<Vec<(String, Figu
     let mut snaps = SnapshotsAt::new(scene.times_tff);
     run::run(
         &mut sim,
-        &mut snaps,
+        &mut (),
         RunOptions {
-            stop_times_tff: scene.times_tff.to_vec(),
+            snapshots: Some(&mut snaps),
             ..Default::default()
         },
     )

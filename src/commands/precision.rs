@@ -42,7 +42,7 @@ fn problem(args: &PrecisionArgs) -> anyhow::Result<Problem> {
         }
         (None, None) => None,
     };
-    let (label, mut params, stops, ic) = match (&args.ic, &args.scene) {
+    let (label, mut params, ic) = match (&args.ic, &args.scene) {
         (Some(path), _) => {
             let t = t_end_tff.ok_or_else(|| {
                 anyhow::anyhow!(
@@ -57,7 +57,6 @@ fn problem(args: &PrecisionArgs) -> anyhow::Result<Problem> {
             (
                 path.display().to_string(),
                 p,
-                Vec::new(),
                 InitialConditions::Bodies(bodies),
             )
         }
@@ -68,13 +67,7 @@ fn problem(args: &PrecisionArgs) -> anyhow::Result<Problem> {
             if let Some(t) = t_end_tff {
                 p.t_end_tff = t;
             }
-            let stops = s
-                .times_tff
-                .iter()
-                .copied()
-                .filter(|&t| t < p.t_end_tff)
-                .collect();
-            (name.to_string(), p, stops, InitialConditions::Sphere)
+            (name.to_string(), p, InitialConditions::Sphere)
         }
     };
     if args.gravity_only {
@@ -86,12 +79,7 @@ fn problem(args: &PrecisionArgs) -> anyhow::Result<Problem> {
         params.softening = e;
     }
     params.validate()?;
-    Ok(Problem {
-        label,
-        params,
-        ic,
-        stop_times_tff: stops,
-    })
+    Ok(Problem { label, params, ic })
 }
 
 fn methods(args: &PrecisionArgs) -> Vec<Method> {

@@ -58,16 +58,18 @@ struct Plan {
     label: String,
     params: Params,
     ic: InitialConditions,
-    stop_times_tff: Vec<f64>,
 }
 
 fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
-    let (label, mut params, stop_times_tff) = match &args.scene {
+    // A scene is its parameters: the run does not stop on its caption times
+    // (that would change the trajectory), so `--scene fig2` and fig2's
+    // parameters given one by one run the same steps.
+    let (label, mut params) = match &args.scene {
         Some(name) => {
             let (scene, seed) = Scene::find(name)?;
-            (name.clone(), scene.params(seed), scene.times_tff.to_vec())
+            (name.clone(), scene.params(seed))
         }
-        None => ("custom".to_string(), Params::default(), Vec::new()),
+        None => ("custom".to_string(), Params::default()),
     };
     let p = &mut params;
     if let Some(v) = args.n {
@@ -157,12 +159,7 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
         Some(path) => path.display().to_string(),
         None => label,
     };
-    Ok(Plan {
-        label,
-        params,
-        ic,
-        stop_times_tff,
-    })
+    Ok(Plan { label, params, ic })
 }
 
 pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
@@ -249,10 +246,10 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
         ));
     };
     let run_options = RunOptions {
-        stop_times_tff: plan.stop_times_tff.clone(),
         max_energy_error: args.max_energy_error,
         interrupt: Some(&INTERRUPTED),
         on_step: Some(&mut on_step),
+        ..RunOptions::default()
     };
     let result = run::run(&mut sim, &mut recorders, run_options);
     bar.finish_and_clear();

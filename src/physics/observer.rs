@@ -67,11 +67,14 @@ impl Observer for EventLog {
     }
 }
 
-/// Keeps a copy of the bodies at each of the given times (t_ff); pass the same
-/// times as [`crate::physics::run::RunOptions::stop_times_tff`] so the run lands on them.
+/// The bodies at each of the given times (t_ff), from
+/// [`crate::physics::run::RunOptions::snapshots`]: when the run's next step
+/// would pass a time, a copy of the run takes one step shortened to land on
+/// it, and this keeps the copy's bodies. The run itself goes on untouched, so
+/// asking for snapshots never changes the trajectory.
 #[derive(Debug, Default, Clone)]
 pub struct SnapshotsAt {
-    /// The times wanted, t_ff.
+    /// The times wanted, t_ff, in increasing order.
     pub times_tff: Vec<f64>,
     /// (time in t_ff, bodies) for each time reached, in order.
     pub taken: Vec<(f64, crate::physics::bodies::Bodies)>,
@@ -80,37 +83,23 @@ pub struct SnapshotsAt {
 impl SnapshotsAt {
     /// Wants the bodies at these times.
     pub fn new(times_tff: &[f64]) -> Self {
+        let mut times_tff = times_tff.to_vec();
+        times_tff.sort_by(f64::total_cmp);
         Self {
-            times_tff: times_tff.to_vec(),
+            times_tff,
             taken: Vec::new(),
         }
     }
 
-    fn take(&mut self, sim: &Simulation) {
-        let t = sim.time_tff();
-        let due = self
-            .times_tff
-            .iter()
-            .any(|&w| (w - t).abs() <= 1e-9 * w.max(1.0));
-        if due
-            && self
-                .taken
-                .last()
-                .is_none_or(|(last, _)| (last - t).abs() > 1e-12)
-        {
+    /// The next time wanted and not yet taken.
+    pub fn next_due(&self) -> Option<f64> {
+        self.times_tff.get(self.taken.len()).copied()
+    }
+
+    /// Keeps `sim`'s bodies as the snapshot at the next time wanted.
+    pub fn keep(&mut self, sim: &Simulation) {
+        if let Some(t) = self.next_due() {
             self.taken.push((t, sim.bodies().clone()));
         }
-    }
-}
-
-impl Observer for SnapshotsAt {
-    fn start(&mut self, sim: &Simulation) -> Result<()> {
-        self.take(sim);
-        Ok(())
-    }
-
-    fn record(&mut self, sim: &Simulation) -> Result<()> {
-        self.take(sim);
-        Ok(())
     }
 }

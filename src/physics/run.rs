@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::physics::objects::Object;
-use crate::physics::observer::Observer;
+use crate::physics::observer::{Observer, SnapshotsAt};
 use crate::physics::params::Params;
 use crate::physics::simulation::{Calibration, Simulation};
 use crate::physics::timers::StageTimers;
@@ -17,8 +17,15 @@ use crate::physics::units;
 /// Options of the run loop.
 #[derive(Default)]
 pub struct RunOptions<'a> {
-    /// Times (t_ff) the step lands on exactly, e.g. a figure's snapshot times.
+    /// Times (t_ff) the run's own step lands on exactly. This changes the
+    /// trajectory (a chaotic run then follows another path than the same
+    /// parameters without stops), so no command uses it; it is here for a
+    /// study that must compare methods at a time. For the state at a time
+    /// without changing the run, use [`RunOptions::snapshots`].
     pub stop_times_tff: Vec<f64>,
+    /// Snapshots at given times, each taken from a copy of the run that steps
+    /// exactly to the time ([`SnapshotsAt`]); the run is not changed.
+    pub snapshots: Option<&'a mut SnapshotsAt>,
     /// Abort once |energy-budget residual| exceeds this.
     pub max_energy_error: Option<f64>,
     /// Set from a signal handler: finish the current step and stop.
@@ -76,6 +83,30 @@ pub struct Summary {
     pub calibration: Calibration,
 }
 
+/// Takes every snapshot due before or at the end of the step `sim` is about
+/// to take: a copy steps to the time exactly (one shortened step, as a run
+/// that stopped there would take), and `sim` is left as it was.
+fn snapshots_before_step(
+    sim: &Simulation,
+    snaps: &mut SnapshotsAt,
+    stop: f64,
+    t_end: f64,
+) -> Result<()> {
+    let reach = sim.time() + sim.next_step_size(stop)?;
+    while let Some(t) = snaps.next_due() {
+        let target = units::tff_to_code(t);
+        if target > t_end * (1.0 + 1e-12) || target > reach * (1.0 + 1e-12) {
+            break;
+        }
+        let mut copy = sim.clone();
+        while copy.time() < target * (1.0 - 1e-12) {
+            copy.step(target)?;
+        }
+        snaps.keep(&copy);
+    }
+    Ok(())
+}
+
 /// Runs to `params.t_end_tff`, recording every step. The recorder is finished
 /// on every path, including errors, before the error is returned.
 pub fn run(
@@ -112,6 +143,11 @@ fn drive(
     stops.push(t_end);
     stops.sort_by(f64::total_cmp);
     recorder.start(sim)?;
+    if let Some(snaps) = options.snapshots.as_deref_mut() {
+        while snaps.next_due().is_some_and(|t| t <= 0.0) {
+            snaps.keep(sim);
+        }
+    }
     let mut mergers = 0;
     let mut max_residual: f64 = 0.0;
     let done = |t: f64, target: f64| t >= target * (1.0 - 1e-12);
@@ -119,6 +155,9 @@ fn drive(
         while !done(sim.time(), stop) {
             if options.interrupt.is_some_and(|f| f.load(Ordering::SeqCst)) {
                 return Ok((Ending::Interrupted, mergers, max_residual));
+            }
+            if let Some(snaps) = options.snapshots.as_deref_mut() {
+                snapshots_before_step(sim, snaps, stop, t_end)?;
             }
             sim.step(stop)?;
             mergers += sim.events().iter().filter(|e| e.kind() == "merge").count();

@@ -51,6 +51,12 @@ impl Simulation {
         out
     }
 
+    /// The size of the step [`Simulation::step`] would take now towards
+    /// `t_limit` (code units), without taking it.
+    pub fn next_step_size(&self, t_limit: f64) -> Result<f64> {
+        self.choose_step(t_limit).map(|(dt, _)| dt)
+    }
+
     /// The step size: fixed, or the adaptive criteria of
     /// [`crate::physics::timestep`], refused below the floor; never past `t_limit`.
     fn choose_step(&self, t_limit: f64) -> Result<(f64, Limiter)> {

@@ -126,8 +126,6 @@ pub struct Problem {
     pub params: Params,
     /// The initial state.
     pub ic: InitialConditions,
-    /// Snapshot times the steps land on (a scene's caption times).
-    pub stop_times_tff: Vec<f64>,
 }
 
 /// What a run ended with.
@@ -148,10 +146,7 @@ pub struct Outcome {
 /// Runs `params` on the problem once; returns the outcome and the run loop's wall time.
 pub fn run_once(problem: &Problem, params: Params) -> Result<(Outcome, f64)> {
     let mut sim = Simulation::new(params, problem.ic.clone())?;
-    let options = RunOptions {
-        stop_times_tff: problem.stop_times_tff.clone(),
-        ..RunOptions::default()
-    };
+    let options = RunOptions::default();
     let start = Instant::now();
     let summary = run::run(&mut sim, &mut EventLog::default(), options)?;
     let wall = start.elapsed().as_secs_f64();
