@@ -96,8 +96,11 @@ pub struct FigureArgs {
     #[arg(conflicts_with = "scene", required_unless_present = "scene")]
     pub file: Option<PathBuf>,
     /// With FILE: the time in t_ff (the last recorded step at or before it) [default: the end].
-    #[arg(long, value_name = "T_FF", requires = "file")]
+    #[arg(long, value_name = "T_FF", requires = "file", conflicts_with = "step")]
     pub at: Option<f64>,
+    /// With FILE: a step by number, as `larson events` prints it (it must be recorded).
+    #[arg(long, value_name = "S", requires = "file")]
+    pub step: Option<u64>,
     /// Run a scene and draw it at each of its caption's times.
     #[arg(long, value_parser = scene())]
     pub scene: Option<String>,
@@ -244,8 +247,11 @@ pub struct InspectArgs {
     /// A recording (.rrd or .mcap).
     pub file: PathBuf,
     /// Simulated time in t_ff: the last recorded step at or before it [default: the end].
-    #[arg(long, value_name = "T_FF")]
+    #[arg(long, value_name = "T_FF", conflicts_with = "step")]
     pub at: Option<f64>,
+    /// A step by number, as `larson events` prints it (it must be recorded).
+    #[arg(long, value_name = "S")]
+    pub step: Option<u64>,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,

@@ -1016,6 +1016,150 @@ fn a_run_of_minutes_says_how_long_it_will_take_and_a_short_one_does_not() {
     assert!(!String::from_utf8_lossy(&short.stderr).contains("estimated"));
 }
 
+#[test]
+fn an_event_printed_by_events_is_found_again_by_its_step_or_its_pasted_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("fig3.rrd");
+    let run = larson()
+        .args([
+            "run", "--scene", "fig3", "--t-end", "1.6", "--quiet", "--out",
+        ])
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    let events = larson()
+        .arg("events")
+        .arg(&rrd)
+        .args(["--kind", "formed"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&events.stdout).into_owned();
+    let first = text.lines().nth(1).expect("an object formed by 1.6 t_ff");
+    let cols: Vec<&str> = first.split_whitespace().collect();
+    let (step, time) = (cols[0], cols[1]);
+    let inspect = |extra: &[&str]| {
+        let out = larson()
+            .arg("inspect")
+            .arg(&rrd)
+            .args(extra)
+            .arg("--json")
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    // The printed time round-trips: pasted into --at it gives the event's step.
+    let by_time = inspect(&["--at", time]);
+    assert_eq!(by_time["step"].to_string(), step, "{first}");
+    let by_step = inspect(&["--step", step]);
+    assert_eq!(by_step["step"].to_string(), step);
+    assert!(by_step["object_count"].as_u64().unwrap() >= 1);
+    assert_eq!(by_step["time_tff"].to_string(), time);
+    // events --json carries both.
+    let json = larson()
+        .arg("events")
+        .arg(&rrd)
+        .arg("--json")
+        .output()
+        .unwrap();
+    let all: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert!(all.as_array().unwrap().iter().any(|e| {
+        e["kind"] == "formed" && e["step"].to_string() == step && e["time_tff"].to_string() == time
+    }));
+    // The figure of that step.
+    let figs = dir.path().join("figs");
+    let fig = larson()
+        .arg("figure")
+        .arg(&rrd)
+        .args(["--step", step, "--out-dir"])
+        .arg(&figs)
+        .output()
+        .unwrap();
+    assert!(
+        fig.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fig.stderr)
+    );
+    // A step the cadence left out is refused, naming the nearest recorded.
+    let sparse = dir.path().join("sparse.rrd");
+    let run = larson()
+        .args([
+            "run",
+            "--scene",
+            "fig3",
+            "--t-end",
+            "1.3",
+            "--quiet",
+            "--log-every",
+            "100",
+            "--out",
+        ])
+        .arg(&sparse)
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    let out = larson()
+        .arg("inspect")
+        .arg(&sparse)
+        .args(["--step", "150"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("--step = 150 is not accepted")
+            && stderr.contains("nearest recorded are 100 and 199"),
+        "{stderr}"
+    );
+    // --at and --step together are a usage error.
+    let both = larson()
+        .arg("inspect")
+        .arg(&sparse)
+        .args(["--step", "100", "--at", "0.1"])
+        .output()
+        .unwrap();
+    assert_eq!(both.status.code(), Some(2));
+}
+
+#[test]
+fn a_run_says_each_output_size_and_warns_when_its_residual_passed_the_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rrd, mcap) = (dir.path().join("s.rrd"), dir.path().join("s.mcap"));
+    let run = |tolerance: &str| {
+        let out = larson()
+            .args(["run", "--scene", "fig2", "--tolerance", tolerance, "--out"])
+            .arg(&rrd)
+            .arg("--out")
+            .arg(&mcap)
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        (
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (stdout, stderr) = run("1e-3");
+    for path in [&rrd, &mcap] {
+        let mb = std::fs::metadata(path).unwrap().len() as f64 / 1e6;
+        let line = format!("recorded to {} ({mb:.1} MB)", path.display());
+        assert!(stdout.contains(&line), "{line} in {stdout}");
+    }
+    // fig2's residual passes 1e-3 (viscosity and merging): said, not hidden.
+    assert!(
+        stderr.contains("warning: the energy-budget residual reached")
+            && stderr.contains("above the tolerance 1e-3"),
+        "{stderr}"
+    );
+    let (_, loose) = run("1e-2");
+    assert!(!loose.contains("above the tolerance"), "{loose}");
+}
+
 /// A full disk: the error names the file, says the device is full and what
 /// the file reads back to. Needs root to mount a 1 MB tmpfs (CI runs as root);
 /// elsewhere it returns at once.

@@ -54,10 +54,12 @@ fn from_bodies(b: &Bodies) -> Vec<FigureBody> {
 /// (file stem, figure) for each picture of a recording at `--at`.
 fn from_recording(path: &Path, args: &FigureArgs) -> anyhow::Result<Vec<(String, Figure)>> {
     let rec = Recording::open(path)?;
-    let at = args
-        .at
-        .unwrap_or_else(|| rec.steps.last().map_or(0.0, |s| s.time_tff));
-    let step = rec.at(at)?;
+    let step = match args.step {
+        Some(step) => rec.step(step)?,
+        None => rec.at(args
+            .at
+            .unwrap_or_else(|| rec.steps.last().map_or(0.0, |s| s.time_tff)))?,
+    };
     if step.gas_positions.len() != step.gas {
         anyhow::bail!(
             "{}: step {} holds {} gas particles but no positions for them",

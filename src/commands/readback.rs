@@ -35,8 +35,10 @@ pub fn events(args: EventsArgs) -> anyhow::Result<ExitCode> {
         out!("{}", serde_json::to_string_pretty(&chosen)?);
         return Ok(ExitCode::SUCCESS);
     }
+    // Times in full (they round-trip: pasted into --at they give the step);
+    // --step takes the step number itself.
     out!(
-        "{:>7} {:>8}  {:<6}  ids and masses",
+        "{:>7} {:<20}  {:<6}  ids and masses",
         "step",
         "t/t_ff",
         "kind"
@@ -53,7 +55,7 @@ pub fn events(args: EventsArgs) -> anyhow::Result<ExitCode> {
             ),
         };
         out!(
-            "{:>7} {:>8.4}  {:<6}  {what}",
+            "{:>7} {:<20}  {:<6}  {what}",
             e.step(),
             e.time_tff(),
             e.kind()
@@ -65,10 +67,13 @@ pub fn events(args: EventsArgs) -> anyhow::Result<ExitCode> {
 pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
     let rec = Recording::open(&args.file)?;
     warn_if_truncated(&rec);
-    let at = args
-        .at
-        .unwrap_or_else(|| rec.steps.last().map_or(0.0, |s| s.time_tff));
-    let view = rec.inspect(at)?;
+    let view = match args.step {
+        Some(step) => rec.inspect_step(step)?,
+        None => rec.inspect(
+            args.at
+                .unwrap_or_else(|| rec.steps.last().map_or(0.0, |s| s.time_tff)),
+        )?,
+    };
     if args.json {
         out!("{}", serde_json::to_string_pretty(&view)?);
         return Ok(ExitCode::SUCCESS);
@@ -85,8 +90,17 @@ pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
         );
     }
     out!(
-        "at t = {:.4} t_ff (step {}, requested {:.4}): {} objects, largest share {:.3}; {} gas particles, {} merged bodies",
-        view.time_tff, view.step, view.requested_tff, view.object_count, view.largest_share, view.gas, view.merged_bodies
+        "at t = {} t_ff (step {}{}): {} objects, largest share {:.3}; {} gas particles, {} merged bodies",
+        view.time_tff,
+        view.step,
+        match args.step {
+            Some(_) => String::new(),
+            None => format!(", requested {}", view.requested_tff),
+        },
+        view.object_count,
+        view.largest_share,
+        view.gas,
+        view.merged_bodies
     );
     super::print::objects(
         view.objects

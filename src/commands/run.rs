@@ -277,8 +277,20 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     } else {
         print_summary(&plan.label, &summary)?;
         for path in &args.out {
-            out!("recorded to {}", path.display());
+            match std::fs::metadata(path) {
+                Ok(m) => out!("recorded to {} ({})", path.display(), size(m.len())),
+                Err(_) => out!("recorded to {}", path.display()),
+            }
         }
+    }
+    let worst = summary.max_energy_budget_residual;
+    if worst > summary.params.tolerance {
+        // The tolerance picks the integrator and its step; with gas the residual
+        // is set by viscosity and merging, which no step size removes.
+        note!(
+            "warning: the energy-budget residual reached {worst:.2e}, above the tolerance {:.0e}: the tolerance chooses the integrator and step, and does not bound viscosity's and merging's share of the residual (docs/speed-and-accuracy.md#auto)",
+            summary.params.tolerance
+        );
     }
     Ok(match summary.ending {
         Ending::Completed => ExitCode::SUCCESS,
@@ -411,6 +423,18 @@ fn estimate(
         "estimated: about {rest} to go (t = {t_tff:.3} of {t_end} t_ff after {:.0} s{caveat}; Ctrl-C stops it with the recording complete)",
         elapsed.as_secs_f64()
     ))
+}
+
+/// A file size for people: kB, MB or GB (decimal, as `ls -lh --si`).
+fn size(bytes: u64) -> String {
+    let b = bytes as f64;
+    if b < 1e6 {
+        format!("{:.1} kB", b / 1e3)
+    } else if b < 1e9 {
+        format!("{:.1} MB", b / 1e6)
+    } else {
+        format!("{:.2} GB", b / 1e9)
+    }
 }
 
 fn progress_bar(quiet: bool) -> ProgressBar {

@@ -136,9 +136,41 @@ impl Recording {
         Ok(&self.steps[i.max(1) - 1])
     }
 
-    /// The objects at `t_tff`.
+    /// The recorded step numbered `step` (as `larson events` prints it); an
+    /// error naming the nearest recorded steps when the cadence left it out.
+    pub fn step(&self, step: u64) -> Result<&StepRecord> {
+        let i = self.steps.partition_point(|s| s.step < step);
+        if let Some(s) = self.steps.get(i).filter(|s| s.step == step) {
+            return Ok(s);
+        }
+        let before = i.checked_sub(1).map(|k| self.steps[k].step);
+        let after = self.steps.get(i).map(|s| s.step);
+        let near = match (before, after) {
+            (Some(b), Some(a)) => format!("the nearest recorded are {b} and {a}"),
+            (Some(b), None) => format!("the last recorded is {b}"),
+            (None, Some(a)) => format!("the first recorded is {a}"),
+            (None, None) => "none is recorded".into(),
+        };
+        Err(Error::invalid(
+            "--step",
+            step,
+            format!("a recorded step ({near}; a cadence such as --log-every records only some)"),
+        ))
+    }
+
+    /// The objects at `t_tff` (the last recorded step at or before it).
     pub fn inspect(&self, t_tff: f64) -> Result<Inspection> {
         let s = self.at(t_tff)?;
+        self.inspection(s, t_tff)
+    }
+
+    /// The objects at recorded step `step`.
+    pub fn inspect_step(&self, step: u64) -> Result<Inspection> {
+        let s = self.step(step)?;
+        self.inspection(s, s.time_tff)
+    }
+
+    fn inspection(&self, s: &StepRecord, t_tff: f64) -> Result<Inspection> {
         let min = self.min_particles();
         let mut objects: Vec<BodyView> = s
             .bodies

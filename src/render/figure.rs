@@ -231,7 +231,8 @@ fn panel<DB: DrawingBackend>(
     let left = format!("α = {}   β = {}", fig.alpha, fig.beta);
     plot.draw(&Text::new(left, (8, 8), font.clone()))
         .map_err(e)?;
-    let right = format!("t/t_ff = {:.1}", fig.time_tff);
+    // As many decimals as the file name (`fig3-t1.57`).
+    let right = format!("t/t_ff = {:.2}", fig.time_tff);
     let (tw, _) = plot.estimate_text_size(&right, &font).map_err(e)?;
     plot.draw(&Text::new(right, (px as i32 - tw as i32 - 8, 8), font))
         .map_err(e)?;
