@@ -1069,7 +1069,9 @@ fn an_event_printed_by_events_is_found_again_by_its_step_or_its_pasted_time() {
         .unwrap();
     let all: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
     assert!(all.as_array().unwrap().iter().any(|e| {
-        e["kind"] == "formed" && e["step"].to_string() == step && e["time_tff"].to_string() == time
+        e["kind"] == "formed"
+            && e["step"].as_u64() == step.parse().ok()
+            && e["time_tff"].as_f64() == time.parse::<f64>().ok()
     }));
     // The figure of that step.
     let figs = dir.path().join("figs");
