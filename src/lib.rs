@@ -14,6 +14,42 @@
 //!
 //! `physics` imports none of the layers above it, nor clap, rerun, mcap or
 //! plotters (`tests/layering.rs` holds every layer to its rule).
+//!
+//! # Use it in your tests
+//!
+//! The items re-exported here, at the crate root, are the API for a user's
+//! own tests and programs: run a scene or parameters with a recorder
+//! ([`run`], [`create_recorder`], [`Scene`], [`Params`], [`Simulation`]),
+//! open a recording of either format ([`Recording::open`]) and ask it what
+//! it holds: its steps ([`Recording::steps`], [`StepRecord`]), events
+//! ([`Event`]), and the state at a time ([`Recording::inspect`]) or a step
+//! ([`Recording::inspect_step`]). The modules below are the implementation:
+//! public so the repository's own tests and studies reach them, but not a
+//! promise; what is re-exported here is.
+//!
+//! Record fig2 to 2.3 t_ff and assert on the object count the recording holds:
+//!
+//! ```
+//! use larson::{InitialConditions, RecordOptions, Recording, RunOptions, Scene, Simulation};
+//!
+//! let dir = tempfile::tempdir()?;
+//! let path = dir.path().join("fig2.rrd"); // or "fig2.mcap"
+//! let (scene, seed) = Scene::find("fig2")?;
+//! let mut params = scene.params(seed);
+//! params.t_end_tff = 2.3;
+//! let mut sim = Simulation::new(params, InitialConditions::Sphere)?;
+//! let mut recorder = larson::create_recorder(&path, "fig2", RecordOptions::default())?;
+//! let summary = larson::run(&mut sim, &mut recorder, RunOptions::default())?;
+//!
+//! let rec = Recording::open(&path)?;
+//! assert!(rec.complete);
+//! assert_eq!(rec.steps.len() as u64, summary.steps + 1); // and the initial state
+//! let end = rec.inspect(2.3)?;
+//! assert_eq!(end.object_count, summary.object_count);
+//! // The same state by its step number, as `larson events` prints it.
+//! assert_eq!(rec.inspect_step(end.step)?.object_count, end.object_count);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 #![warn(missing_docs)]
 
@@ -26,5 +62,10 @@ pub mod render;
 pub mod studies;
 
 pub use error::{Error, Result};
+pub use physics::events::{Event, Formed, Merger};
 pub use physics::params::Params;
+pub use physics::run::{run, Ending, RunOptions, Summary};
+pub use physics::scenes::Scene;
 pub use physics::simulation::{InitialConditions, Simulation};
+pub use record::snapshot::BodyView;
+pub use record::{create as create_recorder, Inspection, RecordOptions, Recording, StepRecord};

@@ -30,7 +30,38 @@ pub struct StepRecord {
     pub largest_share: f64,
 }
 
-/// A recording read back.
+/// A recording read back: its steps, its events, and what it holds at a
+/// time or a step.
+///
+/// Find where the first object formed and what the recording holds there:
+///
+/// ```
+/// use larson::{Event, InitialConditions, RecordOptions, Recording, RunOptions, Scene, Simulation};
+///
+/// # let dir = tempfile::tempdir()?;
+/// # let path = dir.path().join("fig3.mcap");
+/// # let (scene, seed) = Scene::find("fig3")?;
+/// # let mut params = scene.params(seed);
+/// # params.t_end_tff = 1.6;
+/// # let mut sim = Simulation::new(params, InitialConditions::Sphere)?;
+/// # let mut rec = larson::create_recorder(&path, "fig3", RecordOptions::default())?;
+/// # larson::run(&mut sim, &mut rec, RunOptions::default())?;
+/// let rec = Recording::open(&path)?; // a `.rrd` or an `.mcap`, told by its first bytes
+/// let formed = rec
+///     .events
+///     .iter()
+///     .find_map(|e| match e {
+///         Event::Formed(f) => Some(f),
+///         Event::Merge(_) => None,
+///     })
+///     .expect("an object forms by 1.6 t_ff");
+/// let there = rec.inspect_step(formed.step)?;
+/// assert!(there.object_count >= 1);
+/// // The step before it holds one object fewer.
+/// let before = rec.inspect_step(formed.step - 1)?;
+/// assert_eq!(before.object_count + 1, there.object_count);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Recording {
     /// The file.
