@@ -147,11 +147,19 @@ pub fn figure(args: FigureArgs) -> anyhow::Result<ExitCode> {
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("cannot create --out-dir {}", dir.display()))?;
     for (stem, fig) in jobs {
-        let r = figure::render(&dir.join(&stem), &fig)?;
+        let base = dir.join(&stem);
+        // (Appended, not `with_extension`: the stem holds a dot, `fig3-t1.57`.)
+        let replaced = [".svg", ".png"].iter().any(|ext| {
+            let mut name = base.clone().into_os_string();
+            name.push(ext);
+            std::path::Path::new(&name).exists()
+        });
+        let r = figure::render(&base, &fig)?;
         out!(
-            "{} and {}: t = {:.2} t_ff, {} bodies, {} dots drawn per view, half-width {} R0",
+            "{} and {}{}: t = {:.2} t_ff, {} bodies, {} dots drawn per view, half-width {} R0",
             r.svg.display(),
             r.png.display(),
+            if replaced { " (replaced)" } else { "" },
             fig.time_tff,
             fig.bodies.len(),
             r.dots_per_view

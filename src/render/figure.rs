@@ -164,6 +164,76 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Dots
     Ok(counts)
 }
 
+/// Label font size and the width of one digit in it, pixels.
+const LABEL_PX: i32 = 16;
+const LABEL_CHAR_PX: i32 = 9;
+
+/// An object's dot and its label's size, in pixels.
+#[derive(Debug, Clone, Copy)]
+struct Mark {
+    centre: (i32, i32),
+    radius: i32,
+    /// (width, height) of its label.
+    label: (i32, i32),
+}
+
+/// A box (left, top, right, bottom), pixels.
+type Box2 = (i32, i32, i32, i32);
+
+fn overlap(a: Box2, b: Box2) -> bool {
+    a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
+}
+
+/// Where each label goes, as the offset of its top-left corner from its
+/// dot's centre: the first of eight spots around the dot (upper right, lower
+/// right, upper left, lower left, then the same further out) that overlaps
+/// no label placed before it and no other dot, so close objects' counts stay
+/// readable; the upper right when every spot is taken. Marks come largest
+/// first, so the largest objects get the usual spot.
+fn place_labels(marks: &[Mark]) -> Vec<(i32, i32)> {
+    let dots: Vec<Box2> = marks
+        .iter()
+        .map(|m| {
+            let (x, y, r) = (m.centre.0, m.centre.1, m.radius);
+            (x - r, y - r, x + r, y + r)
+        })
+        .collect();
+    let mut placed: Vec<Box2> = Vec::new();
+    let mut out = Vec::new();
+    for (k, m) in marks.iter().enumerate() {
+        let (r, (w, h)) = (m.radius, m.label);
+        let spots = [
+            (r + 3, -r - 4),
+            (r + 3, r - h + 4),
+            (-r - 3 - w, -r - 4),
+            (-r - 3 - w, r - h + 4),
+            (r + 3, -r - h - 4),
+            (r + 3, r + 4),
+            (-r - 3 - w, -r - h - 4),
+            (-r - 3 - w, r + 4),
+        ];
+        let boxed = |(dx, dy): (i32, i32)| {
+            let (x, y) = (m.centre.0 + dx, m.centre.1 + dy);
+            (x, y, x + w, y + h)
+        };
+        let free = |b: Box2| {
+            !placed.iter().any(|p| overlap(*p, b))
+                && !dots
+                    .iter()
+                    .enumerate()
+                    .any(|(j, d)| j != k && overlap(*d, b))
+        };
+        let spot = spots
+            .iter()
+            .copied()
+            .find(|&s| free(boxed(s)))
+            .unwrap_or(spots[0]);
+        placed.push(boxed(spot));
+        out.push(spot);
+    }
+    out
+}
+
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     fig: &Figure,
@@ -217,12 +287,24 @@ fn panel<DB: DrawingBackend>(
     // Largest first, so a small object next to a big one stays visible on top.
     objects.sort_by_key(|o| std::cmp::Reverse(o.2));
     dots += objects.len();
+    let radius = |n: u32| (GAS_DOT_PX * (n as f64).sqrt()).round() as i32;
+    let marks: Vec<Mark> = objects
+        .iter()
+        .map(|&(x, y, n)| {
+            let (px, py) = chart.backend_coord(&(x, y));
+            Mark {
+                centre: (px, py),
+                radius: radius(n),
+                label: (LABEL_CHAR_PX * n.to_string().len() as i32, LABEL_PX),
+            }
+        })
+        .collect();
+    let offsets = place_labels(&marks);
     chart
-        .draw_series(objects.iter().map(|&(x, y, n)| {
-            let r = (GAS_DOT_PX * (n as f64).sqrt()).round() as i32;
+        .draw_series(objects.iter().zip(&offsets).map(|(&(x, y, n), &offset)| {
             EmptyElement::at((x, y))
-                + Circle::new((0, 0), r, BLACK.filled())
-                + Text::new(n.to_string(), (r + 3, -r - 4), ("sans-serif", 16))
+                + Circle::new((0, 0), radius(n), BLACK.filled())
+                + Text::new(n.to_string(), offset, ("sans-serif", LABEL_PX))
         }))
         .map_err(e)?;
     let plot = chart.plotting_area().strip_coord_spec();
@@ -242,6 +324,43 @@ fn panel<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn close_objects_get_labels_that_do_not_overlap() {
+        let mark = |x, y, r| Mark {
+            centre: (x, y),
+            radius: r,
+            label: (18, LABEL_PX),
+        };
+        // A pair 6 px apart, as fig2's 26 + 14 at 4.0 t_ff, and one far away.
+        let marks = [mark(300, 300, 10), mark(306, 296, 7), mark(100, 100, 7)];
+        let offsets = place_labels(&marks);
+        let boxes: Vec<Box2> = marks
+            .iter()
+            .zip(&offsets)
+            .map(|(m, o)| {
+                let (x, y) = (m.centre.0 + o.0, m.centre.1 + o.1);
+                (x, y, x + m.label.0, y + m.label.1)
+            })
+            .collect();
+        for i in 0..boxes.len() {
+            for j in i + 1..boxes.len() {
+                assert!(
+                    !overlap(boxes[i], boxes[j]),
+                    "labels {i} and {j}: {boxes:?}"
+                );
+            }
+        }
+        // The largest and a lone object keep the usual spot.
+        assert_eq!(offsets[0], (13, -14));
+        assert_eq!(offsets[2], (10, -11));
+        // The old rule put both labels of the pair where they overlap.
+        let old = |m: &Mark| {
+            let (x, y) = (m.centre.0 + m.radius + 3, m.centre.1 - m.radius - 4);
+            (x, y, x + m.label.0, y + m.label.1)
+        };
+        assert!(overlap(old(&marks[0]), old(&marks[1])));
+    }
 
     fn body(x: f64, n: u32) -> FigureBody {
         FigureBody {
