@@ -1158,8 +1158,20 @@ fn a_run_says_each_output_size_and_warns_when_its_residual_passed_the_tolerance(
             && stderr.contains("above the tolerance 1e-3"),
         "{stderr}"
     );
+    // And the recordings say so too, in their event logs.
+    for path in [&rrd, &mcap] {
+        let rec = larson::record::Recording::open(path).unwrap();
+        assert_eq!(rec.warnings.len(), 1, "{}", path.display());
+        assert!(rec.warnings[0].contains("above the tolerance 1e-3"));
+    }
     let (_, loose) = run("1e-2");
     assert!(!loose.contains("above the tolerance"), "{loose}");
+    for path in [&rrd, &mcap] {
+        assert!(larson::record::Recording::open(path)
+            .unwrap()
+            .warnings
+            .is_empty());
+    }
 }
 
 /// A full disk: the error names the file, says the device is full and what

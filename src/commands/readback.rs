@@ -107,5 +107,8 @@ pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
             .iter()
             .map(|o| (o.id, o.particles, o.mass_share, &o.position)),
     )?;
+    for w in &view.warnings {
+        out!("recorded warning: {w}");
+    }
     Ok(ExitCode::SUCCESS)
 }

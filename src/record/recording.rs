@@ -77,6 +77,10 @@ pub struct Recording {
     pub complete: bool,
     /// What is wrong with an incomplete recording (truncated, corrupted).
     pub problem: Option<String>,
+    /// Warnings the run recorded about itself (an energy-budget residual
+    /// above the tolerance), in order.
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 /// The objects at a time, for `larson inspect`.
@@ -102,6 +106,8 @@ pub struct Inspection {
     pub params: Option<RecordedParams>,
     /// False when the recording was truncated.
     pub complete: bool,
+    /// The warnings the run recorded about itself.
+    pub warnings: Vec<String>,
 }
 
 impl Recording {
@@ -221,6 +227,7 @@ impl Recording {
             merged_bodies: s.bodies.len(),
             params: self.params.clone(),
             complete: self.complete,
+            warnings: self.warnings.clone(),
         })
     }
 }

@@ -21,6 +21,8 @@ pub trait SnapshotWriter: Send + 'static {
     fn write_static(&mut self, params: &RecordedParams) -> Result<()>;
     /// One recorded step.
     fn write_step(&mut self, snap: &Snapshot) -> Result<()>;
+    /// A warning about the whole run, at its last step (in the event log).
+    fn write_warning(&mut self, step: u64, time_tff: f64, text: &str) -> Result<()>;
     /// Flushes and closes the file (footer, summary, index).
     fn close(self) -> Result<()>;
 }
@@ -28,6 +30,7 @@ pub trait SnapshotWriter: Send + 'static {
 enum Message {
     Static(Box<RecordedParams>),
     Step(Box<Snapshot>),
+    Warning(u64, f64, String),
 }
 
 /// Runs a [`SnapshotWriter`] on a worker thread as an [`Observer`].
@@ -41,6 +44,8 @@ pub struct ThreadedRecorder {
     cadence: Cadence,
     /// The skipped steps since the last recorded one, at most the event window.
     held: VecDeque<Box<Snapshot>>,
+    /// The largest |energy-budget residual| of any step, recorded or not.
+    max_residual: f64,
 }
 
 impl ThreadedRecorder {
@@ -58,6 +63,7 @@ impl ThreadedRecorder {
                 let result = receiver.iter().try_for_each(|m| match m {
                     Message::Static(p) => writer.write_static(&p),
                     Message::Step(s) => writer.write_step(&s),
+                    Message::Warning(step, t, text) => writer.write_warning(step, t, &text),
                 });
                 // Close even after an error, so the file is complete up to it.
                 result.and(writer.close())
@@ -72,6 +78,7 @@ impl ThreadedRecorder {
             last_recorded: None,
             cadence: Cadence::new(options),
             held: VecDeque::new(),
+            max_residual: 0.0,
         })
     }
 
@@ -119,6 +126,10 @@ impl Observer for ThreadedRecorder {
     }
 
     fn record(&mut self, sim: &Simulation) -> Result<()> {
+        let residual = sim.diagnostics().energy_budget_residual.abs();
+        if residual.is_finite() {
+            self.max_residual = self.max_residual.max(residual);
+        }
         let decision =
             self.cadence
                 .decide(sim.step_count(), sim.time_tff(), !sim.events().is_empty());
@@ -157,9 +168,20 @@ impl Observer for ThreadedRecorder {
         } else {
             Ok(())
         };
+        // A tolerance that is shown is kept, or the recording says it was not.
+        let tolerance = sim.params().tolerance;
+        let warned = if last.is_ok() && self.sender.is_some() && self.max_residual > tolerance {
+            let text = format!(
+                "the energy-budget residual reached {:.2e}, above the tolerance {tolerance:.0e}: the tolerance chooses the integrator and step, and does not bound viscosity's and merging's share of the residual",
+                self.max_residual
+            );
+            self.send(Message::Warning(sim.step_count(), sim.time_tff(), text))
+        } else {
+            Ok(())
+        };
         self.sender = None; // closes the channel: the worker drains it and closes the file
         let joined = self.join();
-        last.and(joined)
+        last.and(warned).and(joined)
     }
 }
 

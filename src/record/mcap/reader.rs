@@ -58,6 +58,7 @@ pub fn read(path: &Path) -> Result<Recording> {
     let mut gas_at: BTreeMap<u64, Vec<[f64; 3]>> = BTreeMap::new();
     let mut summaries: Vec<(u64, SummaryMessage)> = Vec::new();
     let mut problem: Option<String> = None;
+    let mut warnings = Vec::new();
     for (seen, message) in messages.enumerate() {
         let message = match message {
             Ok(m) => m,
@@ -85,6 +86,13 @@ pub fn read(path: &Path) -> Result<Recording> {
                     break;
                 }
             },
+            names::EVENTS => {
+                if let Ok(log) = foxglove::messages::Log::decode(&*message.data) {
+                    if let Some(text) = log.message.strip_prefix("warning: ") {
+                        warnings.push(text.to_string());
+                    }
+                }
+            }
             names::SUMMARY => match serde_json::from_slice::<SummaryMessage>(&message.data) {
                 Ok(s) => summaries.push((message.log_time, s)),
                 Err(e) => {
@@ -131,6 +139,7 @@ pub fn read(path: &Path) -> Result<Recording> {
         events,
         complete: problem.is_none(),
         problem,
+        warnings,
     })
 }
 

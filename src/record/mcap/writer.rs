@@ -296,6 +296,21 @@ impl SnapshotWriter for Writer {
         self.json(&self.channels.summary, &summary, ns)
     }
 
+    fn write_warning(&mut self, _step: u64, time_tff: f64, text: &str) -> Result<()> {
+        let (ns, ts) = timestamp(time_tff);
+        self.channels.events.log_with_time(
+            &Log {
+                timestamp: Some(ts),
+                level: log::Level::Warning as i32,
+                message: format!("warning: {text}"),
+                name: "larson".into(),
+                ..Default::default()
+            },
+            ns,
+        );
+        Ok(())
+    }
+
     fn close(self) -> Result<()> {
         let path = self.path.clone();
         self.handle.close().map_err(|e| mcap_err(&path, e))?;

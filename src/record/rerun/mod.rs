@@ -124,6 +124,10 @@ impl SnapshotWriter for Writer {
         self.log_step(snap)
     }
 
+    fn write_warning(&mut self, step: u64, time_tff: f64, text: &str) -> Result<()> {
+        self.log_warning(step, time_tff, text)
+    }
+
     fn close(self) -> Result<()> {
         Writer::close(self)
     }

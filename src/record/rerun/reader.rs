@@ -206,6 +206,7 @@ fn read_inner(path: &Path) -> Result<Recording> {
     let mut messages = DecoderApp::decode_lazy(std::io::Cursor::new(&bytes[..sane]));
     let mut steps: BTreeMap<u64, Partial> = BTreeMap::new();
     let mut events: Vec<(u64, usize, Event)> = Vec::new();
+    let mut warnings: Vec<String> = Vec::new();
     let mut params: Option<RecordedParams> = None;
     let mut broken = damaged;
     let step_timeline = TimelineName::from(names::TIMELINE_STEP);
@@ -311,6 +312,9 @@ fn read_inner(path: &Path) -> Result<Recording> {
                     }
                     steps.entry(step).or_default().events_json.push(json);
                 }
+                warnings.extend(
+                    texts(&chunk, ComponentIdentifier::from("warning"), row).unwrap_or_default(),
+                );
             }
         }
     }
@@ -408,6 +412,7 @@ fn read_inner(path: &Path) -> Result<Recording> {
         events: events.into_iter().map(|(_, _, e)| e).collect(),
         complete: problem.is_none(),
         problem,
+        warnings,
     })
 }
 

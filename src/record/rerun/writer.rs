@@ -449,6 +449,21 @@ impl Writer {
         }
     }
 
+    /// A warning about the run in the event log, at its last step: a text
+    /// log row without `event_json`, so readers take it for no event.
+    pub fn log_warning(&mut self, step: u64, time_tff: f64, text: &str) -> Result<()> {
+        self.rec
+            .set_time_sequence(names::TIMELINE_STEP, step as i64);
+        self.rec.set_duration_secs(names::TIMELINE_TFF, time_tff);
+        let log =
+            rerun::TextLog::new(format!("warning: {text}")).with_level(rerun::TextLogLevel::WARN);
+        let data =
+            AnyValues::default().with_component::<rerun::components::Text>("warning", [text]);
+        self.rec
+            .log(names::EVENTS, &[&log as &dyn AsComponents, &data])
+            .map_err(|e| self.err(e))
+    }
+
     fn log_events(&self, events: &[Event], events_json: &[String]) -> Result<()> {
         for (event, json) in events.iter().zip(events_json) {
             let level = match style::event_level(event) {
