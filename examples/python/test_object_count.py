@@ -29,8 +29,9 @@ def summary_rrd(path):
     stream = rx.RrdReader(str(path)).store().stream().filter(content="/summary")
     for chunk in stream.to_chunks():
         batch = chunk.to_record_batch()
-        # Each per-step value is a list of one float (Rerun's Scalar
-        # component): the count 3 comes back as [3.0].
+        # Each per-step value is a list of one value: the count as an
+        # unsigned integer ([3]; [3.0] in recordings made before larson
+        # wrote counts as integers), the time as a float.
         for step, t, n in zip(
             batch.column("step").to_pylist(),
             batch.column("time_tff").to_pylist(),

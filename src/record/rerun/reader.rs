@@ -42,8 +42,19 @@ struct Partial {
     shares: Vec<f64>,
 }
 
+/// A summary column's values at `row`: `Scalar` (f64) as in recordings
+/// before version 2 and for the shares and times, or unsigned integers (the
+/// counts and ids since then), as f64 either way.
 fn scalars(chunk: &Chunk, name: &'static str, row: usize) -> Option<Vec<f64>> {
-    match chunk.component_batch::<Scalar>(ComponentIdentifier::from(name), row) {
+    use rerun::external::arrow::array::{Array, UInt64Array};
+    let id = ComponentIdentifier::from(name);
+    if let Some(Ok(raw)) = chunk.component_batch_raw(id, row) {
+        if let Some(ints) = raw.as_any().downcast_ref::<UInt64Array>() {
+            return (ints.null_count() == 0)
+                .then(|| ints.values().iter().map(|&v| v as f64).collect());
+        }
+    }
+    match chunk.component_batch::<Scalar>(id, row) {
         Some(Ok(v)) => Some(v.iter().map(|s| s.0 .0).collect()),
         _ => None,
     }

@@ -92,23 +92,42 @@ impl SummaryRows {
     }
 
     /// The summary's columns: the same components, by the same names, as a
-    /// row logged with `AnyValues` holds.
+    /// row logged with `AnyValues` holds. Counts, ids and the checksum are
+    /// unsigned integers (UInt64), the time and the shares `Scalar`s (f64).
     fn columns(self) -> rerun::SerializationResult<Vec<rerun::SerializedComponentColumn>> {
-        use rerun::components::Scalar;
         let mut out = Vec::new();
         for (name, values) in self.scalars {
-            let any = AnyValues::default().with_component::<Scalar>(name, values);
-            for batch in any.as_serialized_batches() {
+            for batch in summary_values(name, values).as_serialized_batches() {
                 out.push(batch.column_of_unit_batches()?);
             }
         }
         for (name, values) in self.lists {
-            let any = AnyValues::default().with_component::<Scalar>(name, values);
-            for batch in any.as_serialized_batches() {
+            for batch in summary_values(name, values).as_serialized_batches() {
                 out.push(batch.partitioned(self.lens.iter().copied())?);
             }
         }
         Ok(out)
+    }
+}
+
+/// The summary's components that are whole numbers, written as UInt64.
+const INTEGER_SUMMARY: [&str; 7] = [
+    "checksum",
+    "checksum_version",
+    "event_count",
+    "gas",
+    "object_count",
+    "body_ids",
+    "body_particles",
+];
+
+fn summary_values(name: &'static str, values: Vec<f64>) -> AnyValues {
+    use rerun::external::arrow::array::UInt64Array;
+    if INTEGER_SUMMARY.contains(&name) {
+        let ints: UInt64Array = values.iter().map(|&v| Some(v as u64)).collect();
+        AnyValues::default().with_component_from_data(name, std::sync::Arc::new(ints))
+    } else {
+        AnyValues::default().with_component::<rerun::components::Scalar>(name, values)
     }
 }
 
