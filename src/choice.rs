@@ -38,6 +38,7 @@ pub struct UnknownChoice {
 
 /// Declares a closed choice: the enum, [`Choice`], `Display` and `FromStr`.
 #[macro_export]
+#[doc(hidden)]
 macro_rules! choice {
     (
         $(#[$meta:meta])*

@@ -3,13 +3,13 @@
 //! C²/r and shock viscosity Q u_r²/r between nearest neighbours, merging
 //! inside a capture radius — with recorders that observe every step.
 //!
-//! The tree shows the layers, and arrows point down only:
-//! - [`physics`]: the scheme and its state, the step, the run driver and the
-//!   [`physics::observer::Observer`] trait it calls after every step;
-//! - [`analysis`]: pure functions of a state (the accretion disc);
-//! - [`record`]: the Rerun and MCAP recorders (observers) and their readers;
-//! - [`render`]: charts and figures of data they are given;
-//! - [`studies`]: sweeps, the section-2 checks, the work-precision study and
+//! The source tree shows the layers, and arrows point down only:
+//! - `physics`: the scheme and its state, the step, the run driver and the
+//!   `Observer` trait it calls after every step;
+//! - `analysis`: pure functions of a state (the accretion disc);
+//! - `record`: the Rerun and MCAP recorders (observers) and their readers;
+//! - `render`: charts and figures of data they are given;
+//! - `studies`: sweeps, the section-2 checks, the work-precision study and
 //!   benchmarks, which run the physics and may record and draw it.
 //!
 //! `physics` imports none of the layers above it, nor clap, rerun, mcap or
@@ -23,9 +23,9 @@
 //! open a recording of either format ([`Recording::open`]) and ask it what
 //! it holds: its steps ([`Recording::steps`], [`StepRecord`]), events
 //! ([`Event`]), and the state at a time ([`Recording::inspect`]) or a step
-//! ([`Recording::inspect_step`]). The modules below are the implementation:
-//! public so the repository's own tests and studies reach them, but not a
-//! promise; what is re-exported here is.
+//! ([`Recording::inspect_step`]). Those items are the API; the modules are
+//! the implementation, public only so this repository's own tests and
+//! studies reach them, hidden from this documentation, and no promise.
 //!
 //! Record fig2 to 2.3 t_ff and assert on the object count the recording holds:
 //!
@@ -53,12 +53,22 @@
 
 #![warn(missing_docs)]
 
+// The implementation: public so this repository's tests, examples and
+// studies reach it, hidden from the API documentation, which is the
+// re-exports below.
+#[doc(hidden)]
 pub mod analysis;
+#[doc(hidden)]
 pub mod choice;
+#[doc(hidden)]
 pub mod error;
+#[doc(hidden)]
 pub mod physics;
+#[doc(hidden)]
 pub mod record;
+#[doc(hidden)]
 pub mod render;
+#[doc(hidden)]
 pub mod studies;
 
 pub use error::{Error, Result};
