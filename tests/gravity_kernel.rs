@@ -122,3 +122,43 @@ fn pair_forces_cancel_in_every_kernel() {
         }
     }
 }
+
+#[test]
+fn avx512_kernel_gives_the_avx2_kernels_results_bit_for_bit() {
+    if !Kernel::Avx512.available() {
+        eprintln!("skipped: this CPU has no AVX-512F");
+        return;
+    }
+    // Sizes that leave every remainder: 8-blocks only, a 4-chunk, 1–3 lanes.
+    for (bodies, eps) in [
+        (rotating_sphere(1000, 0.3, 42, 0.0), 0.0),
+        (rotating_sphere(1001, 0.3, 43, 0.0), 0.0),
+        (rotating_sphere(1005, 0.3, 44, 0.0), 0.0),
+        (rotating_sphere(13, 0.3, 45, 0.0), 0.0),
+        (clumpy(300), 0.0),
+        (clumpy(300), 0.01),
+    ] {
+        for parallel in [usize::MAX, 2] {
+            let avx2 = field(&bodies, eps, Kernel::Avx2, parallel);
+            let avx512 = field(&bodies, eps, Kernel::Avx512, parallel);
+            assert_eq!(
+                avx2.1.to_bits(),
+                avx512.1.to_bits(),
+                "W, N = {}",
+                bodies.len()
+            );
+            for (k, (a, b)) in avx2.0.iter().zip(&avx512.0).enumerate() {
+                assert_eq!(
+                    a.to_array().map(f64::to_bits),
+                    b.to_array().map(f64::to_bits),
+                    "body {k} of {}",
+                    bodies.len()
+                );
+            }
+            // And so within 1e-12 of the scalar reference, as the AVX2 kernel.
+            let reference = field(&bodies, eps, Kernel::Scalar, parallel);
+            let (da, dw) = worst(&avx512, &reference);
+            assert!(da < 1e-12 && dw < 1e-12, "{da:e}, {dw:e}");
+        }
+    }
+}

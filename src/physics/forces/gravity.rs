@@ -11,8 +11,9 @@
 //! - the symmetric pair loop: each pair i < j is visited once and applies
 //!   equal and opposite forces, so Σ m a = 0 to round-off and the work per
 //!   pair is half that of the "every i against every j" loop;
-//! - a [`Kernel`] chosen at run time: AVX2 + FMA where the CPU has them
-//!   ([`super::gravity_avx2`]), otherwise the portable scalar loop, which is
+//! - a [`Kernel`] chosen at run time: AVX-512F where the CPU has it
+//!   ([`super::gravity_avx512`], bitwise the AVX2 kernel's results), else AVX2
+//!   and FMA ([`super::gravity_avx2`]), otherwise the portable scalar loop, which is
 //!   also the reference the vector kernel is tested against (1e-12 relative);
 //! - threads (rayon) from [`PARALLEL_MIN_N`] bodies: the rows i are cut into
 //!   [`BLOCKS`] blocks of equal pair count, each block sums into its own
@@ -48,13 +49,18 @@ crate::choice! {
         /// 256-bit AVX2 + FMA, four pairs a vector; 1/√r² from the hardware's
         /// single-precision estimate refined to double precision (x86-64 only).
         Avx2 => "avx2",
+        /// 512-bit AVX-512F, eight pairs a vector: the AVX2 kernel's
+        /// arithmetic lane for lane, so bitwise its results (x86-64 only).
+        Avx512 => "avx512",
     }
 }
 
 impl Kernel {
     /// The fastest kernel this CPU runs.
     pub fn detect() -> Kernel {
-        if Kernel::Avx2.available() {
+        if Kernel::Avx512.available() {
+            Kernel::Avx512
+        } else if Kernel::Avx2.available() {
             Kernel::Avx2
         } else {
             Kernel::Scalar
@@ -66,6 +72,7 @@ impl Kernel {
         match self {
             Kernel::Scalar => true,
             Kernel::Avx2 => super::gravity_avx2::available(),
+            Kernel::Avx512 => super::gravity_avx512::available(),
         }
     }
 }
@@ -179,7 +186,9 @@ pub fn accelerations(
     s.sinks.reset(n);
     // The vector kernel's 1/r estimate has a range: checked once per evaluation.
     let kernel = match s.kernel {
-        Kernel::Avx2 if !super::gravity_avx2::in_estimate_range(&src) => Kernel::Scalar,
+        Kernel::Avx2 | Kernel::Avx512 if !super::gravity_avx2::in_estimate_range(&src) => {
+            Kernel::Scalar
+        }
         k => k,
     };
     let potential = if n >= s.parallel_min_n {
@@ -199,6 +208,7 @@ fn rows(kernel: Kernel, src: Sources, range: std::ops::Range<usize>, out: &mut S
     match kernel {
         Kernel::Scalar => scalar_rows(src, range, out),
         Kernel::Avx2 => super::gravity_avx2::rows(src, range, out),
+        Kernel::Avx512 => super::gravity_avx512::rows(src, range, out),
     }
 }
 
@@ -308,7 +318,7 @@ mod tests {
 
     #[test]
     fn two_bodies_attract_by_inverse_square() {
-        for kernel in [Kernel::Scalar, Kernel::Avx2] {
+        for kernel in [Kernel::Scalar, Kernel::Avx2, Kernel::Avx512] {
             let mut b = Bodies::default();
             b.push(0, 2.0, DVec3::ZERO, DVec3::ZERO, 1);
             b.push(1, 3.0, DVec3::new(2.0, 0.0, 0.0), DVec3::ZERO, 1);

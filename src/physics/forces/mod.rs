@@ -3,6 +3,7 @@
 
 pub mod gravity;
 pub mod gravity_avx2;
+pub mod gravity_avx512;
 pub mod neighbours;
 pub mod pressure;
 
