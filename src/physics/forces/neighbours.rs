@@ -3,8 +3,20 @@
 //! sphere gives ≈ 1.4 interacting partners per particle (the paper's "about
 //! 1.5"); with k = 3, ≈ 3.8 (the Fig. 6 variant).
 //!
-//! Brute force, O(N²): at the paper's N the cost equals one gravity sweep, and
-//! ties are broken by index so the pair list is deterministic.
+//! Ties are broken by index, so the pair list is deterministic: each body's
+//! neighbours are its k smallest (distance², index) pairs. Two searches give
+//! exactly the same lists ([`find_pairs`] picks; `tests/neighbours.rs` holds
+//! them equal on random, clumped and lattice sets, ties everywhere):
+//! - a k-d tree (from [`TREE_MIN_N`] bodies): rebuilt every call by median
+//!   splits (O(N log N)), searched per body near side first, the far side
+//!   skipped when the gap to the split plane alone exceeds the k-th best
+//!   distance. A candidate's distance² is the brute force's own
+//!   (`distance_squared` of the same two positions), and the gap test is exact
+//!   (a rounded sum of squares is never below one of its terms), so the k
+//!   smallest (distance², index) are the brute force's;
+//! - brute force, O(N²), the reference: below [`TREE_MIN_N`], where its
+//!   symmetric pass (each pair once, both ends updated) is faster, and for
+//!   positions that are not all finite.
 
 use crate::physics::bodies::Bodies;
 
@@ -13,12 +25,158 @@ use crate::physics::bodies::Bodies;
 pub struct NeighbourScratch {
     candidates: Vec<(f64, u32)>,
     best: Vec<(f64, u32)>,
+    order: Vec<u32>,
+}
+
+/// Finds the unique pairs (i < j, indices into `bodies`) sorted by (i, j), and
+/// each body's nearest-neighbour distance: by the k-d tree from
+/// [`TREE_MIN_N`] bodies with finite positions, else by brute force.
+pub fn find_pairs(
+    bodies: &Bodies,
+    k: usize,
+    scratch: &mut NeighbourScratch,
+    pairs: &mut Vec<(u32, u32)>,
+    nearest: &mut Vec<f64>,
+) {
+    if bodies.len() >= TREE_MIN_N && bodies.pos.iter().all(|p| p.is_finite()) {
+        tree_pairs(bodies, k, scratch, pairs, nearest);
+    } else {
+        brute_force_pairs(bodies, k, scratch, pairs, nearest);
+    }
+}
+
+/// (distance², index) order: the neighbour rule's, ties to the lower index.
+fn closer(a: &(f64, u32), b: &(f64, u32)) -> std::cmp::Ordering {
+    a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
+}
+
+/// Bodies from which [`find_pairs`] uses the tree: below, the symmetric
+/// brute-force pass is faster. Measured (`larson run --n N --t-end 0.3`, the
+/// neighbour stage, 2-core Xeon with AVX-512): N = 600, tree 0.044 s against
+/// brute force 0.037 s; N = 1500, 0.128 against 0.259; N = 4000, 0.55
+/// against 2.58. The paper's N ≤ 150 never reaches it.
+pub const TREE_MIN_N: usize = 1000;
+
+/// Leaves of the tree hold at most this many bodies.
+const LEAF: usize = 8;
+
+/// The k-d tree search (module docs). Positions must be finite.
+pub fn tree_pairs(
+    bodies: &Bodies,
+    k: usize,
+    scratch: &mut NeighbourScratch,
+    pairs: &mut Vec<(u32, u32)>,
+    nearest: &mut Vec<f64>,
+) {
+    let n = bodies.len();
+    pairs.clear();
+    nearest.clear();
+    nearest.resize(n, f64::INFINITY);
+    if n < 2 {
+        return;
+    }
+    let k = k.min(n - 1);
+    let pos = &bodies.pos;
+    let order = &mut scratch.order;
+    order.clear();
+    order.extend(0..n as u32);
+    build(pos, order, 0);
+    let best = &mut scratch.best;
+    for i in 0..n as u32 {
+        best.clear();
+        search(pos, order, 0, i, k, best);
+        nearest[i as usize] = best[0].0.sqrt();
+        for &(_, j) in best.iter() {
+            pairs.push(if i < j { (i, j) } else { (j, i) });
+        }
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+}
+
+fn coord(p: glam::DVec3, axis: usize) -> f64 {
+    match axis {
+        0 => p.x,
+        1 => p.y,
+        _ => p.z,
+    }
+}
+
+/// Arranges `idx` as an implicit tree: the median (by the depth's axis, ties
+/// by index) in the middle, no greater coordinate before it and no smaller
+/// after it, and each half the same way one axis on.
+fn build(pos: &[glam::DVec3], idx: &mut [u32], depth: usize) {
+    if idx.len() <= LEAF {
+        return;
+    }
+    let axis = depth % 3;
+    let mid = idx.len() / 2;
+    idx.select_nth_unstable_by(mid, |&a, &b| {
+        coord(pos[a as usize], axis)
+            .total_cmp(&coord(pos[b as usize], axis))
+            .then(a.cmp(&b))
+    });
+    let (left, right) = idx.split_at_mut(mid);
+    build(pos, left, depth + 1);
+    build(pos, &mut right[1..], depth + 1);
+}
+
+/// Offers body j to body i's k best (sorted by [`closer`]).
+fn offer(pos: &[glam::DVec3], i: u32, j: u32, k: usize, best: &mut Vec<(f64, u32)>) {
+    if i == j {
+        return;
+    }
+    let c = (pos[i as usize].distance_squared(pos[j as usize]), j);
+    if best.len() == k {
+        if !closer(&c, &best[k - 1]).is_lt() {
+            return;
+        }
+        best.pop();
+    }
+    let at = best.partition_point(|b| closer(b, &c).is_lt());
+    best.insert(at, c);
+}
+
+/// Body i's k best in the subtree `idx`: the near side of the split first,
+/// the far side only if the gap to the split plane, squared, is not above the
+/// k-th best distance² (a far body is at least that gap away on that axis,
+/// and a rounded sum of squares is never below one of its terms: exact).
+fn search(
+    pos: &[glam::DVec3],
+    idx: &[u32],
+    depth: usize,
+    i: u32,
+    k: usize,
+    best: &mut Vec<(f64, u32)>,
+) {
+    if idx.len() <= LEAF {
+        for &j in idx {
+            offer(pos, i, j, k, best);
+        }
+        return;
+    }
+    let axis = depth % 3;
+    let mid = idx.len() / 2;
+    let split = coord(pos[idx[mid] as usize], axis);
+    let xi = coord(pos[i as usize], axis);
+    offer(pos, i, idx[mid], k, best);
+    let (left, right) = (&idx[..mid], &idx[mid + 1..]);
+    let (near, far) = if xi < split {
+        (left, right)
+    } else {
+        (right, left)
+    };
+    search(pos, near, depth + 1, i, k, best);
+    let gap = split - xi;
+    if best.len() < k || gap * gap <= best[k - 1].0 {
+        search(pos, far, depth + 1, i, k, best);
+    }
 }
 
 #[allow(clippy::needless_range_loop)] // i indexes bodies and `nearest` alike
-/// Finds the unique pairs (i < j, indices into `bodies`) sorted by (i, j), and
-/// each body's nearest-neighbour distance.
-pub fn find_pairs(
+/// The brute-force search, O(N²): the reference, and the search for
+/// positions that are not all finite.
+pub fn brute_force_pairs(
     bodies: &Bodies,
     k: usize,
     scratch: &mut NeighbourScratch,
