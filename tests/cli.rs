@@ -1174,6 +1174,46 @@ fn a_run_says_each_output_size_and_warns_when_its_residual_passed_the_tolerance(
     }
 }
 
+#[test]
+fn a_run_names_the_bound_systems_among_its_final_objects() {
+    let out = larson()
+        .args(["run", "--scene", "fig2", "--quiet", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ids: Vec<u64> = json["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["id"].as_u64().unwrap())
+        .collect();
+    let systems = json["systems"].as_array().unwrap();
+    assert!(!systems.is_empty(), "fig2 ends with bound objects");
+    for s in systems {
+        let members = s["members"].as_array().unwrap();
+        assert!(members.len() >= 2 && s["level"].as_u64().unwrap() >= 1);
+        assert!(
+            members.iter().all(|m| ids.contains(&m.as_u64().unwrap())),
+            "{s}"
+        );
+        assert!(s["energy"].as_f64().unwrap() < 0.0);
+        let e = s["eccentricity"].as_f64().unwrap();
+        assert!((0.0..1.0).contains(&e), "{s}");
+    }
+    // The text summary says the same.
+    let text = larson()
+        .args(["run", "--scene", "fig2", "--quiet"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert_eq!(
+        text.matches("bound system: ").count(),
+        systems.len(),
+        "{text}"
+    );
+}
+
 /// A full disk: the error names the file, says the device is full and what
 /// the file reads back to. Needs root to mount a 1 MB tmpfs (CI runs as root);
 /// elsewhere it returns at once.

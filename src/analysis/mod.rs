@@ -1,4 +1,6 @@
 //! Pure functions of a state: they read bodies and return what they find,
-//! with no I/O. Today the accretion disc around the largest body ([`disc`]).
+//! with no I/O: the accretion disc around the largest body ([`disc`]) and the
+//! bound systems among the objects ([`systems`]).
 
 pub mod disc;
+pub mod systems;

@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use larson::analysis::systems;
 use larson::physics::initial;
 use larson::physics::integrator::StepSize;
 use larson::physics::observer::Observer;
@@ -272,10 +273,21 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     if let Some(path) = &args.final_state {
         initial::write_csv(path, sim.bodies())?;
     }
+    // Bound systems among the final objects (the pair's own two-body energy).
+    let systems = systems::bound_systems(sim.bodies(), summary.params.min_particles);
     if args.json {
-        out!("{}", serde_json::to_string_pretty(&summary)?);
+        let mut json = serde_json::to_value(&summary)?;
+        json["systems"] = serde_json::to_value(&systems)?;
+        out!("{}", serde_json::to_string_pretty(&json)?);
     } else {
         print_summary(&plan.label, &summary)?;
+        if systems.is_empty() {
+            out!("bound systems: none (pairs of objects with negative two-body energy)");
+        } else {
+            for s in &systems {
+                out!("bound system: {}", systems::describe(s));
+            }
+        }
         for path in &args.out {
             match std::fs::metadata(path) {
                 Ok(m) => out!("recorded to {} ({})", path.display(), size(m.len())),

@@ -1,0 +1,211 @@
+//! Bound systems among the objects: binaries, and hierarchies built the
+//! standard way (the most bound pair becomes one node at its centre of mass,
+//! and the search repeats), so a triple is a binary with a bound outer
+//! companion.
+//!
+//! "Bound" is the pair's own two-body energy, kinetic energy of the relative
+//! motion plus the pair's potential, E = ½ μ v² − G m₁ m₂ / r < 0, with the
+//! gas and the other objects left out (no tidal field). For a bound pair the
+//! osculating orbit follows: semi-major axis a = −G m₁ m₂ / (2E),
+//! eccentricity e = √(1 + 2 E L² / (μ (G m₁ m₂)²)) with L = μ |r × v|, period
+//! P = 2π √(a³ / (G M)), and mass ratio q = m_small / m_large. Units: the code's
+//! (G = 1, R0 = 1), the period in free-fall times.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::physics::bodies::Bodies;
+use crate::physics::units;
+
+/// A bound pair of nodes (objects or bound systems found before it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct System {
+    /// The objects' ids in it, the inner node's first.
+    pub members: Vec<u32>,
+    /// 1 for a pair of objects; one more than its inner node's otherwise
+    /// (2: a triple or a pair of binaries).
+    pub level: u32,
+    /// Semi-major axis, R0.
+    pub semi_major_axis: f64,
+    /// Eccentricity.
+    pub eccentricity: f64,
+    /// Orbital period, t_ff.
+    pub period_tff: f64,
+    /// The lighter node's mass over the heavier's.
+    pub mass_ratio: f64,
+    /// Two-body energy of the pair, code units.
+    pub energy: f64,
+}
+
+#[derive(Debug, Clone)]
+struct Node {
+    members: Vec<u32>,
+    level: u32,
+    mass: f64,
+    pos: DVec3,
+    vel: DVec3,
+}
+
+/// The orbit of nodes a and b, if bound.
+fn orbit(a: &Node, b: &Node) -> Option<System> {
+    let (m1, m2) = (a.mass, b.mass);
+    let m = m1 + m2;
+    let mu = m1 * m2 / m;
+    let r = b.pos - a.pos;
+    let v = b.vel - a.vel;
+    let d = r.length();
+    // (Coincident or non-finite: no orbit.)
+    if d.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    let gmm = m1 * m2;
+    let energy = 0.5 * mu * v.length_squared() - gmm / d;
+    if energy.partial_cmp(&0.0) != Some(std::cmp::Ordering::Less) {
+        return None;
+    }
+    let l = mu * r.cross(v).length();
+    let semi_major_axis = -gmm / (2.0 * energy);
+    let e2 = 1.0 + 2.0 * energy * l * l / (mu * gmm * gmm);
+    let period = 2.0 * std::f64::consts::PI * (semi_major_axis.powi(3) / m).sqrt();
+    let (inner, outer) = if a.level >= b.level { (a, b) } else { (b, a) };
+    Some(System {
+        members: inner
+            .members
+            .iter()
+            .chain(&outer.members)
+            .copied()
+            .collect(),
+        level: a.level.max(b.level) + 1,
+        semi_major_axis,
+        eccentricity: e2.max(0.0).sqrt(),
+        period_tff: units::code_to_tff(period),
+        mass_ratio: m1.min(m2) / m1.max(m2),
+        energy,
+    })
+}
+
+/// The bound systems among the bodies of at least `min_particles`
+/// particles, most bound first at each round of the hierarchy.
+pub fn bound_systems(bodies: &Bodies, min_particles: u32) -> Vec<System> {
+    let mut nodes: Vec<Node> = (0..bodies.len())
+        .filter(|&i| bodies.particles[i] >= min_particles)
+        .map(|i| Node {
+            members: vec![bodies.id[i]],
+            level: 0,
+            mass: bodies.mass[i],
+            pos: bodies.pos[i],
+            vel: bodies.vel[i],
+        })
+        .collect();
+    let mut found = Vec::new();
+    loop {
+        let mut best: Option<(usize, usize, System)> = None;
+        for i in 0..nodes.len() {
+            for j in i + 1..nodes.len() {
+                if let Some(s) = orbit(&nodes[i], &nodes[j]) {
+                    if best.as_ref().is_none_or(|(_, _, b)| s.energy < b.energy) {
+                        best = Some((i, j, s));
+                    }
+                }
+            }
+        }
+        let Some((i, j, system)) = best else {
+            return found;
+        };
+        let (b, a) = (nodes.swap_remove(j), nodes.swap_remove(i));
+        let m = a.mass + b.mass;
+        nodes.push(Node {
+            members: system.members.clone(),
+            level: system.level,
+            mass: m,
+            pos: (a.pos * a.mass + b.pos * b.mass) / m,
+            vel: (a.vel * a.mass + b.vel * b.mass) / m,
+        });
+        found.push(system);
+    }
+}
+
+/// A system as one line: "binary 135 + 41: a = 0.032 R0, e = 0.41, P = 0.12 t_ff, q = 0.54".
+pub fn describe(s: &System) -> String {
+    let kind = match (s.level, s.members.len()) {
+        (1, _) => "binary".to_string(),
+        (_, 3) => "triple".to_string(),
+        (_, 4) if s.level == 2 => "quadruple".to_string(),
+        (_, n) => format!("{n}-body hierarchy"),
+    };
+    let members: Vec<String> = s.members.iter().map(|m| m.to_string()).collect();
+    format!(
+        "{kind} {}: a = {:.3} R0, e = {:.2}, P = {:.3} t_ff, q = {:.2}",
+        members.join(" + "),
+        s.semi_major_axis,
+        s.eccentricity,
+        s.period_tff,
+        s.mass_ratio
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn body(b: &mut Bodies, id: u32, m: f64, x: DVec3, v: DVec3) {
+        b.push(id, m, x, v, 5);
+    }
+
+    /// A Kepler orbit started at apocentre: r = a(1 + e), v = √(GM(1 − e)/(a(1 + e))).
+    fn kepler(b: &mut Bodies, ids: (u32, u32), m: (f64, f64), a: f64, e: f64, at: DVec3) {
+        let total = m.0 + m.1;
+        let r = a * (1.0 + e);
+        let v = (total * (1.0 - e) / r).sqrt();
+        // Positions and velocities about the centre of mass.
+        let (f0, f1) = (m.1 / total, m.0 / total);
+        body(b, ids.0, m.0, at - DVec3::X * r * f0, -DVec3::Y * v * f0);
+        body(b, ids.1, m.1, at + DVec3::X * r * f1, DVec3::Y * v * f1);
+    }
+
+    #[test]
+    fn a_kepler_pair_gives_back_its_semi_major_axis_eccentricity_and_period() {
+        let mut b = Bodies::default();
+        kepler(&mut b, (1, 2), (0.2, 0.1), 0.05, 0.4, DVec3::ZERO);
+        let s = bound_systems(&b, 3);
+        assert_eq!(s.len(), 1);
+        let s = &s[0];
+        assert_eq!((s.members.clone(), s.level), (vec![1, 2], 1));
+        assert!(
+            (s.semi_major_axis - 0.05).abs() < 1e-12,
+            "{}",
+            s.semi_major_axis
+        );
+        assert!((s.eccentricity - 0.4).abs() < 1e-12, "{}", s.eccentricity);
+        let period = 2.0 * std::f64::consts::PI * (0.05f64.powi(3) / 0.3).sqrt();
+        assert!((s.period_tff - units::code_to_tff(period)).abs() < 1e-12);
+        assert!((s.mass_ratio - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn an_unbound_pair_and_small_bodies_are_no_system() {
+        let mut b = Bodies::default();
+        body(&mut b, 1, 0.1, DVec3::ZERO, DVec3::ZERO);
+        body(&mut b, 2, 0.1, DVec3::X, DVec3::Y * 10.0); // far faster than escape
+        assert!(bound_systems(&b, 3).is_empty());
+        // Bound, but below min_particles.
+        let mut c = Bodies::default();
+        kepler(&mut c, (1, 2), (0.2, 0.1), 0.05, 0.0, DVec3::ZERO);
+        assert!(bound_systems(&c, 6).is_empty());
+    }
+
+    #[test]
+    fn a_tight_binary_with_a_bound_companion_is_a_triple() {
+        let mut b = Bodies::default();
+        kepler(&mut b, (1, 2), (0.1, 0.1), 0.01, 0.0, DVec3::ZERO);
+        // The companion on a slow circular orbit about the binary, 0.3 away.
+        let v = (0.25f64 / 0.3).sqrt();
+        body(&mut b, 3, 0.05, DVec3::X * 0.3, DVec3::Y * v);
+        let s = bound_systems(&b, 3);
+        assert_eq!(s.len(), 2, "{s:?}");
+        assert_eq!((s[0].members.clone(), s[0].level), (vec![1, 2], 1));
+        assert_eq!((s[1].members.clone(), s[1].level), (vec![1, 2, 3], 2));
+        assert!(describe(&s[1]).starts_with("triple 1 + 2 + 3: a = "));
+        assert!(s[1].semi_major_axis > 10.0 * s[0].semi_major_axis);
+    }
+}
