@@ -54,6 +54,8 @@ pub enum Command {
     Events(EventsArgs),
     /// The objects and gas a recording holds at a time, and its parameters.
     Inspect(InspectArgs),
+    /// The mass spectrum of the objects of one or more recordings (the paper's section 5).
+    Spectrum(SpectrumArgs),
     /// Reproduce Tables 1 and 2: run a grid of (alpha, beta, seed), in parallel, resumable.
     Sweep(Box<SweepArgs>),
     /// The paper's own scheme checks (section 2): measured against expected, PASS or FAIL.
@@ -235,6 +237,23 @@ pub struct EventsArgs {
     /// Only this kind.
     #[arg(long)]
     pub kind: Option<EventKind>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `larson spectrum`.
+#[derive(Debug, Args)]
+pub struct SpectrumArgs {
+    /// Recordings (.rrd or .mcap), pooled (the paper pools Fig. 6(a) and (b)).
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Simulated time in t_ff: each file's last recorded step at or before it [default: each file's end].
+    #[arg(long, value_name = "T_FF")]
+    pub at: Option<f64>,
+    /// The smallest object (particles) the power-law fit uses [default: 4, the paper's smallest bin].
+    #[arg(long, value_name = "M", default_value_t = 4, value_parser = clap::value_parser!(u32).range(2..=1_000_000))]
+    pub fit_from: u32,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,

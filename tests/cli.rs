@@ -1214,6 +1214,60 @@ fn a_run_names_the_bound_systems_among_its_final_objects() {
     );
 }
 
+#[test]
+fn spectrum_pools_recordings_into_bins_that_hold_every_particle() {
+    let dir = tempfile::tempdir().unwrap();
+    let files: Vec<_> = ["a", "b"]
+        .iter()
+        .map(|s| dir.path().join(format!("{s}.rrd")))
+        .collect();
+    for (file, seed) in files.iter().zip(["1", "2"]) {
+        let out = larson()
+            .args([
+                "run",
+                "--scene",
+                "fig2",
+                "--seed",
+                seed,
+                "--t-end",
+                "3",
+                "--quiet",
+                "--log-every",
+                "1000",
+                "--out",
+            ])
+            .arg(file)
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+    }
+    let out = larson()
+        .arg("spectrum")
+        .args(&files)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let bins = json["bins"].as_array().unwrap();
+    let mass: u64 = bins.iter().map(|b| b["particles"].as_u64().unwrap()).sum();
+    assert_eq!(mass, 300, "two runs of 150 particles, every one in a bin");
+    assert_eq!(bins[0]["from"], 1);
+    assert_eq!(json["recordings"].as_array().unwrap().len(), 2);
+    // A file that is not there is named.
+    let missing = larson()
+        .arg("spectrum")
+        .arg(dir.path().join("none.rrd"))
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("none.rrd"));
+}
+
 /// A full disk: the error names the file, says the device is full and what
 /// the file reads back to. Needs root to mount a 1 MB tmpfs (CI runs as root);
 /// elsewhere it returns at once.
