@@ -68,7 +68,7 @@ pub fn in_estimate_range(src: &Sources) -> bool {
 }
 
 #[cfg(target_arch = "x86_64")]
-mod x86 {
+pub(super) mod x86 {
     use std::arch::x86_64::*;
 
     use super::{Sinks, Sources};
@@ -137,28 +137,46 @@ mod x86 {
                 sub4(&mut out.az, j, fi, a.dz);
                 j += 4;
             }
-            let (mut sx, mut sy, mut sz, mut sp) = (hsum(axi), hsum(ayi), hsum(azi), hsum(poti));
-            let (xi, yi, zi, mi) = (src.x[i], src.y[i], src.z[i], src.m[i]);
-            for j in j..n {
-                let (dx, dy, dz) = (src.x[j] - xi, src.y[j] - yi, src.z[j] - zi);
-                let r2 = dz.mul_add(dz, dy.mul_add(dy, dx.mul_add(dx, src.eps2)));
-                let inv_r = 1.0 / r2.sqrt();
-                let inv_r3 = inv_r * inv_r * inv_r;
-                let (fj, fi) = (src.m[j] * inv_r3, mi * inv_r3);
-                sx += fj * dx;
-                sy += fj * dy;
-                sz += fj * dz;
-                sp += src.m[j] * inv_r;
-                out.ax[j] -= fi * dx;
-                out.ay[j] -= fi * dy;
-                out.az[j] -= fi * dz;
-            }
-            out.ax[i] += sx;
-            out.ay[i] += sy;
-            out.az[i] += sz;
-            potential -= mi * sp;
+            potential -= finish_row(&src, i, j, [axi, ayi, azi, poti], out);
         }
         potential
+    }
+
+    /// The rest of row i from source j on, one lane at a time, added to the
+    /// row's vector sums `acc` (x, y, z, potential); the row's sums go into
+    /// `out`, and its share of W (m_i Σ m_j / r) is returned. Shared with the
+    /// AVX-512 kernel, so both end each row alike.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    pub(in crate::physics::forces) fn finish_row(
+        src: &Sources,
+        i: usize,
+        j: usize,
+        acc: [__m256d; 4],
+        out: &mut Sinks,
+    ) -> f64 {
+        let n = src.x.len();
+        let (mut sx, mut sy, mut sz, mut sp) =
+            (hsum(acc[0]), hsum(acc[1]), hsum(acc[2]), hsum(acc[3]));
+        let (xi, yi, zi, mi) = (src.x[i], src.y[i], src.z[i], src.m[i]);
+        for j in j..n {
+            let (dx, dy, dz) = (src.x[j] - xi, src.y[j] - yi, src.z[j] - zi);
+            let r2 = dz.mul_add(dz, dy.mul_add(dy, dx.mul_add(dx, src.eps2)));
+            let inv_r = 1.0 / r2.sqrt();
+            let inv_r3 = inv_r * inv_r * inv_r;
+            let (fj, fi) = (src.m[j] * inv_r3, mi * inv_r3);
+            sx += fj * dx;
+            sy += fj * dy;
+            sz += fj * dz;
+            sp += src.m[j] * inv_r;
+            out.ax[j] -= fi * dx;
+            out.ay[j] -= fi * dy;
+            out.az[j] -= fi * dz;
+        }
+        out.ax[i] += sx;
+        out.ay[i] += sy;
+        out.az[i] += sz;
+        mi * sp
     }
 
     /// Lanes j … j + 3 of `s`. A typed copy of a `[f64; 4]` (one unaligned
@@ -167,7 +185,7 @@ mod x86 {
     /// debug assertions (measured: 12 ns a pair instead of 2.6).
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    fn load4(s: &[f64], j: usize) -> __m256d {
+    pub(in crate::physics::forces) fn load4(s: &[f64], j: usize) -> __m256d {
         let lanes: [f64; 4] = *<&[f64; 4]>::try_from(&s[j..j + 4]).expect("four lanes");
         // SAFETY: [f64; 4] and __m256d have the same size and any bits are valid.
         unsafe { std::mem::transmute::<[f64; 4], __m256d>(lanes) }
@@ -176,7 +194,7 @@ mod x86 {
     /// s[j … j + 3] −= f d (typed copies, as [`load4`]).
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    fn sub4(s: &mut [f64], j: usize, f: __m256d, d: __m256d) {
+    pub(in crate::physics::forces) fn sub4(s: &mut [f64], j: usize, f: __m256d, d: __m256d) {
         let v = _mm256_fnmadd_pd(f, d, load4(s, j));
         // SAFETY: as in load4.
         let lanes = unsafe { std::mem::transmute::<__m256d, [f64; 4]>(v) };
@@ -232,7 +250,7 @@ mod x86 {
     /// 1/√r², four lanes, to double-precision round-off (module docs).
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    fn rsqrt(r2: __m256d) -> __m256d {
+    pub(in crate::physics::forces) fn rsqrt(r2: __m256d) -> __m256d {
         let r2s = _mm256_cvtpd_ps(r2);
         let y0 = _mm_rsqrt_ps(r2s);
         // Newton in single precision: y (3/2 − r²y²/2).
@@ -251,7 +269,7 @@ mod x86 {
     /// The sum of four lanes.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    fn hsum(v: __m256d) -> f64 {
+    pub(in crate::physics::forces) fn hsum(v: __m256d) -> f64 {
         let lo = _mm256_castpd256_pd128(v);
         let hi = _mm256_extractf128_pd::<1>(v);
         let s = _mm_add_pd(lo, hi);

@@ -52,6 +52,7 @@ mod x86 {
     use std::arch::x86_64::*;
 
     use super::{Sinks, Sources};
+    use crate::physics::forces::gravity_avx2::x86 as avx2;
 
     /// The AVX-512 rows: sources j eight at a time from i + 1, then one
     /// chunk of four and the rest one lane at a time, as the AVX2 rows.
@@ -120,47 +121,28 @@ mod x86 {
                 _mm256_set1_pd(src.m[i]),
             );
             if j + 4 <= n {
-                let dx = _mm256_sub_pd(load4(src.x, j), xi4);
-                let dy = _mm256_sub_pd(load4(src.y, j), yi4);
-                let dz = _mm256_sub_pd(load4(src.z, j), zi4);
+                let dx = _mm256_sub_pd(avx2::load4(src.x, j), xi4);
+                let dy = _mm256_sub_pd(avx2::load4(src.y, j), yi4);
+                let dz = _mm256_sub_pd(avx2::load4(src.z, j), zi4);
                 let r2 = _mm256_fmadd_pd(
                     dz,
                     dz,
                     _mm256_fmadd_pd(dy, dy, _mm256_fmadd_pd(dx, dx, eps2_4)),
                 );
-                let inv_r = rsqrt4(r2);
-                let mj = load4(src.m, j);
+                let inv_r = avx2::rsqrt(r2);
+                let mj = avx2::load4(src.m, j);
                 let inv_r3 = _mm256_mul_pd(_mm256_mul_pd(inv_r, inv_r), inv_r);
                 let (fj, fi) = (_mm256_mul_pd(mj, inv_r3), _mm256_mul_pd(mi4, inv_r3));
                 axi = _mm256_fmadd_pd(fj, dx, axi);
                 ayi = _mm256_fmadd_pd(fj, dy, ayi);
                 azi = _mm256_fmadd_pd(fj, dz, azi);
                 poti = _mm256_fmadd_pd(mj, inv_r, poti);
-                sub4(&mut out.ax, j, fi, dx);
-                sub4(&mut out.ay, j, fi, dy);
-                sub4(&mut out.az, j, fi, dz);
+                avx2::sub4(&mut out.ax, j, fi, dx);
+                avx2::sub4(&mut out.ay, j, fi, dy);
+                avx2::sub4(&mut out.az, j, fi, dz);
                 j += 4;
             }
-            let (mut sx, mut sy, mut sz, mut sp) = (hsum(axi), hsum(ayi), hsum(azi), hsum(poti));
-            let (xi, yi, zi, mi) = (src.x[i], src.y[i], src.z[i], src.m[i]);
-            for j in j..n {
-                let (dx, dy, dz) = (src.x[j] - xi, src.y[j] - yi, src.z[j] - zi);
-                let r2 = dz.mul_add(dz, dy.mul_add(dy, dx.mul_add(dx, src.eps2)));
-                let inv_r = 1.0 / r2.sqrt();
-                let inv_r3 = inv_r * inv_r * inv_r;
-                let (fj, fi) = (src.m[j] * inv_r3, mi * inv_r3);
-                sx += fj * dx;
-                sy += fj * dy;
-                sz += fj * dz;
-                sp += src.m[j] * inv_r;
-                out.ax[j] -= fi * dx;
-                out.ay[j] -= fi * dy;
-                out.az[j] -= fi * dz;
-            }
-            out.ax[i] += sx;
-            out.ay[i] += sy;
-            out.az[i] += sz;
-            potential -= mi * sp;
+            potential -= avx2::finish_row(&src, i, j, [axi, ayi, azi, poti], out);
         }
         potential
     }
@@ -195,23 +177,6 @@ mod x86 {
         // SAFETY: as in load8.
         let lanes = unsafe { std::mem::transmute::<__m512d, [f64; 8]>(v) };
         *<&mut [f64; 8]>::try_from(&mut s[j..j + 8]).expect("eight lanes") = lanes;
-    }
-
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
-    fn load4(s: &[f64], j: usize) -> __m256d {
-        let lanes: [f64; 4] = *<&[f64; 4]>::try_from(&s[j..j + 4]).expect("four lanes");
-        // SAFETY: [f64; 4] and __m256d have the same size and any bits are valid.
-        unsafe { std::mem::transmute::<[f64; 4], __m256d>(lanes) }
-    }
-
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
-    fn sub4(s: &mut [f64], j: usize, f: __m256d, d: __m256d) {
-        let v = _mm256_fnmadd_pd(f, d, load4(s, j));
-        // SAFETY: as in load4.
-        let lanes = unsafe { std::mem::transmute::<__m256d, [f64; 4]>(v) };
-        *<&mut [f64; 4]>::try_from(&mut s[j..j + 4]).expect("four lanes") = lanes;
     }
 
     /// Eight pairs (i, j … j + 7): separations, m_j and 1/r.
@@ -275,32 +240,5 @@ mod x86 {
         let e = _mm512_fnmadd_pd(r2, _mm512_mul_pd(y, y), _mm512_set1_pd(1.0));
         let p = _mm512_fmadd_pd(e, _mm512_set1_pd(0.375), _mm512_set1_pd(0.5));
         _mm512_fmadd_pd(y, _mm512_mul_pd(e, p), y)
-    }
-
-    /// 1/√r², four lanes (the AVX2 kernel's `rsqrt`).
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
-    fn rsqrt4(r2: __m256d) -> __m256d {
-        let r2s = _mm256_cvtpd_ps(r2);
-        let y0 = _mm_rsqrt_ps(r2s);
-        let half_r2 = _mm_mul_ps(r2s, _mm_set1_ps(0.5));
-        let y1 = _mm_mul_ps(
-            y0,
-            _mm_fnmadd_ps(half_r2, _mm_mul_ps(y0, y0), _mm_set1_ps(1.5)),
-        );
-        let y = _mm256_cvtps_pd(y1);
-        let e = _mm256_fnmadd_pd(r2, _mm256_mul_pd(y, y), _mm256_set1_pd(1.0));
-        let p = _mm256_fmadd_pd(e, _mm256_set1_pd(0.375), _mm256_set1_pd(0.5));
-        _mm256_fmadd_pd(y, _mm256_mul_pd(e, p), y)
-    }
-
-    /// The sum of four lanes, in the AVX2 kernel's order.
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
-    fn hsum(v: __m256d) -> f64 {
-        let lo = _mm256_castpd256_pd128(v);
-        let hi = _mm256_extractf128_pd::<1>(v);
-        let s = _mm_add_pd(lo, hi);
-        _mm_cvtsd_f64(_mm_add_sd(s, _mm_unpackhi_pd(s, s)))
     }
 }
