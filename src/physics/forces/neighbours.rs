@@ -45,6 +45,15 @@ pub fn find_pairs(
     }
 }
 
+/// Empties the outputs for `n` bodies; the k a search of them uses (at most
+/// n − 1), or `None` when there is nothing to pair.
+fn start(n: usize, k: usize, pairs: &mut Vec<(u32, u32)>, nearest: &mut Vec<f64>) -> Option<usize> {
+    pairs.clear();
+    nearest.clear();
+    nearest.resize(n, f64::INFINITY);
+    (n >= 2).then(|| k.min(n - 1))
+}
+
 /// (distance², index) order: the neighbour rule's, ties to the lower index.
 fn closer(a: &(f64, u32), b: &(f64, u32)) -> std::cmp::Ordering {
     a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
@@ -69,13 +78,9 @@ pub fn tree_pairs(
     nearest: &mut Vec<f64>,
 ) {
     let n = bodies.len();
-    pairs.clear();
-    nearest.clear();
-    nearest.resize(n, f64::INFINITY);
-    if n < 2 {
+    let Some(k) = start(n, k, pairs, nearest) else {
         return;
-    }
-    let k = k.min(n - 1);
+    };
     let pos = &bodies.pos;
     let order = &mut scratch.order;
     order.clear();
@@ -184,13 +189,9 @@ pub fn brute_force_pairs(
     nearest: &mut Vec<f64>,
 ) {
     let n = bodies.len();
-    pairs.clear();
-    nearest.clear();
-    nearest.resize(n, f64::INFINITY);
-    if n < 2 {
+    let Some(k) = start(n, k, pairs, nearest) else {
         return;
-    }
-    let k = k.min(n - 1);
+    };
     if k == 1 {
         // The paper's rule: each body's nearest, ties to the lower index. One
         // symmetric pass over the pairs i < j updates both ends; each body
@@ -237,12 +238,11 @@ pub fn brute_force_pairs(
                 cands.push((xi.distance_squared(bodies.pos[j]), j as u32));
             }
         }
-        let by_distance = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
         if k < cands.len() {
-            cands.select_nth_unstable_by(k - 1, by_distance);
+            cands.select_nth_unstable_by(k - 1, closer);
         }
         let chosen = &mut cands[..k];
-        chosen.sort_unstable_by(by_distance);
+        chosen.sort_unstable_by(closer);
         nearest[i] = chosen[0].0.sqrt();
         for &(_, j) in chosen.iter() {
             let (a, b) = if (i as u32) < j {
