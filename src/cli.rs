@@ -13,6 +13,7 @@ use clap::{Args, Parser, Subcommand};
 use larson::choice::Choice;
 use larson::physics::forces::gravity::Kernel;
 use larson::physics::integrator::Integrator;
+use larson::physics::params::PairRule;
 use larson::physics::scenes::SCENE_NAMES;
 use larson::record::Format;
 use larson::studies::checks::CHECKS;
@@ -88,6 +89,17 @@ pub struct ValidateArgs {
     /// The pressure calibration factor f in every check's runs, 0 < F <= 5 [default: 0.60, as `larson run`].
     #[arg(long, value_name = "F")]
     pub pressure_calibration: Option<f64>,
+    /// In every check's runs: which neighbour pairs push: `union` (every body's k nearest, each pair
+    /// once) or `own-neighbour` (each body's own pairs, a mutual pair twice) [default: union].
+    #[arg(long, value_parser = choice::<PairRule>())]
+    pub pair_rule: Option<PairRule>,
+    /// In every check's runs: factor in [0, 1] on the pressure of pairs with a merged body; 0 leaves
+    /// merged bodies out of the pressure (viscosity unchanged) [default: 1].
+    #[arg(long, value_name = "S")]
+    pub merged_pressure: Option<f64>,
+    /// The oscillation check's kick, in units of c, 0 < A <= 2 [default: 0.1, each seed kicked by +A and -A].
+    #[arg(long, value_name = "A")]
+    pub amplitude: Option<f64>,
 }
 
 /// `larson figure`.
@@ -164,6 +176,20 @@ pub struct GridArgs {
     /// Particles a merged body needs to count as an object.
     #[arg(long, default_value_t = 3)]
     pub min_particles: u32,
+    /// Which neighbour pairs push: `union` (every body's k nearest, each pair
+    /// once) or `own-neighbour` (each body's own pairs, a mutual pair twice) [default: union]; recorded per row.
+    #[arg(long, value_parser = choice::<PairRule>())]
+    pub pair_rule: Option<PairRule>,
+    /// Factor in [0, 1] on the pressure of pairs with a merged body; 0 leaves
+    /// merged bodies out of the pressure (viscosity unchanged) [default: 1]; recorded per row.
+    #[arg(long, value_name = "S")]
+    pub merged_pressure: Option<f64>,
+    /// Comma-separated pressure calibration factors f in (0, 5] (C² = f ×
+    /// C²_virial), each run over the whole grid: several make a calibration
+    /// scan [default: the scheme's default f].
+    #[arg(long, value_name = "LIST", value_delimiter = ',', num_args = 1..,
+          default_values_t = [larson::physics::params::DEFAULT_PRESSURE_CALIBRATION])]
+    pub pressure_calibration: Vec<f64>,
 }
 
 /// `larson sweep`.
@@ -198,6 +224,31 @@ pub struct SweepArgs {
 pub enum SweepCommand {
     /// Combine shard outputs (files, or folders of *.csv) into one table.
     Merge(MergeArgs),
+    /// Fit the pressure factor f and the counting rule jointly to Tables 1
+    /// and 2 from a calibration scan (docs/calibration.md).
+    Calibrate(CalibrateArgs),
+}
+
+/// `larson sweep calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// The scan's CSVs (a sweep with several --pressure-calibration values
+    /// and --min-particles 2), or folders holding them.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Counting rules to fit: objects of at least this many particles.
+    #[arg(long, value_name = "LIST", value_delimiter = ',', num_args = 1.., default_values_t = [2u32, 3])]
+    pub rules: Vec<u32>,
+    /// Bootstrap resamples over seeds for the uncertainty of f.
+    #[arg(long, value_name = "B", default_value_t = 1000)]
+    pub resamples: usize,
+    /// Also run `larson validate`'s wall-pressure and critical-temperature
+    /// checks at the fitted f (rounded to 0.01).
+    #[arg(long)]
+    pub checks: bool,
+    /// Print JSON instead of markdown.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `larson sweep merge`.
@@ -459,6 +510,14 @@ pub struct RunArgs {
     /// Factor between the virial C² and the applied C² [default: 0.60].
     #[arg(long)]
     pub pressure_calibration: Option<f64>,
+    /// Which neighbour pairs push: `union` (every body's k nearest, each pair
+    /// once) or `own-neighbour` (each body's own pairs, a mutual pair twice) [default: union].
+    #[arg(long, value_parser = choice::<PairRule>())]
+    pub pair_rule: Option<PairRule>,
+    /// Factor in [0, 1] on the pressure of pairs with a merged body; 0 leaves
+    /// merged bodies out of the pressure (viscosity unchanged) [default: 1].
+    #[arg(long, value_name = "S")]
+    pub merged_pressure: Option<f64>,
     /// Particles a merged body needs to count as an object [default: 3].
     #[arg(long)]
     pub min_particles: Option<u32>,

@@ -122,6 +122,12 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
     if let Some(v) = args.min_particles {
         p.min_particles = v;
     }
+    if let Some(v) = args.pair_rule {
+        p.pair_rule = v;
+    }
+    if let Some(v) = args.merged_pressure {
+        p.merged_pressure = v;
+    }
     if args.gravity_only || args.no_pressure {
         p.forces.pressure = false;
     }

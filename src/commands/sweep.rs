@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use larson::studies::sweep::larson_tables::{TABLE_1, TABLE_2};
 use larson::studies::sweep::{self, tables, Row, SweepSpec};
 
-use crate::cli::{ChartArgs, GridArgs, MergeArgs, SweepArgs, SweepCommand};
+use crate::cli::{CalibrateArgs, ChartArgs, GridArgs, MergeArgs, SweepArgs, SweepCommand};
 
 fn spec(grid: &GridArgs, shard: Option<(u64, u64)>) -> anyhow::Result<SweepSpec> {
     let or_paper = |given: &[f64], paper: &[f64]| {
@@ -28,6 +28,9 @@ fn spec(grid: &GridArgs, shard: Option<(u64, u64)>) -> anyhow::Result<SweepSpec>
         neighbours: grid.neighbours,
         t_end_tff: grid.t_end,
         min_particles: grid.min_particles,
+        pressure_calibrations: grid.pressure_calibration.clone(),
+        pair_rule: grid.pair_rule.unwrap_or_default(),
+        merged_pressure: grid.merged_pressure.unwrap_or(1.0),
         shard,
     };
     spec.validate()?;
@@ -65,26 +68,36 @@ fn prefix_for(args: &ChartArgs, default: PathBuf) -> Option<PathBuf> {
 }
 
 fn report(rows: &[Row], prefix: Option<&Path>) -> anyhow::Result<()> {
-    let cells = tables::cells(rows);
-    let t_end = rows
-        .first()
-        .map_or(4.0, |r| (r.t_end_tff * 100.0).round() / 100.0);
-    let text = tables::markdown(&cells, t_end);
-    out!("{text}");
-    if let Some(prefix) = prefix {
-        let md = prefix.with_file_name(format!(
-            "{}-tables.md",
-            prefix
+    let groups = tables::groups(rows);
+    let setups: Vec<tables::Setup> = groups.iter().map(|g| g.0).collect();
+    for (setup, rows) in &groups {
+        let cells = tables::cells(rows);
+        let t_end = rows
+            .first()
+            .map_or(4.0, |r| (r.t_end_tff * 100.0).round() / 100.0);
+        let text = tables::markdown(&cells, t_end, Some(setup));
+        out!("{text}");
+        if let Some(prefix) = prefix {
+            let part = setup.file_part(&setups);
+            let name = prefix
                 .file_name()
                 .map(|n| n.to_string_lossy().to_string())
-                .unwrap_or_default()
-        ));
-        std::fs::write(&md, &text).map_err(|e| anyhow::anyhow!("{}: {e}", md.display()))?;
-        let drawn: Vec<_> = cells.iter().map(|c| c.drawn()).collect();
-        let files = larson::render::chart::sweep_charts(prefix, &drawn, &TABLE_1, &TABLE_2)?;
-        out!("tables: {}", md.display());
-        for f in files {
-            out!("chart: {}", f.display());
+                .unwrap_or_default();
+            let name = if part.is_empty() {
+                name
+            } else {
+                format!("{name}-{part}")
+            };
+            let prefix = prefix.with_file_name(&name);
+            let md = prefix.with_file_name(format!("{name}-tables.md"));
+            std::fs::write(&md, &text).map_err(|e| anyhow::anyhow!("{}: {e}", md.display()))?;
+            let drawn: Vec<_> = cells.iter().map(|c| c.drawn()).collect();
+            let files =
+                larson::render::chart::sweep_charts(&prefix, &drawn, &TABLE_1, &TABLE_2)?;
+            out!("tables: {}", md.display());
+            for f in files {
+                out!("chart: {}", f.display());
+            }
         }
     }
     Ok(())
@@ -92,8 +105,10 @@ fn report(rows: &[Row], prefix: Option<&Path>) -> anyhow::Result<()> {
 
 pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
     let args = *args;
-    if let Some(SweepCommand::Merge(m)) = args.command {
-        return merge(m);
+    match args.command {
+        Some(SweepCommand::Merge(m)) => return merge(m),
+        Some(SweepCommand::Calibrate(c)) => return calibrate(c),
+        None => {}
     }
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let spec = spec(&args.grid, shard)?;
@@ -141,7 +156,7 @@ pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
     }
     if swept.other_grid > 0 {
         note!(
-            "note: {} rows in {} belong to another grid (another N, k, t_end, min-particles or α, β, seed): kept in the file, left out of these tables",
+            "note: {} rows in {} belong to another grid (another N, k, t_end, min-particles, f or α, β, seed): kept in the file, left out of these tables",
             swept.other_grid,
             args.out.display()
         );
@@ -164,14 +179,10 @@ pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
-    anyhow::ensure!(
-        args.shards != Some(0),
-        "--shards = 0 is not accepted: the number of shards the sweep was split into, >= 1"
-    );
-    let prefix = |first: &Path| prefix_for(&args.charts, first.with_file_name("merged"));
+/// The CSVs named by `inputs`: files as given, folders' `*.csv` (not `merged.csv`).
+fn csv_files(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
-    for input in &args.inputs {
+    for input in inputs {
         if input.is_dir() {
             let mut found: Vec<PathBuf> = std::fs::read_dir(input)
                 .map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?
@@ -184,11 +195,72 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
             files.push(input.clone());
         }
     }
+    anyhow::ensure!(!files.is_empty(), "no sweep CSVs found in {:?}", inputs);
+    Ok(files)
+}
+
+fn calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
+    use larson::studies::checks::{self, Fidelity, Settings};
+    use larson::studies::sweep::calibrate;
+    let files = csv_files(&args.inputs)?;
+    let rows = sweep::merge(&files)?;
+    let source = if files.len() == 1 {
+        files[0].clone()
+    } else {
+        PathBuf::from(format!("{} and {} more", files[0].display(), files.len() - 1))
+    };
+    let c = calibrate::calibrate(&rows, &source, &args.rules, args.resamples, 1)?;
+    let fewest = c.points.iter().map(|p| p.min_runs).min().unwrap_or(0);
+    if fewest < 16 {
+        note!("note: {fewest} runs in the thinnest cell; the procedure (docs/calibration.md) asks for at least 16 seeds per cell");
+    }
+    let proposed = (c.chosen.f * 100.0).round() / 100.0;
+    let mut results = Vec::new();
+    if args.checks {
+        for name in ["wall-pressure", "critical-temperature"] {
+            note!("running the {name} check at f = {proposed} ...");
+            let settings = Settings {
+                pressure_calibration: Some(proposed),
+                ..Settings::from(Fidelity::Full)
+            };
+            results.push(checks::run(name, settings, &mut checks::no_recorders)?);
+        }
+    }
+    if args.json {
+        out!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "calibration": c,
+                "proposed_f": proposed,
+                "checks": results,
+            }))?
+        );
+    } else {
+        out!("{}", calibrate::markdown(&c));
+        out!("proposed default: f = {proposed} (f* rounded to 0.01), objects of >= {} particles", c.chosen.rule);
+        for r in &results {
+            out!(
+                "{} at f = {proposed}: {} = {:.4} (expected {}, accepted {:.4}..{:.4}): {}",
+                r.name,
+                r.quantity,
+                r.measured,
+                r.expected,
+                r.accepted.0,
+                r.accepted.1,
+                if r.passed { "PASS" } else { "FAIL" }
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(
-        !files.is_empty(),
-        "no shard CSVs found in {:?}",
-        args.inputs
+        args.shards != Some(0),
+        "--shards = 0 is not accepted: the number of shards the sweep was split into, >= 1"
     );
+    let prefix = |first: &Path| prefix_for(&args.charts, first.with_file_name("merged"));
+    let files = csv_files(&args.inputs)?;
     let prefix = prefix(&files[0]);
     let rows = sweep::merge(&files)?;
     let spec = spec(&args.grid, None)?;

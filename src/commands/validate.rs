@@ -30,6 +30,9 @@ pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         fidelity: Fidelity::Full,
         n: deprecated(args.n, args.particles, "--particles", "--n"),
         pressure_calibration: args.pressure_calibration,
+        pair_rule: args.pair_rule,
+        merged_pressure: args.merged_pressure,
+        amplitude: args.amplitude,
     };
     settings.check()?;
     let out: Option<PathBuf> = deprecated(

@@ -7,7 +7,7 @@ use glam::DVec3;
 
 use crate::physics::bodies::Bodies;
 use crate::physics::forces::{gravity, neighbours, pressure, PairForce};
-use crate::physics::params::ForceSwitches;
+use crate::physics::params::{ForceSwitches, PairRule};
 use crate::physics::timers::{Stage, StageTimers};
 
 /// The constants the forces need.
@@ -25,6 +25,10 @@ pub struct ForceConstants {
     pub forces: ForceSwitches,
     /// The gravity pair kernel.
     pub kernel: gravity::Kernel,
+    /// Which neighbour pairs push.
+    pub pair_rule: PairRule,
+    /// Factor on the pressure of a pair with a merged body.
+    pub merged_pressure: f64,
 }
 
 /// Accelerations and pair diagnostics at the current state.
@@ -32,7 +36,9 @@ pub struct ForceConstants {
 pub struct ForceField {
     /// Constants.
     pub constants: ForceConstants,
-    /// Unique neighbour pairs (indices, i < j).
+    /// The neighbour pairs that push (indices, i < j), sorted: each once
+    /// under [`PairRule::Union`]; under [`PairRule::OwnNeighbour`] a pair
+    /// that both ends chose appears twice.
     pub pairs: Vec<(u32, u32)>,
     /// Each body's nearest-neighbour distance.
     pub nearest: Vec<f64>,
@@ -81,7 +87,11 @@ impl ForceField {
             a.resize(n, DVec3::ZERO);
         }
         let t = self.timers.start();
-        neighbours::find_pairs(
+        let search = match c.pair_rule {
+            PairRule::Union => neighbours::find_pairs,
+            PairRule::OwnNeighbour => neighbours::find_own_pairs,
+        };
+        search(
             bodies,
             c.neighbours,
             &mut self.neighbour_scratch,
@@ -111,8 +121,9 @@ impl ForceField {
         self.timers.lap(Stage::Gravity, t);
     }
 
-    /// Mean interacting partners per body.
+    /// Mean interacting partners per body (distinct partners: a pair that
+    /// pushes twice counts once).
     pub fn mean_neighbours(&self) -> f64 {
-        neighbours::mean_partners(self.pairs.len(), self.nearest.len())
+        neighbours::mean_partners(neighbours::distinct_pairs(&self.pairs), self.nearest.len())
     }
 }

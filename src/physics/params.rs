@@ -105,6 +105,17 @@ pub struct Params {
     pub wall_radius: f64,
     /// Which forces act. Default all.
     pub forces: ForceSwitches,
+    /// Which neighbour pairs push: the union of every body's k nearest, each
+    /// pair once (default), or every body's own pairs, a mutual pair twice
+    /// (docs/physics.md, "Which pairs push").
+    #[serde(default)]
+    pub pair_rule: PairRule,
+    /// Factor on the pressure force of a pair one of whose bodies is merged
+    /// (2 or more particles): 1 (default) is eq. (1) for every pair, 0 leaves
+    /// merged bodies out of the pressure (the viscosity still acts).
+    /// Accepted [0, 1].
+    #[serde(default = "default_merged_pressure")]
+    pub merged_pressure: f64,
     /// The time integrator. Default `auto`: resolved when the simulation
     /// starts to the cheapest method meeting `tolerance`
     /// ([`Integrator::resolve`]).
@@ -131,6 +142,25 @@ fn default_tolerance() -> f64 {
     1e-3
 }
 
+fn default_merged_pressure() -> f64 {
+    1.0
+}
+
+crate::choice! {
+    /// Which neighbour pairs push (the paper: "pressure forces act only
+    /// between nearest neighbouring particles", which reads either way).
+    #[derive(Serialize, Deserialize, Default)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum PairRule: "pair rule" {
+        /// The union of every body's k nearest, each pair pushing once.
+        #[default]
+        Union => "union",
+        /// Every body's own k nearest push, so a mutual pair pushes twice:
+        /// Σ r·F = 2 C² Σ_bodies k μ, whatever the pair graph does.
+        OwnNeighbour => "own-neighbour",
+    }
+}
+
 impl Default for Params {
     fn default() -> Self {
         Self {
@@ -147,6 +177,8 @@ impl Default for Params {
             min_particles: 3,
             wall_radius: 0.0,
             forces: ForceSwitches::default(),
+            pair_rule: PairRule::Union,
+            merged_pressure: 1.0,
             integrator: Integrator::default(),
             tolerance: default_tolerance(),
             kernel: None,
@@ -228,6 +260,12 @@ impl Params {
             self.softening,
             (0.0..1.0).contains(&self.softening),
             "0 <= softening < 1",
+        )?;
+        check(
+            "--merged-pressure",
+            self.merged_pressure,
+            (0.0..=1.0).contains(&self.merged_pressure),
+            "0 <= merged-pressure <= 1 (a factor on the pressure of pairs with a merged body)",
         )?;
         check(
             "Params::pressure_calibration",

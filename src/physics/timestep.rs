@@ -92,6 +92,8 @@ mod tests {
             neighbours: 1,
             forces: ForceSwitches::default(),
             kernel: Kernel::Scalar,
+            pair_rule: crate::physics::params::PairRule::Union,
+            merged_pressure: 1.0,
         });
         f.pairs = vec![(0, 1)];
         f.nearest = vec![0.1, 0.1];

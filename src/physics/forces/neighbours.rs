@@ -38,11 +38,49 @@ pub fn find_pairs(
     pairs: &mut Vec<(u32, u32)>,
     nearest: &mut Vec<f64>,
 ) {
+    search_pairs(bodies, k, true, scratch, pairs, nearest);
+}
+
+/// [`find_pairs`] under the own-neighbour reading of the rule
+/// ([`crate::physics::params::PairRule::OwnNeighbour`]): every body's own k
+/// pairs, so a pair that is each end's choice appears twice (adjacent, as
+/// the list is sorted) and pushes twice.
+pub fn find_own_pairs(
+    bodies: &Bodies,
+    k: usize,
+    scratch: &mut NeighbourScratch,
+    pairs: &mut Vec<(u32, u32)>,
+    nearest: &mut Vec<f64>,
+) {
+    search_pairs(bodies, k, false, scratch, pairs, nearest);
+}
+
+fn search_pairs(
+    bodies: &Bodies,
+    k: usize,
+    unique: bool,
+    scratch: &mut NeighbourScratch,
+    pairs: &mut Vec<(u32, u32)>,
+    nearest: &mut Vec<f64>,
+) {
     if bodies.len() >= TREE_MIN_N && bodies.pos.iter().all(|p| p.is_finite()) {
-        tree_pairs(bodies, k, scratch, pairs, nearest);
+        tree_search(bodies, k, unique, scratch, pairs, nearest);
     } else {
-        brute_force_pairs(bodies, k, scratch, pairs, nearest);
+        brute_force_search(bodies, k, unique, scratch, pairs, nearest);
     }
+}
+
+/// Sorts the pairs, and keeps each once if `unique`.
+fn finish(pairs: &mut Vec<(u32, u32)>, unique: bool) {
+    pairs.sort_unstable();
+    if unique {
+        pairs.dedup();
+    }
+}
+
+/// Distinct pairs in a sorted list (repeats counted once).
+pub fn distinct_pairs(pairs: &[(u32, u32)]) -> usize {
+    pairs.len() - pairs.windows(2).filter(|w| w[0] == w[1]).count()
 }
 
 /// Empties the outputs for `n` bodies; the k a search of them uses (at most
@@ -77,6 +115,17 @@ pub fn tree_pairs(
     pairs: &mut Vec<(u32, u32)>,
     nearest: &mut Vec<f64>,
 ) {
+    tree_search(bodies, k, true, scratch, pairs, nearest);
+}
+
+fn tree_search(
+    bodies: &Bodies,
+    k: usize,
+    unique: bool,
+    scratch: &mut NeighbourScratch,
+    pairs: &mut Vec<(u32, u32)>,
+    nearest: &mut Vec<f64>,
+) {
     let n = bodies.len();
     let Some(k) = start(n, k, pairs, nearest) else {
         return;
@@ -95,8 +144,7 @@ pub fn tree_pairs(
             pairs.push(if i < j { (i, j) } else { (j, i) });
         }
     }
-    pairs.sort_unstable();
-    pairs.dedup();
+    finish(pairs, unique);
 }
 
 fn coord(p: glam::DVec3, axis: usize) -> f64 {
@@ -178,12 +226,23 @@ fn search(
     }
 }
 
-#[allow(clippy::needless_range_loop)] // i indexes bodies and `nearest` alike
 /// The brute-force search, O(N²): the reference, and the search for
 /// positions that are not all finite.
 pub fn brute_force_pairs(
     bodies: &Bodies,
     k: usize,
+    scratch: &mut NeighbourScratch,
+    pairs: &mut Vec<(u32, u32)>,
+    nearest: &mut Vec<f64>,
+) {
+    brute_force_search(bodies, k, true, scratch, pairs, nearest);
+}
+
+#[allow(clippy::needless_range_loop)] // i indexes bodies and `nearest` alike
+fn brute_force_search(
+    bodies: &Bodies,
+    k: usize,
+    unique: bool,
     scratch: &mut NeighbourScratch,
     pairs: &mut Vec<(u32, u32)>,
     nearest: &mut Vec<f64>,
@@ -225,8 +284,7 @@ pub fn brute_force_pairs(
             let i = i as u32;
             pairs.push(if i < j { (i, j) } else { (j, i) });
         }
-        pairs.sort_unstable();
-        pairs.dedup();
+        finish(pairs, unique);
         return;
     }
     let cands = &mut scratch.candidates;
@@ -253,8 +311,7 @@ pub fn brute_force_pairs(
             pairs.push((a, b));
         }
     }
-    pairs.sort_unstable();
-    pairs.dedup();
+    finish(pairs, unique);
 }
 
 /// Mean number of interacting partners per body, 2 × pairs / N.

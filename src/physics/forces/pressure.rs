@@ -57,12 +57,20 @@ pub fn virial_c_squared(bodies: &Bodies, pairs: &[(u32, u32)], alpha: f64, w: f6
 }
 
 /// Thermal-equivalent energy of the current neighbour graph: half the pressure
-/// virial, ½ Σ r·F = Σ μ C². Equals α|W| on the initial configuration when the
-/// calibration factor is 1.
-pub fn thermal_equivalent(bodies: &Bodies, pairs: &[(u32, u32)], c2: f64) -> f64 {
+/// virial, ½ Σ r·F = Σ μ C² (pairs with a merged body times `merged_pressure`).
+/// Equals α|W| on the initial configuration when the calibration factor is 1.
+pub fn thermal_equivalent(bodies: &Bodies, pairs: &[(u32, u32)], c2: f64, merged_pressure: f64) -> f64 {
     pairs
         .iter()
-        .map(|&(i, j)| reduced_mass(bodies.mass[i as usize], bodies.mass[j as usize]) * c2)
+        .map(|&(i, j)| {
+            let (iu, ju) = (i as usize, j as usize);
+            let factor = if bodies.particles[iu] > 1 || bodies.particles[ju] > 1 {
+                merged_pressure
+            } else {
+                1.0
+            };
+            reduced_mass(bodies.mass[iu], bodies.mass[ju]) * c2 * factor
+        })
         .sum()
 }
 
@@ -81,6 +89,12 @@ pub fn accelerations(
     let (c2, q, forces) = (constants.c2, constants.q, constants.forces);
     for &(i, j) in pairs {
         let (iu, ju) = (i as usize, j as usize);
+        let merged = bodies.particles[iu] > 1 || bodies.particles[ju] > 1;
+        let c2 = if merged {
+            constants.merged_pressure * c2
+        } else {
+            c2
+        };
         let d = bodies.pos[iu] - bodies.pos[ju];
         let r = d.length();
         let n = d / r;
@@ -128,6 +142,8 @@ mod tests {
             viscosity: true,
         },
         kernel: crate::physics::forces::gravity::Kernel::Scalar,
+        pair_rule: crate::physics::params::PairRule::Union,
+        merged_pressure: 1.0,
     };
 
     fn pair(mi: f64, mj: f64, vj: f64) -> Bodies {
@@ -151,6 +167,28 @@ mod tests {
         assert!((ap[1].x - 0.3 / 0.5).abs() < 1e-14);
         assert!((ap[0].x + 0.3 / 0.5).abs() < 1e-14);
         assert!((av[1].x - 0.5 * 4.0 / 0.5).abs() < 1e-14);
+    }
+
+    #[test]
+    fn merged_pressure_scales_only_the_pressure_of_pairs_with_a_merged_body() {
+        let mut b = pair(0.2, 0.01, -2.0);
+        b.particles[0] = 20;
+        let half = ForceConstants {
+            merged_pressure: 0.5,
+            ..K
+        };
+        let run = |k: &ForceConstants, b: &Bodies| {
+            let (mut ap, mut av, mut out) = (vec![DVec3::ZERO; 2], vec![DVec3::ZERO; 2], vec![]);
+            accelerations(b, &[(0, 1)], k, &mut ap, &mut av, &mut out);
+            (ap, av)
+        };
+        let (full_p, full_v) = run(&K, &b);
+        let (half_p, half_v) = run(&half, &b);
+        assert!((half_p[1].x - 0.5 * full_p[1].x).abs() < 1e-14);
+        assert_eq!(half_v, full_v);
+        // Two gas particles: unchanged.
+        b.particles[0] = 1;
+        assert_eq!(run(&half, &b), run(&K, &b));
     }
 
     #[test]

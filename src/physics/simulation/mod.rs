@@ -99,6 +99,8 @@ impl Simulation {
             neighbours: params.neighbours,
             forces: params.forces,
             kernel: params.kernel.unwrap_or_else(Kernel::detect),
+            pair_rule: params.pair_rule,
+            merged_pressure: params.merged_pressure,
         });
         params.kernel = Some(field.constants.kernel);
         field.evaluate(&bodies);

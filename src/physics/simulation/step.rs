@@ -207,6 +207,7 @@ impl Simulation {
                 b,
                 &self.field.pairs,
                 self.field.constants.c2,
+                self.field.constants.merged_pressure,
             ),
             energy_offset: self.energy_offset,
             work_pressure: self.work.pressure,

@@ -86,11 +86,12 @@ pub const K_R: f64 = 4.493_409_457_909_064;
 /// Sampling interval of the mode amplitude, R/c.
 pub const SAMPLE: f64 = 0.05;
 /// Seeds of the oscillation ensemble ([`Fidelity::Full`]).
-pub const OSC_SEEDS_FULL: u64 = 8;
+pub const OSC_SEEDS_FULL: u64 = 32;
 /// Seeds of the oscillation ensemble ([`Fidelity::Fast`]).
-pub const OSC_SEEDS_FAST: u64 = 4;
-/// Amplitude of the imposed mode, in units of c.
-pub const AMPLITUDE: f64 = 0.5;
+pub const OSC_SEEDS_FAST: u64 = 16;
+/// Amplitude A of the imposed mode, in units of c (`--amplitude` overrides):
+/// small, so the gas answers linearly; each seed is kicked by +A and by −A.
+pub const AMPLITUDE: f64 = 0.1;
 
 fn particles(settings: &Settings) -> usize {
     settings.n.unwrap_or(match settings.fidelity {
@@ -232,53 +233,67 @@ struct Ringing {
 }
 
 fn ring(n: usize, seed: u64, settings: &Settings, recorders: &mut Recorders) -> Result<Ringing> {
-    let (mut sim, c, c_eff) = relaxed_sphere(
+    let (sim, c, c_eff) = relaxed_sphere(
         n,
         seed,
         settings,
         recorders,
         &format!("oscillation-relax-seed{seed}"),
     )?;
+    let amplitude = settings.amplitude.unwrap_or(AMPLITUDE);
     let k = K_R / R_WALL;
     // max of j1 on [0, kR]: at x ≈ 2.0816.
     let j1_max = j1(2.081_575_977_818_101);
-    let kick: Vec<DVec3> = sim
-        .bodies()
-        .pos
-        .iter()
-        .map(|x| {
-            let r = x.length();
-            if r > 0.0 {
-                AMPLITUDE * c * j1(k * r) / j1_max * (*x / r)
-            } else {
-                DVec3::ZERO
-            }
-        })
-        .collect();
+    let kick = |sign: f64| -> Vec<DVec3> {
+        sim.bodies()
+            .pos
+            .iter()
+            .map(|x| {
+                let r = x.length();
+                if r > 0.0 {
+                    sign * amplitude * c * j1(k * r) / j1_max * (*x / r)
+                } else {
+                    DVec3::ZERO
+                }
+            })
+            .collect()
+    };
     let b = sim.bodies();
     let a_kick: f64 = (0..b.len())
         .map(|i| {
             let r = b.pos[i].length();
-            b.mass[i] * AMPLITUDE * c * j1(k * r).powi(2) / j1_max
+            b.mass[i] * amplitude * c * j1(k * r).powi(2) / j1_max
         })
         .sum();
-    sim = perturbed(sim, &kick)?;
-    let t0 = sim.time();
     let expected_period = 2.0 * std::f64::consts::PI / K_R;
     let count = (PERIODS * expected_period / SAMPLE).round() as usize;
-    let mut samples = vec![mode_amplitude(&sim, k) / a_kick];
-    recorded(
-        recorders,
-        &format!("oscillation-period-seed{seed}"),
-        &mut sim,
-        |sim, rec| {
-            for j in 1..=count {
-                advance(sim, rec, t0 + j as f64 * SAMPLE * R_WALL / c, |_| {})?;
-                samples.push(mode_amplitude(sim, k) / a_kick);
-            }
-            Ok(())
-        },
-    )?;
+    // The same relaxed sphere kicked by +A and by -A: half the difference of
+    // the two amplitudes is the response to the kick, with the sphere's own
+    // random motion (common to both) cancelled to first order.
+    let mut sides = Vec::with_capacity(2);
+    for (sign, name) in [(1.0, "plus"), (-1.0, "minus")] {
+        let mut kicked = perturbed(sim.clone(), &kick(sign))?;
+        let t0 = kicked.time();
+        let mut samples = vec![mode_amplitude(&kicked, k)];
+        recorded(
+            recorders,
+            &format!("oscillation-period-seed{seed}-{name}"),
+            &mut kicked,
+            |sim, rec| {
+                for j in 1..=count {
+                    advance(sim, rec, t0 + j as f64 * SAMPLE * R_WALL / c, |_| {})?;
+                    samples.push(mode_amplitude(sim, k));
+                }
+                Ok(())
+            },
+        )?;
+        sides.push(samples);
+    }
+    let samples = sides[0]
+        .iter()
+        .zip(&sides[1])
+        .map(|(p, m)| 0.5 * (p - m) / a_kick)
+        .collect();
     Ok(Ringing { c, c_eff, samples })
 }
 
@@ -297,6 +312,7 @@ pub fn oscillation_period(settings: &Settings, recorders: &mut Recorders) -> Res
         Fidelity::Full => OSC_SEEDS_FULL,
         Fidelity::Fast => OSC_SEEDS_FAST,
     };
+    let amplitude = settings.amplitude.unwrap_or(AMPLITUDE);
     let runs: Vec<Ringing> = (1..=seeds)
         .map(|seed| ring(n, seed, settings, recorders))
         .collect::<Result<_>>()?;
@@ -354,7 +370,7 @@ pub fn oscillation_period(settings: &Settings, recorders: &mut Recorders) -> Res
         CheckResult::relative(expected, 0.05),
         "±5 %",
         format!(
-            "mean of a(t)/a_kick, a = Σ m v_r j1(kr), over seeds 1..={seeds} of the relaxed N = {n} sphere given v = {AMPLITUDE} c j1(kr)/max j1 (kR = 4.4934), sampled every {SAMPLE} R/c for {PERIODS} expected periods; fit a0 e^(-gamma t) cos(omega t + phi) + d: {verdict}; seed halves: {} and {}; c = {c_mean:.4} (mean); static c_eff = sqrt(P_wall/rho) = {c_ratio:.3} c, so period = {:.3} R/c_eff",
+            "mean of [a+(t) - a-(t)]/(2 a_kick), a = Σ m v_r j1(kr), over seeds 1..={seeds} of the relaxed N = {n} sphere given v = ±{amplitude} c j1(kr)/max j1 (kR = 4.4934), sampled every {SAMPLE} R/c for {PERIODS} expected periods; fit a0 e^(-gamma t) cos(omega t + phi) + d: {verdict}; seed halves: {} and {}; c = {c_mean:.4} (mean); static c_eff = sqrt(P_wall/rho) = {c_ratio:.3} c, so period = {:.3} R/c_eff",
             describe(&halves[0]),
             describe(&halves[1]),
             measured * c_ratio,

@@ -45,6 +45,13 @@ pub struct Settings {
     /// The pressure calibration factor f instead of the default
     /// ([`crate::physics::params::DEFAULT_PRESSURE_CALIBRATION`]), in every check's runs.
     pub pressure_calibration: Option<f64>,
+    /// The pair rule instead of the default, in every check's runs.
+    pub pair_rule: Option<crate::physics::params::PairRule>,
+    /// The merged-pressure factor instead of the default, in every check's runs.
+    pub merged_pressure: Option<f64>,
+    /// The oscillation check's kick amplitude, in units of c, instead of
+    /// [`bounded::AMPLITUDE`] (for its amplitude scan).
+    pub amplitude: Option<f64>,
 }
 
 impl From<Fidelity> for Settings {
@@ -53,6 +60,9 @@ impl From<Fidelity> for Settings {
             fidelity,
             n: None,
             pressure_calibration: None,
+            pair_rule: None,
+            merged_pressure: None,
+            amplitude: None,
         }
     }
 }
@@ -65,6 +75,8 @@ impl Settings {
             pressure_calibration: self
                 .pressure_calibration
                 .unwrap_or(params.pressure_calibration),
+            pair_rule: self.pair_rule.unwrap_or(params.pair_rule),
+            merged_pressure: self.merged_pressure.unwrap_or(params.merged_pressure),
             ..params
         }
     }
@@ -79,6 +91,12 @@ impl Settings {
         }
         if let Some(f) = self.pressure_calibration {
             crate::physics::params::check_pressure_calibration(f)?;
+        }
+        if let Some(s) = self.merged_pressure.filter(|s| !(0.0..=1.0).contains(s)) {
+            return Err(Error::invalid("--merged-pressure", s, "a factor in [0, 1]"));
+        }
+        if let Some(a) = self.amplitude.filter(|a| !(*a > 0.0 && *a <= 2.0)) {
+            return Err(Error::invalid("--amplitude", a, "0 < A <= 2 (the kick in units of c)"));
         }
         Ok(())
     }

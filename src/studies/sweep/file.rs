@@ -86,6 +86,19 @@ impl SweepFile {
         let first_end = bytes.iter().position(|&b| b == b'\n');
         let first = String::from_utf8_lossy(&bytes[..first_end.unwrap_or(bytes.len())]);
         if first.trim_end_matches('\r') != expected {
+            if let Some(missing) = legacy_columns(first.trim_end_matches('\r')) {
+                return Err(fail(
+                    path,
+                    format!(
+                        "written by an older larson, without the column(s) {}: its rows still \
+                         read (`larson sweep merge` takes them, at min-particles 3, f = 0.60, the union pair rule and full merged pressure), \
+                         but new rows cannot be appended to it; rewrite it with the columns by \
+                         `larson sweep merge {} --out NEW.csv` and resume NEW.csv, or give --out a new file",
+                        missing.join(", "),
+                        path.display()
+                    ),
+                ));
+            }
             let shown: String = first.chars().take(80).collect();
             return Err(fail(
                 path,
@@ -137,6 +150,30 @@ impl SweepFile {
             set_aside,
         })
     }
+}
+
+/// The columns an older sweep CSV's header lacks, if it is one: the header
+/// is today's with only columns that have a legacy default left out
+/// (`min_particles`, `pressure_calibration`, `pair_rule`, `merged_pressure`).
+fn legacy_columns(first: &str) -> Option<Vec<&'static str>> {
+    const DEFAULTED: [&str; 4] = [
+        "min_particles",
+        "pressure_calibration",
+        "pair_rule",
+        "merged_pressure",
+    ];
+    let expected = header();
+    let have: Vec<&str> = first.split(',').collect();
+    let kept: Vec<&str> = expected
+        .split(',')
+        .filter(|c| have.contains(c))
+        .collect();
+    let missing: Vec<&'static str> = DEFAULTED
+        .into_iter()
+        .filter(|c| !have.contains(c))
+        .collect();
+    (!missing.is_empty() && kept == have && kept.len() + missing.len() == expected.split(',').count())
+        .then_some(missing)
 }
 
 /// `FILE.csv` → `FILE.csv.torn`.

@@ -7,6 +7,7 @@
 //! Each run is single-threaded and deterministic, so a row does not depend on
 //! how many runs go at once; rows hold no wall times for the same reason.
 
+pub mod calibrate;
 pub mod file;
 pub mod larson_tables;
 pub mod tables;
@@ -20,7 +21,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::physics::params::Params;
+use crate::physics::params::{PairRule, Params, DEFAULT_PRESSURE_CALIBRATION};
 use crate::physics::run::{self, RunOptions};
 use crate::physics::simulation::{InitialConditions, Simulation};
 
@@ -53,6 +54,13 @@ pub struct SweepSpec {
     pub t_end_tff: f64,
     /// Particles a body needs to count as an object.
     pub min_particles: u32,
+    /// Pressure calibration factors f (C² = f × C²_virial), each a run of
+    /// every cell and seed: one value for a table, several for a calibration scan.
+    pub pressure_calibrations: Vec<f64>,
+    /// Which neighbour pairs push.
+    pub pair_rule: PairRule,
+    /// Factor on the pressure of pairs with a merged body.
+    pub merged_pressure: f64,
     /// Skip the paper's empty cell (α = 0.07, β = 0.11). True for the default grid.
     pub skip_paper_gap: bool,
     /// Run only the runs of shard I of N (0-based).
@@ -69,6 +77,9 @@ impl Default for SweepSpec {
             neighbours: 1,
             t_end_tff: 4.0,
             min_particles: 3,
+            pressure_calibrations: vec![DEFAULT_PRESSURE_CALIBRATION],
+            pair_rule: PairRule::Union,
+            merged_pressure: 1.0,
             skip_paper_gap: true,
             shard: None,
         }
@@ -90,10 +101,28 @@ pub struct Job {
     pub neighbours: usize,
     /// Particles a body needs to count as an object.
     pub min_particles: u32,
+    /// Pressure calibration factor f.
+    pub pressure_calibration: f64,
+    /// Which neighbour pairs push.
+    pub pair_rule: PairRule,
+    /// Factor on the pressure of pairs with a merged body.
+    pub merged_pressure: f64,
 }
 
 fn default_min_particles() -> u32 {
     3
+}
+
+/// The f of every row written before the sweep had the column: the sweep
+/// always ran at the default of its time, 0.60.
+pub const LEGACY_PRESSURE_CALIBRATION: f64 = 0.60;
+
+fn legacy_pressure_calibration() -> f64 {
+    LEGACY_PRESSURE_CALIBRATION
+}
+
+fn full_merged_pressure() -> f64 {
+    1.0
 }
 
 /// One finished run: a CSV row. The columns are this struct's fields, in
@@ -116,6 +145,20 @@ pub struct Row {
     /// Particles a body needs to count as an object (3 in files without the column).
     #[serde(default = "default_min_particles")]
     pub min_particles: u32,
+    /// Pressure calibration factor f (0.60 in files without the column,
+    /// [`LEGACY_PRESSURE_CALIBRATION`]).
+    #[serde(
+        default = "legacy_pressure_calibration",
+        serialize_with = "shortest"
+    )]
+    pub pressure_calibration: f64,
+    /// Which neighbour pairs push (`union` in files without the column).
+    #[serde(default)]
+    pub pair_rule: PairRule,
+    /// Factor on the pressure of pairs with a merged body (1 in files
+    /// without the column).
+    #[serde(default = "full_merged_pressure", serialize_with = "shortest")]
+    pub merged_pressure: f64,
     /// End time reached, t_ff.
     #[serde(serialize_with = "shortest")]
     pub t_end_tff: f64,
@@ -136,8 +179,9 @@ pub struct Row {
     pub energy_budget_residual: f64,
 }
 
-/// The key a row is known by (for resume, shards and merge).
-pub type Key = (u64, u64, u64, usize, usize, u32);
+/// The key a row is known by (for resume, shards and merge): α and β (bits),
+/// seed, N, k, min-particles, f (bits), pair rule (its index), merged-pressure factor (bits).
+pub type Key = (u64, u64, u64, usize, usize, u32, u64, u8, u64);
 
 impl Job {
     /// The key, with α and β as their bit patterns.
@@ -149,15 +193,29 @@ impl Job {
             self.n,
             self.neighbours,
             self.min_particles,
+            self.pressure_calibration.to_bits(),
+            self.pair_rule as u8,
+            self.merged_pressure.to_bits(),
         )
     }
 
-    /// Shard of this job among `of`, stable: FNV-1a of the key.
+    /// Shard of this job among `of`, stable: FNV-1a of the key (f enters
+    /// only when it is not the legacy 0.60, so a sweep's shards at that f
+    /// are the ones older versions made).
     pub fn shard(&self, of: u64) -> u64 {
-        let text = format!(
+        let mut text = format!(
             "{}|{}|{}|{}|{}",
             self.alpha, self.beta, self.seed, self.n, self.neighbours
         );
+        if self.pressure_calibration != LEGACY_PRESSURE_CALIBRATION {
+            text.push_str(&format!("|f{}", self.pressure_calibration));
+        }
+        if self.pair_rule != PairRule::Union {
+            text.push_str(&format!("|{}", self.pair_rule));
+        }
+        if self.merged_pressure != 1.0 {
+            text.push_str(&format!("|m{}", self.merged_pressure));
+        }
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
         for b in text.bytes() {
             h ^= b as u64;
@@ -175,6 +233,9 @@ impl Job {
             seed: self.seed,
             neighbours: self.neighbours,
             min_particles: self.min_particles,
+            pressure_calibration: self.pressure_calibration,
+            pair_rule: self.pair_rule,
+            merged_pressure: self.merged_pressure,
             t_end_tff,
             ..Params::default()
         }
@@ -191,6 +252,9 @@ impl Row {
             n: self.n,
             neighbours: self.neighbours,
             min_particles: self.min_particles,
+            pressure_calibration: self.pressure_calibration,
+            pair_rule: self.pair_rule,
+            merged_pressure: self.merged_pressure,
         }
         .key()
     }
@@ -226,10 +290,13 @@ impl SweepSpec {
                 format!("an integer from 1 to {MAX_SEEDS}"),
             ));
         }
-        let runs = self.alphas.len() * self.betas.len() * self.seeds as usize;
+        let runs = self.alphas.len()
+            * self.betas.len()
+            * self.pressure_calibrations.len()
+            * self.seeds as usize;
         if runs > MAX_RUNS {
             return Err(Error::invalid(
-                "--alpha × --beta × --seeds",
+                "--alpha × --beta × --pressure-calibration × --seeds",
                 runs,
                 format!("at most {MAX_RUNS} runs in one sweep (split it with --shard, or several files)"),
             ));
@@ -239,6 +306,23 @@ impl SweepSpec {
                 "--min-particles",
                 self.min_particles,
                 format!("at most N = {} (no object could form)", self.n),
+            ));
+        }
+        if self.pressure_calibrations.is_empty() {
+            return Err(Error::invalid(
+                "--pressure-calibration",
+                "(empty)",
+                "a comma-separated list of values in (0, 5]",
+            ));
+        }
+        for &f in &self.pressure_calibrations {
+            crate::physics::params::check_pressure_calibration(f)?;
+        }
+        if !(0.0..=1.0).contains(&self.merged_pressure) {
+            return Err(Error::invalid(
+                "--merged-pressure",
+                self.merged_pressure,
+                "a factor in [0, 1]",
             ));
         }
         if let Some((i, n)) = self.shard {
@@ -256,9 +340,10 @@ impl SweepSpec {
             .map_or(Ok(()), |j| j.params(self.t_end_tff).validate())
     }
 
-    /// Every job of the grid, in grid order, ignoring the shard.
+    /// Every job of the grid, in grid order (f, then α, β, seed), ignoring the shard.
     pub fn jobs_all(&self) -> Vec<Job> {
         let mut jobs = Vec::new();
+        for &pressure_calibration in &self.pressure_calibrations {
         for &alpha in &self.alphas {
             for &beta in &self.betas {
                 if self.skip_paper_gap && alpha == 0.07 && beta == 0.11 {
@@ -272,9 +357,13 @@ impl SweepSpec {
                         n: self.n,
                         neighbours: self.neighbours,
                         min_particles: self.min_particles,
+                        pressure_calibration,
+                        pair_rule: self.pair_rule,
+                        merged_pressure: self.merged_pressure,
                     });
                 }
             }
+        }
         }
         jobs
     }
@@ -300,6 +389,9 @@ pub fn run_job(job: &Job, t_end_tff: f64) -> Result<Row> {
         n: job.n,
         neighbours: job.neighbours,
         min_particles: job.min_particles,
+        pressure_calibration: job.pressure_calibration,
+        pair_rule: job.pair_rule,
+        merged_pressure: job.merged_pressure,
         t_end_tff: s.time_tff,
         object_count: s.object_count,
         largest_share: s.largest_share,
@@ -473,6 +565,9 @@ pub fn header() -> String {
         n: 0,
         neighbours: 0,
         min_particles: 0,
+        pressure_calibration: 0.0,
+        pair_rule: PairRule::Union,
+        merged_pressure: 0.0,
         t_end_tff: 0.0,
         object_count: 0,
         largest_share: 0.0,
@@ -497,9 +592,15 @@ pub fn row_line(r: &Row) -> Result<String> {
 /// Sorts rows by key, so outputs do not depend on completion order.
 pub fn sort_rows(rows: &mut [Row]) {
     rows.sort_by(|a, b| {
-        (a.alpha, a.beta, a.seed, a.n, a.neighbours, a.min_particles)
-            .partial_cmp(&(b.alpha, b.beta, b.seed, b.n, b.neighbours, b.min_particles))
-            .unwrap_or(std::cmp::Ordering::Equal)
+        a.pressure_calibration
+            .total_cmp(&b.pressure_calibration)
+            .then((a.pair_rule as u8).cmp(&(b.pair_rule as u8)))
+            .then(a.merged_pressure.total_cmp(&b.merged_pressure))
+            .then_with(|| {
+                (a.alpha, a.beta, a.seed, a.n, a.neighbours, a.min_particles)
+                    .partial_cmp(&(b.alpha, b.beta, b.seed, b.n, b.neighbours, b.min_particles))
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            })
     });
 }
 
@@ -536,6 +637,9 @@ mod tests {
             n: 150,
             neighbours: 1,
             min_particles: 3,
+            pressure_calibration: 0.6,
+            pair_rule: PairRule::Union,
+            merged_pressure: 1.0,
             t_end_tff: 4.0,
             object_count: 3,
             largest_share: 0.17333333333333298,
@@ -550,12 +654,12 @@ mod tests {
     fn the_columns_are_the_row_fields_and_floats_are_shortest_decimals() {
         assert_eq!(
             header(),
-            "alpha,beta,seed,n,neighbours,min_particles,t_end_tff,object_count,\
+            "alpha,beta,seed,n,neighbours,min_particles,pressure_calibration,pair_rule,merged_pressure,t_end_tff,object_count,\
              largest_share,accreted_share,object_particles,steps,energy_budget_residual"
         );
         assert_eq!(
             row_line(&row(0.25, 1)).unwrap(),
-            "0.25,0.3,1,150,1,3,4,3,0.17333333333333298,0.346666666666666,26;14;12,12970,-0.00000012"
+            "0.25,0.3,1,150,1,3,0.6,union,1,4,3,0.17333333333333298,0.346666666666666,26;14;12,12970,-0.00000012"
         );
     }
 

@@ -60,6 +60,102 @@ impl Cell {
     }
 }
 
+/// What a table's runs share beside the cell: rows of different setups are
+/// never averaged together.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Setup {
+    /// Pressure calibration factor f.
+    pub pressure_calibration: f64,
+    /// Particles a body needs to count as an object.
+    pub min_particles: u32,
+    /// Particles per run.
+    pub n: usize,
+    /// Neighbour rule k.
+    pub neighbours: usize,
+    /// Which neighbour pairs push.
+    pub pair_rule: crate::physics::params::PairRule,
+    /// Factor on the pressure of pairs with a merged body.
+    pub merged_pressure: f64,
+}
+
+impl Setup {
+    /// The setup a row ran with.
+    pub fn of(r: &Row) -> Self {
+        Self {
+            pressure_calibration: r.pressure_calibration,
+            min_particles: r.min_particles,
+            n: r.n,
+            neighbours: r.neighbours,
+            pair_rule: r.pair_rule,
+            merged_pressure: r.merged_pressure,
+        }
+    }
+
+    /// `f = 0.6, objects of ≥ 3 particles, N = 150, k = 1`, and the pair
+    /// rule and merged-pressure factor where they are not the defaults.
+    pub fn describe(&self) -> String {
+        let mut text = format!(
+            "f = {}, objects of ≥ {} particles, N = {}, k = {}",
+            self.pressure_calibration, self.min_particles, self.n, self.neighbours
+        );
+        if self.pair_rule != crate::physics::params::PairRule::Union {
+            text.push_str(&format!(", pair rule {}", self.pair_rule));
+        }
+        if self.merged_pressure != 1.0 {
+            text.push_str(&format!(", merged pressure × {}", self.merged_pressure));
+        }
+        text
+    }
+
+    /// A file-name part naming what differs between `all` setups (empty if
+    /// there is one): `f0.68`, `f0.68-min2`, …
+    pub fn file_part(&self, all: &[Setup]) -> String {
+        let differs = |g: fn(&Setup) -> String| all.iter().any(|s| g(s) != g(self));
+        let mut parts = Vec::new();
+        if differs(|s| s.pressure_calibration.to_string()) {
+            parts.push(format!("f{}", self.pressure_calibration));
+        }
+        if differs(|s| s.min_particles.to_string()) {
+            parts.push(format!("min{}", self.min_particles));
+        }
+        if differs(|s| s.n.to_string()) {
+            parts.push(format!("n{}", self.n));
+        }
+        if differs(|s| s.neighbours.to_string()) {
+            parts.push(format!("k{}", self.neighbours));
+        }
+        if differs(|s| s.pair_rule.to_string()) {
+            parts.push(self.pair_rule.to_string());
+        }
+        if differs(|s| s.merged_pressure.to_string()) {
+            parts.push(format!("mp{}", self.merged_pressure));
+        }
+        parts.join("-")
+    }
+}
+
+/// The rows split by [`Setup`], in order of f, then min-particles, N, k.
+pub fn groups(rows: &[Row]) -> Vec<(Setup, Vec<Row>)> {
+    let mut setups: Vec<Setup> = rows.iter().map(Setup::of).collect();
+    setups.sort_by(|a, b| {
+        a.pressure_calibration
+            .total_cmp(&b.pressure_calibration)
+            .then(a.min_particles.cmp(&b.min_particles))
+            .then(a.n.cmp(&b.n))
+            .then(a.neighbours.cmp(&b.neighbours))
+            .then((a.pair_rule as u8).cmp(&(b.pair_rule as u8)))
+            .then(a.merged_pressure.total_cmp(&b.merged_pressure))
+    });
+    setups.dedup();
+    setups
+        .into_iter()
+        .map(|s| {
+            let mine = rows.iter().filter(|r| Setup::of(r) == s).cloned().collect();
+            (s, mine)
+        })
+        .collect()
+}
+
 fn mean_se(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n;
@@ -70,7 +166,8 @@ fn mean_se(v: &[f64]) -> (f64, f64) {
     (mean, (var / n).sqrt())
 }
 
-/// The cells, α descending then β descending (the paper's layout).
+/// The cells, α descending then β descending (the paper's layout). The rows
+/// should be of one [`Setup`] ([`groups`]); otherwise a cell mixes them.
 pub fn cells(rows: &[Row]) -> Vec<Cell> {
     let mut keys: Vec<(f64, f64)> = rows.iter().map(|r| (r.alpha, r.beta)).collect();
     keys.sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.total_cmp(&a.1)));
@@ -137,8 +234,9 @@ fn mark(ok: Option<bool>) -> &'static str {
     }
 }
 
-/// Both tables as markdown: each cell "ours ± se (Larson's)", ✗ where a target is missed.
-pub fn markdown(cells: &[Cell], t_end: f64) -> String {
+/// Both tables as markdown: each cell "ours ± se (Larson's)", ✗ where a
+/// target is missed; `setup` (if given) heads each table.
+pub fn markdown(cells: &[Cell], t_end: f64, setup: Option<&Setup>) -> String {
     let betas = betas_desc(cells);
     let alphas = alphas_desc(cells);
     let find = |a: f64, b: f64| cells.iter().find(|c| c.alpha == a && c.beta == b);
@@ -150,8 +248,9 @@ pub fn markdown(cells: &[Cell], t_end: f64) -> String {
             false,
         ),
     ] {
+        let with = setup.map_or(String::new(), |s| format!(" ({})", s.describe()));
         out.push_str(&format!(
-            "{title} at {t_end} t_ff: ours ± standard error (Larson's at 4.0)\n\n| α | M/M_J |"
+            "{title} at {t_end} t_ff{with}: ours ± standard error (Larson's at 4.0)\n\n| α | M/M_J |"
         ));
         for b in &betas {
             out.push_str(&format!(" β = {b:.2} |"));
@@ -212,6 +311,9 @@ mod tests {
             n: 150,
             neighbours: 1,
             min_particles: 3,
+            pressure_calibration: 0.6,
+            pair_rule: crate::physics::params::PairRule::Union,
+            merged_pressure: 1.0,
             t_end_tff: 4.0,
             object_count: objects,
             largest_share: largest,
@@ -279,11 +381,31 @@ mod tests {
     #[test]
     fn the_markdown_marks_each_missed_target() {
         let rows = [row(0.25, 0.3, 1, 9, 0.10), row(0.25, 0.19, 1, 3, 0.3)];
-        let text = markdown(&cells(&rows), 4.0);
+        let text = markdown(&cells(&rows), 4.0, None);
         // α = 0.25, β = 0.30: 9 objects against 2.9 (missed); β = 0.19: 3 against 2.7.
         assert!(text.contains("9.0 ± 0.0 (2.9) ✗"), "{text}");
         assert!(text.contains("3.0 ± 0.0 (2.7) |"), "{text}");
         assert_eq!(text.matches("Table 1.").count(), 1);
         assert_eq!(text.matches("Table 2.").count(), 1);
+    }
+
+    #[test]
+    fn rows_of_two_calibrations_make_two_tables_never_one_mixed_cell() {
+        let mut rows = vec![row(0.25, 0.3, 1, 2, 0.1), row(0.25, 0.3, 2, 4, 0.1)];
+        rows.push(Row {
+            pressure_calibration: 0.7,
+            ..row(0.25, 0.3, 1, 9, 0.1)
+        });
+        let g = groups(&rows);
+        assert_eq!(g.len(), 2);
+        assert_eq!((g[0].0.pressure_calibration, g[0].1.len()), (0.6, 2));
+        assert_eq!((g[1].0.pressure_calibration, g[1].1.len()), (0.7, 1));
+        assert_eq!(cells(&g[0].1)[0].objects, 3.0);
+        assert_eq!(cells(&g[1].1)[0].objects, 9.0);
+        let setups: Vec<Setup> = g.iter().map(|x| x.0).collect();
+        assert_eq!(g[1].0.file_part(&setups), "f0.7");
+        assert_eq!(g[1].0.file_part(&setups[1..]), "");
+        let text = markdown(&cells(&g[1].1), 4.0, Some(&g[1].0));
+        assert!(text.contains("(f = 0.7, objects of ≥ 3 particles, N = 150, k = 1)"), "{text}");
     }
 }
