@@ -86,7 +86,7 @@ pub struct ValidateArgs {
     /// Deprecated spelling of --n.
     #[arg(long, value_name = "N", hide = true)]
     pub particles: Option<usize>,
-    /// The pressure calibration factor f in every check's runs, 0 < F <= 5 [default: 0.60, as `larson run`].
+    /// The pressure calibration factor f in every check's runs, 0 < F <= 5 [default: 0.65, as `larson run`].
     #[arg(long, value_name = "F")]
     pub pressure_calibration: Option<f64>,
     /// In every check's runs: which neighbour pairs push: `union` (every body's k nearest, each pair
@@ -174,7 +174,7 @@ pub struct GridArgs {
     #[arg(long, value_name = "T_FF", default_value_t = 4.0)]
     pub t_end: f64,
     /// Particles a merged body needs to count as an object.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = larson::physics::params::DEFAULT_MIN_PARTICLES)]
     pub min_particles: u32,
     /// Which neighbour pairs push: `union` (every body's k nearest, each pair
     /// once) or `own-neighbour` (each body's own pairs, a mutual pair twice) [default: union]; recorded per row.
@@ -507,7 +507,7 @@ pub struct RunArgs {
     /// Safety factor of the adaptive step [default: 0.05].
     #[arg(long)]
     pub eta: Option<f64>,
-    /// Factor between the virial C² and the applied C² [default: 0.60].
+    /// Factor between the virial C² and the applied C² [default: 0.65].
     #[arg(long)]
     pub pressure_calibration: Option<f64>,
     /// Which neighbour pairs push: `union` (every body's k nearest, each pair
@@ -518,7 +518,7 @@ pub struct RunArgs {
     /// merged bodies out of the pressure (viscosity unchanged) [default: 1].
     #[arg(long, value_name = "S")]
     pub merged_pressure: Option<f64>,
-    /// Particles a merged body needs to count as an object [default: 3].
+    /// Particles a merged body needs to count as an object [default: 2].
     #[arg(long)]
     pub min_particles: Option<u32>,
     /// Gravity only: no pressure, no viscosity and no merging (for comparison with N-body codes).

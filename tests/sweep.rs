@@ -321,3 +321,141 @@ fn a_missing_shard_is_named_once() {
         "{stderr}"
     );
 }
+
+#[test]
+fn a_scan_over_two_f_values_runs_each_and_the_csv_carries_f() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("scan.csv");
+    let scan = SweepSpec {
+        alphas: vec![0.10],
+        seeds: 1,
+        pressure_calibrations: vec![0.5, 0.9],
+        ..tiny()
+    };
+    let rows = run(&scan, &out, 2);
+    assert_eq!(rows.len(), 2);
+    let fs: Vec<f64> = rows.iter().map(|r| r.pressure_calibration).collect();
+    assert_eq!(fs, vec![0.5, 0.9]);
+    // Each row is the run at its f, and f changes the run.
+    for r in &rows {
+        let job = scan
+            .jobs()
+            .into_iter()
+            .find(|j| j.key() == r.key())
+            .unwrap();
+        assert_eq!(job.params(1.5).pressure_calibration, r.pressure_calibration);
+        assert_eq!(&sweep::run_job(&job, 1.5).unwrap(), r);
+    }
+    assert_ne!(rows[0].steps, rows[1].steps);
+    let text = std::fs::read_to_string(&out).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(header.contains(",pressure_calibration,"), "{header}");
+    assert!(text.lines().skip(1).any(|l| l.contains(",0.5,")), "{text}");
+    assert!(text.lines().skip(1).any(|l| l.contains(",0.9,")), "{text}");
+    // The tables keep the two f apart, one table each, named by f.
+    let o = common::larson()
+        .args(["sweep", "merge"])
+        .arg(&out)
+        .args(["--alpha", "0.1", "--beta", "0.3", "--seeds", "1", "--t-end", "1.5"])
+        .args(["--pressure-calibration", "0.5,0.9", "--no-charts"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(stdout.matches("Table 1.").count(), 2, "{stdout}");
+    assert!(stdout.contains("(f = 0.5,") && stdout.contains("(f = 0.9,"), "{stdout}");
+}
+
+/// A sweep CSV from before the f, pair-rule and merged-pressure columns.
+const LEGACY: &str = "alpha,beta,seed,n,neighbours,min_particles,t_end_tff,object_count,largest_share,accreted_share,object_particles,steps,energy_budget_residual\n\
+0.25,0.3,1,150,1,3,4,2,0.2,0.3,30;15,100,0.001\n";
+
+#[test]
+fn an_older_sweep_csv_reads_at_its_defaults_but_is_not_appended_to() {
+    let dir = tempfile::tempdir().unwrap();
+    let old = dir.path().join("old.csv");
+    std::fs::write(&old, LEGACY).unwrap();
+    let rows = sweep::read_rows(&old).unwrap();
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0].pressure_calibration, sweep::LEGACY_PRESSURE_CALIBRATION);
+    assert_eq!(rows[0].pair_rule, larson::physics::params::PairRule::Union);
+    assert_eq!(rows[0].merged_pressure, 1.0);
+    // Resuming into it is refused, the file untouched, the way out named.
+    let o = common::larson()
+        .args(["sweep", "--alpha", "0.25", "--beta", "0.3", "--seeds", "1", "--t-end", "0.2"])
+        .args(["--quiet", "--no-charts", "--out"])
+        .arg(&old)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("older larson") && stderr.contains("pressure_calibration") && stderr.contains("sweep merge"),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read_to_string(&old).unwrap(), LEGACY);
+    // The named way out: merge rewrites it with the columns, and that file resumes.
+    let new = dir.path().join("new.csv");
+    let o = common::larson()
+        .args(["sweep", "merge"])
+        .arg(&old)
+        .args(["--alpha", "0.25", "--beta", "0.3", "--seeds", "1", "--min-particles", "3"])
+        .args(["--pressure-calibration", "0.6", "--no-charts", "--out"])
+        .arg(&new)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(sweep::read_rows(&new).unwrap(), rows);
+    assert!(std::fs::read_to_string(&new)
+        .unwrap()
+        .starts_with(&sweep::header()));
+}
+
+#[test]
+fn calibrate_fits_a_scan_and_refuses_one_f() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("scan.csv");
+    let scan = SweepSpec {
+        alphas: vec![0.35, 0.10],
+        betas: vec![0.30],
+        seeds: 2,
+        t_end_tff: 1.0,
+        min_particles: 2,
+        pressure_calibrations: vec![0.5, 0.6, 0.7],
+        ..tiny()
+    };
+    run(&scan, &out, 2);
+    let o = common::larson()
+        .args(["sweep", "calibrate", "--json", "--resamples", "50"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(stderr.contains("at least 16 seeds"), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let points = v["calibration"]["points"].as_array().unwrap();
+    // Two rules × three f, each scored on the two paper cells.
+    assert_eq!(points.len(), 6);
+    assert!(points.iter().all(|p| p["cells"] == 2));
+    let f = v["calibration"]["chosen"]["f"].as_f64().unwrap();
+    assert!((0.5..=0.7).contains(&f), "{f}");
+    // One f only is not a scan.
+    let one = dir.path().join("one.csv");
+    run(
+        &SweepSpec {
+            pressure_calibrations: vec![0.6],
+            ..scan
+        },
+        &one,
+        2,
+    );
+    let o = common::larson()
+        .args(["sweep", "calibrate"])
+        .arg(&one)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("one f only") && stderr.contains("one.csv"), "{stderr}");
+}

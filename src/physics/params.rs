@@ -12,10 +12,15 @@ use crate::error::{Error, Result};
 use crate::physics::integrator::{Integrator, StepSize};
 
 /// Global factor between the virial value of C² and the C² applied (PHYSICS.md:
-/// "expect one global calibration constant"). Default 0.60, fixed once by the
-/// procedure in `docs/calibration.md` (a fit to Table 1 alone); never tuned per
-/// cell or per scene.
-pub const DEFAULT_PRESSURE_CALIBRATION: f64 = 0.60;
+/// "expect one global calibration constant"). Default 0.65, fixed once by the
+/// procedure in `docs/calibration.md` (fitted with the counting rule, objects
+/// of at least [`DEFAULT_MIN_PARTICLES`] particles, to Tables 1 and 2
+/// jointly); never tuned per cell or per scene.
+pub const DEFAULT_PRESSURE_CALIBRATION: f64 = 0.65;
+
+/// The counting rule chosen with f: a merged body of at least this many
+/// particles is an object (`docs/calibration.md`).
+pub const DEFAULT_MIN_PARTICLES: u32 = 2;
 
 /// Which forces act. All on by default; `--gravity-only` switches pressure and
 /// viscosity off, for comparisons with pure N-body codes.
@@ -95,8 +100,8 @@ pub struct Params {
     /// Factor between the virial C² and the applied C². Default
     /// [`DEFAULT_PRESSURE_CALIBRATION`]; accepted (0, 10].
     pub pressure_calibration: f64,
-    /// A merged body counts as an object from this many particles. Default 3
-    /// (one-fifth of the initial Jeans mass at α = 0.1, N = 150; see docs/physics.md, "Objects"); accepted ≥ 2.
+    /// A merged body counts as an object from this many particles. Default
+    /// [`DEFAULT_MIN_PARTICLES`] = 2, chosen with f (docs/calibration.md); accepted ≥ 2.
     pub min_particles: u32,
     /// Radius R of a rigid, reflecting spherical wall centred on the origin
     /// (the bounded gas sphere of the paper's §2 checks; see [`crate::physics::wall`]).
@@ -174,7 +179,7 @@ impl Default for Params {
             capture_radius: 0.005,
             softening: 0.0,
             pressure_calibration: DEFAULT_PRESSURE_CALIBRATION,
-            min_particles: 3,
+            min_particles: DEFAULT_MIN_PARTICLES,
             wall_radius: 0.0,
             forces: ForceSwitches::default(),
             pair_rule: PairRule::Union,

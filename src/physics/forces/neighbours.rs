@@ -329,6 +329,35 @@ mod tests {
     use glam::DVec3;
 
     #[test]
+    fn under_the_own_neighbour_rule_a_mutual_pair_appears_twice() {
+        let mut b = Bodies::default();
+        for (i, x) in [0.0, 1.0, 2.5, 4.5].iter().enumerate() {
+            b.push(i as u32, 0.25, DVec3::new(*x, 0.0, 0.0), DVec3::ZERO, 1);
+        }
+        let mut s = NeighbourScratch::default();
+        let (mut union, mut own, mut nearest) = (Vec::new(), Vec::new(), Vec::new());
+        find_pairs(&b, 1, &mut s, &mut union, &mut nearest);
+        find_own_pairs(&b, 1, &mut s, &mut own, &mut nearest);
+        // 0↔1 mutual; 2→1; 3→2.
+        assert_eq!(union, vec![(0, 1), (1, 2), (2, 3)]);
+        assert_eq!(own, vec![(0, 1), (0, 1), (1, 2), (2, 3)]);
+        // One pair per body: Σ r·F = 2 μ C² per body, N of them.
+        assert_eq!(own.len(), b.len());
+        assert_eq!(distinct_pairs(&own), union.len());
+        // The tree gives the same repeats (k = 2, more bodies than its minimum).
+        let mut big = Bodies::default();
+        for i in 0..TREE_MIN_N as u32 + 7 {
+            let t = i as f64;
+            big.push(i, 1.0, DVec3::new((t * 0.37).sin(), (t * 0.91).cos(), (t * 0.13).sin() * 0.5), DVec3::ZERO, 1);
+        }
+        let (mut tree, mut brute) = (Vec::new(), Vec::new());
+        tree_search(&big, 2, false, &mut s, &mut tree, &mut nearest);
+        brute_force_search(&big, 2, false, &mut s, &mut brute, &mut nearest);
+        assert_eq!(tree, brute);
+        assert_eq!(tree.len(), 2 * big.len());
+    }
+
+    #[test]
     fn nearest_pairs_on_a_line_are_counted_once() {
         let mut b = Bodies::default();
         for (i, x) in [0.0, 1.0, 3.0, 7.0].iter().enumerate() {

@@ -46,7 +46,7 @@
 use std::collections::BTreeMap;
 
 use super::{advance, recorded, CheckResult, Fidelity, Recorders, Settings};
-use crate::analysis::disc::{self, DISC_RADIUS};
+use crate::analysis::disc::DISC_RADIUS;
 use crate::error::Result;
 use crate::physics::events::Event;
 use crate::physics::scenes::Scene;
@@ -59,6 +59,9 @@ pub const T_SELECT: f64 = 4.2;
 pub const T_FOLLOW: f64 = 10.0;
 /// Seeds of fig1's parameters pooled by `larson validate`.
 pub const SEEDS_FULL: std::ops::RangeInclusive<u64> = 1..=16;
+/// Seeds of the disc thickness in `larson validate`: a per-run distribution
+/// wants more runs than a pooled number, and a run to 4.2 t_ff is cheap.
+pub const DISC_SEEDS_FULL: std::ops::RangeInclusive<u64> = 1..=48;
 /// Seeds pooled by the tests.
 pub const SEEDS_FAST: std::ops::RangeInclusive<u64> = 1..=8;
 /// Fewest pooled disc members for a thickness.
@@ -86,65 +89,69 @@ fn fig1_n(settings: &Settings) -> Result<usize> {
 
 /// Thickness / diameter of fig1's inner envelope at 4.2 t_ff, 0.05 – 0.2.
 pub fn disc_thickness(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
-    disc_thickness_over(seeds(settings.fidelity), settings, recorders)
+    let seeds = match settings.fidelity {
+        Fidelity::Full => DISC_SEEDS_FULL,
+        Fidelity::Fast => SEEDS_FAST,
+    };
+    disc_thickness_over(seeds, settings, recorders)
 }
 
-/// [`disc_thickness`] pooled over the given seeds of fig1's parameters.
+/// [`disc_thickness`] over the given seeds of fig1's parameters.
 pub fn disc_thickness_over(
     seeds: std::ops::RangeInclusive<u64>,
     settings: &Settings,
     recorders: &mut Recorders,
 ) -> Result<CheckResult> {
-    let (mut z2, mut r2, mut members, mut discs) = (0.0, 0.0, 0usize, 0usize);
-    let (mut all_z2, mut all_r2) = (0.0, 0.0);
-    // Σ v_z² of the members in their disc frame, and Σ c² over them.
+    let mut discs: Vec<RunDisc> = Vec::new();
     let (mut vz2, mut c2) = (0.0, 0.0);
-    let mut per_run = Vec::new();
     for seed in seeds.clone() {
         let mut sim = fig1(Some(seed), settings)?;
         let label = format!("disc-thickness-seed{seed}");
         recorded(recorders, &label, &mut sim, |sim, rec| {
             advance(sim, rec, units::tff_to_code(T_SELECT), |_| {})
         })?;
-        if let Some(d) = disc::analyse(sim.bodies(), DISC_RADIUS) {
-            all_z2 += d.edge_on.iter().map(|p| p[1] * p[1]).sum::<f64>();
-            all_r2 += d
-                .face_on
-                .iter()
-                .map(|p| p[0] * p[0] + p[1] * p[1])
-                .sum::<f64>();
-        }
-        let Some((z, r, k, vz)) = rotating_disc(sim.bodies()) else {
+        let Some(d) = rotating_disc(sim.bodies()) else {
             continue;
         };
-        discs += 1;
-        members += k;
-        vz2 += vz;
-        c2 += k as f64 * sim.calibration().sound_speed.powi(2);
-        z2 += z;
-        r2 += r;
-        per_run.push((z / r).sqrt());
+        vz2 += d.vz2;
+        c2 += d.inclinations.len() as f64 * sim.calibration().sound_speed.powi(2);
+        discs.push(d);
     }
-    per_run.sort_by(f64::total_cmp);
+    let members: usize = discs.iter().map(|d| d.inclinations.len()).sum();
     let runs = seeds.clone().count();
     let sample = format!(
-        "fig1's parameters (N = {}, alpha 0.35, beta 0.19), seeds {seeds:?}, at {T_SELECT} t_ff: {discs} of {runs} runs have a central object with >= 3 rotation-dominated gas particles within {DISC_RADIUS} R0, {members} members pooled",
+        "fig1's parameters (N = {}, alpha 0.35, beta 0.19), seeds {seeds:?}, at {T_SELECT} t_ff: {} of {runs} runs have a disc of >= 3 members, {members} members in all",
         fig1_n(settings)?,
+        discs.len(),
     );
-    let (ratio, detail) = if members < MIN_DISC_MEMBERS || r2 <= 0.0 {
+    let (measured, detail) = if members < MIN_DISC_MEMBERS || discs.is_empty() {
         (
             f64::NAN,
             format!("too few disc particles ({members} < {MIN_DISC_MEMBERS}): {sample}"),
         )
     } else {
-        let median = per_run[per_run.len() / 2];
+        let mut per_run: Vec<f64> = discs.iter().map(|d| d.thickness).collect();
+        per_run.sort_by(f64::total_cmp);
+        let q = |p: f64| per_run[((per_run.len() - 1) as f64 * p).round() as usize];
+        let mut inc: Vec<f64> = discs.iter().flat_map(|d| d.inclinations.clone()).collect();
+        inc.sort_by(f64::total_cmp);
+        let thin = per_run.iter().filter(|&&t| t <= 0.10).count();
+        let in_band = per_run.iter().filter(|&&t| (0.05..=0.2).contains(&t)).count();
+        let pooled = (discs.iter().map(|d| d.z2).sum::<f64>()
+            / discs.iter().map(|d| d.r2).sum::<f64>())
+        .sqrt();
         (
-            (z2 / r2).sqrt(),
+            q(0.5),
             format!(
-                "{sample}; pooled z_rms / R_rms in each run's disc frame (per-run values {:.3}-{:.3}, median {median:.3}; all bodies within {DISC_RADIUS} R0, rotating or not: {:.3}); the members' vertical velocity dispersion sigma_z = {:.2} c; expected 1.2 alpha beta",
+                "{sample}; members: gas within {DISC_RADIUS} R0 of the largest merged body, in the slab |z'| <= {SLAB} R0 about the disc plane, rotating prograde about the disc axis faster than they move across it (v_phi > sqrt(v_R² + v_z²)), the axis their angular momentum (iterated); per-run z_rms / R_rms: median {:.3} (the measured value), quartiles {:.3}-{:.3}, range {:.3}-{:.3}; {thin} of {} runs at or below 0.10 (Larson's 'as small as 10 per cent'), {in_band} within 0.05-0.2; pooled over runs {pooled:.3}; members' orbital inclination to the disc plane: median {:.0}°, 84th percentile {:.0}°; vertical velocity dispersion sigma_z = {:.2} c; expected 1.2 alpha beta",
+                q(0.5),
+                q(0.25),
+                q(0.75),
                 per_run[0],
                 per_run[per_run.len() - 1],
-                (all_z2 / all_r2).sqrt(),
+                per_run.len(),
+                inc[inc.len() / 2],
+                inc[((inc.len() - 1) as f64 * 0.84).round() as usize],
                 (vz2 / c2).sqrt()
             ),
         )
@@ -152,7 +159,7 @@ pub fn disc_thickness_over(
     Ok(CheckResult::new(
         "disc-thickness",
         "thickness / diameter",
-        ratio,
+        measured,
         1.2 * FIG1_ALPHA_BETA,
         (0.05, 0.2),
         "0.05-0.2",
@@ -160,39 +167,84 @@ pub fn disc_thickness_over(
     ))
 }
 
-/// The rotation-dominated gas particles (v_φ > |v_r|) within `DISC_RADIUS`
-/// of the largest merged body, in the frame of their angular momentum about
-/// it: (Σ z'², Σ R'², count, Σ v_z'²), if there are at least three.
-fn rotating_disc(b: &crate::physics::bodies::Bodies) -> Option<(f64, f64, usize, f64)> {
+/// Half-thickness of the slab about the disc plane from which members are
+/// taken, code units: half of [`DISC_RADIUS`].
+pub const SLAB: f64 = 0.5 * DISC_RADIUS;
+
+/// One run's disc: z_rms / R_rms of its members, Σ z'², Σ R'², Σ v_z'², and
+/// each member's orbital inclination to the disc plane, degrees.
+struct RunDisc {
+    thickness: f64,
+    z2: f64,
+    r2: f64,
+    vz2: f64,
+    inclinations: Vec<f64>,
+}
+
+/// The disc members of one state (module docs): gas within `DISC_RADIUS` of
+/// the largest merged body, in the slab |z'| ≤ [`SLAB`], whose azimuthal
+/// speed about the disc axis is prograde and exceeds their speed across it;
+/// the axis is the members' angular momentum, found by iterating from all
+/// the gas within `DISC_RADIUS`. `None` with fewer than three members.
+fn rotating_disc(b: &crate::physics::bodies::Bodies) -> Option<RunDisc> {
+    use glam::DVec3;
     let c = (0..b.len())
         .filter(|&c| b.particles[c] >= 2)
         .max_by(|&x, &y| b.mass[x].total_cmp(&b.mass[y]).then(b.id[y].cmp(&b.id[x])))?;
-    let rel: Vec<(glam::DVec3, glam::DVec3)> = (0..b.len())
+    let near: Vec<(DVec3, DVec3)> = (0..b.len())
         .filter(|&i| i != c && b.particles[i] == 1)
         .map(|i| (b.pos[i] - b.pos[c], b.vel[i] - b.vel[c]))
-        .filter(|(dx, dv)| {
-            let r = dx.length();
-            r > 0.0 && r <= DISC_RADIUS && dx.cross(*dv).length() / r > (dv.dot(*dx) / r).abs()
-        })
+        .filter(|(dx, _)| dx.length() <= DISC_RADIUS)
         .collect();
-    if rel.len() < 3 {
+    let axis_of = |set: &[(DVec3, DVec3)]| {
+        let l: DVec3 = set.iter().map(|(dx, dv)| dx.cross(*dv)).sum();
+        (l.length() > 0.0).then(|| l.normalize())
+    };
+    let mut axis = axis_of(&near)?;
+    let select = |axis: DVec3| -> Vec<(DVec3, DVec3)> {
+        near.iter()
+            .copied()
+            .filter(|(dx, dv)| {
+                let z = dx.dot(axis);
+                let rho = *dx - z * axis;
+                let big_r = rho.length();
+                if big_r <= 0.0 || z.abs() > SLAB {
+                    return false;
+                }
+                let e_r = rho / big_r;
+                let e_phi = axis.cross(e_r);
+                let (v_phi, v_r, v_z) = (dv.dot(e_phi), dv.dot(e_r), dv.dot(axis));
+                v_phi > 0.0 && v_phi * v_phi > v_r * v_r + v_z * v_z
+            })
+            .collect()
+    };
+    let mut members = select(axis);
+    for _ in 0..3 {
+        let Some(a) = axis_of(&members) else { break };
+        axis = a;
+        members = select(axis);
+    }
+    if members.len() < 3 {
         return None;
     }
-    let l: glam::DVec3 = rel.iter().map(|(dx, dv)| dx.cross(*dv)).sum();
-    let axis = if l.length() > 0.0 {
-        l.normalize()
-    } else {
-        glam::DVec3::Z
-    };
-    let q = glam::DQuat::from_rotation_arc(axis, glam::DVec3::Z);
     let (mut z2, mut r2, mut vz2) = (0.0, 0.0, 0.0);
-    for (dx, dv) in &rel {
-        let p = q * *dx;
-        z2 += p.z * p.z;
-        r2 += p.x * p.x + p.y * p.y;
-        vz2 += (q * *dv).z.powi(2);
+    let mut inclinations = Vec::with_capacity(members.len());
+    for (dx, dv) in &members {
+        let z = dx.dot(axis);
+        z2 += z * z;
+        r2 += (*dx - z * axis).length_squared();
+        vz2 += dv.dot(axis).powi(2);
+        let h = dx.cross(*dv);
+        let cos_i = (h.dot(axis) / h.length()).clamp(-1.0, 1.0);
+        inclinations.push(cos_i.acos().to_degrees());
     }
-    (r2 > 0.0).then_some((z2, r2, rel.len(), vz2))
+    (r2 > 0.0).then(|| RunDisc {
+        thickness: (z2 / r2).sqrt(),
+        z2,
+        r2,
+        vz2,
+        inclinations,
+    })
 }
 
 /// A disc particle: radius and angular velocity about the centre at selection.

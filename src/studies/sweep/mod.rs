@@ -76,7 +76,7 @@ impl Default for SweepSpec {
             n: 150,
             neighbours: 1,
             t_end_tff: 4.0,
-            min_particles: 3,
+            min_particles: crate::physics::params::DEFAULT_MIN_PARTICLES,
             pressure_calibrations: vec![DEFAULT_PRESSURE_CALIBRATION],
             pair_rule: PairRule::Union,
             merged_pressure: 1.0,
