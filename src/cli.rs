@@ -97,9 +97,12 @@ pub struct ValidateArgs {
     /// merged bodies out of the pressure (viscosity unchanged) [default: 1].
     #[arg(long, value_name = "S")]
     pub merged_pressure: Option<f64>,
-    /// The oscillation check's kick, in units of c, 0 < A <= 2 [default: 0.1, each seed kicked by +A and -A].
+    /// The oscillation check's kick, in units of the pressure's sound speed c_C = sqrt(f) c, 0 < A <= 2 [default: 0.1, each seed kicked by +A and -A].
     #[arg(long, value_name = "A")]
     pub amplitude: Option<f64>,
+    /// Seeds of the oscillation check's ensemble, 2 to 10000 [default: 128; the tests 16].
+    #[arg(long, value_name = "K")]
+    pub oscillation_seeds: Option<u64>,
 }
 
 /// `larson figure`.

@@ -27,7 +27,7 @@ impl Observer for Steps {
 
 fn params() -> Params {
     Params {
-        t_end_tff: 2.4,
+        t_end_tff: 3.0,
         ..common::scene("fig2")
     }
 }

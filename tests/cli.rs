@@ -1022,7 +1022,7 @@ fn an_event_printed_by_events_is_found_again_by_its_step_or_its_pasted_time() {
     let rrd = dir.path().join("fig3.rrd");
     let run = larson()
         .args([
-            "run", "--scene", "fig3", "--t-end", "1.6", "--quiet", "--out",
+            "run", "--scene", "fig3", "--t-end", "1.8", "--quiet", "--out",
         ])
         .arg(&rrd)
         .output()
@@ -1035,7 +1035,7 @@ fn an_event_printed_by_events_is_found_again_by_its_step_or_its_pasted_time() {
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&events.stdout).into_owned();
-    let first = text.lines().nth(1).expect("an object formed by 1.6 t_ff");
+    let first = text.lines().nth(1).expect("an object formed by 1.8 t_ff");
     let cols: Vec<&str> = first.split_whitespace().collect();
     let (step, time) = (cols[0], cols[1]);
     let inspect = |extra: &[&str]| {

@@ -31,7 +31,7 @@ fn small_recording(path: &Path) {
     params.t_end_tff = 2.1;
     let mut sim = Simulation::new(params, InitialConditions::Sphere).unwrap();
     let options = RecordOptions {
-        log_every: 40,
+        log_every: 25,
         force_diagnostics: false,
         ..RecordOptions::default()
     };

@@ -4,11 +4,11 @@
 use larson::{InitialConditions, RecordOptions, Recording, RunOptions, Scene, Simulation};
 
 #[test]
-fn fig2_holds_its_objects_at_2_3_tff_in_both_formats() -> Result<(), Box<dyn std::error::Error>> {
+fn fig2_holds_its_objects_at_3_tff_in_both_formats() -> Result<(), Box<dyn std::error::Error>> {
     let dir = tempfile::tempdir()?;
     let (scene, seed) = Scene::find("fig2")?;
     let mut params = scene.params(seed);
-    params.t_end_tff = 2.3;
+    params.t_end_tff = 3.0;
     for file in ["fig2.rrd", "fig2.mcap"] {
         let path = dir.path().join(file);
         let mut sim = Simulation::new(params.clone(), InitialConditions::Sphere)?;
@@ -16,7 +16,7 @@ fn fig2_holds_its_objects_at_2_3_tff_in_both_formats() -> Result<(), Box<dyn std
         let summary = larson::run(&mut sim, &mut recorder, RunOptions::default())?;
 
         let rec = Recording::open(&path)?;
-        let at_end = rec.inspect(2.3)?;
+        let at_end = rec.inspect(3.0)?;
         assert_eq!(at_end.object_count, summary.object_count, "{file}");
         // The first object formed: its step holds one more object than the step before.
         let formed = rec

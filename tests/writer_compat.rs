@@ -20,12 +20,16 @@ fn fixture(ext: &str) -> PathBuf {
 }
 
 /// `larson run --scene fig2 --t-end 2.3 --log-every 50 --kernel scalar
-/// --no-force-diagnostics --out PATH`, as the fixtures were made.
+/// --no-force-diagnostics --pressure-calibration 0.60 --min-particles 3
+/// --out PATH`, as the fixtures were made (at the defaults of their time).
 fn record_now(path: &Path) {
     let (scene, seed) = Scene::find("fig2").unwrap();
     let mut params = scene.params(seed);
     params.t_end_tff = 2.3;
     params.kernel = Some(Kernel::Scalar);
+    // The calibration of the fixtures' time (the defaults before issue 17).
+    params.pressure_calibration = 0.60;
+    params.min_particles = 3;
     let mut sim = Simulation::new(params, InitialConditions::Sphere).unwrap();
     let options = RecordOptions {
         log_every: 50,

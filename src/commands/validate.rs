@@ -33,6 +33,7 @@ pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         pair_rule: args.pair_rule,
         merged_pressure: args.merged_pressure,
         amplitude: args.amplitude,
+        seeds: args.oscillation_seeds,
     };
     settings.check()?;
     let out: Option<PathBuf> = deprecated(

@@ -42,7 +42,7 @@ pub struct StepRecord {
 /// # let path = dir.path().join("fig3.mcap");
 /// # let (scene, seed) = Scene::find("fig3")?;
 /// # let mut params = scene.params(seed);
-/// # params.t_end_tff = 1.6;
+/// # params.t_end_tff = 1.8;
 /// # let mut sim = Simulation::new(params, InitialConditions::Sphere)?;
 /// # let mut rec = larson::create_recorder(&path, "fig3", RecordOptions::default())?;
 /// # larson::run(&mut sim, &mut rec, RunOptions::default())?;
@@ -54,7 +54,7 @@ pub struct StepRecord {
 ///         Event::Formed(f) => Some(f),
 ///         Event::Merge(_) => None,
 ///     })
-///     .expect("an object forms by 1.6 t_ff");
+///     .expect("an object forms by 1.8 t_ff");
 /// let there = rec.inspect_step(formed.step)?;
 /// assert!(there.object_count >= 1);
 /// // The step before it holds one object fewer.

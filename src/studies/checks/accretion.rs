@@ -12,22 +12,25 @@
 //! state their sample size; a sample below the stated minimum is a FAIL with
 //! "too few …" in the detail, never a number.
 //!
-//! **Disc thickness.** Each run at [`T_SELECT`] (4.2 t_ff, Fig. 1's disc):
-//! the members are the disc proper — the gas particles within
-//! [`crate::analysis::disc::DISC_RADIUS`] (0.25 R0) of the largest merged body whose
-//! motion about it is mostly rotation (v_φ > |v_r|), the same selection as the
-//! Reynolds number's — in the frame of their angular momentum about it (+z).
-//! The pooled thickness / diameter is z_rms / R_rms over all members of all
-//! runs, each member weighted equally:
-//! sqrt(Σ z'² / Σ R'²). At least [`MIN_DISC_MEMBERS`] pooled members.
-//! Expected: PHYSICS.md's H/R ≈ 1.2 αβ, which is 0.080 at fig1's αβ = 0.0665
-//! (the paper: ≈ 10 %); accepted 0.05 – 0.2. Measured (docs/checks.md): 0.46 at N = 100,
-//! 0.32 at 200, 0.35 at 400 (`--particles`); 0.42, 0.46, 0.35 at f = 0.45,
-//! 0.60, 0.732 (`--pressure-calibration`), where a pressure-supported sheet
-//! (H = c²/πGΣ ∝ f) would thin as f falls: a FAIL that more particles do not
-//! cure and that the pressure does not set. The detail gives the members'
-//! vertical velocity dispersion in the disc frame, σ_z = 1.80 c: supersonic,
-//! so the thickness is kinematic.
+//! **Disc thickness.** Each run at [`T_SELECT`] (4.2 t_ff, Fig. 1's disc) of
+//! [`DISC_SEEDS_FULL`] (48; 8 fast): the members are the gas particles within
+//! [`crate::analysis::disc::DISC_RADIUS`] (0.25 R0) of the largest merged body,
+//! in the slab |z'| ≤ [`SLAB`] (0.125 R0) about the disc plane, whose azimuthal
+//! speed about the disc axis is prograde and exceeds their speed across it
+//! (v_φ > sqrt(v_R² + v_z²)); the axis is the members' angular momentum about
+//! the body, iterated from all the gas within 0.25 R0. (The full transverse
+//! speed |Δx × Δv|/r, the selection before, also passes polar and tilted
+//! orbits.) Each run with at least three members gives its thickness /
+//! diameter z_rms / R_rms; the measured value is the median over runs, and
+//! the detail gives the quartiles and range, the fraction of runs at or below
+//! Larson's "as small as ≈ 10 per cent" (a best case), the pooled value, and
+//! the members' orbital inclinations to the disc plane. At least
+//! [`MIN_DISC_MEMBERS`] members in all. Expected: PHYSICS.md's H/R ≈ 1.2 αβ,
+//! which is 0.080 at fig1's αβ = 0.0665 (the paper: ≈ 10 %); accepted
+//! 0.05 – 0.2. Measured (docs/checks.md): median 0.275 over 42 discs of 48
+//! runs, 2 of them at or below 0.10; members' inclinations median 20°. The
+//! detail gives the members' vertical velocity dispersion in the disc frame
+//! (σ_z ≈ 1.8 c): supersonic, so the thickness is kinematic.
 //!
 //! **Reynolds number.** With t_in ~ r²/ν the spiral-in time from radius r and
 //! R = v_φ r / ν, each particle gives R = Ω t_in, Ω = v_φ / r its angular

@@ -28,41 +28,46 @@
 //! the detail names the f that would give ρc²: probably Larson 1978b's way of
 //! fixing the C–c factor (docs/checks.md, "Two calibrations").
 //!
-//! **Oscillation period.** Each of `OSC_SEEDS_FULL` seeds (8; 4 fast) gives its
-//! own relaxed sphere (as above, `RELAX` R/c), and the gas is given the
-//! fundamental mode of a rigid-walled isothermal sphere,
-//! v = A c j1(kr)/max(j1) r̂ with kR = 4.4934 (the radial velocity vanishes at
-//! the wall: j1(kR) = 0) and A = 0.5. The mode's amplitude
-//! a(t) = Σ m v_r j1(kr) is sampled every `SAMPLE` R/c for `PERIODS` expected
-//! periods, in units of the kick's own (coherent) part a_kick = Σ m A c j1²/max j1.
-//! *Why an ensemble:* one sphere's leftover random motion (≈ 16 % of
-//! (3/2)M c_C², i.e. ≈ 10 % of (3/2)Mc) puts noise of a sizeable fraction of
-//! a_kick on a(t) (a third, measured when the kick was 0.5 c_C), and the viscosity damps the
-//! mode within a period, so one run shows a single clean zero crossing. The
-//! random motion is uncorrelated between seeds and averages out of the mean;
-//! the imposed mode, the same in every seed, does not. The ensemble mean is
-//! fitted by least squares with a damped cosine a0 e^(−γt) cos(ωt + φ) + d
-//! (linear in a0 cos φ, a0 sin φ, d for given (ω, γ); (ω, γ) by a refined grid
-//! search over ω ≤ 4 and γ ≤ 4 times the expected ω = kc). The period 2π/ω, in
-//! units of R/c (each seed's own c, as in the wall-pressure check), is
-//! held against 2π/(kR) = 1.398 R/c, ±5 %; γ/ω is reported. A damped
-//! oscillator crosses zero once or more per half period, an overdamped one at
-//! most once: if the fitted cosine has fewer than two zeros in the window the
-//! mean does not oscillate, and the check FAILs as "overdamped". The two seed
-//! halves (1–4, 5–8) are fitted separately as the spread of the estimate. The
-//! detail also gives the period in units of R/c_eff, c_eff² = P_wall/ρ measured
-//! over the last `MEASURE` R/c of each relaxation (static against dynamic);
-//! PASS/FAIL is against c.
+//! **Oscillation period.** Each of `OSC_SEEDS_FULL` seeds (128; 16 fast;
+//! `--oscillation-seeds` overrides) gives its own relaxed sphere, relaxed for
+//! `RELAX` R/c_C, and the gas is given the fundamental mode of a rigid-walled
+//! isothermal sphere, v = ±A c_C j1(kr)/max(j1) r̂ with kR = 4.4934 (the
+//! radial velocity vanishes at the wall: j1(kR) = 0) and A = [`AMPLITUDE`]
+//! (0.1; `--amplitude`). c_C = √f c is the pressure's own sound speed (the
+//! pair virial's, [`virial_sound_speed`]): the kick, the relaxation and the
+//! clock are in its units, so the measurement is the same at every f in the
+//! scheme's units, and a pressure-set period comes out ∝ 1/√f in R/c. Each
+//! seed is kicked twice from the same relaxed state, by +A and by −A, and the
+//! signal is half the difference of the two mode amplitudes,
+//! [a+(t) − a−(t)] / (2 a_kick), a(t) = Σ m v_r j1(kr), a_kick = Σ m A c_C
+//! j1²/max j1 the kick's coherent part, sampled every `SAMPLE` R/c_C for
+//! `PERIODS` × 2π/(kR) R/c_C: the sphere's own random motion, common to both,
+//! cancels to first order, and so does the response even in A.
+//! *Why an ensemble as well:* the nearest-neighbour graph switches at tiny
+//! displacements, so the two kicked runs decorrelate within a period and the
+//! cancellation is partial; one sphere's leftover random motion (≈ 16 % of
+//! (3/2)M c_C²) then puts noise of order a_kick / (A √N) on the signal, and the
+//! viscosity damps the mode within a period. The noise is uncorrelated between
+//! seeds and averages out of the mean; the imposed mode does not. The
+//! ensemble mean is fitted by least squares with a damped cosine
+//! a0 e^(−γt) cos(ωt + φ) + d (linear in a0 cos φ, a0 sin φ, d for given
+//! (ω, γ); (ω, γ) by a refined grid search over ω ≤ 4 and γ ≤ 4 times the
+//! expected ω = k c_C). The period 2π/ω, converted to R/c (× c/c_C, each
+//! seed's own), is held against 2π/(kR) = 1.398 R/c, ±5 %; γ/ω is reported.
+//! A damped oscillator crosses zero once or more per half period, an
+//! overdamped one at most once: if the fitted cosine has fewer than two zeros
+//! in the window the mean does not oscillate, and the check FAILs as
+//! "overdamped". The two seed halves are fitted separately as the spread of
+//! the estimate. The detail also gives the period in units of R/c_eff,
+//! c_eff² = P_wall/ρ measured over the last `MEASURE` crossing times of each
+//! relaxation (static against dynamic); PASS/FAIL is against c.
 //!
-//! What this measures (docs/checks.md): at the paper's 100–150 particles the mean
-//! rings at 0.83 R/c, 0.6 of the acoustic period, with γ/ω ≈ 0.35–0.4. The
-//! period converges to the acoustic one with N (8 seeds each, in R/c):
-//! 0.83 (N = 100), 0.83 (150), 1.03 (250), 1.28 (400), 1.39 (1000, −0.6 %),
-//! 1.45 (2000, +3.4 %).
+//! What this measures (docs/checks.md, with the amplitude and f scans): at the
+//! paper's 100–150 particles the mean rings at 0.7–0.8 R/c, about half the
+//! acoustic period, with γ/ω ≈ 0.25–0.35, and the period lengthens with N.
 //! With wavelength 2π/k = 1.4 R and spacing ≈ 0.3 R at N = 150, the mode spans
 //! under five particle spacings, so resolution limits the period at the
-//! paper's N. Where it settles is open (it lengthens past 1.398 R/c): in the static
-//! c_eff = sqrt(P_wall/ρ) = 0.89 c the acoustic period would be 1.57 R/c.
+//! paper's N.
 
 use glam::DVec3;
 
@@ -85,12 +90,14 @@ pub const PERIODS: f64 = 3.0;
 pub const K_R: f64 = 4.493_409_457_909_064;
 /// Sampling interval of the mode amplitude, R/c.
 pub const SAMPLE: f64 = 0.05;
-/// Seeds of the oscillation ensemble ([`Fidelity::Full`]).
-pub const OSC_SEEDS_FULL: u64 = 32;
+/// Seeds of the oscillation ensemble ([`Fidelity::Full`]): the ±0.1 c_C kick
+/// needs many to beat the noise (R² of the fit 0.8–0.9 at 128).
+pub const OSC_SEEDS_FULL: u64 = 128;
 /// Seeds of the oscillation ensemble ([`Fidelity::Fast`]).
 pub const OSC_SEEDS_FAST: u64 = 16;
-/// Amplitude A of the imposed mode, in units of c (`--amplitude` overrides):
-/// small, so the gas answers linearly; each seed is kicked by +A and by −A.
+/// Amplitude A of the imposed mode, in units of the pressure's sound speed
+/// c_C = √f c (`--amplitude` overrides): small, so the gas answers nearly
+/// linearly; each seed is kicked by +A and by −A.
 pub const AMPLITUDE: f64 = 0.1;
 
 fn particles(settings: &Settings) -> usize {
@@ -100,15 +107,18 @@ fn particles(settings: &Settings) -> usize {
     })
 }
 
-/// The bounded sphere (seed `seed`), relaxed for `RELAX` R/c; returns it, the
-/// sound speed c and the static c_eff = sqrt(P_wall/ρ), P_wall measured over
-/// the last `MEASURE` R/c of the relaxation (stepping is the same either way).
+/// The bounded sphere (seed `seed`), relaxed for `RELAX` R/c (R/c_C with
+/// `own_clock`, c_C the pair virial's sound speed); returns it, the sound
+/// speed c and the static c_eff = sqrt(P_wall/ρ), P_wall measured over the
+/// last `MEASURE` crossing times of the relaxation (stepping is the same
+/// either way).
 fn relaxed_sphere(
     n: usize,
     seed: u64,
     settings: &Settings,
     recorders: &mut Recorders,
     label: &str,
+    own_clock: bool,
 ) -> Result<(Simulation, f64, f64)> {
     let params = settings.apply(Params {
         n,
@@ -128,8 +138,13 @@ fn relaxed_sphere(
     let bodies = initial::rotating_sphere(n, 0.0, params.seed, 0.0);
     let mut sim = Simulation::new(params, InitialConditions::Bodies(bodies))?;
     let c = sound_speed(&sim);
-    let t = RELAX * R_WALL / c;
-    let t_from = (RELAX - MEASURE) * R_WALL / c;
+    let clock = if own_clock {
+        virial_sound_speed(&sim)
+    } else {
+        c
+    };
+    let t = RELAX * R_WALL / clock;
+    let t_from = (RELAX - MEASURE) * R_WALL / clock;
     let mut from: Option<(f64, f64)> = None;
     recorded(recorders, label, &mut sim, |sim, rec| {
         advance(sim, rec, t, |s| {
@@ -161,7 +176,7 @@ pub fn virial_sound_speed(sim: &Simulation) -> f64 {
 /// Mean wall pressure against ρc², ±5 %.
 pub fn wall_pressure(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
     let n = particles(settings);
-    let (mut sim, c, _) = relaxed_sphere(n, 1, settings, recorders, "wall-pressure-relax")?;
+    let (mut sim, c, _) = relaxed_sphere(n, 1, settings, recorders, "wall-pressure-relax", false)?;
     let (j0, t0) = (sim.wall_impulse(), sim.time());
     let t1 = t0 + MEASURE * R_WALL / c;
     let mut nb = (0.0, 0usize);
@@ -228,6 +243,7 @@ fn mode_amplitude(sim: &Simulation, k: f64) -> f64 {
 /// a_kick = Σ m v_kick,r j1(kr) being the imposed (coherent) part of a(0).
 struct Ringing {
     c: f64,
+    c_c: f64,
     c_eff: f64,
     samples: Vec<f64>,
 }
@@ -239,8 +255,12 @@ fn ring(n: usize, seed: u64, settings: &Settings, recorders: &mut Recorders) -> 
         settings,
         recorders,
         &format!("oscillation-relax-seed{seed}"),
+        true,
     )?;
     let amplitude = settings.amplitude.unwrap_or(AMPLITUDE);
+    // The kick and the clock in the pressure's own speed c_C = √f c, so the
+    // measurement is the same at every f in the scheme's units.
+    let c_c = virial_sound_speed(&sim);
     let k = K_R / R_WALL;
     // max of j1 on [0, kR]: at x ≈ 2.0816.
     let j1_max = j1(2.081_575_977_818_101);
@@ -251,7 +271,7 @@ fn ring(n: usize, seed: u64, settings: &Settings, recorders: &mut Recorders) -> 
             .map(|x| {
                 let r = x.length();
                 if r > 0.0 {
-                    sign * amplitude * c * j1(k * r) / j1_max * (*x / r)
+                    sign * amplitude * c_c * j1(k * r) / j1_max * (*x / r)
                 } else {
                     DVec3::ZERO
                 }
@@ -262,7 +282,7 @@ fn ring(n: usize, seed: u64, settings: &Settings, recorders: &mut Recorders) -> 
     let a_kick: f64 = (0..b.len())
         .map(|i| {
             let r = b.pos[i].length();
-            b.mass[i] * amplitude * c * j1(k * r).powi(2) / j1_max
+            b.mass[i] * amplitude * c_c * j1(k * r).powi(2) / j1_max
         })
         .sum();
     let expected_period = 2.0 * std::f64::consts::PI / K_R;
@@ -281,7 +301,7 @@ fn ring(n: usize, seed: u64, settings: &Settings, recorders: &mut Recorders) -> 
             &mut kicked,
             |sim, rec| {
                 for j in 1..=count {
-                    advance(sim, rec, t0 + j as f64 * SAMPLE * R_WALL / c, |_| {})?;
+                    advance(sim, rec, t0 + j as f64 * SAMPLE * R_WALL / c_c, |_| {})?;
                     samples.push(mode_amplitude(sim, k));
                 }
                 Ok(())
@@ -294,7 +314,12 @@ fn ring(n: usize, seed: u64, settings: &Settings, recorders: &mut Recorders) -> 
         .zip(&sides[1])
         .map(|(p, m)| 0.5 * (p - m) / a_kick)
         .collect();
-    Ok(Ringing { c, c_eff, samples })
+    Ok(Ringing {
+        c,
+        c_c,
+        c_eff,
+        samples,
+    })
 }
 
 /// The ensemble mean of the seeds' samples.
@@ -308,10 +333,10 @@ fn ensemble_mean(runs: &[&Ringing]) -> Vec<f64> {
 /// Fundamental radial period against 1.398 R/c, ±5 %.
 pub fn oscillation_period(settings: &Settings, recorders: &mut Recorders) -> Result<CheckResult> {
     let n = particles(settings);
-    let seeds = match settings.fidelity {
+    let seeds = settings.seeds.unwrap_or(match settings.fidelity {
         Fidelity::Full => OSC_SEEDS_FULL,
         Fidelity::Fast => OSC_SEEDS_FAST,
-    };
+    });
     let amplitude = settings.amplitude.unwrap_or(AMPLITUDE);
     let runs: Vec<Ringing> = (1..=seeds)
         .map(|seed| ring(n, seed, settings, recorders))
@@ -327,7 +352,9 @@ pub fn oscillation_period(settings: &Settings, recorders: &mut Recorders) -> Res
         fit_damped_cosine(&ensemble_mean(&all[half..]), SAMPLE, omega_ref),
     ];
     let oscillates = |f: &DampedCosine| f.zeros_within(tau_end) >= 2;
-    let period = |f: &DampedCosine| 2.0 * std::f64::consts::PI / f.omega;
+    // The fit's time unit is R/c_C; in R/c a period is c/c_C times longer.
+    let to_c = runs.iter().map(|r| r.c / r.c_c).sum::<f64>() / runs.len() as f64;
+    let period = |f: &DampedCosine| to_c * 2.0 * std::f64::consts::PI / f.omega;
     let measured = if oscillates(&fit) {
         period(&fit)
     } else {
@@ -370,7 +397,8 @@ pub fn oscillation_period(settings: &Settings, recorders: &mut Recorders) -> Res
         CheckResult::relative(expected, 0.05),
         "±5 %",
         format!(
-            "mean of [a+(t) - a-(t)]/(2 a_kick), a = Σ m v_r j1(kr), over seeds 1..={seeds} of the relaxed N = {n} sphere given v = ±{amplitude} c j1(kr)/max j1 (kR = 4.4934), sampled every {SAMPLE} R/c for {PERIODS} expected periods; fit a0 e^(-gamma t) cos(omega t + phi) + d: {verdict}; seed halves: {} and {}; c = {c_mean:.4} (mean); static c_eff = sqrt(P_wall/rho) = {c_ratio:.3} c, so period = {:.3} R/c_eff",
+            "mean of [a+(t) - a-(t)]/(2 a_kick), a = Σ m v_r j1(kr), over seeds 1..={seeds} of the relaxed N = {n} sphere given v = ±{amplitude} c_C j1(kr)/max j1 (kR = 4.4934; c_C = sqrt(f) c = {:.3} c, the pair virial's sound speed), sampled every {SAMPLE} R/c_C for {PERIODS} periods 2pi/(kR) R/c_C; fit a0 e^(-gamma t) cos(omega t + phi) + d: {verdict}; seed halves: {} and {}; c = {c_mean:.4} (mean); static c_eff = sqrt(P_wall/rho) = {c_ratio:.3} c, so period = {:.3} R/c_eff",
+            1.0 / to_c,
             describe(&halves[0]),
             describe(&halves[1]),
             measured * c_ratio,

@@ -52,6 +52,8 @@ pub struct Settings {
     /// The oscillation check's kick amplitude, in units of c, instead of
     /// [`bounded::AMPLITUDE`] (for its amplitude scan).
     pub amplitude: Option<f64>,
+    /// Seeds of the oscillation check's ensemble instead of the fidelity's.
+    pub seeds: Option<u64>,
 }
 
 impl From<Fidelity> for Settings {
@@ -63,6 +65,7 @@ impl From<Fidelity> for Settings {
             pair_rule: None,
             merged_pressure: None,
             amplitude: None,
+            seeds: None,
         }
     }
 }
@@ -94,6 +97,9 @@ impl Settings {
         }
         if let Some(s) = self.merged_pressure.filter(|s| !(0.0..=1.0).contains(s)) {
             return Err(Error::invalid("--merged-pressure", s, "a factor in [0, 1]"));
+        }
+        if let Some(k) = self.seeds.filter(|k| !(2..=10_000).contains(k)) {
+            return Err(Error::invalid("--oscillation-seeds", k, "2 to 10000"));
         }
         if let Some(a) = self.amplitude.filter(|a| !(*a > 0.0 && *a <= 2.0)) {
             return Err(Error::invalid("--amplitude", a, "0 < A <= 2 (the kick in units of c)"));

@@ -28,7 +28,9 @@
 //! at every f (a seed is one initial cloud, run at each f), and repeats the
 //! fit. Reported: the median and the 16th–84th percentiles of f*, and how
 //! often each rule wins. The generator is seeded, so the report is
-//! reproducible.
+//! reproducible. The bootstrap sees the seeds' scatter only: each f's runs
+//! are fresh chaotic samples, so S also scatters from one f to the next;
+//! refitting with one scanned f left out at a time gives that spread.
 
 use std::path::Path;
 
@@ -114,6 +116,11 @@ pub struct Calibration {
     pub f_interval: (f64, f64),
     /// Fraction of resamples in which each rule gives the lower S(f*).
     pub rule_wins: Vec<(u32, f64)>,
+    /// Lowest and highest f* (chosen rule) when one scanned f at a time is
+    /// left out: the spread from the scan's own f-to-f scatter, which the
+    /// bootstrap over seeds does not see (each f's runs are a fresh chaotic
+    /// sample). `None` with fewer than four scanned f.
+    pub f_leave_one_out: Option<(f64, f64)>,
     /// The scanned f nearest the chosen f*, and its point: the tables one
     /// would get from the scan's own rows.
     pub nearest: Point,
@@ -302,10 +309,18 @@ fn vertex(xs: &[f64], ys: &[f64]) -> (f64, f64, bool) {
 }
 
 fn fit_rule(scan: &Scan, rule: u32, pick: &[Vec<usize>]) -> RuleFit {
-    let ys: Vec<f64> = (0..scan.fs.len())
-        .map(|fi| score(scan, fi, rule, pick).0)
+    fit_rule_without(scan, rule, pick, None)
+}
+
+/// [`fit_rule`] with the scanned f of index `skip` left out.
+fn fit_rule_without(scan: &Scan, rule: u32, pick: &[Vec<usize>], skip: Option<usize>) -> RuleFit {
+    let kept: Vec<usize> = (0..scan.fs.len()).filter(|&i| Some(i) != skip).collect();
+    let xs: Vec<f64> = kept.iter().map(|&fi| scan.fs[fi]).collect();
+    let ys: Vec<f64> = kept
+        .iter()
+        .map(|&fi| score(scan, fi, rule, pick).0)
         .collect();
-    let (f, score, at_edge) = vertex(&scan.fs, &ys);
+    let (f, score, at_edge) = vertex(&xs, &ys);
     RuleFit {
         rule,
         f,
@@ -389,6 +404,15 @@ pub fn calibrate(
         }
     }
     fstars.sort_by(f64::total_cmp);
+    let f_leave_one_out = (scan.fs.len() >= 4).then(|| {
+        let loo: Vec<f64> = (0..scan.fs.len())
+            .map(|skip| fit_rule_without(&scan, best.rule, &all, Some(skip)).f)
+            .collect();
+        (
+            loo.iter().copied().fold(f64::INFINITY, f64::min),
+            loo.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        )
+    });
     let nearest_f = scan
         .fs
         .iter()
@@ -411,6 +435,7 @@ pub fn calibrate(
             .zip(&wins)
             .map(|(&r, &w)| (r, w as f64 / resamples as f64))
             .collect(),
+        f_leave_one_out,
         chosen: best,
         nearest,
     })
@@ -457,6 +482,11 @@ pub fn markdown(c: &Calibration) -> String {
         c.f_interval.1,
         wins.join(", ")
     ));
+    if let Some((lo, hi)) = c.f_leave_one_out {
+        out.push_str(&format!(
+            "leaving one scanned f out at a time: f* from {lo:.3} to {hi:.3}\n"
+        ));
+    }
     out.push_str(&format!(
         "nearest scanned f = {}: Table 1 within target in {}/{} cells, Table 2 in {}/{}, S = {:.3} ({} runs per cell at least)\n",
         c.nearest.f,
@@ -556,6 +586,8 @@ mod tests {
         assert!(c.f_interval.0 > 0.55 && c.f_interval.1 < 0.75, "{:?}", c.f_interval);
         assert_eq!(c.nearest.f, 0.65);
         assert_eq!(c.points.len(), 10);
+        let (lo, hi) = c.f_leave_one_out.unwrap();
+        assert!(lo <= c.chosen.f + 1e-12 && c.chosen.f <= hi + 1e-12 && hi - lo < 0.05, "{lo} {hi}");
         // Reproducible: the same seed gives the same report.
         assert_eq!(c, calibrate(&synthetic(), Path::new("scan.csv"), &[2, 3], 200, 1).unwrap());
     }
