@@ -1113,9 +1113,12 @@ fn an_event_printed_by_events_is_found_again_by_its_step_or_its_pasted_time() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
+    // Every 100th step is recorded, and the last (189 at f = 0.65).
+    let last = larson::Recording::open(&sparse).unwrap().steps.last().unwrap().step;
+    assert!((151..200).contains(&last), "last step {last}");
     assert!(
         stderr.contains("--step = 150 is not accepted")
-            && stderr.contains("nearest recorded are 100 and 199"),
+            && stderr.contains(&format!("nearest recorded are 100 and {last}")),
         "{stderr}"
     );
     // --at and --step together are a usage error.

@@ -82,15 +82,21 @@ fn the_critical_temperature_is_one_half_in_c_and_in_the_walls_temperature() {
 }
 
 /// A period set by the pressure scales as 1/√f: the whole dynamics of a gas
-/// in a box scales with C, so in units of the fixed R/c the period at 4 f is
-/// half that at f, as long as the ±0.1 c kick stays in the linear regime.
-/// (The old single kick of 0.5 c barely moved: 0.835 → 0.810 R/c for
-/// f = 0.60 → 0.732, where 1/√f predicts 0.756.) Fast settings, N = 100,
-/// 16 seeds: within 15 %.
+/// in a box scales with C, and the check kicks, relaxes and samples in the
+/// pressure's own sound speed c_C = √f c, so in units of the fixed R/c the
+/// period at 4 f is half that at f. (The old check, a single 0.5 c kick timed
+/// in R/c, barely moved: 0.835 → 0.810 R/c for f = 0.60 → 0.732, where 1/√f
+/// predicts 0.756.) Fast settings, N = 100, 16 seeds, kick ±0.5 c_C (at fast
+/// settings only a large kick beats the noise; in c_C units its strain is the
+/// same at every f): measured 0.867 and 0.472 R/c, a ratio of 1.84; within 15 %.
 #[test]
 fn the_oscillation_period_scales_as_one_over_root_f() {
-    let low = check_with("oscillation-period", calibrated(0.5));
-    let high = check_with("oscillation-period", calibrated(2.0));
+    let at = |f: f64| Settings {
+        amplitude: Some(0.5),
+        ..calibrated(f)
+    };
+    let low = check_with("oscillation-period", at(0.5));
+    let high = check_with("oscillation-period", at(2.0));
     let ratio = low.measured / high.measured;
     assert!(
         (ratio - 2.0).abs() <= 0.15 * 2.0,
@@ -101,9 +107,9 @@ fn the_oscillation_period_scales_as_one_over_root_f() {
 }
 
 /// Known FAIL at the paper's 100 particles: the mode rings faster than the
-/// acoustic 1.398 R/c (0.70 R/c at N = 100, 0.81 at N = 150, full settings,
-/// kick ±0.1 c). With 400 particles the period has moved towards it
-/// (0.92 R/c at fast settings): more than 20 % longer, still short of it.
+/// acoustic 1.398 R/c (fast settings, 16 seeds, kick ±0.1 c_C: 0.66 R/c at
+/// N = 100). With 400 particles the period has moved towards it (0.98 R/c):
+/// more than 20 % longer, still short of it.
 #[test]
 fn the_oscillation_period_is_short_at_100_particles_and_lengthens_with_n() {
     let coarse = check("oscillation-period");
