@@ -1114,7 +1114,12 @@ fn an_event_printed_by_events_is_found_again_by_its_step_or_its_pasted_time() {
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
     // Every 100th step is recorded, and the last (189 at f = 0.65).
-    let last = larson::Recording::open(&sparse).unwrap().steps.last().unwrap().step;
+    let last = larson::Recording::open(&sparse)
+        .unwrap()
+        .steps
+        .last()
+        .unwrap()
+        .step;
     assert!((151..200).contains(&last), "last step {last}");
     assert!(
         stderr.contains("--step = 150 is not accepted")

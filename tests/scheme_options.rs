@@ -25,7 +25,8 @@ impl Partners {
         let b = sim.bodies();
         let particles: u32 = b.particles.iter().sum();
         self.per_body.push(mean_partners(pairs, b.len()));
-        self.per_particle.push(mean_partners(pairs, particles as usize));
+        self.per_particle
+            .push(mean_partners(pairs, particles as usize));
         self.bodies.push(b.len());
         self.time_tff.push(sim.time_tff());
     }
@@ -58,7 +59,10 @@ fn fig6s_falling_neighbour_count_is_per_original_particle_not_per_body() {
     let mut p = Partners::default();
     run::run(&mut sim, &mut p, RunOptions::default()).unwrap();
     let first = p.per_body[0];
-    assert!((3.6..=4.0).contains(&first), "initially {first} partners per body");
+    assert!(
+        (3.6..=4.0).contains(&first),
+        "initially {first} partners per body"
+    );
     assert_eq!(p.per_particle[0], first, "no merged body yet");
     let min_body = p
         .per_body
@@ -71,7 +75,11 @@ fn fig6s_falling_neighbour_count_is_per_original_particle_not_per_body() {
     // When does the per-particle count pass the paper's 2.4?
     let at = p.per_particle.iter().position(|&x| x <= 2.4);
     let last = *p.per_particle.last().unwrap();
-    let mid = p.time_tff.iter().position(|&t| t >= 2.0).map(|i| p.per_particle[i]);
+    let mid = p
+        .time_tff
+        .iter()
+        .position(|&t| t >= 2.0)
+        .map(|i| p.per_particle[i]);
     eprintln!(
         "fig6a: per body {first:.2} .. min {min_body:.2}; per particle {mid:?} at 2 t_ff, {last:.2} at the end, first <= 2.4 at t = {:?} t_ff",
         at.map(|i| p.time_tff[i]),
@@ -96,13 +104,19 @@ fn params(pair_rule: PairRule, merged_pressure: f64) -> Params {
 /// how many pairs are mutual.
 #[test]
 fn the_own_neighbour_rule_pushes_once_per_body_and_calibrates_on_that() {
-    let own = Simulation::new(params(PairRule::OwnNeighbour, 1.0), InitialConditions::Sphere)
-        .unwrap();
+    let own = Simulation::new(
+        params(PairRule::OwnNeighbour, 1.0),
+        InitialConditions::Sphere,
+    )
+    .unwrap();
     let union = Simulation::new(params(PairRule::Union, 1.0), InitialConditions::Sphere).unwrap();
     assert_eq!(own.field().pairs.len(), own.bodies().len());
     assert!(union.field().pairs.len() < own.field().pairs.len());
     // Same distinct pairs: the same graph, pushed differently.
-    assert_eq!(distinct_pairs(&own.field().pairs), union.field().pairs.len());
+    assert_eq!(
+        distinct_pairs(&own.field().pairs),
+        union.field().pairs.len()
+    );
     let cal = own.calibration();
     let expected = 2.0 * cal.pressure_calibration * 0.1 * cal.w0.abs() / own.bodies().total_mass();
     assert!(
@@ -110,7 +124,9 @@ fn the_own_neighbour_rule_pushes_once_per_body_and_calibrates_on_that() {
         "C² {} against 2 f alpha |W| / M = {expected}",
         cal.c2
     );
-    assert!((union.calibration().mean_neighbours - own.calibration().mean_neighbours).abs() < 1e-12);
+    assert!(
+        (union.calibration().mean_neighbours - own.calibration().mean_neighbours).abs() < 1e-12
+    );
 }
 
 /// A merged body's pressure on its gas neighbours is what `--merged-pressure`
@@ -136,5 +152,10 @@ fn merged_pressure_one_is_the_default_and_zero_changes_the_run_after_a_merger() 
     assert_eq!(default.0, one.0);
     assert_eq!(default.1, one.1, "merged pressure 1 is not the default run");
     assert_ne!(zero.1, one.1, "merged pressure 0 changed nothing");
-    assert!(zero.2 < 1e-12 && one.2 < 1e-12, "momentum {} {}", zero.2, one.2);
+    assert!(
+        zero.2 < 1e-12 && one.2 < 1e-12,
+        "momentum {} {}",
+        zero.2,
+        one.2
+    );
 }

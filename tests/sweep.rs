@@ -356,14 +356,19 @@ fn a_scan_over_two_f_values_runs_each_and_the_csv_carries_f() {
     let o = common::larson()
         .args(["sweep", "merge"])
         .arg(&out)
-        .args(["--alpha", "0.1", "--beta", "0.3", "--seeds", "1", "--t-end", "1.5"])
+        .args([
+            "--alpha", "0.1", "--beta", "0.3", "--seeds", "1", "--t-end", "1.5",
+        ])
         .args(["--pressure-calibration", "0.5,0.9", "--no-charts"])
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(stdout.matches("Table 1.").count(), 2, "{stdout}");
-    assert!(stdout.contains("(f = 0.5,") && stdout.contains("(f = 0.9,"), "{stdout}");
+    assert!(
+        stdout.contains("(f = 0.5,") && stdout.contains("(f = 0.9,"),
+        "{stdout}"
+    );
 }
 
 /// A sweep CSV from before the f, pair-rule and merged-pressure columns.
@@ -377,12 +382,17 @@ fn an_older_sweep_csv_reads_at_its_defaults_but_is_not_appended_to() {
     std::fs::write(&old, LEGACY).unwrap();
     let rows = sweep::read_rows(&old).unwrap();
     assert_eq!(rows.len(), 1);
-    assert_eq!(rows[0].pressure_calibration, sweep::LEGACY_PRESSURE_CALIBRATION);
+    assert_eq!(
+        rows[0].pressure_calibration,
+        sweep::LEGACY_PRESSURE_CALIBRATION
+    );
     assert_eq!(rows[0].pair_rule, larson::physics::params::PairRule::Union);
     assert_eq!(rows[0].merged_pressure, 1.0);
     // Resuming into it is refused, the file untouched, the way out named.
     let o = common::larson()
-        .args(["sweep", "--alpha", "0.25", "--beta", "0.3", "--seeds", "1", "--t-end", "0.2"])
+        .args([
+            "sweep", "--alpha", "0.25", "--beta", "0.3", "--seeds", "1", "--t-end", "0.2",
+        ])
         .args(["--quiet", "--no-charts", "--out"])
         .arg(&old)
         .output()
@@ -390,7 +400,9 @@ fn an_older_sweep_csv_reads_at_its_defaults_but_is_not_appended_to() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(
-        stderr.contains("older larson") && stderr.contains("pressure_calibration") && stderr.contains("sweep merge"),
+        stderr.contains("older larson")
+            && stderr.contains("pressure_calibration")
+            && stderr.contains("sweep merge"),
         "{stderr}"
     );
     assert_eq!(std::fs::read_to_string(&old).unwrap(), LEGACY);
@@ -399,7 +411,16 @@ fn an_older_sweep_csv_reads_at_its_defaults_but_is_not_appended_to() {
     let o = common::larson()
         .args(["sweep", "merge"])
         .arg(&old)
-        .args(["--alpha", "0.25", "--beta", "0.3", "--seeds", "1", "--min-particles", "3"])
+        .args([
+            "--alpha",
+            "0.25",
+            "--beta",
+            "0.3",
+            "--seeds",
+            "1",
+            "--min-particles",
+            "3",
+        ])
         .args(["--pressure-calibration", "0.6", "--no-charts", "--out"])
         .arg(&new)
         .output()
@@ -457,5 +478,8 @@ fn calibrate_fits_a_scan_and_refuses_one_f() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("one f only") && stderr.contains("one.csv"), "{stderr}");
+    assert!(
+        stderr.contains("one f only") && stderr.contains("one.csv"),
+        "{stderr}"
+    );
 }

@@ -8,7 +8,7 @@ The same question asked of both formats: the `.rrd` through rerun-sdk 0.36.3
     LARSON=target/debug/larson pytest examples/python
 
 `LARSON` names the binary (default `target/debug/larson`); the test records
-fig2 to 2.3 t_ff into a temporary folder first.
+fig2 to 3.0 t_ff into a temporary folder first.
 """
 
 import json
@@ -18,7 +18,7 @@ import subprocess
 import pytest
 
 LARSON = os.environ.get("LARSON", "target/debug/larson")
-T = 2.3
+T = 3.0
 
 
 def summary_rrd(path):
@@ -83,6 +83,7 @@ def test_the_rrd_holds_the_object_count_larson_inspect_reports(recordings):
     rrd, _ = recordings
     step, t, objects = at(summary_rrd(rrd), T)
     expected = inspect(rrd, T)
+    assert objects >= 1, "fig2 holds objects by 3.0 t_ff (its first forms at 2.54)"
     assert (step, objects) == (expected["step"], expected["object_count"])
     assert t == expected["time_tff"]
 

@@ -92,8 +92,7 @@ fn report(rows: &[Row], prefix: Option<&Path>) -> anyhow::Result<()> {
             let md = prefix.with_file_name(format!("{name}-tables.md"));
             std::fs::write(&md, &text).map_err(|e| anyhow::anyhow!("{}: {e}", md.display()))?;
             let drawn: Vec<_> = cells.iter().map(|c| c.drawn()).collect();
-            let files =
-                larson::render::chart::sweep_charts(&prefix, &drawn, &TABLE_1, &TABLE_2)?;
+            let files = larson::render::chart::sweep_charts(&prefix, &drawn, &TABLE_1, &TABLE_2)?;
             out!("tables: {}", md.display());
             for f in files {
                 out!("chart: {}", f.display());
@@ -207,7 +206,11 @@ fn calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
     let source = if files.len() == 1 {
         files[0].clone()
     } else {
-        PathBuf::from(format!("{} and {} more", files[0].display(), files.len() - 1))
+        PathBuf::from(format!(
+            "{} and {} more",
+            files[0].display(),
+            files.len() - 1
+        ))
     };
     let c = calibrate::calibrate(&rows, &source, &args.rules, args.resamples, 1)?;
     let fewest = c.points.iter().map(|p| p.min_runs).min().unwrap_or(0);
@@ -237,7 +240,10 @@ fn calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
         );
     } else {
         out!("{}", calibrate::markdown(&c));
-        out!("proposed default: f = {proposed} (f* rounded to 0.01), objects of >= {} particles", c.chosen.rule);
+        out!(
+            "proposed default: f = {proposed} (f* rounded to 0.01), objects of >= {} particles",
+            c.chosen.rule
+        );
         for r in &results {
             out!(
                 "{} at f = {proposed}: {} = {:.4} (expected {}, accepted {:.4}..{:.4}): {}",

@@ -348,7 +348,13 @@ mod tests {
         let mut big = Bodies::default();
         for i in 0..TREE_MIN_N as u32 + 7 {
             let t = i as f64;
-            big.push(i, 1.0, DVec3::new((t * 0.37).sin(), (t * 0.91).cos(), (t * 0.13).sin() * 0.5), DVec3::ZERO, 1);
+            big.push(
+                i,
+                1.0,
+                DVec3::new((t * 0.37).sin(), (t * 0.91).cos(), (t * 0.13).sin() * 0.5),
+                DVec3::ZERO,
+                1,
+            );
         }
         let (mut tree, mut brute) = (Vec::new(), Vec::new());
         tree_search(&big, 2, false, &mut s, &mut tree, &mut nearest);

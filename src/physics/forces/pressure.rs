@@ -59,7 +59,12 @@ pub fn virial_c_squared(bodies: &Bodies, pairs: &[(u32, u32)], alpha: f64, w: f6
 /// Thermal-equivalent energy of the current neighbour graph: half the pressure
 /// virial, ½ Σ r·F = Σ μ C² (pairs with a merged body times `merged_pressure`).
 /// Equals α|W| on the initial configuration when the calibration factor is 1.
-pub fn thermal_equivalent(bodies: &Bodies, pairs: &[(u32, u32)], c2: f64, merged_pressure: f64) -> f64 {
+pub fn thermal_equivalent(
+    bodies: &Bodies,
+    pairs: &[(u32, u32)],
+    c2: f64,
+    merged_pressure: f64,
+) -> f64 {
     pairs
         .iter()
         .map(|&(i, j)| {

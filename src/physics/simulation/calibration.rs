@@ -58,7 +58,12 @@ impl Calibration {
             n: bodies.len(),
             w0,
             e0: k0 + field.potential,
-            alpha: pressure::thermal_equivalent(bodies, &field.pairs, c2_virial, field.constants.merged_pressure) / w0.abs(),
+            alpha: pressure::thermal_equivalent(
+                bodies,
+                &field.pairs,
+                c2_virial,
+                field.constants.merged_pressure,
+            ) / w0.abs(),
             beta: k0 / w0.abs(),
             sound_speed,
             c2_virial,

@@ -139,7 +139,10 @@ pub fn disc_thickness_over(
         let mut inc: Vec<f64> = discs.iter().flat_map(|d| d.inclinations.clone()).collect();
         inc.sort_by(f64::total_cmp);
         let thin = per_run.iter().filter(|&&t| t <= 0.10).count();
-        let in_band = per_run.iter().filter(|&&t| (0.05..=0.2).contains(&t)).count();
+        let in_band = per_run
+            .iter()
+            .filter(|&&t| (0.05..=0.2).contains(&t))
+            .count();
         let pooled = (discs.iter().map(|d| d.z2).sum::<f64>()
             / discs.iter().map(|d| d.r2).sum::<f64>())
         .sqrt();

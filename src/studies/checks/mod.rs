@@ -102,7 +102,11 @@ impl Settings {
             return Err(Error::invalid("--oscillation-seeds", k, "2 to 10000"));
         }
         if let Some(a) = self.amplitude.filter(|a| !(*a > 0.0 && *a <= 2.0)) {
-            return Err(Error::invalid("--amplitude", a, "0 < A <= 2 (the kick in units of c)"));
+            return Err(Error::invalid(
+                "--amplitude",
+                a,
+                "0 < A <= 2 (the kick in units of c)",
+            ));
         }
         Ok(())
     }

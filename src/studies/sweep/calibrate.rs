@@ -144,14 +144,13 @@ struct Scan {
 }
 
 fn scan(rows: &[Row], source: &Path) -> Result<Scan> {
-    let bad = |message: String| Error::SweepCsv {
+    let bad = |message: String| {
+        Error::SweepCsv {
         path: source.to_path_buf(),
         message: format!("not a calibration scan: {message} (a scan is the rows of one N, k and end time at two or more f, every f with the same seeds in each of Larson's cells)"),
+    }
     };
-    let first = rows
-        .first()
-        .ok_or_else(|| bad("no rows".into()))?
-        .clone();
+    let first = rows.first().ok_or_else(|| bad("no rows".into()))?.clone();
     if let Some(r) = rows.iter().find(|r| {
         r.n != first.n
             || r.neighbours != first.neighbours
@@ -289,8 +288,9 @@ fn vertex(xs: &[f64], ys: &[f64]) -> (f64, f64, bool) {
         for r in 0..3 {
             if r != col {
                 let k = m[r][col] / m[col][col];
-                for c in col..4 {
-                    m[r][c] -= k * m[col][c];
+                let pivot = m[col];
+                for (x, p) in m[r].iter_mut().zip(pivot).skip(col) {
+                    *x -= k * p;
                 }
             }
         }
@@ -353,7 +353,11 @@ pub fn calibrate(
     seed: u64,
 ) -> Result<Calibration> {
     if rules.is_empty() {
-        return Err(Error::invalid("--rules", "(empty)", "a comma-separated list of min-particles values >= 2"));
+        return Err(Error::invalid(
+            "--rules",
+            "(empty)",
+            "a comma-separated list of min-particles values >= 2",
+        ));
     }
     let lowest = rows.iter().map(|r| r.min_particles).max().unwrap_or(2);
     if let Some(&r) = rules.iter().find(|&&r| r < lowest.max(2)) {
@@ -367,7 +371,11 @@ pub fn calibrate(
         return Err(Error::invalid("--resamples", 0, "1 or more"));
     }
     let scan = scan(rows, source)?;
-    let all: Vec<Vec<usize>> = scan.cells.iter().map(|c| (0..c.2.len()).collect()).collect();
+    let all: Vec<Vec<usize>> = scan
+        .cells
+        .iter()
+        .map(|c| (0..c.2.len()).collect())
+        .collect();
     let mut points = Vec::new();
     for &rule in rules {
         for fi in 0..scan.fs.len() {
@@ -392,7 +400,11 @@ pub fn calibrate(
         let pick: Vec<Vec<usize>> = scan
             .cells
             .iter()
-            .map(|c| (0..c.2.len()).map(|_| rng.random_range(0..c.2.len())).collect())
+            .map(|c| {
+                (0..c.2.len())
+                    .map(|_| rng.random_range(0..c.2.len()))
+                    .collect()
+            })
             .collect();
         let fits_b: Vec<RuleFit> = rules.iter().map(|&r| fit_rule(&scan, r, &pick)).collect();
         let win = chosen(&fits_b);
@@ -541,7 +553,10 @@ mod tests {
     #[test]
     fn the_fitted_parabolas_vertex_is_the_minimum_of_points_on_a_parabola() {
         let xs = [0.5, 0.6, 0.7, 0.8];
-        let ys: Vec<f64> = xs.iter().map(|x| 2.0 * (x - 0.63f64).powi(2) + 0.1).collect();
+        let ys: Vec<f64> = xs
+            .iter()
+            .map(|x| 2.0 * (x - 0.63f64).powi(2) + 0.1)
+            .collect();
         let (x, y, edge) = vertex(&xs, &ys);
         assert!((x - 0.63).abs() < 1e-12 && (y - 0.1).abs() < 1e-12 && !edge);
         let (x, _, edge) = vertex(&xs, &[3.0, 2.0, 1.0, 0.5]);
@@ -583,13 +598,23 @@ mod tests {
         assert!((c.chosen.f - 0.65).abs() < 0.02, "{}", markdown(&c));
         assert!(!c.chosen.at_edge);
         assert!(c.f_interval.0 <= c.f_median && c.f_median <= c.f_interval.1);
-        assert!(c.f_interval.0 > 0.55 && c.f_interval.1 < 0.75, "{:?}", c.f_interval);
+        assert!(
+            c.f_interval.0 > 0.55 && c.f_interval.1 < 0.75,
+            "{:?}",
+            c.f_interval
+        );
         assert_eq!(c.nearest.f, 0.65);
         assert_eq!(c.points.len(), 10);
         let (lo, hi) = c.f_leave_one_out.unwrap();
-        assert!(lo <= c.chosen.f + 1e-12 && c.chosen.f <= hi + 1e-12 && hi - lo < 0.05, "{lo} {hi}");
+        assert!(
+            lo <= c.chosen.f + 1e-12 && c.chosen.f <= hi + 1e-12 && hi - lo < 0.05,
+            "{lo} {hi}"
+        );
         // Reproducible: the same seed gives the same report.
-        assert_eq!(c, calibrate(&synthetic(), Path::new("scan.csv"), &[2, 3], 200, 1).unwrap());
+        assert_eq!(
+            c,
+            calibrate(&synthetic(), Path::new("scan.csv"), &[2, 3], 200, 1).unwrap()
+        );
     }
 
     #[test]
@@ -601,13 +626,20 @@ mod tests {
                 ..r
             })
             .collect();
-        let e = calibrate(&rows, Path::new("scan.csv"), &[2, 3], 10, 1).unwrap_err().to_string();
-        assert!(e.contains("--rules") && e.contains("--min-particles 2"), "{e}");
+        let e = calibrate(&rows, Path::new("scan.csv"), &[2, 3], 10, 1)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("--rules") && e.contains("--min-particles 2"),
+            "{e}"
+        );
         let one: Vec<Row> = synthetic()
             .into_iter()
             .filter(|r| r.pressure_calibration == 0.6)
             .collect();
-        let e = calibrate(&one, Path::new("scan.csv"), &[2], 10, 1).unwrap_err().to_string();
+        let e = calibrate(&one, Path::new("scan.csv"), &[2], 10, 1)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("one f only"), "{e}");
     }
 }

@@ -164,16 +164,15 @@ fn legacy_columns(first: &str) -> Option<Vec<&'static str>> {
     ];
     let expected = header();
     let have: Vec<&str> = first.split(',').collect();
-    let kept: Vec<&str> = expected
-        .split(',')
-        .filter(|c| have.contains(c))
-        .collect();
+    let kept: Vec<&str> = expected.split(',').filter(|c| have.contains(c)).collect();
     let missing: Vec<&'static str> = DEFAULTED
         .into_iter()
         .filter(|c| !have.contains(c))
         .collect();
-    (!missing.is_empty() && kept == have && kept.len() + missing.len() == expected.split(',').count())
-        .then_some(missing)
+    (!missing.is_empty()
+        && kept == have
+        && kept.len() + missing.len() == expected.split(',').count())
+    .then_some(missing)
 }
 
 /// `FILE.csv` → `FILE.csv.torn`.

@@ -147,10 +147,7 @@ pub struct Row {
     pub min_particles: u32,
     /// Pressure calibration factor f (0.60 in files without the column,
     /// [`LEGACY_PRESSURE_CALIBRATION`]).
-    #[serde(
-        default = "legacy_pressure_calibration",
-        serialize_with = "shortest"
-    )]
+    #[serde(default = "legacy_pressure_calibration", serialize_with = "shortest")]
     pub pressure_calibration: f64,
     /// Which neighbour pairs push (`union` in files without the column).
     #[serde(default)]
@@ -344,26 +341,26 @@ impl SweepSpec {
     pub fn jobs_all(&self) -> Vec<Job> {
         let mut jobs = Vec::new();
         for &pressure_calibration in &self.pressure_calibrations {
-        for &alpha in &self.alphas {
-            for &beta in &self.betas {
-                if self.skip_paper_gap && alpha == 0.07 && beta == 0.11 {
-                    continue;
-                }
-                for seed in 1..=self.seeds {
-                    jobs.push(Job {
-                        alpha,
-                        beta,
-                        seed,
-                        n: self.n,
-                        neighbours: self.neighbours,
-                        min_particles: self.min_particles,
-                        pressure_calibration,
-                        pair_rule: self.pair_rule,
-                        merged_pressure: self.merged_pressure,
-                    });
+            for &alpha in &self.alphas {
+                for &beta in &self.betas {
+                    if self.skip_paper_gap && alpha == 0.07 && beta == 0.11 {
+                        continue;
+                    }
+                    for seed in 1..=self.seeds {
+                        jobs.push(Job {
+                            alpha,
+                            beta,
+                            seed,
+                            n: self.n,
+                            neighbours: self.neighbours,
+                            min_particles: self.min_particles,
+                            pressure_calibration,
+                            pair_rule: self.pair_rule,
+                            merged_pressure: self.merged_pressure,
+                        });
+                    }
                 }
             }
-        }
         }
         jobs
     }

@@ -406,6 +406,9 @@ mod tests {
         assert_eq!(g[1].0.file_part(&setups), "f0.7");
         assert_eq!(g[1].0.file_part(&setups[1..]), "");
         let text = markdown(&cells(&g[1].1), 4.0, Some(&g[1].0));
-        assert!(text.contains("(f = 0.7, objects of ≥ 3 particles, N = 150, k = 1)"), "{text}");
+        assert!(
+            text.contains("(f = 0.7, objects of ≥ 3 particles, N = 150, k = 1)"),
+            "{text}"
+        );
     }
 }
