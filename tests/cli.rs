@@ -254,6 +254,9 @@ fn an_aborted_run_leaves_a_complete_recording() {
 }
 
 /// Ctrl-C: the current step finishes, the file is closed, the exit code is 130.
+/// (The signal tests run fig2 to 50 t_ff at a fixed step of 1e-4, 555 000
+/// steps, about 10 s on the 2-core Xeon: the adaptive run can end before the
+/// signal is sent.)
 #[test]
 fn ctrl_c_closes_the_recording_and_exits_130() {
     let dir = tempfile::tempdir().unwrap();
@@ -261,7 +264,17 @@ fn ctrl_c_closes_the_recording_and_exits_130() {
     let bin = common::larson_path();
     let child = std::process::Command::new(bin)
         .args([
-            "run", "--scene", "fig2", "--t-end", "50", "--quiet", "--out",
+            "run",
+            "--scene",
+            "fig2",
+            "--t-end",
+            "50",
+            "--dt",
+            "1e-4",
+            "--log-every",
+            "50",
+            "--quiet",
+            "--out",
         ])
         .arg(&rrd)
         .stdout(std::process::Stdio::null())
@@ -297,7 +310,17 @@ fn sigterm_and_sighup_close_every_recording_and_exit_128_plus_the_signal() {
         let mcap = dir.path().join("term.mcap");
         let child = std::process::Command::new(common::larson_path())
             .args([
-                "run", "--scene", "fig2", "--t-end", "50", "--quiet", "--out",
+                "run",
+                "--scene",
+                "fig2",
+                "--t-end",
+                "50",
+                "--dt",
+                "1e-4",
+                "--log-every",
+                "50",
+                "--quiet",
+                "--out",
             ])
             .arg(&rrd)
             .arg("--out")
@@ -939,7 +962,17 @@ fn a_run_under_nohup_keeps_running_through_a_hang_up() {
     let rrd = dir.path().join("nohup.rrd");
     let child = with_ignored(libc::SIGHUP)
         .args([
-            "run", "--scene", "fig2", "--t-end", "50", "--quiet", "--out",
+            "run",
+            "--scene",
+            "fig2",
+            "--t-end",
+            "50",
+            "--dt",
+            "1e-4",
+            "--log-every",
+            "50",
+            "--quiet",
+            "--out",
         ])
         .arg(&rrd)
         .stdout(std::process::Stdio::null())
