@@ -308,7 +308,7 @@ fn sigterm_and_sighup_close_every_recording_and_exit_128_plus_the_signal() {
         let dir = tempfile::tempdir().unwrap();
         let rrd = dir.path().join("term.rrd");
         let mcap = dir.path().join("term.mcap");
-        let child = std::process::Command::new(common::larson_path())
+        let child = with_default_sighup()
             .args([
                 "run",
                 "--scene",
@@ -914,6 +914,21 @@ fn a_collapsed_step_names_the_closest_pair_and_what_merging_can_do() {
 
 /// A command whose child starts with `signal` ignored, as a non-interactive
 /// shell starts a background job (SIGINT) or `nohup` does (SIGHUP).
+/// The binary with SIGHUP at its default disposition, whatever the test
+/// runner inherited (under `nohup` it is ignored, and `run` rightly keeps it so).
+fn with_default_sighup() -> std::process::Command {
+    use std::os::unix::process::CommandExt as _;
+    let mut cmd = std::process::Command::new(common::larson_path());
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::signal(libc::SIGHUP, libc::SIG_DFL);
+            Ok(())
+        });
+    }
+    cmd
+}
+
 fn with_ignored(signal: libc::c_int) -> std::process::Command {
     use std::os::unix::process::CommandExt as _;
     let mut cmd = std::process::Command::new(common::larson_path());
