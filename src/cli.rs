@@ -300,8 +300,18 @@ pub struct EventsArgs {
 #[derive(Debug, Args)]
 pub struct SpectrumArgs {
     /// Recordings (.rrd or .mcap), pooled (the paper pools Fig. 6(a) and (b)).
-    #[arg(required = true)]
+    #[arg(required_unless_present = "scene", conflicts_with = "scene")]
     pub files: Vec<PathBuf>,
+    /// Instead of recordings: run this scene's parameters at seeds 1..=K (unrecorded) and pool their final objects.
+    #[arg(long, value_parser = scene())]
+    pub scene: Option<String>,
+    /// With --scene: seeds 1..=K.
+    #[arg(long, value_name = "K", default_value_t = 16, requires = "scene",
+          value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    pub seeds: u64,
+    /// Write the spectrum chart to PREFIX.svg and PREFIX.png [default with --scene: recordings/spectrum-SCENE].
+    #[arg(long, value_name = "PREFIX")]
+    pub prefix: Option<PathBuf>,
     /// Simulated time in t_ff: each file's last recorded step at or before it [default: each file's end].
     #[arg(long, value_name = "T_FF")]
     pub at: Option<f64>,

@@ -45,12 +45,13 @@ fn assert_passes(r: &CheckResult) {
     );
 }
 
-/// Known FAIL at the default: the Table 1 fit f = 0.60 makes the gas at α
-/// push on the wall with less than ρc² (0.82 at full settings). The whole
-/// dynamics scales with C, so P ∝ f: rerun at the f the check names, the wall
-/// feels ρc² within the same 5 % (a test of that scaling, and of the name).
+/// Known FAIL at the default: the joint fit f = 0.65 makes the gas at α
+/// push on the wall with less than ρc² (0.895 at full settings, 0.875 at
+/// fast). The whole dynamics scales with C, so P ∝ f: rerun at the f the
+/// check names, the wall feels ρc² within the same 5 % (a test of that
+/// scaling, and of the name).
 #[test]
-fn the_table_1_calibration_under_supports_the_wall_and_the_f_it_names_passes() {
+fn the_default_calibration_under_supports_the_wall_and_the_f_it_names_passes() {
     let r = check("wall-pressure");
     assert!(
         !r.passed,

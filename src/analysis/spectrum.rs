@@ -112,9 +112,68 @@ pub fn power_law_masses(x: f64, first_bin: u32, observed: &[u64]) -> Vec<f64> {
     w.iter().map(|v| v / wsum * total).collect()
 }
 
+/// Section 5's bins of Fig. 6(a) + (b) combined: (from, to, particles).
+pub const PAPER_FIG6_BINS: [(u32, u32, f64); 3] = [(4, 7, 49.0), (8, 15, 85.0), (16, 31, 62.0)];
+
+/// The mass (particles) in bins `from..=to` of many runs, per two runs (the
+/// paper pools two, Fig. 6(a) and (b)): the mean of two runs' sum, and the
+/// spread a pair of runs has about it, √2 × the runs' standard deviation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairBin {
+    /// Smallest particle count in the bin.
+    pub from: u32,
+    /// Largest.
+    pub to: u32,
+    /// Mean mass per two runs.
+    pub mean: f64,
+    /// Standard deviation of a pair of runs' mass in the bin.
+    pub sd: f64,
+}
+
+/// [`PairBin`]s of `runs` (each run's particle counts) in the given bins.
+pub fn per_two_runs(runs: &[Vec<u32>], bins: &[(u32, u32)]) -> Vec<PairBin> {
+    bins.iter()
+        .map(|&(from, to)| {
+            let masses: Vec<f64> = runs
+                .iter()
+                .map(|r| {
+                    r.iter()
+                        .filter(|&&c| c >= from && c <= to)
+                        .map(|&c| c as f64)
+                        .sum()
+                })
+                .collect();
+            let n = masses.len() as f64;
+            let mean = masses.iter().sum::<f64>() / n.max(1.0);
+            let var = if masses.len() > 1 {
+                masses.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (n - 1.0)
+            } else {
+                0.0
+            };
+            PairBin {
+                from,
+                to,
+                mean: 2.0 * mean,
+                sd: (2.0 * var).sqrt(),
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn per_two_runs_is_twice_the_mean_with_a_pairs_spread() {
+        let runs = vec![vec![5, 20, 1], vec![6, 1], vec![4, 4, 16]];
+        let b = per_two_runs(&runs, &[(4, 7), (16, 31)]);
+        // Bin 4–7: 5, 6, 8 per run: mean 19/3, sd 1.528.
+        assert!((b[0].mean - 2.0 * 19.0 / 3.0).abs() < 1e-12);
+        let sd1 = ((4.0f64 / 3.0).powi(2) + (1.0f64 / 3.0).powi(2) + (5.0f64 / 3.0).powi(2)) / 2.0;
+        assert!((b[0].sd - (2.0 * sd1).sqrt()).abs() < 1e-12);
+        assert!((b[1].mean - 2.0 * 12.0).abs() < 1e-12);
+    }
 
     #[test]
     fn bins_double_and_hold_every_object_once() {

@@ -10,6 +10,16 @@
 //! eccentricity e = √(1 + 2 E L² / (μ (G m₁ m₂)²)) with L = μ |r × v|, period
 //! P = 2π √(a³ / (G M)), and mass ratio q = m_small / m_large. Units: the code's
 //! (G = 1, R0 = 1), the period in free-fall times.
+//!
+//! **Stability of a hierarchy** (Mardling & Aarseth 2001, MNRAS 321, 398,
+//! eq. 90): an outer orbit about an inner binary of semi-major axis a_in is
+//! stable when its pericentre R_p = a_out (1 − e_out) satisfies
+//! R_p / a_in > 2.8 (1 + q_out)^(2/5) (1 + e_out)^(2/5) (1 − e_out)^(−6/5)
+//! (1 − 0.3 i / 180°), with q_out = m_out / m_in and i the mutual inclination
+//! of the two orbits in degrees. [`System::stability`] is the left side over
+//! the right: above 1, stable. For a pair of two bound systems the criterion
+//! is applied to each as the inner one and the smaller margin kept. A pair of
+//! objects has none.
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -35,6 +45,36 @@ pub struct System {
     pub mass_ratio: f64,
     /// Two-body energy of the pair, code units.
     pub energy: f64,
+    /// Mardling–Aarseth margin of a hierarchy (module docs): above 1 the
+    /// outer orbit is stable about its inner binary. `None` for a pair of
+    /// objects.
+    #[serde(default)]
+    pub stability: Option<f64>,
+}
+
+impl System {
+    /// Stable by the Mardling–Aarseth criterion (`None` for a pair of objects).
+    pub fn stable(&self) -> Option<bool> {
+        self.stability.map(|m| m > 1.0)
+    }
+}
+
+/// The Mardling–Aarseth margin (module docs) of an outer orbit (a_out, e_out,
+/// mass ratio m_out / m_in, mutual inclination in degrees) about an inner
+/// orbit of semi-major axis a_in.
+pub fn mardling_aarseth(
+    a_in: f64,
+    a_out: f64,
+    e_out: f64,
+    q_out: f64,
+    inclination_deg: f64,
+) -> f64 {
+    let threshold = 2.8
+        * (1.0 + q_out).powf(0.4)
+        * (1.0 + e_out).powf(0.4)
+        * (1.0 - e_out).powf(-1.2)
+        * (1.0 - 0.3 * inclination_deg / 180.0);
+    a_out * (1.0 - e_out) / a_in / threshold
 }
 
 #[derive(Debug, Clone)]
@@ -44,6 +84,8 @@ struct Node {
     mass: f64,
     pos: DVec3,
     vel: DVec3,
+    /// A bound system's own orbit: semi-major axis and unit angular momentum.
+    orbit: Option<(f64, DVec3)>,
 }
 
 /// The orbit of nodes a and b, if bound.
@@ -68,6 +110,27 @@ fn orbit(a: &Node, b: &Node) -> Option<System> {
     let e2 = 1.0 + 2.0 * energy * l * l / (mu * gmm * gmm);
     let period = 2.0 * std::f64::consts::PI * (semi_major_axis.powi(3) / m).sqrt();
     let (inner, outer) = if a.level >= b.level { (a, b) } else { (b, a) };
+    let eccentricity = e2.max(0.0).sqrt();
+    let h = r.cross(v);
+    let h = (h.length() > 0.0).then(|| h.normalize());
+    // Each bound node as the inner binary of this orbit; the smaller margin.
+    let stability = [(a, b), (b, a)]
+        .iter()
+        .filter_map(|(node, other)| {
+            let (a_in, h_in) = node.orbit?;
+            let i = match h {
+                Some(h) => h.dot(h_in).clamp(-1.0, 1.0).acos().to_degrees(),
+                None => 0.0,
+            };
+            Some(mardling_aarseth(
+                a_in,
+                semi_major_axis,
+                eccentricity,
+                other.mass / node.mass,
+                i,
+            ))
+        })
+        .reduce(f64::min);
     Some(System {
         members: inner
             .members
@@ -77,10 +140,11 @@ fn orbit(a: &Node, b: &Node) -> Option<System> {
             .collect(),
         level: a.level.max(b.level) + 1,
         semi_major_axis,
-        eccentricity: e2.max(0.0).sqrt(),
+        eccentricity,
         period_tff: units::code_to_tff(period),
         mass_ratio: m1.min(m2) / m1.max(m2),
         energy,
+        stability,
     })
 }
 
@@ -95,6 +159,7 @@ pub fn bound_systems(bodies: &Bodies, min_particles: u32) -> Vec<System> {
             mass: bodies.mass[i],
             pos: bodies.pos[i],
             vel: bodies.vel[i],
+            orbit: None,
         })
         .collect();
     let mut found = Vec::new();
@@ -114,12 +179,19 @@ pub fn bound_systems(bodies: &Bodies, min_particles: u32) -> Vec<System> {
         };
         let (b, a) = (nodes.swap_remove(j), nodes.swap_remove(i));
         let m = a.mass + b.mass;
+        let h = (b.pos - a.pos).cross(b.vel - a.vel);
+        let h = if h.length() > 0.0 {
+            h.normalize()
+        } else {
+            DVec3::Z
+        };
         nodes.push(Node {
             members: system.members.clone(),
             level: system.level,
             mass: m,
             pos: (a.pos * a.mass + b.pos * b.mass) / m,
             vel: (a.vel * a.mass + b.vel * b.mass) / m,
+            orbit: Some((system.semi_major_axis, h)),
         });
         found.push(system);
     }
@@ -134,8 +206,13 @@ pub fn describe(s: &System) -> String {
         (_, n) => format!("{n}-body hierarchy"),
     };
     let members: Vec<String> = s.members.iter().map(|m| m.to_string()).collect();
+    let stability = match s.stability {
+        Some(m) if m > 1.0 => format!(", stable (Mardling-Aarseth margin {m:.2})"),
+        Some(m) => format!(", unstable (Mardling-Aarseth margin {m:.2})"),
+        None => String::new(),
+    };
     format!(
-        "{kind} {}: a = {:.3} R0, e = {:.2}, P = {:.3} t_ff, q = {:.2}",
+        "{kind} {}: a = {:.3} R0, e = {:.2}, P = {:.3} t_ff, q = {:.2}{stability}",
         members.join(" + "),
         s.semi_major_axis,
         s.eccentricity,
@@ -207,5 +284,39 @@ mod tests {
         assert_eq!((s[1].members.clone(), s[1].level), (vec![1, 2, 3], 2));
         assert!(describe(&s[1]).starts_with("triple 1 + 2 + 3: a = "));
         assert!(s[1].semi_major_axis > 10.0 * s[0].semi_major_axis);
+        // A circular outer orbit 30 inner separations out: stable, by a wide margin.
+        assert_eq!(s[0].stability, None);
+        assert_eq!(s[1].stable(), Some(true));
+        assert!(describe(&s[1]).contains("stable (Mardling-Aarseth margin"));
+    }
+
+    #[test]
+    fn the_mardling_aarseth_criterion_is_its_published_threshold() {
+        // Coplanar, circular, equal outer mass: R_p/a_in > 2.8 × 2^0.4 = 3.695.
+        let edge = 2.8 * 2f64.powf(0.4);
+        assert!((mardling_aarseth(1.0, edge, 0.0, 1.0, 0.0) - 1.0).abs() < 1e-12);
+        assert!(mardling_aarseth(1.0, 0.99 * edge, 0.0, 1.0, 0.0) < 1.0);
+        // An eccentric outer orbit needs a much wider one: e = 0.5 raises the
+        // threshold by 1.5^0.4 × 0.5^-1.2 and halves the pericentre.
+        let e = 0.5;
+        let need = edge * 1.5f64.powf(0.4) * 0.5f64.powf(-1.2) / (1.0 - e);
+        assert!((mardling_aarseth(1.0, need, e, 1.0, 0.0) - 1.0).abs() < 1e-12);
+        // Retrograde (180°) orbits are stable closer in: 0.7 of the threshold.
+        assert!((mardling_aarseth(1.0, 0.7 * edge, 0.0, 1.0, 180.0) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn an_outer_orbit_grazing_its_inner_binary_is_bound_but_unstable() {
+        let mut b = Bodies::default();
+        kepler(&mut b, (1, 2), (0.1, 0.1), 0.05, 0.0, DVec3::ZERO);
+        // A companion on a bound but very eccentric orbit: at apocentre 0.3
+        // out, moving slowly, so its pericentre falls inside the binary's reach.
+        let v = 0.2 * (0.25f64 / 0.3).sqrt();
+        body(&mut b, 3, 0.05, DVec3::X * 0.3, DVec3::Y * v);
+        let s = bound_systems(&b, 3);
+        assert_eq!(s.len(), 2, "{s:?}");
+        assert_eq!(s[1].members.len(), 3);
+        assert!(s[1].eccentricity > 0.8, "{}", s[1].eccentricity);
+        assert_eq!(s[1].stable(), Some(false), "{}", describe(&s[1]));
     }
 }

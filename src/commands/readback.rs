@@ -115,9 +115,36 @@ pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
 
 pub fn spectrum(args: SpectrumArgs) -> anyhow::Result<ExitCode> {
     use larson::analysis::spectrum::{power_law_masses, spectrum};
-    // Every merged body's particle count, and each gas particle as a 1.
-    let mut counts: Vec<u32> = Vec::new();
+    // Every merged body's particle count, and each gas particle as a 1; one
+    // list per run (recording or seed).
+    let mut runs: Vec<Vec<u32>> = Vec::new();
     let mut steps = Vec::new();
+    if let Some(name) = &args.scene {
+        let (scene, _) = larson::Scene::find(name)?;
+        note!(
+            "running {name}'s parameters at seeds 1..={} ...",
+            args.seeds
+        );
+        let finals: Vec<anyhow::Result<(Vec<u32>, u64, f64)>> = {
+            use rayon::prelude::*;
+            (1..=args.seeds)
+                .into_par_iter()
+                .map(|seed| {
+                    let mut sim = larson::Simulation::new(
+                        scene.params(seed),
+                        larson::InitialConditions::Sphere,
+                    )?;
+                    let s = larson::run(&mut sim, &mut (), larson::RunOptions::default())?;
+                    Ok((sim.bodies().particles.clone(), s.steps, s.time_tff))
+                })
+                .collect()
+        };
+        for (seed, f) in (1..=args.seeds).zip(finals) {
+            let (counts, step, time_tff) = f?;
+            runs.push(counts);
+            steps.push(serde_json::json!({"seed": seed, "step": step, "time_tff": time_tff}));
+        }
+    }
     for path in &args.files {
         let rec = Recording::open(path)?;
         warn_if_truncated(&rec);
@@ -125,15 +152,22 @@ pub fn spectrum(args: SpectrumArgs) -> anyhow::Result<ExitCode> {
             Some(t) => rec.at(t)?,
             None => rec.steps.last().expect("an opened recording holds a step"),
         };
-        counts.extend(std::iter::repeat_n(1, step.gas));
+        let mut counts: Vec<u32> = std::iter::repeat_n(1, step.gas).collect();
         counts.extend(step.bodies.iter().map(|b| b.particles));
+        runs.push(counts);
         steps.push(serde_json::json!({
             "file": path.display().to_string(),
             "step": step.step,
             "time_tff": step.time_tff,
         }));
     }
+    let counts: Vec<u32> = runs.iter().flatten().copied().collect();
     let s = spectrum(&counts, args.fit_from);
+    let spans: Vec<(u32, u32)> = larson::analysis::spectrum::PAPER_FIG6_BINS
+        .iter()
+        .map(|b| (b.0, b.1))
+        .collect();
+    let pairs = larson::analysis::spectrum::per_two_runs(&runs, &spans);
     let fitted_bins: Vec<u64> = s
         .bins
         .iter()
@@ -149,12 +183,19 @@ pub fn spectrum(args: SpectrumArgs) -> anyhow::Result<ExitCode> {
             json["power_law_masses"] = serde_json::to_value(at_x(x))?;
         }
         json["x1_masses"] = serde_json::to_value(at_x(1.0))?;
+        json["per_two_runs"] = serde_json::to_value(&pairs)?;
         out!("{}", serde_json::to_string_pretty(&json)?);
+        chart(&args, &s, &runs)?;
         return Ok(ExitCode::SUCCESS);
     }
     out!(
-        "{} recording(s), {} bodies (gas particles count as 1)",
-        args.files.len(),
+        "{} {}, {} bodies (gas particles count as 1)",
+        runs.len(),
+        if args.scene.is_some() {
+            "run(s)"
+        } else {
+            "recording(s)"
+        },
         counts.len()
     );
     out!("{:>11} {:>8} {:>10}", "particles", "objects", "mass");
@@ -196,5 +237,91 @@ pub fn spectrum(args: SpectrumArgs) -> anyhow::Result<ExitCode> {
             s.fit_from
         ),
     }
+    if runs.len() >= 2 {
+        let paper: Vec<String> = pairs
+            .iter()
+            .zip(larson::analysis::spectrum::PAPER_FIG6_BINS)
+            .map(|(b, p)| {
+                format!(
+                    "{}–{}: {:.0} ± {:.0} (Larson {:.0})",
+                    b.from, b.to, b.mean, b.sd, p.2
+                )
+            })
+            .collect();
+        out!(
+            "per two runs (the paper pools Fig. 6(a) and (b)), mean ± spread of a pair: {}",
+            paper.join("; ")
+        );
+        if let Some(x) = s.exponent {
+            out!("fitted x = {x:.2} against the paper's 0.79 (its fit) and 1 (its accretion hierarchy)");
+        }
+    }
+    chart(&args, &s, &runs)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The spectrum chart, where `--prefix` (or `--scene`'s default) asks for
+/// one: the mass per bin from 2 particles up, per two runs, the paper's
+/// three bins, and power laws at the fitted x and at x = 1 over the bins from
+/// `--fit-from`.
+fn chart(
+    args: &SpectrumArgs,
+    s: &larson::analysis::spectrum::Spectrum,
+    runs: &[Vec<u32>],
+) -> anyhow::Result<()> {
+    use larson::analysis::spectrum::{per_two_runs, power_law_masses, PAPER_FIG6_BINS};
+    use larson::render::chart::{spectrum_chart, SpectrumBin};
+    let Some(prefix) = args.prefix.clone().or_else(|| {
+        args.scene
+            .as_ref()
+            .map(|n| std::path::PathBuf::from(format!("recordings/spectrum-{n}")))
+    }) else {
+        return Ok(());
+    };
+    let spans: Vec<(u32, u32)> = s
+        .bins
+        .iter()
+        .filter(|b| b.from >= 2)
+        .map(|b| (b.from, b.to))
+        .collect();
+    let pairs = per_two_runs(runs, &spans);
+    let bins: Vec<SpectrumBin> = pairs
+        .iter()
+        .map(|p| SpectrumBin {
+            from: p.from,
+            to: p.to,
+            ours: p.mean,
+            sd: p.sd,
+            paper: PAPER_FIG6_BINS.iter().find(|b| b.0 == p.from).map(|b| b.2),
+        })
+        .collect();
+    let from = args.fit_from.next_power_of_two();
+    let fitted: Vec<u64> = pairs
+        .iter()
+        .filter(|p| p.from >= from)
+        .map(|p| p.mean.round() as u64)
+        .collect();
+    let skip = pairs.iter().filter(|p| p.from < from).count();
+    let law = |x: f64| -> Vec<f64> {
+        let mut v = vec![0.0; skip];
+        v.extend(power_law_masses(x, from.trailing_zeros(), &fitted));
+        v
+    };
+    let mut laws = Vec::new();
+    if let Some(x) = s.exponent {
+        laws.push((format!("power law, fitted x = {x:.2}"), law(x)));
+    }
+    laws.push(("power law, x = 1".to_string(), law(1.0)));
+    if let Some(dir) = prefix.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| anyhow::anyhow!("--prefix {}: {e}", prefix.display()))?;
+    }
+    let title = format!("Mass spectrum: {} run(s), per two runs", runs.len());
+    spectrum_chart(&prefix, &title, &bins, &laws)?;
+    out!(
+        "chart: {}.svg and {}.png",
+        prefix.display(),
+        prefix.display()
+    );
+    Ok(())
 }

@@ -383,3 +383,132 @@ fn draw_precision<DB: DrawingBackend>(
         .map_err(e)?;
     Ok(())
 }
+
+/// One bin of the spectrum chart: particles from..=to, our mass per two runs
+/// with its spread, and the paper's where it has one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpectrumBin {
+    /// Smallest particle count.
+    pub from: u32,
+    /// Largest.
+    pub to: u32,
+    /// Our mass per two runs, particles.
+    pub ours: f64,
+    /// Its spread (standard deviation of a pair of runs).
+    pub sd: f64,
+    /// The paper's (Fig. 6(a) + (b)), if it has the bin.
+    pub paper: Option<f64>,
+}
+
+/// The mass spectrum to `PREFIX.{svg,png}`: mass per factor-two bin against
+/// the bin's mass, log-log; ours with its spread, the paper's bins, and the
+/// power laws `laws` (a legend name and the mass they put in each bin).
+pub fn spectrum_chart(
+    prefix: &Path,
+    title: &str,
+    bins: &[SpectrumBin],
+    laws: &[(String, Vec<f64>)],
+) -> Result<()> {
+    render(
+        prefix,
+        |r| draw_spectrum(r, title, bins, laws),
+        |r| draw_spectrum(r, title, bins, laws),
+    )
+}
+
+fn draw_spectrum<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    bins: &[SpectrumBin],
+    laws: &[(String, Vec<f64>)],
+) -> DrawResult {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    // x: the bin's geometric centre, particles.
+    let centre = |b: &SpectrumBin| ((b.from as f64) * (b.to as f64 + 1.0)).sqrt();
+    let x_lo = bins.first().map_or(1.0, |b| b.from as f64 * 0.8);
+    let x_hi = bins.last().map_or(64.0, |b| (b.to as f64 + 1.0) * 1.25);
+    let y_hi = bins
+        .iter()
+        .map(|b| (b.ours + b.sd).max(b.paper.unwrap_or(0.0)))
+        .chain(laws.iter().flat_map(|l| l.1.iter().copied()))
+        .fold(10.0, f64::max)
+        * 1.5;
+    let y_lo = bins
+        .iter()
+        .map(|b| (b.ours - b.sd).max(b.ours * 0.5))
+        .chain(bins.iter().filter_map(|b| b.paper))
+        .filter(|v| *v > 0.0)
+        .fold(y_hi / 10.0, f64::min)
+        * 0.6;
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d((x_lo..x_hi).log_scale(), (y_lo..y_hi).log_scale())
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("object mass, particles (factor-two bins)")
+        .y_desc("mass in the bin, particles per two runs")
+        .draw()
+        .map_err(e)?;
+    let ours = RGBColor(40, 120, 200);
+    let pts: Vec<(f64, f64)> = bins
+        .iter()
+        .filter(|b| b.ours > 0.0)
+        .map(|b| (centre(b), b.ours))
+        .collect();
+    chart
+        .draw_series(pts.iter().map(|&p| Circle::new(p, 5, ours.filled())))
+        .map_err(e)?
+        .label("ours (mean ± spread of a pair of runs)")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 5, ours.filled()));
+    chart
+        .draw_series(bins.iter().filter(|b| b.ours > 0.0).map(|b| {
+            PathElement::new(
+                [
+                    (centre(b), (b.ours - b.sd).max(1.0)),
+                    (centre(b), b.ours + b.sd),
+                ],
+                ours,
+            )
+        }))
+        .map_err(e)?;
+    let paper: Vec<(f64, f64)> = bins
+        .iter()
+        .filter_map(|b| b.paper.map(|p| (centre(b), p)))
+        .collect();
+    chart
+        .draw_series(
+            paper
+                .iter()
+                .map(|&p| Circle::new(p, 7, BLACK.stroke_width(2))),
+        )
+        .map_err(e)?
+        .label("Larson, Fig. 6(a) + (b)")
+        .legend(|(x, y)| Circle::new((x + 10, y), 6, BLACK.stroke_width(2)));
+    for (k, (name, masses)) in laws.iter().enumerate() {
+        let color = palette(k);
+        let line: Vec<(f64, f64)> = bins
+            .iter()
+            .zip(masses)
+            .filter(|(_, m)| **m > 0.0)
+            .map(|(b, &m)| (centre(b), m))
+            .collect();
+        chart
+            .draw_series(DashedLineSeries::new(line, 6, 4, color.stroke_width(2)))
+            .map_err(e)?
+            .label(name.clone())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}

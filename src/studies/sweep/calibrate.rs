@@ -534,6 +534,9 @@ mod tests {
             object_particles: particles.into(),
             steps: 1,
             energy_budget_residual: 0.0,
+            binaries: None,
+            multiplicity: None,
+            binary_fraction: None,
         }
     }
 

@@ -174,6 +174,18 @@ pub struct Row {
     /// Final energy-budget residual.
     #[serde(serialize_with = "shortest")]
     pub energy_budget_residual: f64,
+    /// Bound pairs of objects at the end (binaries, the hierarchy's first
+    /// level; `analysis::systems`). Empty in files without the column.
+    #[serde(default)]
+    pub binaries: Option<u32>,
+    /// Objects in the largest bound system at the end: 2 a binary, 3 a triple…;
+    /// 1 with objects but no system, 0 with none.
+    #[serde(default)]
+    pub multiplicity: Option<u32>,
+    /// The share of the objects that are members of a binary, 0–1 (0 with no
+    /// object).
+    #[serde(default, serialize_with = "shortest_opt")]
+    pub binary_fraction: Option<f64>,
 }
 
 /// The key a row is known by (for resume, shards and merge): α and β (bits),
@@ -379,6 +391,14 @@ impl SweepSpec {
 pub fn run_job(job: &Job, t_end_tff: f64) -> Result<Row> {
     let mut sim = Simulation::new(job.params(t_end_tff), InitialConditions::Sphere)?;
     let s = run::run(&mut sim, &mut (), RunOptions::default())?;
+    let systems = crate::analysis::systems::bound_systems(sim.bodies(), job.min_particles);
+    let binaries: Vec<_> = systems.iter().filter(|x| x.level == 1).collect();
+    let in_binaries: usize = binaries.iter().map(|x| x.members.len()).sum();
+    let multiplicity = systems
+        .iter()
+        .map(|x| x.members.len())
+        .max()
+        .unwrap_or(usize::from(s.object_count > 0));
     Ok(Row {
         alpha: job.alpha,
         beta: job.beta,
@@ -401,6 +421,13 @@ pub fn run_job(job: &Job, t_end_tff: f64) -> Result<Row> {
             .join(";"),
         steps: s.steps,
         energy_budget_residual: s.energy_budget_residual,
+        binaries: Some(binaries.len() as u32),
+        multiplicity: Some(multiplicity as u32),
+        binary_fraction: Some(if s.object_count > 0 {
+            in_binaries as f64 / s.object_count as f64
+        } else {
+            0.0
+        }),
     })
 }
 
@@ -538,6 +565,17 @@ fn shortest<S: serde::Serializer>(x: &f64, s: S) -> std::result::Result<S::Ok, S
     s.collect_str(x)
 }
 
+/// [`shortest`], or an empty field for `None`.
+fn shortest_opt<S: serde::Serializer>(
+    x: &Option<f64>,
+    s: S,
+) -> std::result::Result<S::Ok, S::Error> {
+    match x {
+        Some(x) => s.collect_str(x),
+        None => s.serialize_none(),
+    }
+}
+
 /// `rows` as CSV lines (LF-terminated), with the header line first if `header`.
 pub fn csv_text(rows: &[Row], header: bool) -> Result<String> {
     let fail = |e: &dyn std::fmt::Display| Error::output("(sweep CSV in memory)", e);
@@ -572,6 +610,9 @@ pub fn header() -> String {
         object_particles: String::new(),
         steps: 0,
         energy_budget_residual: 0.0,
+        binaries: None,
+        multiplicity: None,
+        binary_fraction: None,
     };
     csv_text(&[any], true)
         .ok()
@@ -644,6 +685,9 @@ mod tests {
             object_particles: "26;14;12".into(),
             steps: 12970,
             energy_budget_residual: -1.2e-7,
+            binaries: Some(1),
+            multiplicity: Some(3),
+            binary_fraction: Some(2.0 / 3.0),
         }
     }
 
@@ -652,11 +696,12 @@ mod tests {
         assert_eq!(
             header(),
             "alpha,beta,seed,n,neighbours,min_particles,pressure_calibration,pair_rule,merged_pressure,t_end_tff,object_count,\
-             largest_share,accreted_share,object_particles,steps,energy_budget_residual"
+             largest_share,accreted_share,object_particles,steps,energy_budget_residual,\
+             binaries,multiplicity,binary_fraction"
         );
         assert_eq!(
             row_line(&row(0.25, 1)).unwrap(),
-            "0.25,0.3,1,150,1,3,0.6,union,1,4,3,0.17333333333333298,0.346666666666666,26;14;12,12970,-0.00000012"
+            "0.25,0.3,1,150,1,3,0.6,union,1,4,3,0.17333333333333298,0.346666666666666,26;14;12,12970,-0.00000012,1,3,0.6666666666666666"
         );
     }
 

@@ -30,6 +30,55 @@ pub struct Cell {
     pub larson_objects: Option<f64>,
     /// Larson's Table 2 value.
     pub larson_largest_pct: Option<f64>,
+    /// The bound systems at the end, over the runs whose rows hold them
+    /// (`None` if none does).
+    pub systems: Option<CellSystems>,
+}
+
+/// A cell's bound systems (`analysis::systems`), over its runs that hold them.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CellSystems {
+    /// Runs counted.
+    pub runs: usize,
+    /// Runs ending with at least one binary, percent.
+    pub with_binary_pct: f64,
+    /// Mean binaries per run.
+    pub binaries: f64,
+    /// Mean of each run's largest system's multiplicity.
+    pub multiplicity: f64,
+    /// Objects in binaries over all objects, pooled over the runs, percent.
+    pub in_binaries_pct: f64,
+}
+
+fn systems_of(rows: &[&Row]) -> Option<CellSystems> {
+    let have: Vec<(u32, u32, f64, usize)> = rows
+        .iter()
+        .filter_map(|r| {
+            Some((
+                r.binaries?,
+                r.multiplicity?,
+                r.binary_fraction?,
+                r.object_count,
+            ))
+        })
+        .collect();
+    if have.is_empty() {
+        return None;
+    }
+    let n = have.len() as f64;
+    let objects: usize = have.iter().map(|h| h.3).sum();
+    let in_binaries: f64 = have.iter().map(|h| h.2 * h.3 as f64).sum();
+    Some(CellSystems {
+        runs: have.len(),
+        with_binary_pct: 100.0 * have.iter().filter(|h| h.0 > 0).count() as f64 / n,
+        binaries: have.iter().map(|h| h.0 as f64).sum::<f64>() / n,
+        multiplicity: have.iter().map(|h| h.1 as f64).sum::<f64>() / n,
+        in_binaries_pct: if objects > 0 {
+            100.0 * in_binaries / objects as f64
+        } else {
+            0.0
+        },
+    })
 }
 
 impl Cell {
@@ -207,6 +256,7 @@ pub fn cells(rows: &[Row]) -> Vec<Cell> {
                 accreted_pct,
                 larson_objects: lookup(&TABLE_1, alpha, beta),
                 larson_largest_pct: lookup(&TABLE_2, alpha, beta),
+                systems: systems_of(&cell),
             }
         })
         .collect()
@@ -286,6 +336,35 @@ pub fn markdown(cells: &[Cell], t_end: f64, setup: Option<&Setup>) -> String {
         }
         out.push('\n');
     }
+    if cells.iter().any(|c| c.systems.is_some()) {
+        let with = setup.map_or(String::new(), |s| format!(" ({})", s.describe()));
+        out.push_str(&format!(
+            "Bound systems at {t_end} t_ff{with}: runs ending with a binary · binaries per run · objects in binaries · mean largest multiplicity (Larson: \"binary systems and hierarchical multiple systems are frequently obtained\")\n\n| α | M/M_J |"
+        ));
+        for b in &betas {
+            out.push_str(&format!(" β = {b:.2} |"));
+        }
+        out.push_str("\n|---|---|");
+        for _ in &betas {
+            out.push_str("---|");
+        }
+        out.push('\n');
+        for &a in &alphas {
+            out.push_str(&format!("| {a:.2} | {:.1} |", (2.0 * a).powf(-1.5)));
+            for &b in &betas {
+                let text = match find(a, b).and_then(|c| c.systems.as_ref()) {
+                    None => " — |".to_string(),
+                    Some(s) => format!(
+                        " {:.0} % · {:.1} · {:.0} % · {:.1} |",
+                        s.with_binary_pct, s.binaries, s.in_binaries_pct, s.multiplicity
+                    ),
+                };
+                out.push_str(&text);
+            }
+            out.push('\n');
+        }
+        out.push('\n');
+    }
     let t1: Vec<bool> = cells.iter().filter_map(Cell::objects_ok).collect();
     let t2: Vec<bool> = cells.iter().filter_map(Cell::largest_ok).collect();
     out.push_str(&format!(
@@ -321,6 +400,9 @@ mod tests {
             object_particles: String::new(),
             steps: 1,
             energy_budget_residual: 0.0,
+            binaries: None,
+            multiplicity: None,
+            binary_fraction: None,
         }
     }
 
@@ -361,6 +443,7 @@ mod tests {
             accreted_pct: 0.0,
             larson_objects: Some(larson),
             larson_largest_pct: Some(larson_pct),
+            systems: None,
         };
         // Small counts: within 1 object.
         assert_eq!(cell(3.0, 2.1, 0.0, 0.0).objects_ok(), Some(true));
@@ -387,6 +470,29 @@ mod tests {
         assert!(text.contains("3.0 ± 0.0 (2.7) |"), "{text}");
         assert_eq!(text.matches("Table 1.").count(), 1);
         assert_eq!(text.matches("Table 2.").count(), 1);
+        // Rows without the bound-system columns: no such table.
+        assert!(!text.contains("Bound systems"), "{text}");
+    }
+
+    #[test]
+    fn a_cell_counts_its_runs_with_binaries_and_pools_the_binary_fraction() {
+        let with = |b: u32, m: u32, f: f64, objects: usize| Row {
+            binaries: Some(b),
+            multiplicity: Some(m),
+            binary_fraction: Some(f),
+            ..row(0.25, 0.3, 1, objects, 0.1)
+        };
+        // Two runs: 4 objects, one binary (2 of 4 in it); 2 objects, none.
+        let rows = [with(1, 3, 0.5, 4), with(0, 1, 0.0, 2)];
+        let c = &cells(&rows)[0];
+        let s = c.systems.as_ref().unwrap();
+        assert_eq!(
+            (s.runs, s.with_binary_pct, s.binaries, s.multiplicity),
+            (2, 50.0, 0.5, 2.0)
+        );
+        assert!((s.in_binaries_pct - 100.0 * 2.0 / 6.0).abs() < 1e-12);
+        let text = markdown(&cells(&rows), 4.0, None);
+        assert!(text.contains("| 50 % · 0.5 · 33 % · 2.0 |"), "{text}");
     }
 
     #[test]

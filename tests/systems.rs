@@ -1,0 +1,90 @@
+//! The paper's claims about bound systems and the mass spectrum, over several
+//! seeds of the figures' parameters (each run to its scene's end, unrecorded):
+//! "binary systems and hierarchical multiple systems are frequently obtained",
+//! and section 5's spectrum of Fig. 6(a) + (b). Each test states the range it
+//! measured; a change of scheme that moves a result out of it fails.
+
+use larson::analysis::spectrum::{per_two_runs, spectrum, PAPER_FIG6_BINS};
+use larson::analysis::systems::bound_systems;
+use larson::{InitialConditions, RunOptions, Scene, Simulation};
+use rayon::prelude::*;
+
+/// The final state of `scene`'s parameters at `seed`.
+fn final_state(scene: &str, seed: u64) -> Simulation {
+    let (s, _) = Scene::find(scene).unwrap();
+    let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere).unwrap();
+    larson::run(&mut sim, &mut (), RunOptions::default()).unwrap();
+    sim
+}
+
+/// Figs. 2–5's parameters, seeds 1–4 (16 runs): the share of runs that end
+/// with at least one bound pair of objects, and with a hierarchy (a bound
+/// system of three or more). Measured: 16 of 16 end with a binary, 15 of 16
+/// with a hierarchy ("frequently obtained": yes). Held to at least 3/4 and
+/// 5/8.
+#[test]
+fn most_runs_of_the_figure_2_to_5_clouds_end_with_a_binary_and_many_with_a_hierarchy() {
+    let jobs: Vec<(&str, u64)> = ["fig2", "fig3", "fig4", "fig5"]
+        .iter()
+        .flat_map(|s| (1..=4).map(move |seed| (*s, seed)))
+        .collect();
+    let ends: Vec<(bool, bool)> = jobs
+        .par_iter()
+        .map(|&(scene, seed)| {
+            let sim = final_state(scene, seed);
+            let systems = bound_systems(sim.bodies(), sim.params().min_particles);
+            (
+                systems.iter().any(|s| s.level == 1),
+                systems.iter().any(|s| s.members.len() >= 3),
+            )
+        })
+        .collect();
+    let n = ends.len() as f64;
+    let binary = ends.iter().filter(|e| e.0).count() as f64 / n;
+    let hierarchy = ends.iter().filter(|e| e.1).count() as f64 / n;
+    eprintln!("figs 2-5, seeds 1-4: {binary:.3} of runs end with a binary, {hierarchy:.3} with a hierarchy");
+    assert!(binary >= 0.75, "{binary} of runs end with a binary");
+    assert!(
+        hierarchy >= 0.625,
+        "{hierarchy} of runs end with a hierarchy"
+    );
+}
+
+/// Fig. 6's parameters, seeds 1–8: the mass in the paper's bins of 4–7, 8–15
+/// and 16–31 particles, per two runs (the paper pools 6(a) and (b)), with the
+/// spread a pair of runs has. Measured: 20.5 ± 10.8, 29.0 ± 12.4 and
+/// 69.8 ± 28.8 particles against Larson's 49, 85 and 62; x = 0.745 against his
+/// 0.79. The two small bins disagree with the paper by more than a pair's
+/// spread (ours put the mass in fewer, larger objects); the 16–31 bin and x
+/// agree. Each bin is held to its mean ± about two standard errors (the
+/// spread / √(runs / 2)), x to 0.55–0.95, and the two small bins below the
+/// paper's.
+#[test]
+fn the_fig6_spectrum_pooled_over_seeds_against_the_papers_bins() {
+    let runs: Vec<Vec<u32>> = (1..=8u64)
+        .into_par_iter()
+        .map(|seed| final_state("fig6", seed).bodies().particles.clone())
+        .collect();
+    let spans: Vec<(u32, u32)> = PAPER_FIG6_BINS.iter().map(|b| (b.0, b.1)).collect();
+    let pairs = per_two_runs(&runs, &spans);
+    let pooled: Vec<u32> = runs.iter().flatten().copied().collect();
+    let x = spectrum(&pooled, 4).exponent.unwrap();
+    for (p, paper) in pairs.iter().zip(PAPER_FIG6_BINS) {
+        eprintln!(
+            "fig6, seeds 1-8: bin {}-{}: {:.1} ± {:.1} per two runs (Larson {})",
+            p.from, p.to, p.mean, p.sd, paper.2
+        );
+    }
+    eprintln!("fitted x = {x:.3}");
+    for (p, (lo, hi)) in pairs.iter().zip([(10.0, 31.0), (16.0, 42.0), (41.0, 99.0)]) {
+        assert!(
+            (lo..=hi).contains(&p.mean),
+            "bin {}-{}: {} per two runs, outside the measured {lo}-{hi}",
+            p.from,
+            p.to,
+            p.mean
+        );
+    }
+    assert!(pairs[0].mean < PAPER_FIG6_BINS[0].2 && pairs[1].mean < PAPER_FIG6_BINS[1].2);
+    assert!((0.55..=0.95).contains(&x), "x = {x}");
+}
