@@ -88,3 +88,52 @@ fn the_fig6_spectrum_pooled_over_seeds_against_the_papers_bins() {
     assert!(pairs[0].mean < PAPER_FIG6_BINS[0].2 && pairs[1].mean < PAPER_FIG6_BINS[1].2);
     assert!((0.55..=0.95).contains(&x), "x = {x}");
 }
+
+/// fig2 at seed 1 ends as a bound binary, and a recording says so by itself:
+/// the last recorded step's systems, read back from the `.rrd` and the
+/// `.mcap`, are the run's own (every field, bit for bit), with the binary's
+/// a, e and mass ratio as measured: 26 + 14 particles, a = 0.073 R0,
+/// e = 0.11, q = 0.54.
+#[test]
+fn fig2_ends_as_a_binary_and_its_recordings_hold_its_orbit() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, seed) = Scene::find("fig2").unwrap();
+    for file in ["fig2.rrd", "fig2.mcap"] {
+        let path = dir.path().join(file);
+        let mut sim = Simulation::new(scene.params(seed), InitialConditions::Sphere).unwrap();
+        let options = larson::RecordOptions {
+            log_every: 1000,
+            force_diagnostics: false,
+            ..larson::RecordOptions::default()
+        };
+        let mut rec = larson::create_recorder(&path, "fig2", options).unwrap();
+        larson::run(&mut sim, &mut rec, RunOptions::default()).unwrap();
+        let from_run = bound_systems(sim.bodies(), sim.params().min_particles);
+        let recording = larson::Recording::open(&path).unwrap();
+        let last = recording.steps.last().unwrap();
+        assert_eq!(last.systems, from_run, "{file}");
+        let binary = last
+            .systems
+            .iter()
+            .find(|s| s.level == 1)
+            .expect("fig2 ends with a binary");
+        assert!(
+            (binary.semi_major_axis - 0.073).abs() < 0.002,
+            "{file}: a = {}",
+            binary.semi_major_axis
+        );
+        assert!(
+            (binary.eccentricity - 0.11).abs() < 0.01,
+            "{file}: e = {}",
+            binary.eccentricity
+        );
+        assert!(
+            (binary.mass_ratio - 14.0 / 26.0).abs() < 1e-9,
+            "{file}: q = {}",
+            binary.mass_ratio
+        );
+        // `inspect` at the end lists it.
+        let view = recording.inspect(4.0).unwrap();
+        assert_eq!(view.systems, from_run);
+    }
+}

@@ -50,12 +50,50 @@ pub struct System {
     /// objects.
     #[serde(default)]
     pub stability: Option<f64>,
+    /// The pair's centre of mass, R0.
+    #[serde(default)]
+    pub centre: [f64; 3],
+    /// Unit vector from the centre of mass towards the lighter node's
+    /// pericentre (any unit vector in the plane for a circular orbit).
+    #[serde(default)]
+    pub periapsis: [f64; 3],
+    /// Unit normal of the orbit plane (the relative angular momentum).
+    #[serde(default)]
+    pub normal: [f64; 3],
+    /// The lighter node's share of the pair's mass.
+    #[serde(default)]
+    pub light_share: f64,
 }
 
 impl System {
     /// Stable by the Mardling–Aarseth criterion (`None` for a pair of objects).
     pub fn stable(&self) -> Option<bool> {
         self.stability.map(|m| m > 1.0)
+    }
+}
+
+impl System {
+    /// `n` points of the lighter node's osculating orbit about the pair's
+    /// centre of mass (an ellipse with the centre of mass at a focus), closed
+    /// (the last point is the first). Empty for a degenerate orbit.
+    pub fn orbit_points(&self, n: usize) -> Vec<[f64; 3]> {
+        let (p, w) = (DVec3::from(self.periapsis), DVec3::from(self.normal));
+        if n < 3 || p.length() < 0.5 || w.length() < 0.5 {
+            return Vec::new();
+        }
+        let q = w.cross(p);
+        let (a, e) = (self.semi_major_axis, self.eccentricity.min(0.999));
+        // The lighter node's orbit about the centre of mass is the relative
+        // orbit scaled by the heavier node's share.
+        let scale = 1.0 - self.light_share;
+        let centre = DVec3::from(self.centre);
+        (0..=n)
+            .map(|k| {
+                let theta = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+                let r = scale * a * (1.0 - e * e) / (1.0 + e * theta.cos());
+                (centre + r * (theta.cos() * p + theta.sin() * q)).to_array()
+            })
+            .collect()
     }
 }
 
@@ -113,6 +151,16 @@ fn orbit(a: &Node, b: &Node) -> Option<System> {
     let eccentricity = e2.max(0.0).sqrt();
     let h = r.cross(v);
     let h = (h.length() > 0.0).then(|| h.normalize());
+    // Eccentricity vector of the relative orbit, pointing to pericentre.
+    let e_vec = v.cross(r.cross(v)) / m - r / d;
+    let normal = h.unwrap_or(DVec3::Z);
+    let periapsis = if e_vec.length() > 1e-9 {
+        e_vec.normalize()
+    } else {
+        r / d
+    };
+    // From the heavier node towards the lighter one: flip if a is lighter.
+    let periapsis = if m1 < m2 { -periapsis } else { periapsis };
     // Each bound node as the inner binary of this orbit; the smaller margin.
     let stability = [(a, b), (b, a)]
         .iter()
@@ -145,6 +193,10 @@ fn orbit(a: &Node, b: &Node) -> Option<System> {
         mass_ratio: m1.min(m2) / m1.max(m2),
         energy,
         stability,
+        centre: ((a.pos * m1 + b.pos * m2) / m).to_array(),
+        periapsis: periapsis.to_array(),
+        normal: normal.to_array(),
+        light_share: m1.min(m2) / m,
     })
 }
 
@@ -288,6 +340,34 @@ mod tests {
         assert_eq!(s[0].stability, None);
         assert_eq!(s[1].stable(), Some(true));
         assert!(describe(&s[1]).contains("stable (Mardling-Aarseth margin"));
+    }
+
+    #[test]
+    fn the_drawn_orbit_is_the_lighter_bodys_ellipse_about_the_centre_of_mass() {
+        let mut b = Bodies::default();
+        kepler(&mut b, (1, 2), (0.2, 0.1), 0.05, 0.4, DVec3::ZERO);
+        let s = &bound_systems(&b, 3)[0];
+        let pts = s.orbit_points(64);
+        assert_eq!(pts.len(), 65);
+        assert_eq!(pts[0], pts[64]);
+        // The lighter body (id 2, at +x at apocentre) is at 2/3 of the relative
+        // distance from the centre of mass: pericentre 2/3 a (1 − e) on its side
+        // of the orbit, apocentre 2/3 a (1 + e) opposite.
+        let r: Vec<f64> = pts.iter().map(|p| DVec3::from(*p).length()).collect();
+        let (lo, hi) = r
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
+        assert!((lo - 2.0 / 3.0 * 0.05 * 0.6).abs() < 1e-12, "{lo}");
+        assert!((hi - 2.0 / 3.0 * 0.05 * 1.4).abs() < 1e-4, "{hi}");
+        // Started at apocentre on +x: the apocentre point is the body's position.
+        let at_apo = pts[32];
+        assert!(
+            (DVec3::from(at_apo) - b.pos[1]).length() < 1e-12,
+            "{at_apo:?} vs {:?}",
+            b.pos[1]
+        );
+        // In the orbit plane (z = 0).
+        assert!(pts.iter().all(|p| p[2].abs() < 1e-12));
     }
 
     #[test]

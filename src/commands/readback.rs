@@ -107,6 +107,9 @@ pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
             .iter()
             .map(|o| (o.id, o.particles, o.mass_share, &o.position)),
     )?;
+    for s in &view.systems {
+        out!("bound system: {}", larson::analysis::systems::describe(s));
+    }
     for w in &view.warnings {
         out!("recorded warning: {w}");
     }

@@ -43,6 +43,13 @@ pub const DISC_FACE_ON_CENTRE: &str = "disc/face_on/centre";
 /// The 3D scene's root (its view coordinates are logged here).
 pub const WORLD: &str = "world";
 
+/// Bound systems' osculating orbits (`analysis::systems`), 3D.
+pub const ORBITS: &str = "world/orbits";
+/// The orbits in the XY view.
+pub const XY_ORBITS: &str = "xy/orbits";
+/// The orbits in the XZ view.
+pub const XZ_ORBITS: &str = "xz/orbits";
+
 /// A projection of the 3D positions onto two axes, as the paper draws them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Projection {

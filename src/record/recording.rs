@@ -28,6 +28,11 @@ pub struct StepRecord {
     pub object_count: usize,
     /// The largest object's share of the mass, as the run computed it.
     pub largest_share: f64,
+    /// The bound systems among the objects, as the recorder found them from
+    /// the run's full state (empty in recordings made before they were
+    /// recorded).
+    #[serde(default)]
+    pub systems: Vec<crate::analysis::systems::System>,
 }
 
 /// A recording read back: its steps, its events, and what it holds at a
@@ -108,6 +113,9 @@ pub struct Inspection {
     pub complete: bool,
     /// The warnings the run recorded about itself.
     pub warnings: Vec<String>,
+    /// The bound systems among the objects at the step (members, a, e,
+    /// period, mass ratio, level, stability); empty in older recordings.
+    pub systems: Vec<crate::analysis::systems::System>,
 }
 
 impl Recording {
@@ -228,6 +236,7 @@ impl Recording {
             params: self.params.clone(),
             complete: self.complete,
             warnings: self.warnings.clone(),
+            systems: s.systems.clone(),
         })
     }
 }

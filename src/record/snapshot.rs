@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::style;
 use crate::analysis::disc::{self, Disc};
+use crate::analysis::systems::{bound_systems, System};
 use crate::physics::diagnostics::Diagnostics;
 use crate::physics::events::Event;
 use crate::physics::simulation::Simulation;
@@ -62,6 +63,8 @@ pub struct Snapshot {
     pub diagnostics: Diagnostics,
     /// The step's events.
     pub events: Vec<Event>,
+    /// The bound systems among the objects (`analysis::systems`).
+    pub systems: Vec<System>,
 }
 
 /// Per-body acceleration arrows, lengths log-scaled.
@@ -134,6 +137,7 @@ impl Snapshot {
             disc: disc::analyse(b, disc::DISC_RADIUS),
             diagnostics: sim.diagnostics().clone(),
             events: sim.events().to_vec(),
+            systems: bound_systems(b, sim.params().min_particles),
         }
     }
 }

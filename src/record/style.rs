@@ -62,6 +62,20 @@ pub const GAS_RADIUS: f64 = 0.008;
 pub const DISC_MEMBER_RADIUS: f64 = GAS_RADIUS / 2.0;
 /// Radius of a neighbour-pair line in 3D, R0 (Rerun's line radius).
 pub const PAIR_LINE_RADIUS: f64 = 0.002;
+/// Thickness of the drawn orbits of bound systems, R0.
+pub const ORBIT_LINE_RADIUS: f64 = 0.003;
+/// Segments per drawn orbit.
+pub const ORBIT_SEGMENTS: usize = 32;
+
+/// A bound system's orbit colour by its hierarchy level: binaries yellow,
+/// the next level orange, higher levels magenta.
+pub fn orbit_color(level: u32) -> Rgb {
+    match level {
+        1 => [255, 220, 60],
+        2 => [255, 140, 40],
+        _ => [230, 80, 220],
+    }
+}
 /// Thickness of lines drawn in screen pixels where a format sizes them so
 /// (MCAP scene lines: pairs and arrows).
 pub const LINE_THICKNESS_PX: f64 = 1.5;

@@ -38,6 +38,9 @@ pub struct SummaryMessage {
     pub bodies: Vec<BodyView>,
     /// The step's events.
     pub events: Vec<Event>,
+    /// The bound systems among the objects (absent in older files).
+    #[serde(default)]
+    pub systems: Vec<crate::analysis::systems::System>,
 }
 
 /// The energies of a step, in code units (the residual relative to |E0|).

@@ -130,6 +130,7 @@ pub fn read(path: &Path) -> Result<Recording> {
             bodies: s.bodies,
             object_count: s.object_count,
             largest_share: s.largest_share,
+            systems: s.systems,
         });
     }
     Ok(Recording {

@@ -35,6 +35,7 @@ pub(super) struct Channels {
     disc_face: Channel<PointCloud>,
     pairs_pressure: Channel<SceneUpdate>,
     pairs_viscous: Channel<SceneUpdate>,
+    orbits: Channel<SceneUpdate>,
     accel: [Channel<SceneUpdate>; 3],
     events: Channel<Log>,
     transforms: Channel<FrameTransforms>,
@@ -90,6 +91,7 @@ impl Writer {
             disc_face: context.channel_builder(names::DISC_FACE_ON_MEMBERS).build(),
             pairs_pressure: context.channel_builder(names::PAIRS_PRESSURE).build(),
             pairs_viscous: context.channel_builder(names::PAIRS_VISCOUS).build(),
+            orbits: context.channel_builder(names::ORBITS).build(),
             accel: [
                 context.channel_builder(names::ACCEL_GRAVITY).build(),
                 context.channel_builder(names::ACCEL_PRESSURE).build(),
@@ -219,6 +221,19 @@ impl SnapshotWriter for Writer {
                 ns,
             );
         }
+        // Bound systems' orbits, as line lists (segment pairs), by level colour.
+        let mut orbits: BTreeMap<Rgb, Vec<Point3>> = BTreeMap::new();
+        for s in &snap.systems {
+            let pts = s.orbit_points(style::ORBIT_SEGMENTS);
+            let list = orbits.entry(style::orbit_color(s.level)).or_default();
+            for w in pts.windows(2) {
+                list.extend([p3(w[0]), p3(w[1])]);
+            }
+        }
+        ch.orbits.log_with_time(
+            &lines_update(ts, names::ORBITS, orbits.into_iter().collect()),
+            ns,
+        );
         if self.force_diagnostics {
             let max_force = snap.pairs.iter().map(|p| p.force).fold(0.0, f64::max);
             for ((id, viscous, base), channel) in style::PAIRS
@@ -292,6 +307,7 @@ impl SnapshotWriter for Writer {
                 })
                 .collect(),
             events: snap.events.clone(),
+            systems: snap.systems.clone(),
         };
         self.json(&self.channels.summary, &summary, ns)
     }

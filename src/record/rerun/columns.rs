@@ -94,6 +94,7 @@ pub(super) enum Kind {
     DiscMembers,
     DiscCentre,
     Pairs,
+    Strips2D,
     Arrows,
 }
 
@@ -110,6 +111,7 @@ pub(super) struct Rows {
     pub(super) labels: Vec<String>,
     pub(super) class_ids: Vec<u16>,
     pub(super) strips: Vec<[Vec3; 2]>,
+    pub(super) strips2: Vec<[Vec2; 2]>,
     pub(super) vectors: Vec<Vec3>,
 }
 
@@ -167,6 +169,18 @@ impl Rows {
                     .collect();
                 c.push(colors(
                     rerun::LineStrips3D::descriptor_colors(),
+                    &self.colors,
+                    &lens,
+                )?);
+                c
+            }
+            Kind::Strips2D => {
+                let mut c: Vec<SerializedComponentColumn> = rerun::LineStrips2D::update_fields()
+                    .with_strips(self.strips2)
+                    .columns(lens.iter().copied())?
+                    .collect();
+                c.push(colors(
+                    rerun::LineStrips2D::descriptor_colors(),
                     &self.colors,
                     &lens,
                 )?);

@@ -40,6 +40,7 @@ struct Partial {
     ids: Vec<f64>,
     particles: Vec<f64>,
     shares: Vec<f64>,
+    systems: Vec<crate::analysis::systems::System>,
 }
 
 /// A summary column's values at `row`: `Scalar` (f64) as in recordings
@@ -314,6 +315,9 @@ fn read_inner(path: &Path) -> Result<Recording> {
                 s.ids = scalars(&chunk, "body_ids", row).unwrap_or_default();
                 s.particles = scalars(&chunk, "body_particles", row).unwrap_or_default();
                 s.shares = scalars(&chunk, "body_mass_shares", row).unwrap_or_default();
+                s.systems = texts(&chunk, ComponentIdentifier::from("systems"), row)
+                    .and_then(|t| t.first().and_then(|j| serde_json::from_str(j).ok()))
+                    .unwrap_or_default();
             } else if entity == events_path {
                 for json in
                     texts(&chunk, ComponentIdentifier::from("event_json"), row).unwrap_or_default()
@@ -410,6 +414,7 @@ fn read_inner(path: &Path) -> Result<Recording> {
             bodies,
             object_count: p.object_count,
             largest_share: p.largest_share,
+            systems: p.systems.clone(),
         });
     }
     if let (Some(last), Some(_)) = (records.last(), &problem) {

@@ -64,6 +64,8 @@ struct SummaryRows {
     scalars: Vec<(&'static str, Vec<f64>)>,
     /// (name, values) of the per-body components.
     lists: Vec<(&'static str, Vec<f64>)>,
+    /// (name, values) of the one-text components.
+    texts: Vec<(&'static str, Vec<String>)>,
     /// Bodies per step.
     lens: Vec<usize>,
 }
@@ -75,10 +77,15 @@ impl SummaryRows {
         time: f64,
         scalars: [(&'static str, f64); 7],
         lists: [(&'static str, Vec<f64>); 3],
+        texts: [(&'static str, String); 1],
     ) {
         if self.scalars.is_empty() {
             self.scalars = scalars.iter().map(|(n, _)| (*n, Vec::new())).collect();
             self.lists = lists.iter().map(|(n, _)| (*n, Vec::new())).collect();
+            self.texts = texts.iter().map(|(n, _)| (*n, Vec::new())).collect();
+        }
+        for (slot, (_, v)) in self.texts.iter_mut().zip(texts) {
+            slot.1.push(v);
         }
         self.steps.push(step);
         self.times.push(time);
@@ -104,6 +111,12 @@ impl SummaryRows {
         for (name, values) in self.lists {
             for batch in summary_values(name, values).as_serialized_batches() {
                 out.push(batch.partitioned(self.lens.iter().copied())?);
+            }
+        }
+        for (name, values) in self.texts {
+            let any = AnyValues::default().with_component::<rerun::components::Text>(name, values);
+            for batch in any.as_serialized_batches() {
+                out.push(batch.column_of_unit_batches()?);
             }
         }
         Ok(out)
@@ -269,6 +282,17 @@ impl Writer {
                 &rerun::LineStrips3D::update_fields().with_radii([style::PAIR_LINE_RADIUS as f32]),
             )?;
         }
+        let orbit_r = style::ORBIT_LINE_RADIUS as f32;
+        self.log_static_at(
+            names::ORBITS,
+            &rerun::LineStrips3D::update_fields().with_radii([orbit_r]),
+        )?;
+        for path in [names::XY_ORBITS, names::XZ_ORBITS] {
+            self.log_static_at(
+                path,
+                &rerun::LineStrips2D::update_fields().with_radii([orbit_r]),
+            )?;
+        }
         for (path, color) in style::ACCELERATIONS {
             self.log_static_at(path, &rerun::Arrows3D::update_fields().with_colors([color]))?;
         }
@@ -352,6 +376,7 @@ impl Writer {
         if self.force_diagnostics {
             self.log_forces(snap);
         }
+        self.log_orbits(snap);
 
         let d = &snap.diagnostics;
         for (series, sample) in style::SERIES
@@ -383,6 +408,8 @@ impl Writer {
             .zip(&radii)
             .map(|((b, p), r)| (p.to_array(), *r, b.id, b.particles, b.mass_share))
             .collect();
+        let systems_json =
+            serde_json::to_string(&snap.systems).map_err(|e| Error::Recorder(e.to_string()))?;
         let checksum = step_checksum(
             &StepContent {
                 step,
@@ -422,6 +449,7 @@ impl Writer {
                     snap.bodies.iter().map(|b| b.mass_share).collect(),
                 ),
             ],
+            [("systems", systems_json)],
         );
 
         self.pending += 1;
@@ -434,6 +462,44 @@ impl Writer {
     /// Neighbour pairs coloured by which force acts (blue: pressure only;
     /// orange: pressure and viscosity), brighter with the force relative to the
     /// step's largest; acceleration arrows per force (zero arrows skipped).
+    /// Each bound system's osculating orbit, as line segments, in 3D and in
+    /// the XY and XZ views, coloured by hierarchy level.
+    fn log_orbits(&mut self, snap: &Snapshot) {
+        let (step, t) = (snap.step, snap.time_tff);
+        let orbits: Vec<(Vec<[f64; 3]>, Rgb)> = snap
+            .systems
+            .iter()
+            .map(|s| {
+                (
+                    s.orbit_points(style::ORBIT_SEGMENTS),
+                    style::orbit_color(s.level),
+                )
+            })
+            .collect();
+        let r = self.row(names::ORBITS, Kind::Pairs, step, t);
+        let mut n = 0;
+        for (pts, c) in &orbits {
+            for w in pts.windows(2) {
+                r.strips.push([v3(w[0]), v3(w[1])]);
+                r.colors.push(color(*c));
+                n += 1;
+            }
+        }
+        r.lens.push(n);
+        for (path, (a, b)) in [(names::XY_ORBITS, (0, 1)), (names::XZ_ORBITS, (0, 2))] {
+            let r = self.row(path, Kind::Strips2D, step, t);
+            let mut n = 0;
+            for (pts, c) in &orbits {
+                for w in pts.windows(2) {
+                    r.strips2.push([v2(w[0][a], w[0][b]), v2(w[1][a], w[1][b])]);
+                    r.colors.push(color(*c));
+                    n += 1;
+                }
+            }
+            r.lens.push(n);
+        }
+    }
+
     fn log_forces(&mut self, snap: &Snapshot) {
         let (step, t) = (snap.step, snap.time_tff);
         let max_force = snap.pairs.iter().map(|p| p.force).fold(0.0, f64::max);
