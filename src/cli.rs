@@ -281,6 +281,8 @@ pub enum EventKind {
     Merge,
     /// Objects formed (a body reaching min-particles).
     Formed,
+    /// Bound systems: binaries formed and disrupted, triples formed.
+    Systems,
 }
 
 /// `larson events`.

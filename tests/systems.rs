@@ -137,3 +137,42 @@ fn fig2_ends_as_a_binary_and_its_recordings_hold_its_orbit() {
         assert_eq!(view.systems, from_run);
     }
 }
+
+/// The recording logs binaries formed and disrupted and triples formed, the
+/// same in both formats, and each "binary formed" step holds that binary.
+#[test]
+fn both_formats_log_the_same_system_events_and_each_binary_is_at_its_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, seed) = Scene::find("fig2").unwrap();
+    let mut logged = Vec::new();
+    for file in ["fig2.rrd", "fig2.mcap"] {
+        let path = dir.path().join(file);
+        let mut sim = Simulation::new(scene.params(seed), InitialConditions::Sphere).unwrap();
+        let options = larson::RecordOptions {
+            log_every: 2000,
+            force_diagnostics: false,
+            ..larson::RecordOptions::default()
+        };
+        let mut rec = larson::create_recorder(&path, "fig2", options).unwrap();
+        larson::run(&mut sim, &mut rec, RunOptions::default()).unwrap();
+        let r = larson::Recording::open(&path).unwrap();
+        assert!(
+            r.system_events.iter().any(|e| e.kind == "binary formed"),
+            "{file}"
+        );
+        for e in r.system_events.iter().filter(|e| e.kind == "binary formed") {
+            // A system event makes its step recorded, whatever the cadence.
+            let at = r.steps.iter().find(|s| s.step == e.step).expect("recorded");
+            assert!(
+                at.systems.iter().any(|s| s.level == 1
+                    && s.members.contains(&e.members[0])
+                    && s.members.contains(&e.members[1])),
+                "{file}: step {} lacks the binary {:?}",
+                e.step,
+                e.members
+            );
+        }
+        logged.push(r.system_events);
+    }
+    assert_eq!(logged[0], logged[1]);
+}

@@ -87,13 +87,15 @@ impl System {
         // orbit scaled by the heavier node's share.
         let scale = 1.0 - self.light_share;
         let centre = DVec3::from(self.centre);
-        (0..=n)
+        let mut pts: Vec<[f64; 3]> = (0..n)
             .map(|k| {
                 let theta = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
                 let r = scale * a * (1.0 - e * e) / (1.0 + e * theta.cos());
                 (centre + r * (theta.cos() * p + theta.sin() * q)).to_array()
             })
-            .collect()
+            .collect();
+        pts.push(pts[0]);
+        pts
     }
 }
 
@@ -249,6 +251,181 @@ pub fn bound_systems(bodies: &Bodies, min_particles: u32) -> Vec<System> {
     }
 }
 
+/// How far below (or above) zero a pair's two-body energy must go, in
+/// units of its potential G m₁ m₂ / r, before it counts as formed (or
+/// disrupted): the hysteresis that keeps a marginal pair from flickering.
+pub const SYSTEM_HYSTERESIS: f64 = 0.1;
+
+/// A change among the bound systems, between one step and the next.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SystemEvent {
+    /// Step.
+    pub step: u64,
+    /// Time, t_ff.
+    pub time_tff: f64,
+    /// `binary formed`, `binary disrupted` or `triple formed`.
+    pub kind: String,
+    /// The objects' ids (a triple's inner pair first).
+    pub members: Vec<u32>,
+    /// The orbit's semi-major axis when formed (R0); for a disruption, the
+    /// last one it had.
+    pub semi_major_axis: f64,
+    /// Its eccentricity, likewise.
+    pub eccentricity: f64,
+}
+
+impl SystemEvent {
+    /// One line, as the event log shows it.
+    pub fn describe(&self) -> String {
+        let members: Vec<String> = self.members.iter().map(|m| m.to_string()).collect();
+        format!(
+            "{} {}: a = {:.3} R0, e = {:.2}",
+            self.kind,
+            members.join(" + "),
+            self.semi_major_axis,
+            self.eccentricity
+        )
+    }
+}
+
+/// Follows the bound systems from step to step and names the changes
+/// ([`SystemEvent`]): a binary forms when a pair of the hierarchy's first
+/// level is bound by more than [`SYSTEM_HYSTERESIS`] of its potential, and is
+/// disrupted when the same two objects are unbound by more than that (a pair
+/// that merges, or whose member is absorbed, ends in the merger, not in a
+/// disruption); a triple forms when a three-object system of the second
+/// level first appears around a binary that has formed, bound by the same
+/// margin.
+#[derive(Debug, Clone, Default)]
+pub struct SystemTracker {
+    /// Binaries that have formed and not yet ended: ids (lower first), with
+    /// their last a and e.
+    binaries: Vec<((u32, u32), f64, f64)>,
+    /// Triples that have formed (their three ids, sorted), while their inner
+    /// binary lasts.
+    triples: Vec<[u32; 3]>,
+}
+
+/// The two-body energy of bodies i and j over their potential G m₁ m₂ / r
+/// (−1 … for bound, positive for unbound).
+fn binding(b: &Bodies, i: usize, j: usize) -> f64 {
+    let (m1, m2) = (b.mass[i], b.mass[j]);
+    let mu = m1 * m2 / (m1 + m2);
+    let r = (b.pos[j] - b.pos[i]).length();
+    let v2 = (b.vel[j] - b.vel[i]).length_squared();
+    if r <= 0.0 {
+        return -1.0;
+    }
+    let pot = m1 * m2 / r;
+    (0.5 * mu * v2 - pot) / pot
+}
+
+impl SystemTracker {
+    /// The changes at this state (`step`, `time_tff`), given its systems
+    /// ([`bound_systems`] of the same bodies).
+    pub fn update(
+        &mut self,
+        bodies: &Bodies,
+        systems: &[System],
+        step: u64,
+        time_tff: f64,
+    ) -> Vec<SystemEvent> {
+        let index = |id: u32| bodies.id.iter().position(|&x| x == id);
+        let mut events = Vec::new();
+        let event = |kind: &str, members: Vec<u32>, a: f64, e: f64| SystemEvent {
+            step,
+            time_tff,
+            kind: kind.to_string(),
+            members,
+            semi_major_axis: a,
+            eccentricity: e,
+        };
+        // Binaries that end.
+        let mut kept = Vec::new();
+        for &((p, q), a, e) in &self.binaries {
+            let (Some(i), Some(j)) = (index(p), index(q)) else {
+                continue; // merged or absorbed: the merger says so
+            };
+            let now = systems
+                .iter()
+                .find(|s| s.level == 1 && s.members.contains(&p) && s.members.contains(&q));
+            if binding(bodies, i, j) > SYSTEM_HYSTERESIS {
+                events.push(event("binary disrupted", vec![p, q], a, e));
+            } else {
+                let (a, e) = now.map_or((a, e), |s| (s.semi_major_axis, s.eccentricity));
+                kept.push(((p, q), a, e));
+            }
+        }
+        self.binaries = kept;
+        // Binaries that form.
+        for s in systems.iter().filter(|s| s.level == 1) {
+            let (p, q) = (
+                s.members[0].min(s.members[1]),
+                s.members[0].max(s.members[1]),
+            );
+            if self.binaries.iter().any(|b| b.0 == (p, q)) {
+                continue;
+            }
+            let (Some(i), Some(j)) = (index(p), index(q)) else {
+                continue;
+            };
+            if binding(bodies, i, j) < -SYSTEM_HYSTERESIS {
+                self.binaries
+                    .push(((p, q), s.semi_major_axis, s.eccentricity));
+                events.push(event(
+                    "binary formed",
+                    s.members.clone(),
+                    s.semi_major_axis,
+                    s.eccentricity,
+                ));
+            }
+        }
+        // Triples: around a formed binary, while it lasts.
+        let formed = |x: u32, y: u32| {
+            let key = (x.min(y), x.max(y));
+            self.binaries.iter().any(|b| b.0 == key)
+        };
+        self.triples.retain(|t| {
+            (formed(t[0], t[1]) || formed(t[0], t[2]) || formed(t[1], t[2]))
+                && t.iter().all(|&id| index(id).is_some())
+        });
+        for s in systems
+            .iter()
+            .filter(|s| s.level == 2 && s.members.len() == 3)
+        {
+            let mut key = [s.members[0], s.members[1], s.members[2]];
+            key.sort_unstable();
+            if self.triples.contains(&key) || !formed(s.members[0], s.members[1]) {
+                continue;
+            }
+            // The outer body against the inner pair's centre: bound by the margin.
+            if s.energy < 0.0 {
+                let (Some(i), Some(j), Some(k)) = (
+                    index(s.members[0]),
+                    index(s.members[1]),
+                    index(s.members[2]),
+                ) else {
+                    continue;
+                };
+                let m_in = bodies.mass[i] + bodies.mass[j];
+                let c = (bodies.pos[i] * bodies.mass[i] + bodies.pos[j] * bodies.mass[j]) / m_in;
+                let r = (bodies.pos[k] - c).length();
+                let pot = m_in * bodies.mass[k] / r;
+                if s.energy / pot < -SYSTEM_HYSTERESIS {
+                    self.triples.push(key);
+                    events.push(event(
+                        "triple formed",
+                        s.members.clone(),
+                        s.semi_major_axis,
+                        s.eccentricity,
+                    ));
+                }
+            }
+        }
+        events
+    }
+}
+
 /// A system as one line: "binary 135 + 41: a = 0.032 R0, e = 0.41, P = 0.12 t_ff, q = 0.54".
 pub fn describe(s: &System) -> String {
     let kind = match (s.level, s.members.len()) {
@@ -368,6 +545,51 @@ mod tests {
         );
         // In the orbit plane (z = 0).
         assert!(pts.iter().all(|p| p[2].abs() < 1e-12));
+    }
+
+    #[test]
+    fn the_tracker_names_a_binary_forming_and_disrupting_once_each() {
+        let mut t = SystemTracker::default();
+        let step = |t: &mut SystemTracker, b: &Bodies, n: u64| {
+            t.update(b, &bound_systems(b, 3), n, n as f64)
+        };
+        // Apart and fast: nothing.
+        let mut b = Bodies::default();
+        body(&mut b, 1, 0.1, DVec3::ZERO, DVec3::ZERO);
+        body(&mut b, 2, 0.1, DVec3::X, DVec3::Y * 10.0);
+        assert!(step(&mut t, &b, 0).is_empty());
+        // Bound, well inside the margin: formed, once.
+        let mut c = Bodies::default();
+        kepler(&mut c, (1, 2), (0.1, 0.1), 0.05, 0.2, DVec3::ZERO);
+        let e = step(&mut t, &c, 1);
+        assert_eq!(e.len(), 1, "{e:?}");
+        assert_eq!(
+            (e[0].kind.as_str(), e[0].members.clone()),
+            ("binary formed", vec![1, 2])
+        );
+        assert!((e[0].semi_major_axis - 0.05).abs() < 1e-12);
+        assert!(step(&mut t, &c, 2).is_empty());
+        // Just unbound, within the margin: no flicker.
+        let mut d = c.clone();
+        let r = (d.pos[1] - d.pos[0]).length();
+        let v_esc = (2.0 * 0.2 / r).sqrt();
+        let dv = d.vel[1] - d.vel[0];
+        let scale = 1.02 * v_esc / dv.length();
+        d.vel[0] *= scale;
+        d.vel[1] *= scale;
+        assert!(step(&mut t, &d, 3).is_empty());
+        // Clearly unbound: disrupted, once.
+        d.vel[0] *= 3.0;
+        d.vel[1] *= 3.0;
+        let e = step(&mut t, &d, 4);
+        assert_eq!((e.len(), e[0].kind.as_str()), (1, "binary disrupted"));
+        assert!(step(&mut t, &d, 5).is_empty());
+        // A binary that merges ends in the merger: no disruption.
+        let mut u = SystemTracker::default();
+        assert_eq!(step(&mut u, &c, 0).len(), 1);
+        let mut merged = Bodies::default();
+        body(&mut merged, 1, 0.2, DVec3::ZERO, DVec3::ZERO);
+        assert!(step(&mut u, &merged, 1).is_empty());
     }
 
     #[test]

@@ -29,10 +29,20 @@ pub fn events(args: EventsArgs) -> anyhow::Result<ExitCode> {
             None => true,
             Some(EventKind::Merge) => matches!(e, Event::Merge(_)),
             Some(EventKind::Formed) => matches!(e, Event::Formed(_)),
+            Some(EventKind::Systems) => false,
         })
         .collect();
+    let systems: Vec<&larson::analysis::systems::SystemEvent> = match args.kind {
+        None | Some(EventKind::Systems) => rec.system_events.iter().collect(),
+        _ => Vec::new(),
+    };
     if args.json {
-        out!("{}", serde_json::to_string_pretty(&chosen)?);
+        // The scheme's events (as before), or with --kind systems the systems'.
+        if args.kind == Some(EventKind::Systems) {
+            out!("{}", serde_json::to_string_pretty(&systems)?);
+        } else {
+            out!("{}", serde_json::to_string_pretty(&chosen)?);
+        }
         return Ok(ExitCode::SUCCESS);
     }
     // Times in full (they round-trip: pasted into --at they give the step);
@@ -43,6 +53,8 @@ pub fn events(args: EventsArgs) -> anyhow::Result<ExitCode> {
         "t/t_ff",
         "kind"
     );
+    // Both kinds in step order: the scheme's events first within a step.
+    let mut lines: Vec<(u64, usize, String)> = Vec::new();
     for e in chosen {
         let what = match e {
             Event::Merge(m) => format!(
@@ -54,12 +66,36 @@ pub fn events(args: EventsArgs) -> anyhow::Result<ExitCode> {
                 f.id, f.particles, f.mass
             ),
         };
-        out!(
-            "{:>7} {:<20}  {:<6}  {what}",
+        lines.push((
             e.step(),
-            e.time_tff(),
-            e.kind()
-        );
+            lines.len(),
+            format!(
+                "{:>7} {:<20}  {:<6}  {what}",
+                e.step(),
+                e.time_tff(),
+                e.kind()
+            ),
+        ));
+    }
+    for s in systems {
+        let members: Vec<String> = s.members.iter().map(|m| m.to_string()).collect();
+        lines.push((
+            s.step,
+            lines.len(),
+            format!(
+                "{:>7} {:<20}  {:<6}  {}: a = {:.3} R0, e = {:.2}",
+                s.step,
+                s.time_tff,
+                s.kind,
+                members.join(" + "),
+                s.semi_major_axis,
+                s.eccentricity
+            ),
+        ));
+    }
+    lines.sort_by_key(|(step, order, _)| (*step, *order));
+    for (_, _, line) in lines {
+        out!("{line}");
     }
     Ok(ExitCode::SUCCESS)
 }

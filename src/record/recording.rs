@@ -86,6 +86,10 @@ pub struct Recording {
     /// above the tolerance), in order.
     #[serde(default)]
     pub warnings: Vec<String>,
+    /// Binaries formed and disrupted and triples formed, in order (empty in
+    /// recordings made before they were logged).
+    #[serde(default)]
+    pub system_events: Vec<crate::analysis::systems::SystemEvent>,
 }
 
 /// The objects at a time, for `larson inspect`.

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::style;
 use crate::analysis::disc::{self, Disc};
-use crate::analysis::systems::{bound_systems, System};
+use crate::analysis::systems::{bound_systems, System, SystemEvent};
 use crate::physics::diagnostics::Diagnostics;
 use crate::physics::events::Event;
 use crate::physics::simulation::Simulation;
@@ -65,6 +65,9 @@ pub struct Snapshot {
     pub events: Vec<Event>,
     /// The bound systems among the objects (`analysis::systems`).
     pub systems: Vec<System>,
+    /// Binaries formed or disrupted and triples formed at this step (set by
+    /// the recorder, which follows every step).
+    pub system_events: Vec<SystemEvent>,
 }
 
 /// Per-body acceleration arrows, lengths log-scaled.
@@ -138,6 +141,7 @@ impl Snapshot {
             diagnostics: sim.diagnostics().clone(),
             events: sim.events().to_vec(),
             systems: bound_systems(b, sim.params().min_particles),
+            system_events: Vec::new(),
         }
     }
 }

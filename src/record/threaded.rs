@@ -11,6 +11,7 @@ use std::thread::JoinHandle;
 use std::collections::VecDeque;
 
 use super::snapshot::{Cadence, Decision, RecordOptions, RecordedParams, Snapshot};
+use crate::analysis::systems::{bound_systems, SystemEvent, SystemTracker};
 use crate::error::{Error, Result};
 use crate::physics::observer::Observer;
 use crate::physics::simulation::Simulation;
@@ -46,6 +47,8 @@ pub struct ThreadedRecorder {
     held: VecDeque<Box<Snapshot>>,
     /// The largest |energy-budget residual| of any step, recorded or not.
     max_residual: f64,
+    /// Follows the bound systems through every step, recorded or not.
+    tracker: SystemTracker,
 }
 
 impl ThreadedRecorder {
@@ -79,6 +82,7 @@ impl ThreadedRecorder {
             cadence: Cadence::new(options),
             held: VecDeque::new(),
             max_residual: 0.0,
+            tracker: SystemTracker::default(),
         })
     }
 
@@ -108,11 +112,19 @@ impl ThreadedRecorder {
         }
     }
 
-    fn step(&mut self, sim: &Simulation) -> Result<()> {
+    fn step(&mut self, sim: &Simulation, system_events: Vec<SystemEvent>) -> Result<()> {
         self.last_recorded = Some(sim.step_count());
         self.held.clear();
-        let snap = Snapshot::of(sim, self.options.force_diagnostics);
+        let mut snap = Snapshot::of(sim, self.options.force_diagnostics);
+        snap.system_events = system_events;
         self.send(Message::Step(Box::new(snap)))
+    }
+
+    /// This step's changes among the bound systems.
+    fn system_events(&mut self, sim: &Simulation) -> Vec<SystemEvent> {
+        let systems = bound_systems(sim.bodies(), sim.params().min_particles);
+        self.tracker
+            .update(sim.bodies(), &systems, sim.step_count(), sim.time_tff())
     }
 }
 
@@ -120,9 +132,13 @@ impl Observer for ThreadedRecorder {
     fn start(&mut self, sim: &Simulation) -> Result<()> {
         let params = RecordedParams::of(&self.label, sim);
         self.send(Message::Static(Box::new(params)))?;
-        self.cadence
-            .decide(sim.step_count(), sim.time_tff(), !sim.events().is_empty());
-        self.step(sim)
+        let system_events = self.system_events(sim);
+        self.cadence.decide(
+            sim.step_count(),
+            sim.time_tff(),
+            !sim.events().is_empty() || !system_events.is_empty(),
+        );
+        self.step(sim, system_events)
     }
 
     fn record(&mut self, sim: &Simulation) -> Result<()> {
@@ -130,16 +146,19 @@ impl Observer for ThreadedRecorder {
         if residual.is_finite() {
             self.max_residual = self.max_residual.max(residual);
         }
-        let decision =
-            self.cadence
-                .decide(sim.step_count(), sim.time_tff(), !sim.events().is_empty());
+        let system_events = self.system_events(sim);
+        let decision = self.cadence.decide(
+            sim.step_count(),
+            sim.time_tff(),
+            !sim.events().is_empty() || !system_events.is_empty(),
+        );
         match decision {
-            Decision::Record => self.step(sim),
+            Decision::Record => self.step(sim, system_events),
             Decision::RecordWithHeld => {
                 while let Some(held) = self.held.pop_front() {
                     self.send(Message::Step(held))?;
                 }
-                self.step(sim)
+                self.step(sim, system_events)
             }
             Decision::Hold => {
                 if self.held.len() == self.cadence.window() {
@@ -164,7 +183,7 @@ impl Observer for ThreadedRecorder {
             && self.last_recorded != Some(sim.step_count())
             && sim.is_finite()
         {
-            self.step(sim)
+            self.step(sim, Vec::new())
         } else {
             Ok(())
         };

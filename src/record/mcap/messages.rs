@@ -41,6 +41,9 @@ pub struct SummaryMessage {
     /// The bound systems among the objects (absent in older files).
     #[serde(default)]
     pub systems: Vec<crate::analysis::systems::System>,
+    /// Binaries formed or disrupted and triples formed at the step.
+    #[serde(default)]
+    pub system_events: Vec<crate::analysis::systems::SystemEvent>,
 }
 
 /// The energies of a step, in code units (the residual relative to |E0|).

@@ -108,6 +108,7 @@ pub fn read(path: &Path) -> Result<Recording> {
     }
     let mut steps = Vec::new();
     let mut events = Vec::new();
+    let mut system_events = Vec::new();
     for (log_time, s) in summaries {
         // A step counts only when its gas cloud arrived too, and agrees.
         let Some(gas_positions) = gas_at.remove(&log_time) else {
@@ -122,6 +123,7 @@ pub fn read(path: &Path) -> Result<Recording> {
             break;
         }
         events.extend(s.events.iter().cloned());
+        system_events.extend(s.system_events.iter().cloned());
         steps.push(StepRecord {
             step: s.step,
             time_tff: s.time_tff,
@@ -141,6 +143,7 @@ pub fn read(path: &Path) -> Result<Recording> {
         complete: problem.is_none(),
         problem,
         warnings,
+        system_events,
     })
 }
 

@@ -279,6 +279,18 @@ impl SnapshotWriter for Writer {
                 ns,
             );
         }
+        for e in &snap.system_events {
+            ch.events.log_with_time(
+                &Log {
+                    timestamp: Some(ts),
+                    level: log::Level::Info as i32,
+                    message: e.describe(),
+                    name: "larson".into(),
+                    ..Default::default()
+                },
+                ns,
+            );
+        }
         let d = &snap.diagnostics;
         let plots = plots_message(snap);
         self.json(&self.channels.plots, &plots, ns)?;
@@ -308,6 +320,7 @@ impl SnapshotWriter for Writer {
                 .collect(),
             events: snap.events.clone(),
             systems: snap.systems.clone(),
+            system_events: snap.system_events.clone(),
         };
         self.json(&self.channels.summary, &summary, ns)
     }

@@ -219,6 +219,7 @@ fn read_inner(path: &Path) -> Result<Recording> {
     let mut steps: BTreeMap<u64, Partial> = BTreeMap::new();
     let mut events: Vec<(u64, usize, Event)> = Vec::new();
     let mut warnings: Vec<String> = Vec::new();
+    let mut system_events: Vec<(u64, usize, crate::analysis::systems::SystemEvent)> = Vec::new();
     let mut params: Option<RecordedParams> = None;
     let mut broken = damaged;
     let step_timeline = TimelineName::from(names::TIMELINE_STEP);
@@ -330,6 +331,13 @@ fn read_inner(path: &Path) -> Result<Recording> {
                 warnings.extend(
                     texts(&chunk, ComponentIdentifier::from("warning"), row).unwrap_or_default(),
                 );
+                for json in texts(&chunk, ComponentIdentifier::from("system_event_json"), row)
+                    .unwrap_or_default()
+                {
+                    if let Ok(e) = serde_json::from_str(&json) {
+                        system_events.push((step, system_events.len(), e));
+                    }
+                }
             }
         }
     }
@@ -419,7 +427,9 @@ fn read_inner(path: &Path) -> Result<Recording> {
     }
     if let (Some(last), Some(_)) = (records.last(), &problem) {
         events.retain(|(step, _, _)| *step <= last.step);
+        system_events.retain(|(step, _, _)| *step <= last.step);
     }
+    system_events.sort_by_key(|(step, order, _)| (*step, *order));
     events.sort_by_key(|(step, order, _)| (*step, *order));
     Ok(Recording {
         path: path.to_path_buf(),
@@ -429,6 +439,7 @@ fn read_inner(path: &Path) -> Result<Recording> {
         complete: problem.is_none(),
         problem,
         warnings,
+        system_events: system_events.into_iter().map(|(_, _, e)| e).collect(),
     })
 }
 

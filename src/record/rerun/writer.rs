@@ -394,11 +394,12 @@ impl Writer {
             .map(serde_json::to_string)
             .collect::<std::result::Result<Vec<_>, _>>()
             .map_err(|e| Error::Recorder(e.to_string()))?;
-        if !snap.events.is_empty() {
+        if !snap.events.is_empty() || !snap.system_events.is_empty() {
             self.rec
                 .set_time_sequence(names::TIMELINE_STEP, step as i64);
             self.rec.set_duration_secs(names::TIMELINE_TFF, t);
             self.log_events(&snap.events, &events_json)?;
+            self.log_system_events(&snap.system_events)?;
         }
         let gas_f32: Vec<[f32; 3]> = gas.iter().map(|v| v.to_array()).collect();
         let bodies_f32: Vec<_> = snap
@@ -547,6 +548,22 @@ impl Writer {
         self.rec
             .log(names::EVENTS, &[&log as &dyn AsComponents, &data])
             .map_err(|e| self.err(e))
+    }
+
+    /// Binaries formed and disrupted and triples formed, in the event log
+    /// beside the mergers, each with its JSON as `system_event_json` (not an
+    /// `event_json`: the step's checksum covers the scheme's own events).
+    fn log_system_events(&self, events: &[crate::analysis::systems::SystemEvent]) -> Result<()> {
+        for e in events {
+            let json = serde_json::to_string(e).map_err(|x| Error::Recorder(x.to_string()))?;
+            let text = rerun::TextLog::new(e.describe()).with_level(rerun::TextLogLevel::INFO);
+            let data = AnyValues::default()
+                .with_component::<rerun::components::Text>("system_event_json", [json]);
+            self.rec
+                .log(names::EVENTS, &[&text as &dyn AsComponents, &data])
+                .map_err(|e| self.err(e))?;
+        }
+        Ok(())
     }
 
     fn log_events(&self, events: &[Event], events_json: &[String]) -> Result<()> {

@@ -178,8 +178,9 @@ pub struct Row {
     /// level; `analysis::systems`). Empty in files without the column.
     #[serde(default)]
     pub binaries: Option<u32>,
-    /// Objects in the largest bound system at the end: 2 a binary, 3 a triple…;
-    /// 1 with objects but no system, 0 with none.
+    /// Objects in the largest bound system at the end that is a binary or a
+    /// Mardling–Aarseth-stable hierarchy: 2 a binary, 3 a triple…; 1 with
+    /// objects but no system, 0 with none.
     #[serde(default)]
     pub multiplicity: Option<u32>,
     /// The share of the objects that are members of a binary, 0–1 (0 with no
@@ -394,8 +395,12 @@ pub fn run_job(job: &Job, t_end_tff: f64) -> Result<Row> {
     let systems = crate::analysis::systems::bound_systems(sim.bodies(), job.min_particles);
     let binaries: Vec<_> = systems.iter().filter(|x| x.level == 1).collect();
     let in_binaries: usize = binaries.iter().map(|x| x.members.len()).sum();
+    // The largest system that holds together: a binary, or a hierarchy whose
+    // outer orbit is Mardling–Aarseth stable about its inner binary (the
+    // pairwise energies alone bind nearly every object in a cloud's centre).
     let multiplicity = systems
         .iter()
+        .filter(|x| x.stable() != Some(false))
         .map(|x| x.members.len())
         .max()
         .unwrap_or(usize::from(s.object_count > 0));

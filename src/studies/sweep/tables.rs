@@ -44,7 +44,8 @@ pub struct CellSystems {
     pub with_binary_pct: f64,
     /// Mean binaries per run.
     pub binaries: f64,
-    /// Mean of each run's largest system's multiplicity.
+    /// Mean of each run's largest stable system's multiplicity (binaries and
+    /// Mardling–Aarseth-stable hierarchies).
     pub multiplicity: f64,
     /// Objects in binaries over all objects, pooled over the runs, percent.
     pub in_binaries_pct: f64,
@@ -339,7 +340,7 @@ pub fn markdown(cells: &[Cell], t_end: f64, setup: Option<&Setup>) -> String {
     if cells.iter().any(|c| c.systems.is_some()) {
         let with = setup.map_or(String::new(), |s| format!(" ({})", s.describe()));
         out.push_str(&format!(
-            "Bound systems at {t_end} t_ff{with}: runs ending with a binary · binaries per run · objects in binaries · mean largest multiplicity (Larson: \"binary systems and hierarchical multiple systems are frequently obtained\")\n\n| α | M/M_J |"
+            "Bound systems at {t_end} t_ff{with}: runs ending with a binary · binaries per run · objects in binaries · mean multiplicity of the largest stable system (Larson: \"binary systems and hierarchical multiple systems are frequently obtained\")\n\n| α | M/M_J |"
         ));
         for b in &betas {
             out.push_str(&format!(" β = {b:.2} |"));
