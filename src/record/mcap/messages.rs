@@ -209,6 +209,16 @@ pub(super) fn bodies_update(
 /// Line lists as one scene update (entity id = the topic): one primitive
 /// per colour, so no vertex carries a colour of its own.
 pub(super) fn lines_update(ts: Timestamp, id: &str, lists: Vec<(Rgb, Vec<Point3>)>) -> SceneUpdate {
+    lines_update_in(ts, names::WORLD, id, lists)
+}
+
+/// [`lines_update`] in another frame (the XY and XZ views').
+pub(super) fn lines_update_in(
+    ts: Timestamp,
+    frame: &str,
+    id: &str,
+    lists: Vec<(Rgb, Vec<Point3>)>,
+) -> SceneUpdate {
     let lines = lists
         .into_iter()
         .map(|(color, points)| LinePrimitive {
@@ -226,7 +236,7 @@ pub(super) fn lines_update(ts: Timestamp, id: &str, lists: Vec<(Rgb, Vec<Point3>
         deletions: Vec::new(),
         entities: vec![SceneEntity {
             timestamp: Some(ts),
-            frame_id: names::WORLD.into(),
+            frame_id: frame.into(),
             id: id.into(),
             lines,
             ..Default::default()

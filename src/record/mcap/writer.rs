@@ -15,8 +15,8 @@ use foxglove::{
 use serde::Serialize;
 
 use super::messages::{
-    bodies_update, cloud, lines_update, mcap_err, p3, timestamp, view_transforms, Energies,
-    SummaryMessage,
+    bodies_update, cloud, lines_update, lines_update_in, mcap_err, p3, timestamp, view_transforms,
+    Energies, SummaryMessage,
 };
 use crate::error::{Error, Result};
 use crate::record::names;
@@ -36,6 +36,8 @@ pub(super) struct Channels {
     pairs_pressure: Channel<SceneUpdate>,
     pairs_viscous: Channel<SceneUpdate>,
     orbits: Channel<SceneUpdate>,
+    /// The orbits in the XY and XZ frames.
+    orbits_2d: [Channel<SceneUpdate>; 2],
     accel: [Channel<SceneUpdate>; 3],
     events: Channel<Log>,
     transforms: Channel<FrameTransforms>,
@@ -92,6 +94,10 @@ impl Writer {
             pairs_pressure: context.channel_builder(names::PAIRS_PRESSURE).build(),
             pairs_viscous: context.channel_builder(names::PAIRS_VISCOUS).build(),
             orbits: context.channel_builder(names::ORBITS).build(),
+            orbits_2d: [
+                context.channel_builder(names::XY_ORBITS).build(),
+                context.channel_builder(names::XZ_ORBITS).build(),
+            ],
             accel: [
                 context.channel_builder(names::ACCEL_GRAVITY).build(),
                 context.channel_builder(names::ACCEL_PRESSURE).build(),
@@ -234,6 +240,24 @@ impl SnapshotWriter for Writer {
             &lines_update(ts, names::ORBITS, orbits.into_iter().collect()),
             ns,
         );
+        for (channel, (projection, id)) in ch.orbits_2d.iter().zip([
+            (names::PROJECTIONS[0], names::XY_ORBITS),
+            (names::PROJECTIONS[1], names::XZ_ORBITS),
+        ]) {
+            let (a, b) = projection.axes;
+            let mut lists: BTreeMap<Rgb, Vec<Point3>> = BTreeMap::new();
+            for s in &snap.systems {
+                let pts = s.orbit_points(style::ORBIT_SEGMENTS);
+                let list = lists.entry(style::orbit_color(s.level)).or_default();
+                for w in pts.windows(2) {
+                    list.extend([p3([w[0][a], w[0][b], 0.0]), p3([w[1][a], w[1][b], 0.0])]);
+                }
+            }
+            channel.log_with_time(
+                &lines_update_in(ts, projection.frame, id, lists.into_iter().collect()),
+                ns,
+            );
+        }
         if self.force_diagnostics {
             let max_force = snap.pairs.iter().map(|p| p.force).fold(0.0, f64::max);
             for ((id, viscous, base), channel) in style::PAIRS

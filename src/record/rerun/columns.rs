@@ -94,7 +94,8 @@ pub(super) enum Kind {
     DiscMembers,
     DiscCentre,
     Pairs,
-    Strips2D,
+    Polylines3D,
+    Polylines2D,
     Arrows,
 }
 
@@ -111,7 +112,8 @@ pub(super) struct Rows {
     pub(super) labels: Vec<String>,
     pub(super) class_ids: Vec<u16>,
     pub(super) strips: Vec<[Vec3; 2]>,
-    pub(super) strips2: Vec<[Vec2; 2]>,
+    pub(super) polylines3: Vec<Vec<Vec3>>,
+    pub(super) polylines2: Vec<Vec<Vec2>>,
     pub(super) vectors: Vec<Vec3>,
 }
 
@@ -174,18 +176,16 @@ impl Rows {
                 )?);
                 c
             }
-            Kind::Strips2D => {
-                let mut c: Vec<SerializedComponentColumn> = rerun::LineStrips2D::update_fields()
-                    .with_strips(self.strips2)
-                    .columns(lens.iter().copied())?
-                    .collect();
-                c.push(colors(
-                    rerun::LineStrips2D::descriptor_colors(),
-                    &self.colors,
-                    &lens,
-                )?);
-                c
-            }
+            Kind::Polylines3D => rerun::LineStrips3D::update_fields()
+                .with_strips(self.polylines3)
+                .with_colors(self.colors)
+                .columns(lens.iter().copied())?
+                .collect(),
+            Kind::Polylines2D => rerun::LineStrips2D::update_fields()
+                .with_strips(self.polylines2)
+                .with_colors(self.colors)
+                .columns(lens.iter().copied())?
+                .collect(),
             Kind::Arrows => vec![
                 vec3s(rerun::Arrows3D::descriptor_vectors(), &self.vectors, &lens)?,
                 vec3s(rerun::Arrows3D::descriptor_origins(), &self.p3, &lens)?,

@@ -463,41 +463,29 @@ impl Writer {
     /// Neighbour pairs coloured by which force acts (blue: pressure only;
     /// orange: pressure and viscosity), brighter with the force relative to the
     /// step's largest; acceleration arrows per force (zero arrows skipped).
-    /// Each bound system's osculating orbit, as line segments, in 3D and in
+    /// Each bound system's osculating orbit, as one line strip each, in 3D and in
     /// the XY and XZ views, coloured by hierarchy level.
     fn log_orbits(&mut self, snap: &Snapshot) {
         let (step, t) = (snap.step, snap.time_tff);
         let orbits: Vec<(Vec<[f64; 3]>, Rgb)> = snap
             .systems
             .iter()
-            .map(|s| {
-                (
-                    s.orbit_points(style::ORBIT_SEGMENTS),
-                    style::orbit_color(s.level),
-                )
-            })
+            .map(|s| (s.orbit_points(style::ORBIT_SEGMENTS), style::orbit_color(s.level)))
+            .filter(|(p, _)| !p.is_empty())
             .collect();
-        let r = self.row(names::ORBITS, Kind::Pairs, step, t);
-        let mut n = 0;
+        let r = self.row(names::ORBITS, Kind::Polylines3D, step, t);
+        r.lens.push(orbits.len());
         for (pts, c) in &orbits {
-            for w in pts.windows(2) {
-                r.strips.push([v3(w[0]), v3(w[1])]);
-                r.colors.push(color(*c));
-                n += 1;
-            }
+            r.polylines3.push(pts.iter().map(|&p| v3(p)).collect());
+            r.colors.push(color(*c));
         }
-        r.lens.push(n);
         for (path, (a, b)) in [(names::XY_ORBITS, (0, 1)), (names::XZ_ORBITS, (0, 2))] {
-            let r = self.row(path, Kind::Strips2D, step, t);
-            let mut n = 0;
+            let r = self.row(path, Kind::Polylines2D, step, t);
+            r.lens.push(orbits.len());
             for (pts, c) in &orbits {
-                for w in pts.windows(2) {
-                    r.strips2.push([v2(w[0][a], w[0][b]), v2(w[1][a], w[1][b])]);
-                    r.colors.push(color(*c));
-                    n += 1;
-                }
+                r.polylines2.push(pts.iter().map(|p| v2(p[a], p[b])).collect());
+                r.colors.push(color(*c));
             }
-            r.lens.push(n);
         }
     }
 
