@@ -608,6 +608,18 @@ mod tests {
     }
 
     #[test]
+    fn a_bound_pair_with_an_unbound_passer_by_is_a_binary_not_a_triple() {
+        let mut b = Bodies::default();
+        kepler(&mut b, (1, 2), (0.1, 0.1), 0.01, 0.0, DVec3::ZERO);
+        // A third object 0.3 away, moving at three times the pair's escape speed.
+        let v = 3.0 * (2.0 * 0.25f64 / 0.3).sqrt();
+        body(&mut b, 3, 0.05, DVec3::X * 0.3, DVec3::Y * v);
+        let s = bound_systems(&b, 3);
+        assert_eq!(s.len(), 1, "{s:?}");
+        assert_eq!((s[0].members.clone(), s[0].level), (vec![1, 2], 1));
+    }
+
+    #[test]
     fn an_outer_orbit_grazing_its_inner_binary_is_bound_but_unstable() {
         let mut b = Bodies::default();
         kepler(&mut b, (1, 2), (0.1, 0.1), 0.05, 0.0, DVec3::ZERO);

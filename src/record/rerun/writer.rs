@@ -470,7 +470,12 @@ impl Writer {
         let orbits: Vec<(Vec<[f64; 3]>, Rgb)> = snap
             .systems
             .iter()
-            .map(|s| (s.orbit_points(style::ORBIT_SEGMENTS), style::orbit_color(s.level)))
+            .map(|s| {
+                (
+                    s.orbit_points(style::ORBIT_SEGMENTS),
+                    style::orbit_color(s.level),
+                )
+            })
             .filter(|(p, _)| !p.is_empty())
             .collect();
         let r = self.row(names::ORBITS, Kind::Polylines3D, step, t);
@@ -483,7 +488,8 @@ impl Writer {
             let r = self.row(path, Kind::Polylines2D, step, t);
             r.lens.push(orbits.len());
             for (pts, c) in &orbits {
-                r.polylines2.push(pts.iter().map(|p| v2(p[a], p[b])).collect());
+                r.polylines2
+                    .push(pts.iter().map(|p| v2(p[a], p[b])).collect());
                 r.colors.push(color(*c));
             }
         }
