@@ -5,22 +5,33 @@
 
 mod common;
 
+use larson::analysis::systems::{bound_systems, SystemTracker};
 use larson::physics::observer::Observer;
 use larson::physics::run::{self, RunOptions};
 use larson::record::{self, RecordOptions, Recording};
 use larson::{InitialConditions, Params, Simulation};
 
-/// Every step's (step, time in t_ff, whether it has events).
+/// Every step's (step, time in t_ff, whether it has events): the scheme's
+/// (mergers, objects formed) or the bound systems' (binaries formed or
+/// disrupted, triples formed), followed here by a tracker of its own.
 #[derive(Default)]
-struct Steps(Vec<(u64, f64, bool)>);
+struct Steps(Vec<(u64, f64, bool)>, SystemTracker);
 
 impl Observer for Steps {
     fn start(&mut self, sim: &Simulation) -> larson::Result<()> {
         self.record(sim)
     }
     fn record(&mut self, sim: &Simulation) -> larson::Result<()> {
-        self.0
-            .push((sim.step_count(), sim.time_tff(), !sim.events().is_empty()));
+        let systems = bound_systems(sim.bodies(), sim.params().min_particles);
+        let changed = !self
+            .1
+            .update(sim.bodies(), &systems, sim.step_count(), sim.time_tff())
+            .is_empty();
+        self.0.push((
+            sim.step_count(),
+            sim.time_tff(),
+            !sim.events().is_empty() || changed,
+        ));
         Ok(())
     }
 }
