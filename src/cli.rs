@@ -566,6 +566,15 @@ pub struct RunArgs {
     /// Do not record neighbour pairs and acceleration arrows.
     #[arg(long)]
     pub no_force_diagnostics: bool,
+    /// Record the full state (a checkpoint to branch from with --from) at every event step and every K steps; 0: none.
+    #[arg(long, value_name = "K", default_value_t = larson::record::DEFAULT_CHECKPOINT_EVERY)]
+    pub checkpoint_every: u64,
+    /// Continue from the last checkpoint at or before --at in this recording (.rrd or .mcap): bitwise the original run, or a branch with --dt, --eta, --integrator, --tolerance, --kernel, --q, --min-particles, --t-end.
+    #[arg(long, value_name = "FILE", requires = "at", conflicts_with_all = ["scene", "ic"])]
+    pub from: Option<PathBuf>,
+    /// With --from: the time (t_ff) to branch at.
+    #[arg(long, value_name = "T_FF", requires = "from")]
+    pub at: Option<f64>,
     /// Write the final bodies as CSV in the --ic format.
     #[arg(long, value_name = "FILE.csv")]
     pub final_state: Option<PathBuf>,

@@ -146,6 +146,14 @@ pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
     for s in &view.systems {
         out!("bound system: {}", larson::analysis::systems::describe(s));
     }
+    match view.checkpoint {
+        Some((step, t)) => out!(
+            "checkpoint to branch from: step {step} (t = {t} t_ff): larson run --from {} --at {}",
+            args.file.display(),
+            view.requested_tff
+        ),
+        None => out!("checkpoint to branch from: none at or before this time"),
+    }
     for w in &view.warnings {
         out!("recorded warning: {w}");
     }

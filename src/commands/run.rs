@@ -59,18 +59,33 @@ struct Plan {
     label: String,
     params: Params,
     ic: InitialConditions,
+    /// With --from: the checkpoint to continue from.
+    from: Option<larson::physics::simulation::checkpoint::Checkpoint>,
 }
 
 fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
     // A scene is its parameters: the run does not stop on its caption times
     // (that would change the trajectory), so `--scene fig2` and fig2's
     // parameters given one by one run the same steps.
-    let (label, mut params) = match &args.scene {
-        Some(name) => {
+    let mut from = None;
+    let (label, mut params) = match (&args.scene, &args.from, args.at) {
+        (_, Some(file), Some(at)) => {
+            let rec = larson::Recording::open(file)?;
+            let (step, cp) = rec.checkpoint_at(at)?;
+            let label = format!(
+                "branch of {} at step {step} (t = {} t_ff)",
+                file.display(),
+                larson::physics::units::code_to_tff(cp.time)
+            );
+            let params = cp.params.clone();
+            from = Some(cp);
+            (label, params)
+        }
+        (Some(name), _, _) => {
             let (scene, seed) = Scene::find(name)?;
             (name.clone(), scene.params(seed))
         }
-        None => ("custom".to_string(), Params::default()),
+        _ => ("custom".to_string(), Params::default()),
     };
     let p = &mut params;
     if let Some(v) = args.n {
@@ -166,7 +181,17 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
         Some(path) => path.display().to_string(),
         None => label,
     };
-    Ok(Plan { label, params, ic })
+    // A branch may change only what can change mid-run.
+    let params = match &from {
+        Some(cp) => cp.branch_params(&params)?,
+        None => params,
+    };
+    Ok(Plan {
+        label,
+        params,
+        ic,
+        from,
+    })
 }
 
 pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
@@ -182,6 +207,7 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
         log_dt_tff: args.log_dt,
         event_window: args.event_window,
         force_diagnostics: !args.no_force_diagnostics,
+        checkpoint_every: args.checkpoint_every,
     };
     options.validate()?;
     for path in &args.out {
@@ -203,7 +229,10 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     // Ctrl-C, SIGTERM, SIGHUP: finish the current step, close every output, exit 128 + signal.
     on_stop_signals();
 
-    let mut sim = Simulation::new(plan.params.clone(), plan.ic)?;
+    let mut sim = match &plan.from {
+        Some(cp) => Simulation::from_checkpoint(cp, plan.params.clone())?,
+        None => Simulation::new(plan.params.clone(), plan.ic)?,
+    };
     let mut recorders: Vec<Box<dyn Observer>> = Vec::new();
     for path in &args.out {
         match record::create(path, &plan.label, options) {

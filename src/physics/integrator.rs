@@ -145,7 +145,7 @@ pub enum StepSize {
 }
 
 /// Work done by the non-gravitational forces during one step (code units).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepWork {
     /// Work done by pressure.
     pub pressure: f64,

@@ -23,7 +23,7 @@ use std::path::Path;
 pub use self::mcap::McapRecorder;
 pub use self::rerun::RerunRecorder;
 pub use recording::{Inspection, Recording, StepRecord};
-pub use snapshot::RecordOptions;
+pub use snapshot::{RecordOptions, DEFAULT_CHECKPOINT_EVERY};
 pub use threaded::ThreadedRecorder;
 
 use crate::error::{Error, Result};

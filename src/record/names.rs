@@ -100,6 +100,8 @@ pub const DISC_EDGE_ON_FRAME: &str = "disc_edge_on";
 pub const DISC_FACE_ON_FRAME: &str = "disc_face_on";
 /// Fragmentation events (text log).
 pub const EVENTS: &str = "events";
+/// Entity / topic of the checkpoints (the full state to branch from; not drawn).
+pub const CHECKPOINTS: &str = "checkpoints";
 /// Per-step summary for scripts: time, gas count, bodies with mass shares.
 pub const SUMMARY: &str = "summary";
 /// Scene parameters and calibration (a recording property / MCAP metadata).

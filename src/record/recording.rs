@@ -90,6 +90,23 @@ pub struct Recording {
     /// recordings made before they were logged).
     #[serde(default)]
     pub system_events: Vec<crate::analysis::systems::SystemEvent>,
+    /// The checkpoints it holds, in step order (`run --from`).
+    #[serde(default)]
+    pub checkpoints: Vec<CheckpointRecord>,
+}
+
+/// One recorded checkpoint, as stored: read into a state only when its
+/// checksum holds ([`Recording::checkpoint_at`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckpointRecord {
+    /// Step.
+    pub step: u64,
+    /// Time, t_ff.
+    pub time_tff: f64,
+    /// The state as JSON.
+    pub json: String,
+    /// Its recorded checksum (FNV-1a 64 of the JSON).
+    pub checksum: u64,
 }
 
 /// The objects at a time, for `larson inspect`.
@@ -120,9 +137,69 @@ pub struct Inspection {
     /// The bound systems among the objects at the step (members, a, e,
     /// period, mass ratio, level, stability); empty in older recordings.
     pub systems: Vec<crate::analysis::systems::System>,
+    /// The checkpoint a branch at the requested time would start from
+    /// (`larson run --from FILE --at T`): its step and time; `None` when
+    /// the recording holds none at or before it.
+    pub checkpoint: Option<(u64, f64)>,
 }
 
 impl Recording {
+    /// The last checkpoint at or before `t_tff`, read back and checked: its
+    /// checksum must hold and it must parse. Refused, naming what is there,
+    /// when there is none (no checkpoints, or `t_tff` before the first).
+    pub fn checkpoint_at(
+        &self,
+        t_tff: f64,
+    ) -> Result<(u64, crate::physics::simulation::checkpoint::Checkpoint)> {
+        use crate::physics::simulation::checkpoint::checksum;
+        let fail = |message: String| Error::Recording {
+            path: self.path.clone(),
+            message,
+        };
+        let (Some(first), Some(last)) = (self.checkpoints.first(), self.checkpoints.last()) else {
+            return Err(fail(
+                "holds no checkpoint to branch from (recorded with --checkpoint-every 0, or before checkpoints were recorded)".into(),
+            ));
+        };
+        if !t_tff.is_finite() || t_tff < first.time_tff {
+            return Err(Error::invalid(
+                "--at",
+                t_tff,
+                format!(
+                    "a time at or after the first checkpoint, t = {} t_ff (step {}); the last is at t = {} t_ff (step {})",
+                    first.time_tff, first.step, last.time_tff, last.step
+                ),
+            ));
+        }
+        let end = self.steps.last().map_or(last.time_tff, |s| s.time_tff);
+        if t_tff > end * (1.0 + 1e-12) {
+            return Err(Error::invalid(
+                "--at",
+                t_tff,
+                format!("a time within the recording, which ends at t = {end} t_ff"),
+            ));
+        }
+        let c = self
+            .checkpoints
+            .iter()
+            .rev()
+            .find(|c| c.time_tff <= t_tff)
+            .unwrap_or(first);
+        if checksum(&c.json) != c.checksum {
+            return Err(fail(format!(
+                "the checkpoint at step {} fails its checksum (the file is damaged): refused",
+                c.step
+            )));
+        }
+        let cp = serde_json::from_str(&c.json).map_err(|e| {
+            fail(format!(
+                "the checkpoint at step {} does not parse: {e}",
+                c.step
+            ))
+        })?;
+        Ok((c.step, cp))
+    }
+
     /// Opens a `.rrd` or `.mcap` recording, chosen by its first bytes.
     pub fn open(path: &Path) -> Result<Self> {
         let fail = |message: String| Error::Recording {
@@ -241,6 +318,12 @@ impl Recording {
             complete: self.complete,
             warnings: self.warnings.clone(),
             systems: s.systems.clone(),
+            checkpoint: self
+                .checkpoints
+                .iter()
+                .rev()
+                .find(|c| c.time_tff <= t_tff)
+                .map(|c| (c.step, c.time_tff)),
         })
     }
 }

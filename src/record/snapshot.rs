@@ -190,7 +190,16 @@ pub struct RecordOptions {
     pub event_window: u64,
     /// Record neighbour pairs and acceleration arrows. Default true.
     pub force_diagnostics: bool,
+    /// Write the run's full state (a checkpoint to branch from) at every
+    /// step with an event and every K steps otherwise, and at the first and
+    /// last step; 0: none. Default [`DEFAULT_CHECKPOINT_EVERY`].
+    pub checkpoint_every: u64,
 }
+
+/// Steps between checkpoints when no event comes sooner. fig2 at N = 150
+/// writes about 50 (its 38 mergers and 11 every 1 000 steps), 2.4 MB beside
+/// a 183 MB every-step `.rrd` (docs/recordings.md).
+pub const DEFAULT_CHECKPOINT_EVERY: u64 = 1000;
 
 impl Default for RecordOptions {
     fn default() -> Self {
@@ -199,6 +208,7 @@ impl Default for RecordOptions {
             log_dt_tff: None,
             event_window: 0,
             force_diagnostics: true,
+            checkpoint_every: DEFAULT_CHECKPOINT_EVERY,
         }
     }
 }

@@ -24,6 +24,14 @@ pub trait SnapshotWriter: Send + 'static {
     fn write_step(&mut self, snap: &Snapshot) -> Result<()>;
     /// A warning about the whole run, at its last step (in the event log).
     fn write_warning(&mut self, step: u64, time_tff: f64, text: &str) -> Result<()>;
+    /// A checkpoint (the full state as JSON, and its checksum) at a step.
+    fn write_checkpoint(
+        &mut self,
+        step: u64,
+        time_tff: f64,
+        json: &str,
+        checksum: u64,
+    ) -> Result<()>;
     /// Flushes and closes the file (footer, summary, index).
     fn close(self) -> Result<()>;
 }
@@ -32,6 +40,7 @@ enum Message {
     Static(Box<RecordedParams>),
     Step(Box<Snapshot>),
     Warning(u64, f64, String),
+    Checkpoint(u64, f64, String),
 }
 
 /// Runs a [`SnapshotWriter`] on a worker thread as an [`Observer`].
@@ -49,6 +58,8 @@ pub struct ThreadedRecorder {
     max_residual: f64,
     /// Follows the bound systems through every step, recorded or not.
     tracker: SystemTracker,
+    /// The step of the last checkpoint written.
+    last_checkpoint: Option<u64>,
 }
 
 impl ThreadedRecorder {
@@ -67,6 +78,10 @@ impl ThreadedRecorder {
                     Message::Static(p) => writer.write_static(&p),
                     Message::Step(s) => writer.write_step(&s),
                     Message::Warning(step, t, text) => writer.write_warning(step, t, &text),
+                    Message::Checkpoint(step, t, json) => {
+                        let sum = crate::physics::simulation::checkpoint::checksum(&json);
+                        writer.write_checkpoint(step, t, &json, sum)
+                    }
                 });
                 // Close even after an error, so the file is complete up to it.
                 result.and(writer.close())
@@ -83,6 +98,7 @@ impl ThreadedRecorder {
             held: VecDeque::new(),
             max_residual: 0.0,
             tracker: SystemTracker::default(),
+            last_checkpoint: None,
         })
     }
 
@@ -120,6 +136,20 @@ impl ThreadedRecorder {
         self.send(Message::Step(Box::new(snap)))
     }
 
+    /// Sends a checkpoint of this step.
+    fn checkpoint(&mut self, sim: &Simulation) -> Result<()> {
+        let json = serde_json::to_string(&sim.checkpoint())
+            .map_err(|e| Error::Recorder(format!("{}: checkpoint: {e}", self.path.display())))?;
+        self.last_checkpoint = Some(sim.step_count());
+        self.send(Message::Checkpoint(sim.step_count(), sim.time_tff(), json))
+    }
+
+    /// A checkpoint is due: an event step, every K-th step.
+    fn checkpoint_due(&self, sim: &Simulation) -> bool {
+        let k = self.options.checkpoint_every;
+        k > 0 && (!sim.events().is_empty() || sim.step_count().is_multiple_of(k))
+    }
+
     /// This step's changes among the bound systems.
     fn system_events(&mut self, sim: &Simulation) -> Vec<SystemEvent> {
         let systems = bound_systems(sim.bodies(), sim.params().min_particles);
@@ -138,13 +168,20 @@ impl Observer for ThreadedRecorder {
             sim.time_tff(),
             !sim.events().is_empty() || !system_events.is_empty(),
         );
-        self.step(sim, system_events)
+        self.step(sim, system_events)?;
+        if self.options.checkpoint_every > 0 {
+            self.checkpoint(sim)?;
+        }
+        Ok(())
     }
 
     fn record(&mut self, sim: &Simulation) -> Result<()> {
         let residual = sim.diagnostics().energy_budget_residual.abs();
         if residual.is_finite() {
             self.max_residual = self.max_residual.max(residual);
+        }
+        if self.checkpoint_due(sim) {
+            self.checkpoint(sim)?;
         }
         let system_events = self.system_events(sim);
         let decision = self.cadence.decide(
@@ -186,6 +223,18 @@ impl Observer for ThreadedRecorder {
             self.step(sim, Vec::new())
         } else {
             Ok(())
+        };
+        // The last state is a checkpoint too, so a branch can start at the end.
+        let last = match last {
+            Ok(())
+                if self.sender.is_some()
+                    && self.options.checkpoint_every > 0
+                    && self.last_checkpoint != Some(sim.step_count())
+                    && sim.is_finite() =>
+            {
+                self.checkpoint(sim)
+            }
+            other => other,
         };
         // A tolerance that is shown is kept, or the recording says it was not.
         let tolerance = sim.params().tolerance;

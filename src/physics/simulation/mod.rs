@@ -2,6 +2,7 @@
 //! (`calibration.rs`) and the step as named stages (`step.rs`).
 
 mod calibration;
+pub mod checkpoint;
 mod step;
 
 pub use calibration::Calibration;

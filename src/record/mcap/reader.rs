@@ -59,6 +59,7 @@ pub fn read(path: &Path) -> Result<Recording> {
     let mut summaries: Vec<(u64, SummaryMessage)> = Vec::new();
     let mut problem: Option<String> = None;
     let mut warnings = Vec::new();
+    let mut checkpoints: Vec<crate::record::recording::CheckpointRecord> = Vec::new();
     for (seen, message) in messages.enumerate() {
         let message = match message {
             Ok(m) => m,
@@ -86,6 +87,23 @@ pub fn read(path: &Path) -> Result<Recording> {
                     break;
                 }
             },
+            names::CHECKPOINTS => {
+                #[derive(serde::Deserialize)]
+                struct Stored {
+                    step: u64,
+                    time_tff: f64,
+                    checksum: String,
+                    checkpoint: String,
+                }
+                if let Ok(s) = serde_json::from_slice::<Stored>(&message.data) {
+                    checkpoints.push(crate::record::recording::CheckpointRecord {
+                        step: s.step,
+                        time_tff: s.time_tff,
+                        json: s.checkpoint,
+                        checksum: s.checksum.parse().unwrap_or(0),
+                    });
+                }
+            }
             names::EVENTS => {
                 if let Ok(log) = foxglove::messages::Log::decode(&*message.data) {
                     if let Some(text) = log.message.strip_prefix("warning: ") {
@@ -135,6 +153,10 @@ pub fn read(path: &Path) -> Result<Recording> {
             systems: s.systems,
         });
     }
+    // Only the checkpoints up to the last whole step.
+    let last = steps.last().map(|s| s.step);
+    checkpoints.retain(|c| last.is_some_and(|l| c.step <= l));
+    checkpoints.sort_by_key(|c| c.step);
     Ok(Recording {
         path: path.to_path_buf(),
         params,
@@ -144,6 +166,7 @@ pub fn read(path: &Path) -> Result<Recording> {
         problem,
         warnings,
         system_events,
+        checkpoints,
     })
 }
 

@@ -44,6 +44,7 @@ pub(super) struct Channels {
     object_points: [Channel<PointCloud>; 3],
     plots: Arc<RawChannel>,
     summary: Arc<RawChannel>,
+    checkpoints: Arc<RawChannel>,
 }
 
 pub(super) struct Writer {
@@ -112,6 +113,7 @@ impl Writer {
             ],
             plots: json(names::PLOTS, "larson.Plots")?,
             summary: json(names::SUMMARY, "larson.Summary")?,
+            checkpoints: json(names::CHECKPOINTS, "larson.Checkpoint")?,
         };
         Ok(Self {
             path: path.to_path_buf(),
@@ -347,6 +349,23 @@ impl SnapshotWriter for Writer {
             system_events: snap.system_events.clone(),
         };
         self.json(&self.channels.summary, &summary, ns)
+    }
+
+    fn write_checkpoint(
+        &mut self,
+        step: u64,
+        time_tff: f64,
+        json: &str,
+        checksum: u64,
+    ) -> Result<()> {
+        let (ns, _) = timestamp(time_tff);
+        let message = serde_json::json!({
+            "step": step,
+            "time_tff": time_tff,
+            "checksum": checksum.to_string(),
+            "checkpoint": json,
+        });
+        self.json(&self.channels.checkpoints, &message, ns)
     }
 
     fn write_warning(&mut self, _step: u64, time_tff: f64, text: &str) -> Result<()> {

@@ -128,6 +128,16 @@ impl SnapshotWriter for Writer {
         self.log_warning(step, time_tff, text)
     }
 
+    fn write_checkpoint(
+        &mut self,
+        step: u64,
+        time_tff: f64,
+        json: &str,
+        checksum: u64,
+    ) -> Result<()> {
+        self.log_checkpoint(step, time_tff, json, checksum)
+    }
+
     fn close(self) -> Result<()> {
         Writer::close(self)
     }

@@ -227,6 +227,9 @@ fn read_inner(path: &Path) -> Result<Recording> {
     let objects_path = format!("/{}", names::OBJECTS);
     let summary_path = format!("/{}", names::SUMMARY);
     let events_path = format!("/{}", names::EVENTS);
+    let checkpoints_path = format!("/{}", names::CHECKPOINTS);
+    let tff_timeline = TimelineName::from(names::TIMELINE_TFF);
+    let mut checkpoints: Vec<crate::record::recording::CheckpointRecord> = Vec::new();
     let params_path = format!("/__properties/{}", names::PARAMS);
     let mut seen = 0;
     loop {
@@ -271,6 +274,41 @@ fn read_inner(path: &Path) -> Result<Recording> {
         else {
             continue;
         };
+        if entity == checkpoints_path {
+            let tffs: Vec<i64> = chunk
+                .timelines()
+                .get(&tff_timeline)
+                .map(|c| c.times_raw().to_vec())
+                .unwrap_or_default();
+            for (row, &step) in times.iter().enumerate() {
+                let json = texts(&chunk, ComponentIdentifier::from("checkpoint_json"), row);
+                let sum = texts(
+                    &chunk,
+                    ComponentIdentifier::from("checkpoint_checksum"),
+                    row,
+                );
+                // The time in full (the duration timeline holds whole nanoseconds).
+                let exact = texts(
+                    &chunk,
+                    ComponentIdentifier::from("checkpoint_time_tff"),
+                    row,
+                )
+                .and_then(|t| t.first().and_then(|t| t.parse::<f64>().ok()));
+                if let (Some(json), Some(sum)) = (json, sum) {
+                    if let (Some(json), Some(sum)) = (json.first(), sum.first()) {
+                        checkpoints.push(crate::record::recording::CheckpointRecord {
+                            step: step as u64,
+                            time_tff: exact.unwrap_or_else(|| {
+                                tffs.get(row).map_or(f64::NAN, |&ns| ns as f64 * 1e-9)
+                            }),
+                            json: json.clone(),
+                            checksum: sum.parse().unwrap_or(0),
+                        });
+                    }
+                }
+            }
+            continue;
+        }
         for (row, &step) in times.iter().enumerate() {
             let step = step as u64;
             if entity == gas_path {
@@ -431,6 +469,12 @@ fn read_inner(path: &Path) -> Result<Recording> {
     }
     system_events.sort_by_key(|(step, order, _)| (*step, *order));
     events.sort_by_key(|(step, order, _)| (*step, *order));
+    // A damaged file keeps the checkpoints up to its last whole step.
+    let last_step = records.last().map(|s| s.step);
+    if problem.is_some() {
+        checkpoints.retain(|c| last_step.is_some_and(|l| c.step <= l));
+    }
+    checkpoints.sort_by_key(|c| c.step);
     Ok(Recording {
         path: path.to_path_buf(),
         params,
@@ -440,6 +484,7 @@ fn read_inner(path: &Path) -> Result<Recording> {
         problem,
         warnings,
         system_events: system_events.into_iter().map(|(_, _, e)| e).collect(),
+        checkpoints,
     })
 }
 

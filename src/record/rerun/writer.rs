@@ -529,6 +529,33 @@ impl Writer {
         }
     }
 
+    /// A checkpoint on the `checkpoints` entity (not drawn): its JSON and
+    /// checksum (as text, a u64 in decimal) at the step.
+    pub fn log_checkpoint(
+        &mut self,
+        step: u64,
+        time_tff: f64,
+        json: &str,
+        checksum: u64,
+    ) -> Result<()> {
+        self.rec
+            .set_time_sequence(names::TIMELINE_STEP, step as i64);
+        self.rec.set_duration_secs(names::TIMELINE_TFF, time_tff);
+        let data = AnyValues::default()
+            .with_component::<rerun::components::Text>("checkpoint_json", [json])
+            .with_component::<rerun::components::Text>(
+                "checkpoint_checksum",
+                [checksum.to_string()],
+            )
+            .with_component::<rerun::components::Text>(
+                "checkpoint_time_tff",
+                [time_tff.to_string()],
+            );
+        self.rec
+            .log(names::CHECKPOINTS, &data)
+            .map_err(|e| self.err(e))
+    }
+
     /// A warning about the run in the event log, at its last step: a text
     /// log row without `event_json`, so readers take it for no event.
     pub fn log_warning(&mut self, step: u64, time_tff: f64, text: &str) -> Result<()> {

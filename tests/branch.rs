@@ -1,0 +1,273 @@
+//! Branching a run from a recorded checkpoint (`larson run --from FILE --at T`):
+//! with no override the continuation is the original run, bit for bit.
+
+mod common;
+
+use std::path::Path;
+
+use larson::physics::simulation::checkpoint::Checkpoint;
+use larson::{InitialConditions, Scene, Simulation};
+
+fn fig2() -> Simulation {
+    let (s, seed) = Scene::find("fig2").unwrap();
+    Simulation::new(s.params(seed), InitialConditions::Sphere).unwrap()
+}
+
+#[test]
+fn a_simulation_restored_from_its_checkpoint_steps_as_the_original() {
+    let mut a = fig2();
+    let t_end = larson::physics::units::tff_to_code(a.params().t_end_tff);
+    for _ in 0..2000 {
+        a.step(t_end).unwrap();
+    }
+    let json = serde_json::to_string(&a.checkpoint()).unwrap();
+    let cp: Checkpoint = serde_json::from_str(&json).unwrap();
+    assert_eq!(cp, a.checkpoint(), "the JSON round trip is exact");
+    let mut b = Simulation::from_checkpoint(&cp, cp.params.clone()).unwrap();
+    assert_eq!(a.field().pairs, b.field().pairs);
+    assert_eq!(a.field().gravity, b.field().gravity, "gravity");
+    assert_eq!(a.field().pressure, b.field().pressure, "pressure");
+    assert_eq!(a.field().viscosity, b.field().viscosity, "viscosity");
+    assert_eq!(a.field().nearest, b.field().nearest, "nearest");
+    assert_eq!(a.field().pair_forces, b.field().pair_forces, "pair forces");
+    assert_eq!(a.field().constants, b.field().constants, "constants");
+    assert_eq!(
+        a.field().potential.to_bits(),
+        b.field().potential.to_bits(),
+        "potential"
+    );
+    let t = a.next_step_size(t_end).unwrap();
+    assert_eq!(
+        t.to_bits(),
+        b.next_step_size(t_end).unwrap().to_bits(),
+        "dt"
+    );
+    for k in 0..3000 {
+        a.step(t_end).unwrap();
+        b.step(t_end).unwrap();
+        assert!(a.bodies() == b.bodies(), "after {} more steps", k + 1);
+    }
+}
+
+/// `larson run ARGS… --quiet`, asserting success; returns stdout.
+fn run_ok(args: &[&str]) -> String {
+    let o = common::larson().args(args).arg("--quiet").output().unwrap();
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// fig2 to 4 t_ff recorded (every 100th step, checkpoints at the default
+/// cadence), then continued from the checkpoint nearest 2.9 t_ff with no
+/// override: the final state (every body's id, mass, particles, position and
+/// velocity, written in full) is the original's, byte for byte, from either
+/// format; the branch's recording names its parent.
+#[test]
+fn a_branch_with_no_override_ends_bitwise_as_the_original_in_both_formats() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rrd, mcap) = (dir.path().join("o.rrd"), dir.path().join("o.mcap"));
+    let original = dir.path().join("original.csv");
+    run_ok(&[
+        "run",
+        "--scene",
+        "fig2",
+        "--log-every",
+        "100",
+        "--out",
+        s(&rrd),
+        "--out",
+        s(&mcap),
+        "--final-state",
+        s(&original),
+    ]);
+    for file in [&rrd, &mcap] {
+        let branch = dir.path().join("branch.csv");
+        let branch_rrd = dir.path().join("branch.rrd");
+        let out = run_ok(&[
+            "run",
+            "--from",
+            s(file),
+            "--at",
+            "2.9",
+            "--final-state",
+            s(&branch),
+            "--out",
+            s(&branch_rrd),
+        ]);
+        assert!(
+            out.contains("branch of") && out.contains("at step 2000"),
+            "{out}"
+        );
+        assert_eq!(
+            std::fs::read(&original).unwrap(),
+            std::fs::read(&branch).unwrap(),
+            "{}: the continuation differs",
+            file.display()
+        );
+        let rec = larson::Recording::open(&branch_rrd).unwrap();
+        let label = rec.params.unwrap().label;
+        assert!(
+            label.contains(s(file)) && label.contains("step 2000"),
+            "{label}"
+        );
+        assert_eq!(rec.steps.first().unwrap().step, 2000);
+    }
+}
+
+/// A branch with a quarter of the step parameter η, from before fig2's
+/// first merger, runs its own trajectory to its own end state.
+#[test]
+fn a_branch_with_a_smaller_eta_reaches_its_own_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("o.rrd");
+    let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
+    run_ok(&[
+        "run",
+        "--scene",
+        "fig2",
+        "--t-end",
+        "3.0",
+        "--log-every",
+        "200",
+        "--out",
+        s(&rrd),
+        "--final-state",
+        s(&a),
+    ]);
+    let out = run_ok(&[
+        "run",
+        "--from",
+        s(&rrd),
+        "--at",
+        "2.5",
+        "--eta",
+        "0.0125",
+        "--final-state",
+        s(&b),
+    ]);
+    assert!(out.contains("eta = 0.0125"), "{out}");
+    assert_ne!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+}
+
+/// What a branch refuses, each with a clear error and nothing written.
+#[test]
+fn branching_refuses_what_cannot_be_done_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("o.rrd");
+    run_ok(&[
+        "run",
+        "--scene",
+        "fig2",
+        "--t-end",
+        "1.0",
+        "--log-every",
+        "100",
+        "--out",
+        s(&rrd),
+    ]);
+    let none = dir.path().join("none.rrd");
+    run_ok(&[
+        "run",
+        "--scene",
+        "fig2",
+        "--t-end",
+        "0.2",
+        "--checkpoint-every",
+        "0",
+        "--out",
+        s(&none),
+    ]);
+    let csv = dir.path().join("not.csv");
+    std::fs::write(&csv, "a,b\n1,2\n").unwrap();
+    let out_file = dir.path().join("branch.rrd");
+    let cases: [(Vec<&str>, &[&str]); 6] = [
+        (
+            vec!["--from", s(&rrd), "--at", "-1"],
+            &["--at", "first checkpoint"],
+        ),
+        (vec!["--from", s(&rrd), "--at", "7"], &["--at", "ends at"]),
+        (vec!["--from", s(&csv), "--at", "0.5"], &["not.csv"]),
+        (
+            vec!["--from", s(&rrd), "--at", "0.5", "--n", "100"],
+            &["--n", "cannot change mid-run"],
+        ),
+        (
+            vec![
+                "--from",
+                s(&rrd),
+                "--at",
+                "0.5",
+                "--pressure-calibration",
+                "0.7",
+            ],
+            &["--pressure-calibration", "cannot change mid-run"],
+        ),
+        (vec!["--from", s(&none), "--at", "0.1"], &["no checkpoint"]),
+    ];
+    for (args, says) in cases {
+        let o = common::larson()
+            .arg("run")
+            .args(&args)
+            .args(["--quiet", "--out", s(&out_file)])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {stderr}");
+        for word in says {
+            assert!(stderr.contains(word), "{args:?}: '{word}' not in {stderr}");
+        }
+        assert!(!out_file.exists(), "{args:?} wrote {}", out_file.display());
+    }
+}
+
+/// A checkpoint is read only if its checksum holds; a truncated recording
+/// keeps the checkpoints up to its last whole step, and they still branch.
+#[test]
+fn a_damaged_checkpoint_is_refused_and_a_truncated_file_keeps_its_whole_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = dir.path().join("o.mcap");
+    run_ok(&[
+        "run",
+        "--scene",
+        "fig2",
+        "--t-end",
+        "3.0",
+        "--log-every",
+        "50",
+        "--out",
+        s(&mcap),
+    ]);
+    let mut rec = larson::Recording::open(&mcap).unwrap();
+    assert!(rec.checkpoints.len() > 3);
+    let last_t = rec.checkpoints.last().unwrap().time_tff;
+    assert!(rec.checkpoint_at(last_t).is_ok());
+    // One changed digit in the stored state: refused by its checksum.
+    let c = rec.checkpoints.last_mut().unwrap();
+    let at = c.json.find("\"time\":").unwrap() + 8;
+    let digit = c.json.as_bytes()[at];
+    let swapped = if digit == b'1' { "2" } else { "1" };
+    c.json.replace_range(at..at + 1, swapped);
+    let err = rec.checkpoint_at(last_t).unwrap_err().to_string();
+    assert!(err.contains("checksum"), "{err}");
+    // The file cut in half: what is left still branches.
+    let bytes = std::fs::read(&mcap).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let short = larson::Recording::open(&cut).unwrap();
+    assert!(!short.complete);
+    let last_step = short.steps.last().unwrap().step;
+    assert!(short.checkpoints.iter().all(|c| c.step <= last_step));
+    let c = short
+        .checkpoints
+        .last()
+        .expect("a checkpoint before the cut");
+    let (step, cp) = short.checkpoint_at(c.time_tff).unwrap();
+    assert_eq!(step, cp.step);
+}
