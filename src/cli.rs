@@ -55,6 +55,8 @@ pub enum Command {
     Events(EventsArgs),
     /// The objects and gas a recording holds at a time, and its parameters.
     Inspect(InspectArgs),
+    /// Two recordings side by side (an original and its branch, or two seeds): counts, events each lacks, where they diverge.
+    Compare(CompareArgs),
     /// The mass spectrum of the objects of one or more recordings (the paper's section 5).
     Spectrum(SpectrumArgs),
     /// Reproduce Tables 1 and 2: run a grid of (alpha, beta, seed), in parallel, resumable.
@@ -338,6 +340,21 @@ pub struct InspectArgs {
     #[arg(long, value_name = "S")]
     pub step: Option<u64>,
     /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `larson compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// The first recording (.rrd or .mcap), e.g. the original.
+    pub a: PathBuf,
+    /// The second, e.g. a branch of it.
+    pub b: PathBuf,
+    /// Rms position difference (R0) beyond which the two have diverged.
+    #[arg(long, value_name = "R0", default_value_t = 1e-3)]
+    pub tolerance: f64,
+    /// Print JSON (every aligned step).
     #[arg(long)]
     pub json: bool,
 }

@@ -271,3 +271,62 @@ fn a_damaged_checkpoint_is_refused_and_a_truncated_file_keeps_its_whole_ones() {
     let (step, cp) = short.checkpoint_at(c.time_tff).unwrap();
     assert_eq!(step, cp.step);
 }
+
+/// `compare` on an original and two branches from 2.9 t_ff: the unchanged
+/// branch never diverges and has no event the original lacks; the branch at
+/// η/4 and Q = 1 diverges at a step it names, with events each lacks.
+#[test]
+fn compare_finds_no_divergence_in_a_bitwise_branch_and_names_where_another_diverges() {
+    let dir = tempfile::tempdir().unwrap();
+    let (orig, same, other) = (
+        dir.path().join("orig.rrd"),
+        dir.path().join("same.mcap"),
+        dir.path().join("other.rrd"),
+    );
+    run_ok(&[
+        "run",
+        "--scene",
+        "fig2",
+        "--t-end",
+        "3.3",
+        "--log-every",
+        "50",
+        "--out",
+        s(&orig),
+    ]);
+    run_ok(&["run", "--from", s(&orig), "--at", "2.9", "--out", s(&same)]);
+    run_ok(&[
+        "run",
+        "--from",
+        s(&orig),
+        "--at",
+        "2.9",
+        "--eta",
+        "0.0125",
+        "--q",
+        "1.0",
+        "--out",
+        s(&other),
+    ]);
+    let compare = |b: &Path| -> serde_json::Value {
+        let o = common::larson()
+            .args(["compare", s(&orig), s(b), "--json"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let c = compare(&same);
+    assert!(c["diverged"].is_null(), "{}", c["diverged"]);
+    assert_eq!(c["only_a"].as_array().unwrap().len(), 0);
+    assert_eq!(c["only_b"].as_array().unwrap().len(), 0);
+    assert!(c["label_b"].as_str().unwrap().contains("branch of"));
+    let c = compare(&other);
+    let d = &c["diverged"];
+    assert!(d.is_object(), "the η/4 branch never diverged");
+    let t = d["time_tff"].as_f64().unwrap();
+    assert!((2.89..3.3).contains(&t), "diverged at {t}");
+    assert!(
+        !c["only_a"].as_array().unwrap().is_empty() || !c["only_b"].as_array().unwrap().is_empty()
+    );
+}

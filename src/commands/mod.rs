@@ -57,6 +57,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Bench(args) => bench::bench(args),
         Command::Events(args) => readback::events(args),
         Command::Inspect(args) => readback::inspect(args),
+        Command::Compare(args) => readback::compare(args),
         Command::Spectrum(args) => readback::spectrum(args),
         Command::Sweep(args) => sweep::sweep(args),
         Command::Validate(args) => validate::validate(args),

@@ -372,3 +372,98 @@ fn chart(
     );
     Ok(())
 }
+
+pub fn compare(args: crate::cli::CompareArgs) -> anyhow::Result<ExitCode> {
+    anyhow::ensure!(
+        args.tolerance.is_finite() && args.tolerance > 0.0,
+        "--tolerance = {} is not accepted: a distance in R0 > 0",
+        args.tolerance
+    );
+    let (a, b) = (Recording::open(&args.a)?, Recording::open(&args.b)?);
+    warn_if_truncated(&a);
+    warn_if_truncated(&b);
+    let c = larson::studies::compare::compare(&a, &b, args.tolerance);
+    anyhow::ensure!(
+        !c.aligned.is_empty(),
+        "{} and {} share no simulated time: nothing to compare",
+        args.a.display(),
+        args.b.display()
+    );
+    if args.json {
+        out!("{}", serde_json::to_string_pretty(&c)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    out!("A: {}", args.a.display());
+    out!(
+        "B: {}{}",
+        args.b.display(),
+        c.label_b
+            .as_ref()
+            .map_or(String::new(), |l| format!(" ({l})"))
+    );
+    let first = &c.aligned[0];
+    let last = &c.aligned[c.aligned.len() - 1];
+    out!(
+        "aligned by time over t = {} to {} t_ff ({} of A's recorded steps)",
+        first.time_tff,
+        last.time_tff,
+        c.aligned.len()
+    );
+    match &c.diverged {
+        Some(d) => out!(
+            "diverged at t = {} t_ff (A step {}, B step {}): objects {} against {}, rms position difference {} (tolerance {} R0)",
+            d.time_tff,
+            d.steps.0,
+            d.steps.1,
+            d.objects.0,
+            d.objects.1,
+            d.rms.map_or("-".to_string(), |r| format!("{r:.3e}")),
+            c.tolerance
+        ),
+        None => out!(
+            "no divergence beyond {} R0: the same objects at every aligned step",
+            c.tolerance
+        ),
+    }
+    out!(
+        "{:>12} {:>9} {:>9} {:>17} {:>11}",
+        "t/t_ff",
+        "objects A",
+        "objects B",
+        "largest A / B",
+        "rms (R0)"
+    );
+    let n = c.aligned.len();
+    let picks: Vec<usize> = (0..=10).map(|k| (k * (n - 1)) / 10).collect();
+    let mut shown = std::collections::BTreeSet::new();
+    for i in picks {
+        if !shown.insert(i) {
+            continue;
+        }
+        let x = &c.aligned[i];
+        out!(
+            "{:>12.4} {:>9} {:>9} {:>8.3} / {:<6.3} {:>11}",
+            x.time_tff,
+            x.objects.0,
+            x.objects.1,
+            x.largest_share.0,
+            x.largest_share.1,
+            x.rms.map_or("-".to_string(), |r| format!("{r:.2e}"))
+        );
+    }
+    for (name, events) in [("A", &c.only_a), ("B", &c.only_b)] {
+        out!("events only in {name}: {}", events.len());
+        for e in events.iter().take(20) {
+            out!(
+                "  step {} t = {} t_ff: {}",
+                e.step(),
+                e.time_tff(),
+                e.describe()
+            );
+        }
+        if events.len() > 20 {
+            out!("  … and {} more (--json lists them all)", events.len() - 20);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -4,5 +4,6 @@
 
 pub mod bench;
 pub mod checks;
+pub mod compare;
 pub mod precision;
 pub mod sweep;
