@@ -197,8 +197,9 @@ pub struct RecordOptions {
 }
 
 /// Steps between checkpoints when no event comes sooner. fig2 at N = 150
-/// writes about 50 (its 38 mergers and 11 every 1 000 steps), 2.4 MB beside
-/// a 183 MB every-step `.rrd` (docs/recordings.md).
+/// writes 51 (its event steps, every 1 000th step, the first and the last):
+/// 3.2 MB of JSON, 2.2 MB in the `.rrd` and 1.4 MB in the `.mcap`, beside a
+/// 183 MB every-step `.rrd` (docs/recordings.md).
 pub const DEFAULT_CHECKPOINT_EVERY: u64 = 1000;
 
 impl Default for RecordOptions {

@@ -2,8 +2,9 @@
 //! branch, or two seeds. Aligned by simulated time: at each of A's recorded
 //! steps, B's last recorded step at or before the same time. Per aligned
 //! step, the object counts and largest shares and the rms difference of the
-//! positions both hold (merged bodies matched by id; the gas by order while
-//! both hold the same gas, as two runs with the same mergers do); the first
+//! positions both hold (merged bodies matched by id; the gas, which the
+//! recordings hold without ids, by order until the first event one has and
+//! the other lacks, as until then both absorbed the same particles); the first
 //! step where they differ beyond a tolerance; and the events each has that
 //! the other lacks (a merger known by its two ids, an object formed by its id).
 
@@ -57,7 +58,7 @@ fn key(e: &Event) -> (String, u32, u32) {
     }
 }
 
-fn rms(a: &StepRecord, b: &StepRecord) -> Option<f64> {
+fn rms(a: &StepRecord, b: &StepRecord, with_gas: bool) -> Option<f64> {
     let mut sum = 0.0;
     let mut n = 0usize;
     for x in &a.bodies {
@@ -68,7 +69,7 @@ fn rms(a: &StepRecord, b: &StepRecord) -> Option<f64> {
             n += 1;
         }
     }
-    if a.gas_positions.len() == b.gas_positions.len() {
+    if with_gas && a.gas_positions.len() == b.gas_positions.len() {
         for (x, y) in a.gas_positions.iter().zip(&b.gas_positions) {
             sum += (0..3).map(|k| (x[k] - y[k]).powi(2)).sum::<f64>();
             n += 1;
@@ -79,9 +80,32 @@ fn rms(a: &StepRecord, b: &StepRecord) -> Option<f64> {
 
 /// Compares `a` with `b` (module docs), the rms held to `tolerance` R0.
 pub fn compare(a: &Recording, b: &Recording, tolerance: f64) -> Comparison {
-    let mut aligned = Vec::new();
     let b_start = b.steps.first().map_or(f64::INFINITY, |s| s.time_tff);
     let b_end = b.steps.last().map_or(f64::NEG_INFINITY, |s| s.time_tff);
+    let a_end = a.steps.last().map_or(f64::NEG_INFINITY, |s| s.time_tff);
+    // Events after B's first step (a branch starts from the state after its
+    // checkpoint step's events, so those are shared) and within B's span.
+    let span = |e: &Event| e.time_tff() > b_start + 1e-12 && e.time_tff() <= b_end + 1e-9;
+    let keys_b: Vec<_> = b.events.iter().map(key).collect();
+    let keys_a: Vec<_> = a.events.iter().filter(|e| span(e)).map(key).collect();
+    let only_a: Vec<Event> = a
+        .events
+        .iter()
+        .filter(|e| span(e) && !keys_b.contains(&key(e)))
+        .cloned()
+        .collect();
+    let only_b: Vec<Event> = b
+        .events
+        .iter()
+        .filter(|e| e.time_tff() <= a_end + 1e-9 && !keys_a.contains(&key(e)))
+        .cloned()
+        .collect();
+    let first_mismatch = only_a
+        .iter()
+        .chain(&only_b)
+        .map(|e| e.time_tff())
+        .fold(f64::INFINITY, f64::min);
+    let mut aligned = Vec::new();
     for sa in &a.steps {
         if sa.time_tff < b_start - 1e-9 || sa.time_tff > b_end + 1e-9 {
             continue;
@@ -94,39 +118,25 @@ pub fn compare(a: &Recording, b: &Recording, tolerance: f64) -> Comparison {
         else {
             continue;
         };
+        let with_gas = sa.time_tff < first_mismatch && sb.time_tff < first_mismatch;
         aligned.push(Aligned {
             time_tff: sa.time_tff,
             steps: (sa.step, sb.step),
             objects: (sa.object_count, sb.object_count),
             largest_share: (sa.largest_share, sb.largest_share),
-            rms: rms(sa, sb),
+            rms: rms(sa, sb, with_gas),
         });
     }
     let diverged = aligned
         .iter()
         .find(|x| x.objects.0 != x.objects.1 || x.rms.is_some_and(|r| r > tolerance))
         .cloned();
-    // Events within the span both cover.
-    let span = |e: &Event| e.time_tff() >= b_start - 1e-9 && e.time_tff() <= b_end + 1e-9;
-    let keys_b: Vec<_> = b.events.iter().map(key).collect();
-    let keys_a: Vec<_> = a.events.iter().filter(|e| span(e)).map(key).collect();
-    let a_end = a.steps.last().map_or(f64::NEG_INFINITY, |s| s.time_tff);
     Comparison {
         aligned,
         diverged,
         tolerance,
-        only_a: a
-            .events
-            .iter()
-            .filter(|e| span(e) && !keys_b.contains(&key(e)))
-            .cloned()
-            .collect(),
-        only_b: b
-            .events
-            .iter()
-            .filter(|e| e.time_tff() <= a_end + 1e-9 && !keys_a.contains(&key(e)))
-            .cloned()
-            .collect(),
+        only_a,
+        only_b,
         label_b: b.params.as_ref().map(|p| p.label.clone()),
     }
 }
