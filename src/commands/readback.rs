@@ -148,8 +148,7 @@ pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
     }
     match view.checkpoint {
         Some((step, t)) => out!(
-            "checkpoint to branch from: step {step} (t = {t} t_ff): larson run --from {} --at {}",
-            args.file.display(),
+            "checkpoint to branch from: step {step} (t = {t} t_ff), with larson run --from this file --at {}",
             view.requested_tff
         ),
         None => out!("checkpoint to branch from: none at or before this time"),
