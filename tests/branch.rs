@@ -121,39 +121,39 @@ fn a_branch_with_no_override_ends_bitwise_as_the_original_in_both_formats() {
     }
 }
 
-/// A branch with a quarter of the step parameter η, from before fig2's
-/// first merger, runs its own trajectory to its own end state.
+/// A branch with a quarter of the step parameter η, from just before fig2's
+/// first merger (step 540, 2.536 t_ff; checkpoints every 100 steps put one
+/// at step 500),
+/// runs its own trajectory to its own end state, and `compare` names the
+/// step where the two diverge and the events that differ.
 #[test]
-fn a_branch_with_a_smaller_eta_reaches_its_own_end() {
+fn a_branch_with_a_smaller_eta_reaches_its_own_end_and_compare_says_where() {
     let dir = tempfile::tempdir().unwrap();
-    let rrd = dir.path().join("o.rrd");
+    let (rrd, branch_rrd) = (dir.path().join("o.rrd"), dir.path().join("b.rrd"));
     let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
     run_ok(&[
-        "run",
-        "--scene",
-        "fig2",
-        "--t-end",
-        "3.0",
-        "--log-every",
-        "200",
-        "--out",
-        s(&rrd),
-        "--final-state",
-        s(&a),
+        "run", "--scene", "fig2", "--t-end", "3.0", "--log-every", "200", "--checkpoint-every",
+        "100", "--out", s(&rrd), "--final-state", s(&a),
     ]);
     let out = run_ok(&[
-        "run",
-        "--from",
-        s(&rrd),
-        "--at",
-        "2.5",
-        "--eta",
-        "0.0125",
-        "--final-state",
-        s(&b),
+        "run", "--from", s(&rrd), "--at", "2.53", "--eta", "0.0125", "--final-state", s(&b),
+        "--log-every", "200", "--out", s(&branch_rrd),
     ]);
     assert!(out.contains("eta = 0.0125"), "{out}");
+    // The checkpoint just before the first merger (step 540).
+    assert!(out.contains("at step 500 "), "{out}");
     assert_ne!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let o = common::larson()
+        .args(["compare", s(&rrd), s(&branch_rrd), "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let d = &c["diverged"];
+    assert!(d.is_object(), "no divergence reported");
+    assert!(d["steps"][0].as_u64().unwrap() > 0);
+    let (only_a, only_b) = (c["only_a"].as_array().unwrap(), c["only_b"].as_array().unwrap());
+    assert!(!only_a.is_empty() || !only_b.is_empty(), "the same events in both");
 }
 
 /// What a branch refuses, each with a clear error and nothing written.

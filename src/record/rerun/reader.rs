@@ -111,9 +111,15 @@ fn sane_prefix(bytes: &[u8]) -> (usize, bool) {
 }
 
 /// Whether an Arrow message's protobuf declares an uncompressed size its
-/// payload could have (field 3, against the length of field 5).
+/// payload could have (field 3, against the length of field 5), and, for an
+/// uncompressed payload (field 2 = 0), whether the Arrow IPC stream in it
+/// declares message lengths that fit in it ([`sane_ipc_stream`]): the Arrow
+/// reader allocates what a length says before reading it, and a damaged
+/// length (one flipped bit) would abort the process on the allocation.
 fn sane_arrow_msg(mut body: &[u8]) -> bool {
     let (mut declared, mut payload) = (0u64, 0u64);
+    let mut compression = 0u64;
+    let mut ipc: &[u8] = &[];
     while !body.is_empty() {
         let Some((key, rest)) = varint(body) else {
             return false;
@@ -128,6 +134,9 @@ fn sane_arrow_msg(mut body: &[u8]) -> bool {
                 if field == 3 {
                     declared = v;
                 }
+                if field == 2 {
+                    compression = v;
+                }
                 body = rest;
             }
             2 => {
@@ -139,6 +148,7 @@ fn sane_arrow_msg(mut body: &[u8]) -> bool {
                 }
                 if field == 5 {
                     payload = n;
+                    ipc = &rest[..n as usize];
                 }
                 body = &rest[n as usize..];
             }
@@ -148,6 +158,62 @@ fn sane_arrow_msg(mut body: &[u8]) -> bool {
         }
     }
     declared <= payload.saturating_mul(256).max(64 << 20)
+        && (compression != 0 || sane_ipc_stream(ipc))
+}
+
+/// Whether an Arrow IPC stream's messages (continuation marker, metadata
+/// length, a flatbuffer `Message` whose `bodyLength` is its field 3, then
+/// the body) each declare lengths within the bytes that follow.
+fn sane_ipc_stream(mut s: &[u8]) -> bool {
+    let u32_at = |b: &[u8], k: usize| b.get(k..k + 4).map(|x| u32::from_le_bytes([x[0], x[1], x[2], x[3]]));
+    loop {
+        if s.is_empty() {
+            return true;
+        }
+        let Some(mut word) = u32_at(s, 0) else {
+            return false;
+        };
+        let mut at = 4;
+        if word == 0xFFFF_FFFF {
+            let Some(w) = u32_at(s, 4) else {
+                return false;
+            };
+            word = w;
+            at = 8;
+        }
+        let meta_len = word as usize;
+        if meta_len == 0 {
+            return true; // end of stream
+        }
+        let Some(meta) = s.get(at..at + meta_len) else {
+            return false;
+        };
+        // Flatbuffer: root table offset, then the table's vtable.
+        let body_len = (|| {
+            let table = u32_at(meta, 0)? as usize;
+            let vt_rel = i32::from_le_bytes(meta.get(table..table + 4)?.try_into().ok()?);
+            let vtable = (table as i64 - vt_rel as i64) as usize;
+            let vt_len = u16::from_le_bytes(meta.get(vtable..vtable + 2)?.try_into().ok()?) as usize;
+            // Field 3 (bodyLength) at vtable + 4 + 2·3.
+            if vt_len < 12 {
+                return Some(0u64);
+            }
+            let off = u16::from_le_bytes(meta.get(vtable + 10..vtable + 12)?.try_into().ok()?) as usize;
+            if off == 0 {
+                return Some(0);
+            }
+            let v = i64::from_le_bytes(meta.get(table + off..table + off + 8)?.try_into().ok()?);
+            u64::try_from(v).ok()
+        })();
+        let Some(body_len) = body_len else {
+            return false;
+        };
+        let rest = s.len() - at - meta_len;
+        if body_len > rest as u64 {
+            return false;
+        }
+        s = &s[at + meta_len + body_len as usize..];
+    }
 }
 
 /// A protobuf varint and the bytes after it.
