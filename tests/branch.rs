@@ -132,12 +132,34 @@ fn a_branch_with_a_smaller_eta_reaches_its_own_end_and_compare_says_where() {
     let (rrd, branch_rrd) = (dir.path().join("o.rrd"), dir.path().join("b.rrd"));
     let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
     run_ok(&[
-        "run", "--scene", "fig2", "--t-end", "3.0", "--log-every", "200", "--checkpoint-every",
-        "100", "--out", s(&rrd), "--final-state", s(&a),
+        "run",
+        "--scene",
+        "fig2",
+        "--t-end",
+        "3.0",
+        "--log-every",
+        "200",
+        "--checkpoint-every",
+        "100",
+        "--out",
+        s(&rrd),
+        "--final-state",
+        s(&a),
     ]);
     let out = run_ok(&[
-        "run", "--from", s(&rrd), "--at", "2.53", "--eta", "0.0125", "--final-state", s(&b),
-        "--log-every", "200", "--out", s(&branch_rrd),
+        "run",
+        "--from",
+        s(&rrd),
+        "--at",
+        "2.53",
+        "--eta",
+        "0.0125",
+        "--final-state",
+        s(&b),
+        "--log-every",
+        "200",
+        "--out",
+        s(&branch_rrd),
     ]);
     assert!(out.contains("eta = 0.0125"), "{out}");
     // The checkpoint just before the first merger (step 540).
@@ -152,8 +174,14 @@ fn a_branch_with_a_smaller_eta_reaches_its_own_end_and_compare_says_where() {
     let d = &c["diverged"];
     assert!(d.is_object(), "no divergence reported");
     assert!(d["steps"][0].as_u64().unwrap() > 0);
-    let (only_a, only_b) = (c["only_a"].as_array().unwrap(), c["only_b"].as_array().unwrap());
-    assert!(!only_a.is_empty() || !only_b.is_empty(), "the same events in both");
+    let (only_a, only_b) = (
+        c["only_a"].as_array().unwrap(),
+        c["only_b"].as_array().unwrap(),
+    );
+    assert!(
+        !only_a.is_empty() || !only_b.is_empty(),
+        "the same events in both"
+    );
 }
 
 /// What a branch refuses, each with a clear error and nothing written.

@@ -165,7 +165,10 @@ fn sane_arrow_msg(mut body: &[u8]) -> bool {
 /// length, a flatbuffer `Message` whose `bodyLength` is its field 3, then
 /// the body) each declare lengths within the bytes that follow.
 fn sane_ipc_stream(mut s: &[u8]) -> bool {
-    let u32_at = |b: &[u8], k: usize| b.get(k..k + 4).map(|x| u32::from_le_bytes([x[0], x[1], x[2], x[3]]));
+    let u32_at = |b: &[u8], k: usize| {
+        b.get(k..k + 4)
+            .map(|x| u32::from_le_bytes([x[0], x[1], x[2], x[3]]))
+    };
     loop {
         if s.is_empty() {
             return true;
@@ -193,12 +196,14 @@ fn sane_ipc_stream(mut s: &[u8]) -> bool {
             let table = u32_at(meta, 0)? as usize;
             let vt_rel = i32::from_le_bytes(meta.get(table..table + 4)?.try_into().ok()?);
             let vtable = (table as i64 - vt_rel as i64) as usize;
-            let vt_len = u16::from_le_bytes(meta.get(vtable..vtable + 2)?.try_into().ok()?) as usize;
+            let vt_len =
+                u16::from_le_bytes(meta.get(vtable..vtable + 2)?.try_into().ok()?) as usize;
             // Field 3 (bodyLength) at vtable + 4 + 2·3.
             if vt_len < 12 {
                 return Some(0u64);
             }
-            let off = u16::from_le_bytes(meta.get(vtable + 10..vtable + 12)?.try_into().ok()?) as usize;
+            let off =
+                u16::from_le_bytes(meta.get(vtable + 10..vtable + 12)?.try_into().ok()?) as usize;
             if off == 0 {
                 return Some(0);
             }
