@@ -86,6 +86,12 @@ pub struct Arrows {
 impl Snapshot {
     /// Builds the snapshot; `force_diagnostics` adds pairs and arrows.
     pub fn of(sim: &Simulation, force_diagnostics: bool) -> Self {
+        let systems = bound_systems(sim.bodies(), sim.params().min_particles);
+        Self::with_systems(sim, force_diagnostics, systems)
+    }
+
+    /// [`Snapshot::of`] with the step's bound systems found already.
+    pub fn with_systems(sim: &Simulation, force_diagnostics: bool, systems: Vec<System>) -> Self {
         let b = sim.bodies();
         let field = sim.field();
         let total = b.total_mass();
@@ -140,7 +146,7 @@ impl Snapshot {
             disc: disc::analyse(b, disc::DISC_RADIUS),
             diagnostics: sim.diagnostics().clone(),
             events: sim.events().to_vec(),
-            systems: bound_systems(b, sim.params().min_particles),
+            systems,
             system_events: Vec::new(),
         }
     }

@@ -11,7 +11,7 @@ use std::thread::JoinHandle;
 use std::collections::VecDeque;
 
 use super::snapshot::{Cadence, Decision, RecordOptions, RecordedParams, Snapshot};
-use crate::analysis::systems::{bound_systems, SystemEvent, SystemTracker};
+use crate::analysis::systems::{bound_systems, System, SystemEvent, SystemTracker};
 use crate::error::{Error, Result};
 use crate::physics::observer::Observer;
 use crate::physics::simulation::Simulation;
@@ -128,10 +128,14 @@ impl ThreadedRecorder {
         }
     }
 
-    fn step(&mut self, sim: &Simulation, system_events: Vec<SystemEvent>) -> Result<()> {
+    fn step(
+        &mut self,
+        sim: &Simulation,
+        (systems, system_events): (Vec<System>, Vec<SystemEvent>),
+    ) -> Result<()> {
         self.last_recorded = Some(sim.step_count());
         self.held.clear();
-        let mut snap = Snapshot::of(sim, self.options.force_diagnostics);
+        let mut snap = Snapshot::with_systems(sim, self.options.force_diagnostics, systems);
         snap.system_events = system_events;
         self.send(Message::Step(Box::new(snap)))
     }
@@ -150,11 +154,13 @@ impl ThreadedRecorder {
         k > 0 && (!sim.events().is_empty() || sim.step_count().is_multiple_of(k))
     }
 
-    /// This step's changes among the bound systems.
-    fn system_events(&mut self, sim: &Simulation) -> Vec<SystemEvent> {
+    /// This step's bound systems, and its changes among them.
+    fn system_events(&mut self, sim: &Simulation) -> (Vec<System>, Vec<SystemEvent>) {
         let systems = bound_systems(sim.bodies(), sim.params().min_particles);
-        self.tracker
-            .update(sim.bodies(), &systems, sim.step_count(), sim.time_tff())
+        let events = self
+            .tracker
+            .update(sim.bodies(), &systems, sim.step_count(), sim.time_tff());
+        (systems, events)
     }
 }
 
@@ -166,7 +172,7 @@ impl Observer for ThreadedRecorder {
         self.cadence.decide(
             sim.step_count(),
             sim.time_tff(),
-            !sim.events().is_empty() || !system_events.is_empty(),
+            !sim.events().is_empty() || !system_events.1.is_empty(),
         );
         self.step(sim, system_events)?;
         if self.options.checkpoint_every > 0 {
@@ -187,7 +193,7 @@ impl Observer for ThreadedRecorder {
         let decision = self.cadence.decide(
             sim.step_count(),
             sim.time_tff(),
-            !sim.events().is_empty() || !system_events.is_empty(),
+            !sim.events().is_empty() || !system_events.1.is_empty(),
         );
         match decision {
             Decision::Record => self.step(sim, system_events),
@@ -201,7 +207,8 @@ impl Observer for ThreadedRecorder {
                 if self.held.len() == self.cadence.window() {
                     self.held.pop_front();
                 }
-                let snap = Snapshot::of(sim, self.options.force_diagnostics);
+                let snap =
+                    Snapshot::with_systems(sim, self.options.force_diagnostics, system_events.0);
                 self.held.push_back(Box::new(snap));
                 Ok(())
             }
@@ -220,7 +227,13 @@ impl Observer for ThreadedRecorder {
             && self.last_recorded != Some(sim.step_count())
             && sim.is_finite()
         {
-            self.step(sim, Vec::new())
+            self.step(
+                sim,
+                (
+                    bound_systems(sim.bodies(), sim.params().min_particles),
+                    Vec::new(),
+                ),
+            )
         } else {
             Ok(())
         };
