@@ -151,6 +151,22 @@ fn default_merged_pressure() -> f64 {
     1.0
 }
 
+impl Params {
+    /// The integrator these parameters run: `auto` resolved to the cheapest
+    /// method that meets the tolerance ([`Integrator::resolve`]), for the
+    /// adaptive or the fixed step, with or without gas.
+    pub fn resolved_integrator(&self) -> Integrator {
+        let gas = self.forces.pressure || self.forces.viscosity;
+        match self.step_size {
+            StepSize::Adaptive => {
+                self.integrator
+                    .resolve(gas, self.step_control.eta, self.tolerance)
+            }
+            StepSize::Fixed(_) => self.integrator.resolve(true, 0.0, self.tolerance),
+        }
+    }
+}
+
 crate::choice! {
     /// Which neighbour pairs push (the paper: "pressure forces act only
     /// between nearest neighbouring particles", which reads either way).

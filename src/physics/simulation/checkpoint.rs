@@ -278,16 +278,7 @@ impl Checkpoint {
             ));
         }
         let mut out = wanted.clone();
-        let gas = out.forces.pressure || out.forces.viscosity;
-        out.integrator = match out.step_size {
-            crate::physics::integrator::StepSize::Adaptive => {
-                out.integrator
-                    .resolve(gas, out.step_control.eta, out.tolerance)
-            }
-            crate::physics::integrator::StepSize::Fixed(_) => {
-                out.integrator.resolve(true, 0.0, out.tolerance)
-            }
-        };
+        out.integrator = out.resolved_integrator();
         Ok(out)
     }
 }

@@ -17,7 +17,7 @@ use crate::physics::field::{ForceConstants, ForceField};
 use crate::physics::forces::gravity::Kernel;
 use crate::physics::forces::{gravity, pressure};
 use crate::physics::initial;
-use crate::physics::integrator::{StepSize, StepWork};
+use crate::physics::integrator::StepWork;
 use crate::physics::objects;
 use crate::physics::params::Params;
 use crate::physics::timers::StageTimers;
@@ -63,15 +63,7 @@ impl Simulation {
     /// Validates the parameters, builds the initial state and calibrates C.
     pub fn new(mut params: Params, ic: InitialConditions) -> Result<Self> {
         params.validate()?;
-        let gas = params.forces.pressure || params.forces.viscosity;
-        params.integrator = match params.step_size {
-            StepSize::Adaptive => {
-                params
-                    .integrator
-                    .resolve(gas, params.step_control.eta, params.tolerance)
-            }
-            StepSize::Fixed(_) => params.integrator.resolve(true, 0.0, params.tolerance),
-        };
+        params.integrator = params.resolved_integrator();
         let bodies = match ic {
             InitialConditions::Sphere => {
                 initial::rotating_sphere(params.n, params.beta, params.seed, params.softening)
