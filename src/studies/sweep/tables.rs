@@ -285,86 +285,85 @@ fn mark(ok: Option<bool>) -> &'static str {
     }
 }
 
+/// One α × β table under `heading`, a row per α (with M/M_J), each cell's
+/// text from `cell` ("—" where it gives none).
+fn grid(
+    out: &mut String,
+    heading: &str,
+    alphas: &[f64],
+    betas: &[f64],
+    cell: impl Fn(f64, f64) -> Option<String>,
+) {
+    out.push_str(&format!("{heading}\n\n| α | M/M_J |"));
+    for b in betas {
+        out.push_str(&format!(" β = {b:.2} |"));
+    }
+    out.push_str("\n|---|---|");
+    for _ in betas {
+        out.push_str("---|");
+    }
+    out.push('\n');
+    for &a in alphas {
+        out.push_str(&format!("| {a:.2} | {:.1} |", (2.0 * a).powf(-1.5)));
+        for &b in betas {
+            out.push_str(&format!(" {} |", cell(a, b).unwrap_or_else(|| "—".into())));
+        }
+        out.push('\n');
+    }
+    out.push('\n');
+}
+
 /// Both tables as markdown: each cell "ours ± se (Larson's)", ✗ where a
 /// target is missed; `setup` (if given) heads each table.
 pub fn markdown(cells: &[Cell], t_end: f64, setup: Option<&Setup>) -> String {
     let betas = betas_desc(cells);
     let alphas = alphas_desc(cells);
     let find = |a: f64, b: f64| cells.iter().find(|c| c.alpha == a && c.beta == b);
+    let with = setup.map_or(String::new(), |s| format!(" ({})", s.describe()));
     let mut out = String::new();
-    for (title, is_t1) in [
-        ("Table 1. Average number of objects", true),
+    let t1 = |c: &Cell| {
+        format!(
+            "{:.1} ± {:.1} ({}){}",
+            c.objects,
+            c.objects_se,
+            c.larson_objects.map_or("—".into(), |l| format!("{l}")),
+            mark(c.objects_ok())
+        )
+    };
+    let t2 = |c: &Cell| {
+        format!(
+            "{:.0} ± {:.0} ({}){}",
+            c.largest_pct,
+            c.largest_pct_se,
+            c.larson_largest_pct.map_or("—".into(), |l| format!("{l}")),
+            mark(c.largest_ok())
+        )
+    };
+    for (title, text) in [
         (
-            "Table 2. Percentage of the mass in the largest object",
-            false,
+            "Table 1. Average number of objects",
+            &t1 as &dyn Fn(&Cell) -> String,
         ),
+        ("Table 2. Percentage of the mass in the largest object", &t2),
     ] {
-        let with = setup.map_or(String::new(), |s| format!(" ({})", s.describe()));
-        out.push_str(&format!(
-            "{title} at {t_end} t_ff{with}: ours ± standard error (Larson's at 4.0)\n\n| α | M/M_J |"
-        ));
-        for b in &betas {
-            out.push_str(&format!(" β = {b:.2} |"));
-        }
-        out.push_str("\n|---|---|");
-        for _ in &betas {
-            out.push_str("---|");
-        }
-        out.push('\n');
-        for &a in &alphas {
-            out.push_str(&format!("| {a:.2} | {:.1} |", (2.0 * a).powf(-1.5)));
-            for &b in &betas {
-                let text = match find(a, b) {
-                    None => " — |".to_string(),
-                    Some(c) if is_t1 => format!(
-                        " {:.1} ± {:.1} ({}){} |",
-                        c.objects,
-                        c.objects_se,
-                        c.larson_objects.map_or("—".into(), |l| format!("{l}")),
-                        mark(c.objects_ok())
-                    ),
-                    Some(c) => format!(
-                        " {:.0} ± {:.0} ({}){} |",
-                        c.largest_pct,
-                        c.largest_pct_se,
-                        c.larson_largest_pct.map_or("—".into(), |l| format!("{l}")),
-                        mark(c.largest_ok())
-                    ),
-                };
-                out.push_str(&text);
-            }
-            out.push('\n');
-        }
-        out.push('\n');
+        let heading =
+            format!("{title} at {t_end} t_ff{with}: ours ± standard error (Larson's at 4.0)");
+        grid(&mut out, &heading, &alphas, &betas, |a, b| {
+            find(a, b).map(text)
+        });
     }
     if cells.iter().any(|c| c.systems.is_some()) {
-        let with = setup.map_or(String::new(), |s| format!(" ({})", s.describe()));
-        out.push_str(&format!(
-            "Bound systems at {t_end} t_ff{with}: runs ending with a binary · binaries per run · objects in binaries · mean multiplicity of the largest stable system (Larson: \"binary systems and hierarchical multiple systems are frequently obtained\")\n\n| α | M/M_J |"
-        ));
-        for b in &betas {
-            out.push_str(&format!(" β = {b:.2} |"));
-        }
-        out.push_str("\n|---|---|");
-        for _ in &betas {
-            out.push_str("---|");
-        }
-        out.push('\n');
-        for &a in &alphas {
-            out.push_str(&format!("| {a:.2} | {:.1} |", (2.0 * a).powf(-1.5)));
-            for &b in &betas {
-                let text = match find(a, b).and_then(|c| c.systems.as_ref()) {
-                    None => " — |".to_string(),
-                    Some(s) => format!(
-                        " {:.0} % · {:.1} · {:.0} % · {:.1} |",
-                        s.with_binary_pct, s.binaries, s.in_binaries_pct, s.multiplicity
-                    ),
-                };
-                out.push_str(&text);
-            }
-            out.push('\n');
-        }
-        out.push('\n');
+        let heading = format!(
+            "Bound systems at {t_end} t_ff{with}: runs ending with a binary · binaries per run · objects in binaries · mean multiplicity of the largest stable system (Larson: \"binary systems and hierarchical multiple systems are frequently obtained\")"
+        );
+        grid(&mut out, &heading, &alphas, &betas, |a, b| {
+            find(a, b).and_then(|c| c.systems.as_ref()).map(|s| {
+                format!(
+                    "{:.0} % · {:.1} · {:.0} % · {:.1}",
+                    s.with_binary_pct, s.binaries, s.in_binaries_pct, s.multiplicity
+                )
+            })
+        });
     }
     let t1: Vec<bool> = cells.iter().filter_map(Cell::objects_ok).collect();
     let t2: Vec<bool> = cells.iter().filter_map(Cell::largest_ok).collect();
