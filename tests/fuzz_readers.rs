@@ -8,11 +8,14 @@
 //! `FUZZ_TRACE=1 cargo test --test fuzz_readers -- --nocapture` names each
 //! case on stderr and keeps the last one in the temp folder as
 //! `last-case.{rrd,mcap}`, to replay a crash with `larson events FILE`.
+//! `FUZZ_SEED=S FUZZ_FLIPS=N` soaks with another stream and more flips.
 //! (This found three: arrow's IPC decoder panics, `unimplemented!`, on a
 //! corrupted type id; a panic hook restored while unwinding aborted; and a
 //! flipped bit in a frame's or an Arrow message's size field made the decoder
-//! allocate terabytes, an abort. The last shows only on some runs, because a
-//! `.rrd` holds random chunk ids, so the same flip lands on other content.)
+//! allocate terabytes, an abort, in a frame, in an uncompressed Arrow payload
+//! and, through LZ4's verbatim literals, in a compressed one. The last shows
+//! only on some runs, because a `.rrd` holds random chunk ids, so the same
+//! flip lands on other content.)
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
@@ -24,6 +27,14 @@ use larson::record::{self, RecordOptions, Recording};
 use larson::{InitialConditions, Simulation};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+/// A soak run's override (`FUZZ_SEED`, `FUZZ_FLIPS`), else the default.
+fn env_or(name: &str, default: u64) -> u64 {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
 
 fn small_recording(path: &Path) {
     let (scene, seed) = Scene::find("fig2").unwrap();
@@ -78,7 +89,7 @@ fn damaged_recordings(ext: &str) {
     let bytes = std::fs::read(&whole_path).unwrap();
     let whole = Recording::open(&whole_path).unwrap();
     assert!(whole.steps.len() > 10, "{} steps", whole.steps.len());
-    let mut rng = ChaCha8Rng::seed_from_u64(0x1a75_0978);
+    let mut rng = ChaCha8Rng::seed_from_u64(env_or("FUZZ_SEED", 0x1a75_0978));
     // Truncations: every offset of the first 2 kB, the offsets that stand
     // for every other one (below), then 300 spread through the file.
     let mut offsets: Vec<usize> = (0..2048.min(bytes.len())).collect();
@@ -89,7 +100,7 @@ fn damaged_recordings(ext: &str) {
     let opened = truncations(dir.path(), ext, &bytes, &whole, &offsets);
     assert!(opened > 0, "{ext}: no truncated file opened at all");
     // Single-byte flips anywhere: an error or a recording, never a panic.
-    for _ in 0..300 {
+    for _ in 0..env_or("FUZZ_FLIPS", 300) {
         let mut damaged = bytes.clone();
         let at = rng.random_range(0..damaged.len());
         damaged[at] ^= 1 << rng.random_range(0..8);

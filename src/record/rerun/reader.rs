@@ -10,6 +10,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
 use rerun::components::{Position3D, Radius, Scalar, Text};
+use rerun::external::re_log_encoding::external::lz4_flex;
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
 use rerun::{ComponentIdentifier, StoreKind, TimelineName};
@@ -111,8 +112,8 @@ fn sane_prefix(bytes: &[u8]) -> (usize, bool) {
 }
 
 /// Whether an Arrow message's protobuf declares an uncompressed size its
-/// payload could have (field 3, against the length of field 5), and, for an
-/// uncompressed payload (field 2 = 0), whether the Arrow IPC stream in it
+/// payload could have (field 3, against the length of field 5), and whether
+/// the Arrow IPC stream in it (decompressed first when field 2 says LZ4)
 /// declares message lengths that fit in it ([`sane_ipc_stream`]): the Arrow
 /// reader allocates what a length says before reading it, and a damaged
 /// length (one flipped bit) would abort the process on the allocation.
@@ -157,8 +158,21 @@ fn sane_arrow_msg(mut body: &[u8]) -> bool {
             _ => return false,
         }
     }
-    declared <= payload.saturating_mul(256).max(64 << 20)
-        && (compression != 0 || sane_ipc_stream(ipc))
+    if declared > payload.saturating_mul(256).max(64 << 20) {
+        return false;
+    }
+    // `rerun.common.v1alpha1.Compression`: 0 unspecified and 1 none are read
+    // as they stand, 2 is an LZ4 block. LZ4 copies literals verbatim, so a
+    // flipped bit in a compressed payload is a flipped bit in the stream it
+    // decompresses to: the stream is checked after decompression too.
+    match compression {
+        0 | 1 => sane_ipc_stream(ipc),
+        2 => {
+            let mut stream = vec![0u8; declared as usize];
+            lz4_flex::block::decompress_into(ipc, &mut stream).is_ok() && sane_ipc_stream(&stream)
+        }
+        _ => false,
+    }
 }
 
 /// Whether an Arrow IPC stream's messages (continuation marker, metadata
