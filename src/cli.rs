@@ -452,12 +452,20 @@ pub struct PrecisionArgs {
     /// Comma-separated η of the adaptive methods [default: 0.2,0.1,0.05,0.025].
     #[arg(long, value_delimiter = ',')]
     pub eta: Option<Vec<f64>>,
-    /// Comma-separated fixed steps, code units [default: 8, 4, 2, 1 × the reference's mean step].
+    /// Comma-separated fixed steps, code units [default: with gas 8, 4, 2, 1 × the reference's mean step; gravity only T/100, T/300 … T/10 000].
     #[arg(long, value_delimiter = ',')]
     pub dt: Option<Vec<f64>>,
-    /// η of the reference run [default: half the smallest η].
+    /// Comma-separated ε of IAS15 [default: 1e-1,1e-2,1e-3,1e-4,1e-6,1e-9].
+    #[arg(long, value_delimiter = ',')]
+    pub epsilon: Option<Vec<f64>>,
+    /// η of the reference run, with gas (adaptive leapfrog) [default: half
+    /// the smallest η]; gravity only, the reference is IAS15 at ε = 1e-10.
     #[arg(long)]
     pub reference_eta: Option<f64>,
+    /// Rows of another code (a CSV in this command's columns, e.g. from
+    /// `scripts/rebound_precision.py`), drawn as dashed curves beside ours.
+    #[arg(long, value_name = "FILE.csv")]
+    pub peer: Option<PathBuf>,
     /// Runs per point; the median wall time is kept.
     #[arg(long, default_value_t = 3)]
     pub repeats: usize,
@@ -539,6 +547,11 @@ pub struct RunArgs {
     /// Safety factor of the adaptive step [default: 0.05].
     #[arg(long)]
     pub eta: Option<f64>,
+    /// IAS15's accuracy parameter: the largest last-term coefficient b₆ a
+    /// step may leave, relative to the largest acceleration [default: 1e-9;
+    /// accepted (0, 1]].
+    #[arg(long)]
+    pub epsilon: Option<f64>,
     /// Factor between the virial C² and the applied C² [default: 0.65].
     #[arg(long)]
     pub pressure_calibration: Option<f64>,
@@ -586,7 +599,7 @@ pub struct RunArgs {
     /// Record the full state (a checkpoint to branch from with --from) at every event step and every K steps; 0: none.
     #[arg(long, value_name = "K", default_value_t = larson::record::DEFAULT_CHECKPOINT_EVERY)]
     pub checkpoint_every: u64,
-    /// Continue from the last checkpoint at or before --at in this recording (.rrd or .mcap): bitwise the original run, or a branch with --dt, --eta, --integrator, --tolerance, --kernel, --q, --min-particles, --t-end.
+    /// Continue from the last checkpoint at or before --at in this recording (.rrd or .mcap): bitwise the original run, or a branch with --dt, --eta, --epsilon, --integrator, --tolerance, --kernel, --q, --min-particles, --t-end.
     #[arg(long, value_name = "FILE", requires = "at", conflicts_with_all = ["scene", "ic"])]
     pub from: Option<PathBuf>,
     /// With --from: the time (t_ff) to branch at.

@@ -162,3 +162,32 @@ fn avx512_kernel_gives_the_avx2_kernels_results_bit_for_bit() {
         }
     }
 }
+
+#[test]
+fn avx512_fast_kernel_matches_the_scalar_reference_to_1e_12_at_every_tail() {
+    if !Kernel::Avx512Fast.available() {
+        eprintln!("skipped: this CPU has no AVX-512F");
+        return;
+    }
+    // Every head and tail the masks cut: N from 2 to 40, then large N, a
+    // clump of close pairs, and softening; one thread and the blocks.
+    let mut cases: Vec<(Bodies, f64)> = (2..=40)
+        .map(|n| (rotating_sphere(n, 0.3, n as u64, 0.0), 0.0))
+        .collect();
+    cases.push((rotating_sphere(1000, 0.3, 42, 0.0), 0.0));
+    cases.push((rotating_sphere(1005, 0.3, 44, 0.0), 0.0));
+    cases.push((clumpy(300), 0.0));
+    cases.push((clumpy(300), 0.01));
+    for (bodies, eps) in &cases {
+        for parallel in [usize::MAX, 2] {
+            let reference = field(bodies, *eps, Kernel::Scalar, parallel);
+            let fast = field(bodies, *eps, Kernel::Avx512Fast, parallel);
+            let (da, dw) = worst(&fast, &reference);
+            assert!(
+                da < 1e-12 && dw < 1e-12,
+                "N = {}: {da:e}, {dw:e}",
+                bodies.len()
+            );
+        }
+    }
+}

@@ -11,7 +11,7 @@ use larson::{InitialConditions, Params};
 use predicates::prelude::*;
 
 #[test]
-fn auto_picks_leapfrog_with_gas_and_higher_order_only_for_tight_gravity_tolerances() {
+fn auto_picks_leapfrog_with_gas_and_ias15_only_for_tight_gravity_tolerances() {
     for tolerance in [1e-1, 1e-3, 1e-9] {
         assert_eq!(
             Integrator::Auto.resolve(true, 0.05, tolerance),
@@ -22,11 +22,19 @@ fn auto_picks_leapfrog_with_gas_and_higher_order_only_for_tight_gravity_toleranc
         Integrator::Auto.resolve(false, 0.05, 1e-3),
         Integrator::Leapfrog
     );
-    assert_eq!(
-        Integrator::Auto.resolve(false, 0.05, 1e-7),
-        Integrator::Yoshida4
-    );
-    assert_eq!(Integrator::Auto.resolve(false, 0.05, 1e-9), Integrator::Rk4);
+    for tolerance in [1e-7, 1e-9, 1e-14] {
+        assert_eq!(
+            Integrator::Auto.resolve(false, 0.05, tolerance),
+            Integrator::Ias15
+        );
+    }
+    // IAS15's ε tightens with the tolerance, within the charted range.
+    let eps: Vec<f64> = [1e-6, 1e-9, 1e-12, 1e-20]
+        .iter()
+        .map(|&t| larson::physics::integrator::ias15_epsilon_for(t))
+        .collect();
+    assert!(eps.windows(2).all(|w| w[1] <= w[0]), "{eps:?}");
+    assert!(eps.iter().all(|&e| (1e-6..=0.1).contains(&e)), "{eps:?}");
     // A method asked for by name is never replaced.
     assert_eq!(
         Integrator::Euler.resolve(false, 0.05, 1e-9),

@@ -114,6 +114,9 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
         .clone()
         .unwrap_or_else(|| vec![0.2, 0.1, 0.05, 0.025]);
     check_values("--eta", &etas, |v| v > 0.0 && v <= 1.0, "0 < η <= 1")?;
+    if let Some(eps) = &args.epsilon {
+        check_values("--epsilon", eps, |v| v > 0.0 && v <= 1.0, "0 < ε <= 1")?;
+    }
     if let Some(dt) = &args.dt {
         check_values(
             "--dt",
@@ -132,6 +135,11 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
         "0 < η <= 1",
     )?;
 
+    // The other code's rows, read (and refused if unreadable) before any run.
+    let peer_rows: Vec<Row> = match &args.peer {
+        None => Vec::new(),
+        Some(path) => read_peer(path)?,
+    };
     let prefix = &crate::commands::deprecated(None, args.old_out.clone(), "--out", "--prefix")
         .unwrap_or_else(|| args.prefix.clone());
     if let Some(dir) = prefix.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -147,7 +155,15 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
     let mut csv = csv::Writer::from_path(&csv_path)
         .map_err(|e| anyhow::anyhow!("--prefix {}: cannot write: {e}", csv_path.display()))?;
 
-    note!("reference: η = {reference_eta} …");
+    let gravity_only = !(problem.params.forces.pressure || problem.params.forces.viscosity);
+    if gravity_only {
+        note!(
+            "reference: IAS15 at ε = {:e} …",
+            precision::REFERENCE_EPSILON
+        );
+    } else {
+        note!("reference: leapfrog at η = {reference_eta} …");
+    }
     let reference = match precision::reference(&problem, reference_eta) {
         Ok(r) => r,
         Err(e) => {
@@ -178,9 +194,13 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
         "steps"
     );
     for &method in &methods {
-        let values = match (method, &args.dt) {
-            (Method::LeapfrogFixed, Some(dt)) => dt.clone(),
-            (Method::LeapfrogFixed, None) => precision::default_values(method, &reference, t_end),
+        let gas = problem.params.forces.pressure || problem.params.forces.viscosity;
+        let values = match (method, &args.dt, &args.epsilon) {
+            (Method::LeapfrogFixed | Method::Yoshida4Fixed, Some(dt), _) => dt.clone(),
+            (Method::Ias15, _, Some(eps)) => eps.clone(),
+            (Method::LeapfrogFixed | Method::Yoshida4Fixed | Method::Ias15, _, _) => {
+                precision::default_values(method, &reference, t_end, gas)
+            }
             _ => etas.clone(),
         };
         for value in values {
@@ -217,8 +237,14 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
             ""
         },
     );
-    chart::precision_chart(prefix, &title, &precision::curves(&rows))?;
-    recording::write(&prefix.with_extension("rrd"), &title, &rows)?;
+    let mut drawn = rows.clone();
+    drawn.extend(peer_rows.iter().cloned());
+    let title = match &args.peer {
+        Some(_) => format!("{title}; dashed: {}", peer_names(&peer_rows)),
+        None => title,
+    };
+    chart::precision_chart(prefix, &title, &precision::curves(&drawn))?;
+    recording::write(&prefix.with_extension("rrd"), &title, &drawn)?;
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
@@ -233,8 +259,85 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
             precision::loglog_slope(&mine)
         )?;
     }
+    if !peer_rows.is_empty() {
+        cheapest_table(&mut out, &rows, &peer_rows)?;
+    }
     for ext in ["csv", "svg", "png", "rrd"] {
         writeln!(out, "wrote {}", prefix.with_extension(ext).display())?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The error levels of the side-by-side table.
+const LEVELS: [f64; 7] = [1e-4, 1e-6, 1e-8, 1e-10, 1e-12, 1e-14, 1e-15];
+
+/// Reads another code's rows (this command's CSV columns).
+fn read_peer(path: &std::path::Path) -> anyhow::Result<Vec<Row>> {
+    let bad = |why: String| {
+        larson::Error::invalid(
+            "--peer",
+            path.display(),
+            format!("a readable CSV in `bench precision`'s columns ({why})"),
+        )
+    };
+    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
+    let rows: Vec<Row> = reader
+        .deserialize()
+        .collect::<Result<_, _>>()
+        .map_err(|e| bad(e.to_string()))?;
+    if rows.is_empty() {
+        return Err(bad("it has no rows".into()).into());
+    }
+    Ok(rows)
+}
+
+fn peer_names(rows: &[Row]) -> String {
+    let mut names: Vec<&str> = Vec::new();
+    for r in rows {
+        if !names.contains(&r.method.as_str()) {
+            names.push(&r.method);
+        }
+    }
+    names.join(", ")
+}
+
+/// Per error level, our cheapest run that reaches it against the other
+/// code's, and how many times faster ours is.
+fn cheapest_table(out: &mut impl Write, ours: &[Row], peer: &[Row]) -> anyhow::Result<()> {
+    let best = |rows: &[Row], level: f64| -> Option<Row> {
+        rows.iter()
+            .filter(|r| r.outcome == "ok" && r.error <= level)
+            .min_by(|a, b| a.wall_secs.total_cmp(&b.wall_secs))
+            .cloned()
+    };
+    let run = |r: &Option<Row>| match r {
+        Some(r) => format!(
+            "{} {}={:.0e} ({:.1e}) {:.4} s",
+            r.method, r.param_name, r.param, r.error, r.wall_secs
+        ),
+        None => "none reaches it".to_string(),
+    };
+    writeln!(
+        out,
+        "cheapest run reaching each error level, ours against the other code's:"
+    )?;
+    writeln!(
+        out,
+        "  {:>6}  {:<48} {:<48} {:>7}",
+        "error", "ours", "other", "faster"
+    )?;
+    for level in LEVELS {
+        let (a, b) = (best(ours, level), best(peer, level));
+        let ratio = match (&a, &b) {
+            (Some(a), Some(b)) => format!("{:.2}x", b.wall_secs / a.wall_secs),
+            _ => "-".to_string(),
+        };
+        writeln!(
+            out,
+            "  {level:>6.0e}  {:<48} {:<48} {ratio:>7}",
+            run(&a),
+            run(&b)
+        )?;
+    }
+    Ok(())
 }

@@ -130,6 +130,9 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
     if let Some(v) = args.eta {
         p.step_control.eta = v;
     }
+    if let Some(v) = args.epsilon {
+        p.step_control.epsilon = v;
+    }
     if let Some(v) = args.pressure_calibration {
         larson::physics::params::check_pressure_calibration(v)?;
         p.pressure_calibration = v;
@@ -503,6 +506,9 @@ fn print_summary(label: &str, s: &Summary) -> anyhow::Result<()> {
         c.n, p.alpha, p.beta, p.neighbours, p.seed, s.time_tff, s.steps, s.wall_secs
     );
     let step = match p.step_size {
+        StepSize::Adaptive if p.integrator == larson::physics::integrator::Integrator::Ias15 => {
+            format!("adaptive step, epsilon = {:e}", p.step_control.epsilon)
+        }
         StepSize::Adaptive => format!("adaptive step, eta = {}", p.step_control.eta),
         StepSize::Fixed(dt) => format!("fixed step dt = {dt}"),
     };

@@ -54,6 +54,11 @@ pub struct ForceField {
     pub potential: f64,
     /// Time spent per stage.
     pub timers: StageTimers,
+    /// Whether [`ForceField::evaluate`] finds the neighbour pairs. Off only
+    /// when nothing reads them (no pressure, no viscosity, no merging, a
+    /// step not set from the nearest distances, nothing recorded): then
+    /// `pairs` and `pair_forces` stay empty and every `nearest` is ∞.
+    pub neighbours_on: bool,
     neighbour_scratch: neighbours::NeighbourScratch,
     gravity_scratch: gravity::GravityScratch,
 }
@@ -72,6 +77,7 @@ impl ForceField {
             viscosity: Vec::new(),
             potential: 0.0,
             timers: StageTimers::default(),
+            neighbours_on: true,
             neighbour_scratch: Default::default(),
             gravity_scratch: gravity::GravityScratch::new(kernel, gravity::PARALLEL_MIN_N),
         }
@@ -86,6 +92,44 @@ impl ForceField {
             a.clear();
             a.resize(n, DVec3::ZERO);
         }
+        if self.neighbours_on {
+            self.neighbours_and_pair_forces(bodies);
+        } else {
+            self.pairs.clear();
+            self.pair_forces.clear();
+            self.nearest.clear();
+            self.nearest.resize(n, f64::INFINITY);
+        }
+        let t = self.timers.start();
+        self.potential = if c.forces.gravity {
+            gravity::accelerations(
+                bodies,
+                c.softening,
+                &mut self.gravity_scratch,
+                &mut self.gravity,
+            )
+        } else {
+            0.0
+        };
+        self.timers.lap(Stage::Gravity, t);
+    }
+
+    /// Turns the neighbour search on (finding this state's pairs at once,
+    /// the accelerations left as they are) or off for the next evaluation.
+    pub fn set_neighbours(&mut self, on: bool, bodies: &Bodies) {
+        if on && !self.neighbours_on {
+            self.neighbours_on = true;
+            let (p, v) = (self.pressure.clone(), self.viscosity.clone());
+            self.neighbours_and_pair_forces(bodies);
+            (self.pressure, self.viscosity) = (p, v);
+        }
+        self.neighbours_on = on;
+    }
+
+    /// The neighbour search and the pressure and viscosity it gives, each
+    /// timed under its own stage.
+    fn neighbours_and_pair_forces(&mut self, bodies: &Bodies) {
+        let c = self.constants;
         let t = self.timers.start();
         let search = match c.pair_rule {
             PairRule::Union => neighbours::find_pairs,
@@ -107,18 +151,7 @@ impl ForceField {
             &mut self.viscosity,
             &mut self.pair_forces,
         );
-        let t = self.timers.lap(Stage::PairForces, t);
-        self.potential = if c.forces.gravity {
-            gravity::accelerations(
-                bodies,
-                c.softening,
-                &mut self.gravity_scratch,
-                &mut self.gravity,
-            )
-        } else {
-            0.0
-        };
-        self.timers.lap(Stage::Gravity, t);
+        self.timers.lap(Stage::PairForces, t);
     }
 
     /// Mean interacting partners per body (distinct partners: a pair that

@@ -45,6 +45,13 @@ pub enum Integrator: "integrator" {
     /// (w0 < 0), which the one-sided viscosity and the merging do not tolerate
     /// well; it is meant for gravity-dominated accuracy.
     Yoshida4 => "yoshida4",
+    /// IAS15 (Rein & Spiegel 2015): 15th-order Gauss–Radau with a
+    /// predictor–corrector and its own step control (`--epsilon`), to
+    /// machine precision on smooth forces ([`crate::physics::ias15`]).
+    /// Gravity only (with or without merging): the neighbour pressure and
+    /// the one-sided viscosity are not smooth, and with them its step
+    /// collapses, so it is refused with gas and `auto` never chooses it there.
+    Ias15 => "ias15",
 }
 }
 
@@ -55,6 +62,7 @@ impl Integrator {
             Integrator::Euler => 1,
             Integrator::Leapfrog | Integrator::Auto => 2,
             Integrator::Rk4 | Integrator::Yoshida4 => 4,
+            Integrator::Ias15 => 15,
         }
     }
 
@@ -70,23 +78,30 @@ impl Integrator {
     /// residual, because the one-sided viscosity and the merging, not the
     /// integrator's order, set the residual; Euler breaks the budget (> 1).
     ///
-    /// Gravity only: the expected error c η^p and the cost per step of each
-    /// method, fitted to the gravity-only Plummer N = 150 chart ([`AUTO_MODEL`]);
-    /// the first in order of cost that meets the tolerance, else the most
-    /// accurate (RK4). Euler is never the cheapest for any tolerance.
+    /// Gravity only: leapfrog when its expected error c η^p at this η
+    /// ([`AUTO_MODEL`]) meets the tolerance, otherwise IAS15 at the ε
+    /// [`ias15_epsilon_for`] gives for the tolerance. On the gravity-only
+    /// Plummer N = 150 chart (docs/speed-and-accuracy.md) IAS15's curve lies
+    /// below RK4's and Yoshida-4's at every error they reach, by 2–10×, so
+    /// neither is chosen any more; Euler never was.
     pub fn resolve(self, gas: bool, eta: f64, tolerance: f64) -> Integrator {
         if self != Integrator::Auto {
             return self;
         }
-        if gas {
+        if gas || AUTO_MODEL[0].error(eta) <= tolerance {
             return Integrator::Leapfrog;
         }
-        AUTO_MODEL
-            .iter()
-            .find(|m| m.error(eta) <= tolerance)
-            .unwrap_or(&AUTO_MODEL[AUTO_MODEL.len() - 1])
-            .integrator
+        Integrator::Ias15
     }
+}
+
+/// The ε for which IAS15 is expected to meet `tolerance` (relative energy
+/// error), from the fit error = 3.0·10⁻³ ε^3.87 to the Plummer N = 150 chart
+/// (ε = 0.1 gave 4.1·10⁻⁷, ε = 0.01 gave 5.6·10⁻¹¹), kept within the ε
+/// measured there (10⁻¹ … 10⁻⁶): `auto` runs IAS15 no tighter than the
+/// tolerance asks.
+pub fn ias15_epsilon_for(tolerance: f64) -> f64 {
+    (tolerance / 3.0e-3).powf(1.0 / 3.87).clamp(1e-6, 0.1)
 }
 
 /// A method's measured cost and error model, for [`Integrator::resolve`].
@@ -109,7 +124,7 @@ impl MethodModel {
     }
 }
 
-/// Gravity-only models, in order of cost, fitted to
+/// Gravity-only models of the adaptive-step methods, in order of cost, fitted to
 /// `larson bench precision --ic docs/ic/plummer-150.csv --gravity-only
 /// --softening 0.01 --t-end-code 2` (η = 0.2 … 0.025; `docs/precision/plummer-150.csv`):
 /// leapfrog 133 µs a step, Yoshida-4 419, RK4 563.
@@ -189,6 +204,19 @@ impl Integrator {
                 work
             }
             Integrator::Rk4 => rk4(bodies, field, dt),
+            // Without a simulation to keep its polynomial between steps: one
+            // step of exactly dt from a fresh state (no step control).
+            Integrator::Ias15 => {
+                let _ = crate::physics::ias15::Ias15::default().step(
+                    bodies,
+                    field,
+                    dt,
+                    0.0,
+                    f64::INFINITY,
+                    0.0,
+                );
+                StepWork::default()
+            }
         }
     }
 }

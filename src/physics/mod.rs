@@ -4,7 +4,7 @@
 //! - [`bodies`] and [`initial`]: the state and the rotating uniform sphere;
 //! - [`forces`] and [`field`]: gravity, the neighbour rule, pressure (eq. 1) and
 //!   viscosity (eq. 2), evaluated into working buffers;
-//! - [`integrator`], [`timestep`], [`wall`], [`capture`]: the stages of a step;
+//! - [`integrator`] (and [`ias15`]), [`timestep`], [`wall`], [`capture`]: the stages of a step;
 //! - [`objects`]: the merged-object rule (a body of at least `min_particles`);
 //! - [`diagnostics`], [`events`], [`timers`]: what a step measures and reports;
 //! - [`simulation`]: state, calibration of C and the step as named stages;
@@ -19,6 +19,7 @@ pub mod diagnostics;
 pub mod events;
 pub mod field;
 pub mod forces;
+pub mod ias15;
 pub mod initial;
 pub mod integrator;
 pub mod objects;

@@ -13,6 +13,13 @@ pub trait Observer {
         Ok(())
     }
 
+    /// Whether it reads the neighbour pairs and distances (a recorder draws
+    /// them and colours gas by them): a run with nothing else that needs
+    /// them skips the search unless an observer says so.
+    fn wants_neighbours(&self) -> bool {
+        false
+    }
+
     /// Called after each step; `sim.events()` holds the step's events.
     fn record(&mut self, sim: &Simulation) -> Result<()>;
 
@@ -32,6 +39,10 @@ impl Observer for () {
 
 /// Several recorders at once (e.g. `.rrd` and `.mcap` from one run).
 impl Observer for Vec<Box<dyn Observer>> {
+    fn wants_neighbours(&self) -> bool {
+        self.iter().any(|r| r.wants_neighbours())
+    }
+
     fn start(&mut self, sim: &Simulation) -> Result<()> {
         self.iter_mut().try_for_each(|r| r.start(sim))
     }

@@ -56,10 +56,20 @@ pub struct StepControl {
     /// Apply the viscous-overshoot limit at all. Default true; off only to show
     /// the failure it guards against.
     pub viscous_limit: bool,
-    /// Largest step, code units. Default 0.01 (≈ 0.009 t_ff).
+    /// Largest step, code units. Default 0.01 (≈ 0.009 t_ff). IAS15 is
+    /// bounded by its ε alone (it tries its first step at dt_max).
     pub dt_max: f64,
     /// Smallest step before the run is stopped as collapsed, code units. Default 1e-9.
     pub dt_min: f64,
+    /// IAS15's accuracy parameter ε (`--epsilon`): the largest |b₆| relative
+    /// to the largest acceleration a step may leave. Dimensionless, default
+    /// 1e-9 (Rein & Spiegel 2015), accepted (0, 1]. Only IAS15 reads it.
+    #[serde(default = "default_epsilon")]
+    pub epsilon: f64,
+}
+
+fn default_epsilon() -> f64 {
+    crate::physics::ias15::DEFAULT_EPSILON
 }
 
 impl Default for StepControl {
@@ -70,6 +80,7 @@ impl Default for StepControl {
             viscous_limit: true,
             dt_max: 0.01,
             dt_min: 1e-9,
+            epsilon: default_epsilon(),
         }
     }
 }
@@ -152,6 +163,19 @@ fn default_merged_pressure() -> f64 {
 }
 
 impl Params {
+    /// These parameters with `auto` resolved: the integrator, and when that
+    /// is IAS15, its ε from the tolerance
+    /// ([`crate::physics::integrator::ias15_epsilon_for`]; `--epsilon`
+    /// applies to `--integrator ias15` asked for by name).
+    pub fn resolve_auto(&mut self) {
+        let auto = self.integrator == Integrator::Auto;
+        self.integrator = self.resolved_integrator();
+        if auto && self.integrator == Integrator::Ias15 {
+            self.step_control.epsilon =
+                crate::physics::integrator::ias15_epsilon_for(self.tolerance);
+        }
+    }
+
     /// The integrator these parameters run: `auto` resolved to the cheapest
     /// method that meets the tolerance ([`Integrator::resolve`]), for the
     /// adaptive or the fixed step, with or without gas.
@@ -334,6 +358,19 @@ impl Params {
             sc.eta,
             sc.eta > 0.0 && sc.eta <= 1.0,
             "0 < eta <= 1",
+        )?;
+        if self.integrator == Integrator::Ias15 && (self.forces.pressure || self.forces.viscosity) {
+            return Err(Error::invalid(
+                "--integrator",
+                "ias15 with pressure or viscosity on",
+                "ias15 for gravity only (--gravity-only, or --no-pressure and --no-viscosity): the neighbour pressure and the one-sided viscosity are not smooth in time, and its step collapses on them (fig2: below 1e-9 within 23 steps); use leapfrog or auto with gas",
+            ));
+        }
+        check(
+            "--epsilon",
+            sc.epsilon,
+            sc.epsilon > 0.0 && sc.epsilon <= 1.0,
+            "0 < epsilon <= 1",
         )?;
         check(
             "Params::step_control.eta_viscous",

@@ -142,6 +142,9 @@ fn drive(
         .collect();
     stops.push(t_end);
     stops.sort_by(f64::total_cmp);
+    if recorder.wants_neighbours() {
+        sim.keep_neighbours();
+    }
     recorder.start(sim)?;
     if let Some(snaps) = options.snapshots.as_deref_mut() {
         while snaps.next_due().is_some_and(|t| t <= 0.0) {

@@ -34,6 +34,8 @@ pub enum Limiter {
     Viscous,
     /// Fixed step.
     Fixed,
+    /// IAS15's own error control (ε_b against `--epsilon`).
+    Epsilon,
 }
 
 /// The adaptive step for the current state and what set it.
@@ -118,6 +120,7 @@ mod tests {
             viscous_limit: true,
             dt_max: 0.01,
             dt_min: 1e-12,
+            epsilon: 1e-9,
         }
     }
 

@@ -165,6 +165,10 @@ impl ThreadedRecorder {
 }
 
 impl Observer for ThreadedRecorder {
+    fn wants_neighbours(&self) -> bool {
+        true
+    }
+
     fn start(&mut self, sim: &Simulation) -> Result<()> {
         let params = RecordedParams::of(&self.label, sim);
         self.send(Message::Static(Box::new(params)))?;

@@ -42,6 +42,8 @@ pub struct Curve {
     pub color: (u8, u8, u8),
     /// (median wall time in s, error), any order.
     pub points: Vec<(f64, f64)>,
+    /// Drawn dashed (another code's runs beside ours).
+    pub dashed: bool,
 }
 
 static FONT: Once = Once::new();
@@ -366,14 +368,37 @@ fn draw_precision<DB: DrawingBackend>(
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
         let (cr, cg, cb) = curve.color;
         let color = RGBColor(cr, cg, cb);
-        chart
-            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-            .map_err(e)?
-            .label(curve.name.as_str())
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
-            .map_err(e)?;
+        if curve.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    pts.clone(),
+                    6,
+                    4,
+                    color.stroke_width(2),
+                ))
+                .map_err(e)?
+                .label(curve.name.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 8, y)], color.stroke_width(2))
+                });
+            chart
+                .draw_series(
+                    pts.iter()
+                        .map(|&p| Circle::new(p, 4, color.stroke_width(2))),
+                )
+                .map_err(e)?;
+        } else {
+            chart
+                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                .map_err(e)?
+                .label(curve.name.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                .map_err(e)?;
+        }
     }
     chart
         .configure_series_labels()

@@ -41,7 +41,14 @@ pub fn gravity_ns_per_pair(
     let mut scratch = GravityScratch::new(kernel, parallel_min_n);
     let mut acc = vec![DVec3::ZERO; n];
     let pairs = (n as u64) * (n as u64 - 1) / 2;
-    // Calibrate the number of evaluations per repeat.
+    // Warm up first (a quarter of a second: the first wide-vector work of a
+    // process runs slow while the core changes its clock and the pages
+    // fault in, which read as a slower kernel at the first N measured),
+    // then calibrate the number of evaluations per repeat.
+    let warm = Instant::now();
+    while warm.elapsed().as_secs_f64() < 0.25 {
+        std::hint::black_box(gravity::accelerations(&bodies, 0.0, &mut scratch, &mut acc));
+    }
     let t = Instant::now();
     let mut calls = 0u64;
     while t.elapsed().as_secs_f64() < 0.05 || calls < 1 {

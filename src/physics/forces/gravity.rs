@@ -52,14 +52,18 @@ crate::choice! {
         /// 512-bit AVX-512F, eight pairs a vector: the AVX2 kernel's
         /// arithmetic lane for lane, so bitwise its results (x86-64 only).
         Avx512 => "avx512",
+        /// 512-bit AVX-512F with its own rounding: 1/√r² from the
+        /// double-precision estimate and two refinement steps, eight-lane sums,
+        /// masked tails; the fastest, not bitwise the AVX2 kernel (x86-64 only).
+        Avx512Fast => "avx512-fast",
     }
 }
 
 impl Kernel {
     /// The fastest kernel this CPU runs.
     pub fn detect() -> Kernel {
-        if Kernel::Avx512.available() {
-            Kernel::Avx512
+        if Kernel::Avx512Fast.available() {
+            Kernel::Avx512Fast
         } else if Kernel::Avx2.available() {
             Kernel::Avx2
         } else {
@@ -73,6 +77,7 @@ impl Kernel {
             Kernel::Scalar => true,
             Kernel::Avx2 => super::gravity_avx2::available(),
             Kernel::Avx512 => super::gravity_avx512::available(),
+            Kernel::Avx512Fast => super::gravity_avx512_fast::available(),
         }
     }
 }
@@ -96,11 +101,67 @@ pub struct Sources<'a> {
 #[derive(Debug, Default, Clone)]
 pub struct Sinks {
     /// Accelerations, x.
-    pub ax: Vec<f64>,
+    pub ax: Aligned,
     /// Accelerations, y.
-    pub ay: Vec<f64>,
+    pub ay: Aligned,
     /// Accelerations, z.
-    pub az: Vec<f64>,
+    pub az: Aligned,
+}
+
+/// Eight doubles on a 64-byte boundary (one cache line, one 512-bit vector).
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
+struct Line([f64; 8]);
+
+/// A growable array of `f64` that starts on a 64-byte boundary, so a
+/// 512-bit vector at a multiple of eight elements never splits a cache line.
+#[derive(Debug, Default, Clone)]
+pub struct Aligned {
+    lines: Vec<Line>,
+    len: usize,
+}
+
+impl Aligned {
+    /// Empties it (keeping the memory).
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    /// `len` elements, the new ones `value`.
+    pub fn resize(&mut self, len: usize, value: f64) {
+        let old = self.len;
+        if self.lines.len() < len.div_ceil(8) {
+            self.lines.resize(len.div_ceil(8), Line::default());
+        }
+        self.len = len;
+        if len > old {
+            self[old..].fill(value);
+        }
+    }
+
+    /// The first element's address, 64-byte aligned and valid for reads and
+    /// writes of `len` rounded up to a multiple of eight elements (the last
+    /// line's padding holds finite values: zero, or what was there before).
+    pub fn padded_mut_ptr(&mut self) -> *mut f64 {
+        self.lines.as_mut_ptr().cast::<f64>()
+    }
+}
+
+impl std::ops::Deref for Aligned {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        // SAFETY: `lines` holds len.div_ceil(8) lines of eight initialised
+        // f64 each, contiguous (repr(C), size 64), so the first `len`
+        // doubles are valid and aligned.
+        unsafe { std::slice::from_raw_parts(self.lines.as_ptr().cast::<f64>(), self.len) }
+    }
+}
+
+impl std::ops::DerefMut for Aligned {
+    fn deref_mut(&mut self) -> &mut [f64] {
+        // SAFETY: as in `deref`, uniquely borrowed.
+        unsafe { std::slice::from_raw_parts_mut(self.lines.as_mut_ptr().cast::<f64>(), self.len) }
+    }
 }
 
 impl Sinks {
@@ -115,10 +176,10 @@ impl Sinks {
 /// Scratch memory of the kernel and its configuration; the bodies are passed in.
 #[derive(Debug, Clone)]
 pub struct GravityScratch {
-    x: Vec<f64>,
-    y: Vec<f64>,
-    z: Vec<f64>,
-    m: Vec<f64>,
+    x: Aligned,
+    y: Aligned,
+    z: Aligned,
+    m: Aligned,
     sinks: Sinks,
     blocks: Vec<Sinks>,
     kernel: Kernel,
@@ -137,10 +198,10 @@ impl GravityScratch {
     /// threshold for the parallel blocks (`usize::MAX`: never).
     pub fn new(kernel: Kernel, parallel_min_n: usize) -> Self {
         GravityScratch {
-            x: Vec::new(),
-            y: Vec::new(),
-            z: Vec::new(),
-            m: Vec::new(),
+            x: Aligned::default(),
+            y: Aligned::default(),
+            z: Aligned::default(),
+            m: Aligned::default(),
             sinks: Sinks::default(),
             blocks: Vec::new(),
             kernel: if kernel.available() {
@@ -169,12 +230,13 @@ pub fn accelerations(
     let s = scratch;
     for v in [&mut s.x, &mut s.y, &mut s.z, &mut s.m] {
         v.clear();
+        v.resize(n, 0.0);
     }
-    for (p, &m) in bodies.pos.iter().zip(&bodies.mass) {
-        s.x.push(p.x);
-        s.y.push(p.y);
-        s.z.push(p.z);
-        s.m.push(m);
+    for (i, (p, &m)) in bodies.pos.iter().zip(&bodies.mass).enumerate() {
+        s.x[i] = p.x;
+        s.y[i] = p.y;
+        s.z[i] = p.z;
+        s.m[i] = m;
     }
     let src = Sources {
         x: &s.x,
@@ -209,6 +271,7 @@ fn rows(kernel: Kernel, src: Sources, range: std::ops::Range<usize>, out: &mut S
         Kernel::Scalar => scalar_rows(src, range, out),
         Kernel::Avx2 => super::gravity_avx2::rows(src, range, out),
         Kernel::Avx512 => super::gravity_avx512::rows(src, range, out),
+        Kernel::Avx512Fast => super::gravity_avx512_fast::rows(src, range, out),
     }
 }
 
@@ -231,7 +294,7 @@ fn blocked_rows(kernel: Kernel, src: Sources, blocks: &mut Vec<Sinks>, out: &mut
             (&mut out.ay, &buf.ay),
             (&mut out.az, &buf.az),
         ] {
-            for (o, b) in o.iter_mut().zip(b) {
+            for (o, b) in o.iter_mut().zip(b.iter()) {
                 *o += b;
             }
         }
@@ -299,6 +362,48 @@ pub fn scalar_rows(src: Sources, range: std::ops::Range<usize>, out: &mut Sinks)
     potential
 }
 
+/// Kinetic plus potential energy, each term summed with Neumaier's
+/// compensated summation and 1/r from a correctly rounded square root: the
+/// energy to a few units of the last place, whatever N, for measuring
+/// energy errors down to 10⁻¹⁶ (the force kernels' own W sums in vector
+/// lanes and carries rounding of order 10⁻¹⁵ relative). O(N²); for
+/// diagnostics at the start and end of a run, not per step.
+pub fn energy_compensated(bodies: &Bodies, softening: f64) -> f64 {
+    let eps2 = softening * softening;
+    let mut sum = Neumaier::default();
+    for i in 0..bodies.len() {
+        sum.add(0.5 * bodies.mass[i] * bodies.vel[i].length_squared());
+        for j in i + 1..bodies.len() {
+            let r2 = bodies.pos[i].distance_squared(bodies.pos[j]) + eps2;
+            sum.add(-bodies.mass[i] * bodies.mass[j] / r2.sqrt());
+        }
+    }
+    sum.value()
+}
+
+/// Neumaier's variant of Kahan summation (robust when a term exceeds the sum).
+#[derive(Debug, Default, Clone, Copy)]
+struct Neumaier {
+    sum: f64,
+    c: f64,
+}
+
+impl Neumaier {
+    fn add(&mut self, x: f64) {
+        let t = self.sum + x;
+        if self.sum.abs() >= x.abs() {
+            self.c += (self.sum - t) + x;
+        } else {
+            self.c += (x - t) + self.sum;
+        }
+        self.sum = t;
+    }
+
+    fn value(self) -> f64 {
+        self.sum + self.c
+    }
+}
+
 /// Potential energy W alone (used for the initial conditions).
 pub fn potential_energy(bodies: &Bodies, softening: f64) -> f64 {
     let eps2 = softening * softening;
@@ -318,7 +423,12 @@ mod tests {
 
     #[test]
     fn two_bodies_attract_by_inverse_square() {
-        for kernel in [Kernel::Scalar, Kernel::Avx2, Kernel::Avx512] {
+        for kernel in [
+            Kernel::Scalar,
+            Kernel::Avx2,
+            Kernel::Avx512,
+            Kernel::Avx512Fast,
+        ] {
             let mut b = Bodies::default();
             b.push(0, 2.0, DVec3::ZERO, DVec3::ZERO, 1);
             b.push(1, 3.0, DVec3::new(2.0, 0.0, 0.0), DVec3::ZERO, 1);

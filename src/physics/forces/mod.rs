@@ -4,6 +4,7 @@
 pub mod gravity;
 pub mod gravity_avx2;
 pub mod gravity_avx512;
+pub mod gravity_avx512_fast;
 pub mod neighbours;
 pub mod pressure;
 

@@ -64,6 +64,10 @@ pub struct Checkpoint {
     pub diagnostics: Diagnostics,
     /// The force field as the step left it.
     pub field: FieldState,
+    /// IAS15's polynomial and next step, when it integrates (absent in
+    /// checkpoints of the other integrators and of older versions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ias15: Option<crate::physics::ias15::Ias15>,
 }
 
 /// The force field's state at a checkpoint (what the next step reads).
@@ -125,6 +129,7 @@ impl Simulation {
                 viscosity: self.field.viscosity.clone(),
                 potential: self.field.potential,
             },
+            ias15: self.ias15.clone(),
         }
     }
 
@@ -176,6 +181,16 @@ impl Simulation {
         field.pressure = f.pressure.clone();
         field.viscosity = f.viscosity.clone();
         field.potential = f.potential;
+        field.neighbours_on = super::needs_neighbours(&params);
+        // IAS15 continues from its stored polynomial; a branch onto it
+        // starts one (trying dt_max first, as a new run does).
+        let ias15 =
+            (params.integrator == crate::physics::integrator::Integrator::Ias15).then(|| {
+                match (&cp.ias15, cp.params.integrator == params.integrator) {
+                    (Some(state), true) => state.clone(),
+                    _ => crate::physics::ias15::Ias15::default(),
+                }
+            });
         let mut params = params;
         params.kernel = Some(field.constants.kernel);
         Ok(Self {
@@ -197,6 +212,7 @@ impl Simulation {
             diagnostics: cp.diagnostics.clone(),
             events: Vec::new(),
             timers: Default::default(),
+            ias15,
         })
     }
 }
@@ -266,7 +282,7 @@ impl Checkpoint {
             return Err(Error::invalid(
                 flag,
                 "a new value",
-                format!("the checkpoint's own value only: it cannot change mid-run ({why}); a branch may change --dt, --eta, --integrator, --tolerance, --kernel, --q, --min-particles and --t-end"),
+                format!("the checkpoint's own value only: it cannot change mid-run ({why}); a branch may change --dt, --eta, --epsilon, --integrator, --tolerance, --kernel, --q, --min-particles and --t-end"),
             ));
         }
         let t_now = crate::physics::units::code_to_tff(self.time);
@@ -278,7 +294,7 @@ impl Checkpoint {
             ));
         }
         let mut out = wanted.clone();
-        out.integrator = out.resolved_integrator();
+        out.resolve_auto();
         Ok(out)
     }
 }

@@ -16,8 +16,10 @@ use crate::physics::events::Event;
 use crate::physics::field::{ForceConstants, ForceField};
 use crate::physics::forces::gravity::Kernel;
 use crate::physics::forces::{gravity, pressure};
+use crate::physics::ias15::Ias15;
 use crate::physics::initial;
 use crate::physics::integrator::StepWork;
+use crate::physics::integrator::{Integrator, StepSize};
 use crate::physics::objects;
 use crate::physics::params::Params;
 use crate::physics::timers::StageTimers;
@@ -26,6 +28,18 @@ use crate::physics::units;
 
 /// The most bodies a simulation holds, from `--n` or an `--ic` file alike.
 pub const MAX_BODIES: usize = 100_000;
+
+/// Whether anything in a run with these parameters reads the neighbour
+/// pairs: pressure, viscosity, merging (its test is the nearest distance) or
+/// the adaptive step's acceleration criterion (η √(d/a), d the nearest
+/// distance; IAS15 has its own control). Observers may still ask
+/// ([`Simulation::keep_neighbours`]).
+pub fn needs_neighbours(params: &Params) -> bool {
+    params.forces.pressure
+        || params.forces.viscosity
+        || params.capture_radius > 0.0
+        || (params.step_size == StepSize::Adaptive && params.integrator != Integrator::Ias15)
+}
 
 /// Where the initial state comes from.
 #[derive(Debug, Clone)]
@@ -57,13 +71,15 @@ pub struct Simulation {
     diagnostics: Diagnostics,
     events: Vec<Event>,
     timers: StageTimers,
+    /// IAS15's polynomial and step between steps (`Some` when it integrates).
+    ias15: Option<Ias15>,
 }
 
 impl Simulation {
     /// Validates the parameters, builds the initial state and calibrates C.
     pub fn new(mut params: Params, ic: InitialConditions) -> Result<Self> {
         params.validate()?;
-        params.integrator = params.resolved_integrator();
+        params.resolve_auto();
         let bodies = match ic {
             InitialConditions::Sphere => {
                 initial::rotating_sphere(params.n, params.beta, params.seed, params.softening)
@@ -107,6 +123,10 @@ impl Simulation {
         field.constants.c2 = c2;
         field.evaluate(&bodies);
         let calibration = Calibration::measure(&params, &bodies, &field, w_ref, c2_virial, c2);
+        if !needs_neighbours(&params) {
+            field.set_neighbours(false, &bodies);
+            field.evaluate(&bodies);
+        }
         let e0 = calibration.e0;
         let p_scale = (mass * w_ref.abs()).sqrt().max(f64::MIN_POSITIVE);
         let r_rms = ((0..bodies.len())
@@ -144,9 +164,23 @@ impl Simulation {
             diagnostics: Diagnostics::default(),
             events: Vec::new(),
             timers: StageTimers::default(),
+            ias15: None,
         };
+        sim.ias15 = (sim.params.integrator == Integrator::Ias15).then(Ias15::default);
         sim.diagnostics = sim.measure(0.0, Limiter::Maximum);
         Ok(sim)
+    }
+
+    /// Keeps the neighbour search on whatever the forces need (an observer
+    /// that draws the pairs or colours gas by density asks for it).
+    pub fn keep_neighbours(&mut self) {
+        self.field.set_neighbours(true, &self.bodies);
+    }
+
+    /// IAS15's state (`None` for the other integrators): its next step, and
+    /// its counts of rejected steps and predictor–corrector iterations.
+    pub fn ias15(&self) -> Option<&Ias15> {
+        self.ias15.as_ref()
     }
 
     /// The parameters.

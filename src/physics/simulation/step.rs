@@ -17,6 +17,7 @@ use crate::physics::capture;
 use crate::physics::diagnostics::Diagnostics;
 use crate::physics::events::Event;
 use crate::physics::forces::pressure;
+use crate::physics::ias15::Refused;
 use crate::physics::integrator::StepSize;
 use crate::physics::objects;
 use crate::physics::timers::Stage;
@@ -28,7 +29,7 @@ impl Simulation {
     /// One step, never past `t_limit` (code units); returns this step's events.
     pub fn step(&mut self, t_limit: f64) -> Result<&[Event]> {
         let (dt, limiter) = self.timed(Stage::Timestep, |s| s.choose_step(t_limit))?;
-        self.timed(Stage::KickDrift, |s| s.kick_drift(dt));
+        let dt = self.timed(Stage::KickDrift, |s| s.kick_drift(dt))?;
         self.timed(Stage::Wall, Self::reflect_at_wall);
         self.timed(Stage::Merge, Self::capture);
         self.timed(Stage::Diagnostics, |s| {
@@ -62,6 +63,15 @@ impl Simulation {
     fn choose_step(&self, t_limit: f64) -> Result<(f64, Limiter)> {
         let (dt, limiter) = match self.params.step_size {
             StepSize::Fixed(h) => (h, Limiter::Fixed),
+            // IAS15's control chose the step at the end of the last one (the
+            // first is tried at dt_max and cut by the control if too long).
+            StepSize::Adaptive if self.ias15.is_some() => (
+                self.ias15
+                    .as_ref()
+                    .and_then(|s| s.dt_next)
+                    .unwrap_or(self.params.step_control.dt_max),
+                Limiter::Epsilon,
+            ),
             StepSize::Adaptive => {
                 let (h, why) =
                     timestep::adaptive(&self.bodies, &self.field, &self.params.step_control);
@@ -112,14 +122,43 @@ impl Simulation {
         }
     }
 
-    /// The integrator's kicks and drifts (and the force evaluations between them).
-    fn kick_drift(&mut self, dt: f64) {
-        self.work += self
-            .params
-            .integrator
-            .advance(&mut self.bodies, &mut self.field, dt);
+    /// The integrator's kicks and drifts (and the force evaluations between
+    /// them); returns the step taken (IAS15 may take less than `dt`).
+    fn kick_drift(&mut self, dt: f64) -> Result<f64> {
+        let dt = if let Some(ias) = self.ias15.as_mut() {
+            let sc = self.params.step_control;
+            let epsilon = match self.params.step_size {
+                StepSize::Adaptive => sc.epsilon,
+                StepSize::Fixed(_) => 0.0,
+            };
+            let done = ias
+                .step(
+                    &mut self.bodies,
+                    &mut self.field,
+                    dt,
+                    epsilon,
+                    // ε alone bounds IAS15's step: a cap would only add steps.
+                    f64::INFINITY,
+                    sc.dt_min,
+                )
+                .map_err(|Refused::Collapsed(h)| Error::StepCollapsed {
+                    step: self.step,
+                    time_tff: self.time_tff(),
+                    dt: h,
+                    floor: sc.dt_min,
+                    hint: self.collapse_hint(),
+                })?;
+            done.dt
+        } else {
+            self.work += self
+                .params
+                .integrator
+                .advance(&mut self.bodies, &mut self.field, dt);
+            dt
+        };
         self.time += dt;
         self.step += 1;
+        Ok(dt)
     }
 
     /// Mirrors bodies that crossed the reflecting wall (none without one),
@@ -131,6 +170,9 @@ impl Simulation {
                 self.wall_impulse += hit.impulse;
                 self.wall_bounces += hit.count as u64;
                 self.field.evaluate(&self.bodies);
+                if let Some(ias) = self.ias15.as_mut() {
+                    ias.reset();
+                }
             }
         }
     }
@@ -156,6 +198,9 @@ impl Simulation {
             );
             if !self.events.is_empty() {
                 self.field.evaluate(&self.bodies);
+                if let Some(ias) = self.ias15.as_mut() {
+                    ias.reset();
+                }
                 let energy_after = self.bodies.kinetic_energy() + self.field.potential;
                 self.energy_offset += energy_before - energy_after;
             }

@@ -5,10 +5,12 @@
 //! `--integrator auto` ([`crate::physics::integrator::Integrator::Auto`]).
 //!
 //! The errors, per run:
-//! - `error`: the final |energy-budget residual| relative to |E0|. For a
-//!   gravity-only run with merging off that is the relative energy error
-//!   |E(T) − E0| / |E0|; for a full run it is what the budget leaves unexplained
-//!   after the work of pressure and viscosity and the merging offset;
+//! - `error`: for a gravity-only run with merging off, the relative energy
+//!   error |E(T) − E0| / |E0|, both energies summed compensated
+//!   ([`gravity::energy_compensated`], outside the timed loop) so errors down
+//!   to 10⁻¹⁶ are measured; for a full run the final |energy-budget
+//!   residual| relative to |E0|, what the budget leaves unexplained after the
+//!   work of pressure and viscosity and the merging offset;
 //! - `position_rms`: the rms distance of the bodies from where the reference
 //!   run put them at T (defined only when both runs end with the same bodies);
 //! - the outcome's drift from the reference: objects and largest share.
@@ -22,6 +24,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
+use crate::physics::forces::gravity;
 use crate::physics::integrator::{Integrator, StepSize};
 use crate::physics::observer::EventLog;
 use crate::physics::params::Params;
@@ -43,38 +46,73 @@ crate::choice! {
         Rk4 => "rk4",
         /// Yoshida's fourth-order leapfrog composition on the adaptive step (parameter η).
         Yoshida4 => "yoshida4",
+        /// Yoshida-4 on a fixed step (parameter dt, code units).
+        Yoshida4Fixed => "yoshida4-fixed",
+        /// IAS15 on its own step control (parameter ε).
+        Ias15 => "ias15",
     }
 }
 
 /// Each method's colour, chart and recording alike, in [`Choice::ALL`] order.
-const METHOD_COLORS: [(u8, u8, u8); 5] = [
+const METHOD_COLORS: [(u8, u8, u8); 7] = [
     (200, 60, 40),
     (230, 150, 30),
     (40, 120, 200),
     (40, 160, 80),
     (140, 80, 180),
+    (190, 130, 220),
+    (20, 20, 20),
 ];
 
 /// The chart's curves: per method, in [`Choice::ALL`] order, the (median wall
 /// time, error) of its runs that finished with an error above 0.
 pub fn curves(rows: &[Row]) -> Vec<Curve> {
-    Method::ALL
-        .iter()
-        .map(|&method| Curve {
-            name: method.name().to_string(),
-            color: method.color(),
-            points: rows
-                .iter()
-                .filter(|r| {
-                    r.method == method.name()
-                        && r.outcome == "ok"
-                        && r.error > 0.0
-                        && r.wall_secs > 0.0
-                })
-                .map(|r| (r.wall_secs, r.error))
-                .collect(),
+    groups(rows)
+        .into_iter()
+        .map(|(name, color, dashed, runs)| Curve {
+            name,
+            color,
+            dashed,
+            points: runs.iter().map(|r| (r.wall_secs, r.error)).collect(),
         })
         .collect()
+}
+
+/// The rows by curve: ours per method in [`Choice::ALL`] order, then each
+/// other code's method (any other name, e.g. `rebound-ias15`) in the order
+/// first met, dashed, in the colour of our method of the same name after
+/// the code's prefix. Only runs that finished with an error and a time
+/// above 0 (a log-log chart has no place for an error of exactly 0).
+pub fn groups(rows: &[Row]) -> Vec<(String, (u8, u8, u8), bool, Vec<&Row>)> {
+    let drawable = |r: &&Row| r.outcome == "ok" && r.error > 0.0 && r.wall_secs > 0.0;
+    let mut out: Vec<(String, (u8, u8, u8), bool, Vec<&Row>)> = Method::ALL
+        .iter()
+        .map(|&m| {
+            let runs = rows
+                .iter()
+                .filter(|r| r.method == m.name())
+                .filter(drawable)
+                .collect();
+            (m.name().to_string(), m.color(), false, runs)
+        })
+        .collect();
+    for r in rows {
+        if r.method.parse::<Method>().is_ok() || out.iter().any(|g| g.0 == r.method) {
+            continue;
+        }
+        let color = r
+            .method
+            .split_once('-')
+            .and_then(|(_, m)| m.parse::<Method>().ok())
+            .map_or((120, 120, 120), Method::color);
+        let runs = rows
+            .iter()
+            .filter(|x| x.method == r.method)
+            .filter(drawable)
+            .collect();
+        out.push((r.method.clone(), color, true, runs));
+    }
+    out
 }
 
 impl Method {
@@ -84,10 +122,12 @@ impl Method {
         METHOD_COLORS[k % METHOD_COLORS.len()]
     }
 
-    /// What its parameter is: `dt` (fixed step) or `eta` (adaptive step).
+    /// What its parameter is: `dt` (fixed step), `epsilon` (IAS15) or `eta`
+    /// (adaptive step).
     pub fn param_name(self) -> &'static str {
         match self {
-            Method::LeapfrogFixed => "dt",
+            Method::LeapfrogFixed | Method::Yoshida4Fixed => "dt",
+            Method::Ias15 => "epsilon",
             _ => "eta",
         }
     }
@@ -98,7 +138,8 @@ impl Method {
             Method::Euler => Integrator::Euler,
             Method::LeapfrogFixed | Method::Leapfrog => Integrator::Leapfrog,
             Method::Rk4 => Integrator::Rk4,
-            Method::Yoshida4 => Integrator::Yoshida4,
+            Method::Yoshida4 | Method::Yoshida4Fixed => Integrator::Yoshida4,
+            Method::Ias15 => Integrator::Ias15,
         }
     }
 
@@ -107,7 +148,11 @@ impl Method {
         let mut p = params.clone();
         p.integrator = self.integrator();
         match self {
-            Method::LeapfrogFixed => p.step_size = StepSize::Fixed(value),
+            Method::LeapfrogFixed | Method::Yoshida4Fixed => p.step_size = StepSize::Fixed(value),
+            Method::Ias15 => {
+                p.step_size = StepSize::Adaptive;
+                p.step_control.epsilon = value;
+            }
             _ => {
                 p.step_size = StepSize::Adaptive;
                 p.step_control.eta = value;
@@ -146,15 +191,27 @@ pub struct Outcome {
 /// Runs `params` on the problem once; returns the outcome and the run loop's wall time.
 pub fn run_once(problem: &Problem, params: Params) -> Result<(Outcome, f64)> {
     let mut sim = Simulation::new(params, problem.ic.clone())?;
+    // Gravity alone with no merging: the relative energy error, each energy
+    // summed compensated (outside the timed loop), so errors down to 1e-16
+    // are measured, not the kernel's rounding of W.
+    let p = sim.params();
+    let conservative = !(p.forces.pressure || p.forces.viscosity) && p.capture_radius == 0.0;
+    let softening = p.softening;
+    let e0 = gravity::energy_compensated(sim.bodies(), softening);
     let options = RunOptions::default();
     let start = Instant::now();
     let summary = run::run(&mut sim, &mut EventLog::default(), options)?;
     let wall = start.elapsed().as_secs_f64();
+    let error = if conservative {
+        ((gravity::energy_compensated(sim.bodies(), softening) - e0) / e0).abs()
+    } else {
+        summary.energy_budget_residual.abs()
+    };
     let b = sim.bodies();
     let positions = b.id.iter().copied().zip(b.pos.iter().copied()).collect();
     Ok((
         Outcome {
-            error: summary.energy_budget_residual.abs(),
+            error,
             objects: summary.object_count,
             largest_share: summary.largest_share,
             steps: summary.steps,
@@ -273,25 +330,37 @@ pub fn measure(
 
 /// The reference: adaptive leapfrog at η = `eta` (gas present: the
 /// higher-order methods gain nothing against one-sided viscosity and merging)
-/// or Yoshida-4 at η = `eta` (gravity only).
+/// or IAS15 at ε = [`REFERENCE_EPSILON`] (gravity only: machine precision).
 pub fn reference(problem: &Problem, eta: f64) -> Result<Outcome> {
-    let method = if problem.params.forces.pressure || problem.params.forces.viscosity {
-        Method::Leapfrog
+    let (method, value) = if problem.params.forces.pressure || problem.params.forces.viscosity {
+        (Method::Leapfrog, eta)
     } else {
-        Method::Yoshida4
+        (Method::Ias15, REFERENCE_EPSILON)
     };
-    Ok(run_once(problem, method.configure(&problem.params, eta))?.0)
+    Ok(run_once(problem, method.configure(&problem.params, value))?.0)
 }
 
+/// IAS15's ε for the gravity-only reference run.
+pub const REFERENCE_EPSILON: f64 = 1e-10;
+
+/// IAS15's default ε values on the chart, loose to tight.
+pub const DEFAULT_EPSILONS: [f64; 6] = [1e-1, 1e-2, 1e-3, 1e-4, 1e-6, 1e-9];
+
 /// The default parameter values of a method: η from loose to tight for the
-/// adaptive step; for the fixed step, dt from the reference run's mean step
-/// × 8 down to × 1.
-pub fn default_values(method: Method, reference: &Outcome, t_end: f64) -> Vec<f64> {
+/// adaptive step, [`DEFAULT_EPSILONS`] for IAS15; for the fixed step with
+/// gas, dt from the (leapfrog) reference run's mean step × 8 down to × 1,
+/// and for gravity only T/100 … T/10 000, half a decade apart.
+pub fn default_values(method: Method, reference: &Outcome, t_end: f64, gas: bool) -> Vec<f64> {
     match method {
-        Method::LeapfrogFixed => {
+        Method::LeapfrogFixed | Method::Yoshida4Fixed if gas => {
             let mean = t_end / reference.steps.max(1) as f64;
             [8.0, 4.0, 2.0, 1.0].iter().map(|k| k * mean).collect()
         }
+        Method::LeapfrogFixed | Method::Yoshida4Fixed => [100.0, 300.0, 1000.0, 3000.0, 10_000.0]
+            .iter()
+            .map(|k| t_end / k)
+            .collect(),
+        Method::Ias15 => DEFAULT_EPSILONS.to_vec(),
         _ => vec![0.2, 0.1, 0.05, 0.025],
     }
 }
@@ -329,7 +398,10 @@ mod tests {
             let p = m.configure(&Params::default(), 0.01);
             assert_eq!(p.integrator, m.integrator());
             match m {
-                Method::LeapfrogFixed => assert_eq!(p.step_size, StepSize::Fixed(0.01)),
+                Method::LeapfrogFixed | Method::Yoshida4Fixed => {
+                    assert_eq!(p.step_size, StepSize::Fixed(0.01))
+                }
+                Method::Ias15 => assert_eq!(p.step_control.epsilon, 0.01),
                 _ => assert_eq!(p.step_control.eta, 0.01),
             }
         }

@@ -7,10 +7,9 @@ use std::path::Path;
 
 use rerun::blueprint::{Blueprint, Spatial2DView};
 
-use crate::choice::Choice;
 use crate::error::Result;
 use crate::record::rerun::{rerun_err, APP_ID};
-use crate::studies::precision::{Method, Row};
+use crate::studies::precision::Row;
 
 /// Writes the curves of `rows` to `path` (`.rrd`).
 pub fn write(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
@@ -35,11 +34,7 @@ pub fn write(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
         .with_media_type(rerun::MediaType::markdown()),
     )
     .map_err(err)?;
-    for method in Method::ALL {
-        let mut runs: Vec<&Row> = rows
-            .iter()
-            .filter(|r| r.method == method.name() && r.outcome == "ok" && r.error > 0.0)
-            .collect();
+    for (name, c, peer, mut runs) in super::groups(rows) {
         if runs.is_empty() {
             continue;
         }
@@ -50,13 +45,18 @@ pub fn write(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
             .iter()
             .map(|r| [r.wall_secs.log10() as f32, -(r.error.log10() as f32)])
             .collect();
-        let c = method.color();
-        let color = rerun::Color::from_rgb(c.0, c.1, c.2);
+        // Another code's curve is drawn paler (a 2D line strip has no dashes).
+        let color = if peer {
+            let pale = |v: u8| ((v as u16 + 2 * 255) / 3) as u8;
+            rerun::Color::from_rgb(pale(c.0), pale(c.1), pale(c.2))
+        } else {
+            rerun::Color::from_rgb(c.0, c.1, c.2)
+        };
         rec.log_static(
-            format!("precision/{}/curve", method.name()),
+            format!("precision/{}/curve", name.as_str()),
             &rerun::LineStrips2D::new([pts.clone()])
                 .with_colors([color])
-                .with_labels([method.name()]),
+                .with_labels([name.as_str()]),
         )
         .map_err(err)?;
         let labels: Vec<String> = runs
@@ -64,7 +64,7 @@ pub fn write(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
             .map(|r| {
                 format!(
                     "{} {}={} err {:.2e}",
-                    method.name(),
+                    name.as_str(),
                     r.param_name,
                     r.param,
                     r.error
@@ -72,7 +72,7 @@ pub fn write(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
             })
             .collect();
         rec.log_static(
-            format!("precision/{}/runs", method.name()),
+            format!("precision/{}/runs", name.as_str()),
             &rerun::Points2D::new(pts)
                 .with_colors([color])
                 .with_radii([0.03])
