@@ -536,7 +536,9 @@ pub struct RunArgs {
     /// The time integrator [default: auto, the cheapest meeting --tolerance].
     #[arg(long, value_parser = choice::<Integrator>())]
     pub integrator: Option<Integrator>,
-    /// The gravity pair kernel [default: the fastest this CPU runs]; `scalar`
+    /// The gravity pair kernel [default: with gas the fastest that gives the
+    /// AVX2 kernel's bits (`avx512` or `avx2`), gravity only the fastest
+    /// (`avx512-fast` on AVX-512)]; `scalar`
     /// reproduces a run bitwise on any CPU.
     #[arg(long, value_parser = choice::<Kernel>())]
     pub kernel: Option<Kernel>,

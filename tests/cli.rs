@@ -572,7 +572,8 @@ fn the_run_records_which_integrator_and_kernel_it_used() {
     // `auto` is resolved before the first step: a gas scene runs leapfrog.
     let auto = run(&[]);
     assert_eq!(auto["params"]["integrator"], "leapfrog");
-    let detected = larson::physics::forces::gravity::Kernel::detect().name();
+    // With gas, the default kernel is the fastest giving the AVX2 bits.
+    let detected = larson::physics::forces::gravity::Kernel::default_for(true).name();
     assert_eq!(auto["params"]["kernel"], detected);
     // Asked for by name, the scalar kernel and RK4 are what runs.
     let scalar = run(&["--kernel", "scalar", "--integrator", "rk4"]);

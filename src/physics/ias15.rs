@@ -454,7 +454,7 @@ mod tests {
                 b[k] += r.c[k][m] * g[m];
             }
         }
-        for &h in &[0.13, 0.5, 0.91] {
+        for &h in &[0.13f64, 0.5, 0.91] {
             let power: f64 = (0..7).map(|k| b[k] * h.powi(k as i32 + 1)).sum();
             let mut newton = 0.0;
             let mut basis = h;

@@ -96,12 +96,16 @@ impl Integrator {
 }
 
 /// The ε for which IAS15 is expected to meet `tolerance` (relative energy
-/// error), from the fit error = 3.0·10⁻³ ε^3.87 to the Plummer N = 150 chart
-/// (ε = 0.1 gave 4.1·10⁻⁷, ε = 0.01 gave 5.6·10⁻¹¹), kept within the ε
-/// measured there (10⁻¹ … 10⁻⁶): `auto` runs IAS15 no tighter than the
-/// tolerance asks.
+/// error): the fit error = 5.4·10⁻² ε^3.5 to the Plummer N = 150 chart to
+/// t = 2 (ε = 0.1 gave 1.7·10⁻⁵, 10⁻² gave 3.5·10⁻⁸, 10⁻³ gave 1.6·10⁻¹²;
+/// to t = 1 the errors were 40–4000× smaller: at loose ε the close
+/// encounters, more than ε, set the error), asked of tolerance / 100 (two
+/// decades cost IAS15 only 100^{1/7} ≈ 1.9× the steps), kept within the ε
+/// measured (10⁻¹ … 10⁻⁶).
 pub fn ias15_epsilon_for(tolerance: f64) -> f64 {
-    (tolerance / 3.0e-3).powf(1.0 / 3.87).clamp(1e-6, 0.1)
+    (tolerance / 100.0 / 5.4e-2)
+        .powf(1.0 / 3.5)
+        .clamp(1e-6, 0.1)
 }
 
 /// A method's measured cost and error model, for [`Integrator::resolve`].

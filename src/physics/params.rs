@@ -141,8 +141,10 @@ pub struct Params {
     /// with gas. Only `auto` reads it. Default 1e-3; accepted (0, 1].
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
-    /// The gravity pair kernel. Default `None`: the fastest this CPU runs
-    /// (AVX2 where it has it), recorded as `Some` once the run starts. The
+    /// The gravity pair kernel. Default `None`: chosen when the run starts
+    /// ([`crate::physics::forces::gravity::Kernel::default_for`]: with gas the
+    /// fastest that gives the AVX2 kernel's bits, gravity only the fastest)
+    /// and recorded as `Some`. The
     /// kernels agree to round-off, but a fragmentation run is chaotic, so to
     /// reproduce a run bitwise on another CPU pass the kernel it used
     /// (`scalar` runs everywhere).

@@ -60,6 +60,20 @@ crate::choice! {
 }
 
 impl Kernel {
+    /// The kernel a run gets when none is named. With gas, the fastest that
+    /// gives the AVX2 kernel's bits (`avx512` on an AVX-512 CPU, else as
+    /// [`Kernel::detect`]): a fragmentation run is chaotic, and so the
+    /// paper's scenes and every documented outcome reproduce bit for bit on
+    /// AVX2 and AVX-512 machines alike (of one vendor). Gravity only, the
+    /// fastest ([`Kernel::detect`]), about 1.4× `avx512`'s speed.
+    pub fn default_for(gas: bool) -> Kernel {
+        if gas && Kernel::Avx512.available() {
+            Kernel::Avx512
+        } else {
+            Kernel::detect()
+        }
+    }
+
     /// The fastest kernel this CPU runs.
     pub fn detect() -> Kernel {
         if Kernel::Avx512Fast.available() {

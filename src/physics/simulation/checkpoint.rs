@@ -150,7 +150,9 @@ impl Simulation {
             softening: params.softening,
             neighbours: params.neighbours,
             forces: params.forces,
-            kernel: params.kernel.unwrap_or_else(Kernel::detect),
+            kernel: params.kernel.unwrap_or_else(|| {
+                Kernel::default_for(params.forces.pressure || params.forces.viscosity)
+            }),
             pair_rule: params.pair_rule,
             merged_pressure: params.merged_pressure,
         });
