@@ -244,6 +244,7 @@ fn each_integrator_converges_at_its_order() {
     for (integrator, coarse) in [
         (Integrator::Euler, 4000),
         (Integrator::Leapfrog, 400),
+        (Integrator::LeapfrogDkd, 400),
         (Integrator::Rk4, 200),
         (Integrator::Yoshida4, 200),
     ] {
@@ -325,4 +326,54 @@ fn fixed_step_leapfrog_breaks_at_a_close_approach_while_the_adaptive_step_holds(
         adaptive < 1e-3,
         "adaptive leapfrog: |ΔE/E| = {adaptive:.3e}"
     );
+}
+
+/// Drift-kick-drift leaves the field at the half step: unrecorded, a step's
+/// energy is unknown (NaN) until the run's end evaluates the field there;
+/// recorded (or with an energy limit), every step's is measured, and both
+/// runs end with the same state and the same final residual.
+#[test]
+fn drift_kick_drift_measures_the_energy_where_it_is_read() {
+    use larson::physics::integrator::Integrator;
+    use larson::physics::run::{self, RunOptions};
+    let params = Params {
+        capture_radius: 0.0,
+        integrator: Integrator::LeapfrogDkd,
+        step_size: StepSize::Fixed(2e-3),
+        softening: 0.05,
+        t_end_tff: 0.5,
+        ..Params::default().gravity_only()
+    };
+    let mut bare = Simulation::new(params.clone(), InitialConditions::Sphere).unwrap();
+    bare.step(1.0).unwrap();
+    assert!(bare.diagnostics().energy_budget_residual.is_nan());
+    bare.synchronise();
+    let first = bare.diagnostics().energy_budget_residual;
+    assert!(first.is_finite() && first.abs() < 1e-3, "{first}");
+    let mut plain = Simulation::new(params.clone(), InitialConditions::Sphere).unwrap();
+    let a = run::run(&mut plain, &mut (), RunOptions::default()).unwrap();
+    let mut limited = Simulation::new(params.clone(), InitialConditions::Sphere).unwrap();
+    let options = RunOptions {
+        max_energy_error: Some(0.9),
+        ..RunOptions::default()
+    };
+    let b = run::run(&mut limited, &mut (), options).unwrap();
+    assert!(a.energy_budget_residual.is_finite());
+    assert_eq!(a.energy_budget_residual, b.energy_budget_residual);
+    assert_eq!(plain.bodies().pos, limited.bodies().pos);
+    assert!(b.max_energy_budget_residual >= b.energy_budget_residual.abs());
+    // With gas or merging it is refused: they read the field at the step's end.
+    for p in [
+        Params {
+            integrator: Integrator::LeapfrogDkd,
+            ..Params::default()
+        },
+        Params {
+            capture_radius: 0.005,
+            ..params
+        },
+    ] {
+        let err = Simulation::new(p, InitialConditions::Sphere).unwrap_err();
+        assert!(err.to_string().contains("leapfrog-dkd"), "{err}");
+    }
 }

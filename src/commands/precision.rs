@@ -82,9 +82,17 @@ fn problem(args: &PrecisionArgs) -> anyhow::Result<Problem> {
     Ok(Problem { label, params, ic })
 }
 
-fn methods(args: &PrecisionArgs) -> Vec<Method> {
+/// The methods asked for, or every method the problem admits (IAS15 and
+/// drift-kick-drift leapfrog are refused with gas, so a gas chart leaves
+/// them out unless asked for, and then shows why they failed).
+fn methods(args: &PrecisionArgs, problem: &Problem) -> Vec<Method> {
+    let gas = problem.params.forces.pressure || problem.params.forces.viscosity;
     if args.methods.is_empty() {
-        Method::ALL.to_vec()
+        Method::ALL
+            .iter()
+            .copied()
+            .filter(|m| !(gas && matches!(m, Method::Ias15 | Method::LeapfrogDkd)))
+            .collect()
     } else {
         args.methods.clone()
     }
@@ -108,7 +116,7 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
         "--repeats = 0 is not accepted: at least 1"
     );
     let problem = problem(&args)?;
-    let methods = methods(&args);
+    let methods = methods(&args, &problem);
     let etas = args
         .eta
         .clone()
@@ -196,11 +204,15 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
     for &method in &methods {
         let gas = problem.params.forces.pressure || problem.params.forces.viscosity;
         let values = match (method, &args.dt, &args.epsilon) {
-            (Method::LeapfrogFixed | Method::Yoshida4Fixed, Some(dt), _) => dt.clone(),
-            (Method::Ias15, _, Some(eps)) => eps.clone(),
-            (Method::LeapfrogFixed | Method::Yoshida4Fixed | Method::Ias15, _, _) => {
-                precision::default_values(method, &reference, t_end, gas)
+            (Method::LeapfrogFixed | Method::LeapfrogDkd | Method::Yoshida4Fixed, Some(dt), _) => {
+                dt.clone()
             }
+            (Method::Ias15, _, Some(eps)) => eps.clone(),
+            (
+                Method::LeapfrogFixed | Method::LeapfrogDkd | Method::Yoshida4Fixed | Method::Ias15,
+                _,
+                _,
+            ) => precision::default_values(method, &reference, t_end, gas),
             _ => etas.clone(),
         };
         for value in values {
@@ -291,11 +303,14 @@ fn read_peer(path: &std::path::Path) -> anyhow::Result<Vec<Row>> {
     Ok(rows)
 }
 
+/// The other codes' names: each method's prefix before its first `-`
+/// (`rebound-ias15` → `rebound`), in the order first met.
 fn peer_names(rows: &[Row]) -> String {
     let mut names: Vec<&str> = Vec::new();
     for r in rows {
-        if !names.contains(&r.method.as_str()) {
-            names.push(&r.method);
+        let code = r.method.split('-').next().unwrap_or(&r.method);
+        if !names.contains(&code) {
+            names.push(code);
         }
     }
     names.join(", ")
@@ -312,7 +327,7 @@ fn cheapest_table(out: &mut impl Write, ours: &[Row], peer: &[Row]) -> anyhow::R
     };
     let run = |r: &Option<Row>| match r {
         Some(r) => format!(
-            "{} {}={:.0e} ({:.1e}) {:.4} s",
+            "{} {}={:e} ({:.1e}) {:.4} s",
             r.method, r.param_name, r.param, r.error, r.wall_secs
         ),
         None => "none reaches it".to_string(),

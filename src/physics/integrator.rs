@@ -31,6 +31,13 @@ pub enum Integrator: "integrator" {
     /// Kick-drift-kick leapfrog, second order, symplectic for gravity.
     /// Known failure: with a fixed step, close approaches break its energy accuracy.
     Leapfrog => "leapfrog",
+    /// Drift-kick-drift leapfrog, second order, symplectic: x += v h/2;
+    /// evaluate; v += a h; x += v h/2 (REBOUND's `leapfrog`). One evaluation
+    /// a step, as kick-drift-kick, but at the half step, so the field at the
+    /// step's end is evaluated only when something reads it (a recorder,
+    /// `--max-energy-error`, the run's end). Gravity only, no merging: the
+    /// gas forces and the capture test read the field at the step's end.
+    LeapfrogDkd => "leapfrog-dkd",
     /// Explicit (forward) Euler, first order: x += v h with the old v, then
     /// v += a(x_old) h. The baseline that fails: not symplectic, it gains
     /// energy in every orbit, so bound orbits spiral outwards.
@@ -60,7 +67,7 @@ impl Integrator {
     pub fn order(self) -> u32 {
         match self {
             Integrator::Euler => 1,
-            Integrator::Leapfrog | Integrator::Auto => 2,
+            Integrator::Leapfrog | Integrator::LeapfrogDkd | Integrator::Auto => 2,
             Integrator::Rk4 | Integrator::Yoshida4 => 4,
             Integrator::Ias15 => 15,
         }
@@ -189,6 +196,13 @@ impl Integrator {
                 drift(bodies, dt);
                 field.evaluate(bodies);
                 work += kick(bodies, field, 0.5 * dt);
+                work
+            }
+            Integrator::LeapfrogDkd => {
+                drift(bodies, 0.5 * dt);
+                field.evaluate(bodies);
+                let work = kick(bodies, field, dt);
+                drift(bodies, 0.5 * dt);
                 work
             }
             Integrator::Euler => {

@@ -368,6 +368,15 @@ impl Params {
                 "ias15 for gravity only (--gravity-only, or --no-pressure and --no-viscosity): the neighbour pressure and the one-sided viscosity are not smooth in time, and its step collapses on them (fig2: below 1e-9 within 23 steps); use leapfrog or auto with gas",
             ));
         }
+        if self.integrator == Integrator::LeapfrogDkd
+            && (self.forces.pressure || self.forces.viscosity || self.capture_radius > 0.0)
+        {
+            return Err(Error::invalid(
+                "--integrator",
+                "leapfrog-dkd with pressure, viscosity or merging on",
+                "leapfrog-dkd for gravity only without merging (--gravity-only): it evaluates the forces at the half step, and the gas forces and the capture test need them at the step's end; use leapfrog",
+            ));
+        }
         check(
             "--epsilon",
             sc.epsilon,

@@ -116,8 +116,11 @@ pub fn run(
 ) -> Result<Summary> {
     let start = Instant::now();
     let result = drive(sim, recorder, &mut options);
+    // The last step's energy, if its field was left at the half step.
+    sim.synchronise();
     let finished = recorder.finish(sim);
     let (ending, mergers, max_residual) = result?;
+    let max_residual = max_residual.max(sim.diagnostics().energy_budget_residual.abs());
     finished?;
     Ok(summarize(
         sim,
@@ -144,6 +147,13 @@ fn drive(
     stops.sort_by(f64::total_cmp);
     if recorder.wants_neighbours() {
         sim.keep_neighbours();
+    }
+    // Whatever reads every step's energy gets it every step.
+    if recorder.wants_neighbours()
+        || options.max_energy_error.is_some()
+        || options.on_step.is_some()
+    {
+        sim.keep_synchronised();
     }
     recorder.start(sim)?;
     if let Some(snaps) = options.snapshots.as_deref_mut() {

@@ -215,6 +215,8 @@ impl Simulation {
             events: Vec::new(),
             timers: Default::default(),
             ias15,
+            field_at_end: true,
+            synchronised: false,
         })
     }
 }

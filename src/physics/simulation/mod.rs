@@ -73,6 +73,12 @@ pub struct Simulation {
     timers: StageTimers,
     /// IAS15's polynomial and step between steps (`Some` when it integrates).
     ias15: Option<Ias15>,
+    /// Whether the field describes the current state. Drift-kick-drift
+    /// leaves it at the half step; it is evaluated at the step's end only
+    /// when `synchronised` asks for it, or by [`Simulation::synchronise`].
+    field_at_end: bool,
+    /// Evaluate the field at every step's end (a recorder, an energy limit).
+    synchronised: bool,
 }
 
 impl Simulation {
@@ -167,6 +173,8 @@ impl Simulation {
             events: Vec::new(),
             timers: StageTimers::default(),
             ias15: None,
+            field_at_end: true,
+            synchronised: false,
         };
         sim.ias15 = (sim.params.integrator == Integrator::Ias15).then(Ias15::default);
         sim.diagnostics = sim.measure(0.0, Limiter::Maximum);
@@ -177,6 +185,27 @@ impl Simulation {
     /// that draws the pairs or colours gas by density asks for it).
     pub fn keep_neighbours(&mut self) {
         self.field.set_neighbours(true, &self.bodies);
+    }
+
+    /// Evaluates the field at every step's end from now on, so every step's
+    /// diagnostics hold its energy (an observer that records them, or an
+    /// energy limit, asks for it). Only drift-kick-drift leapfrog skips that
+    /// evaluation otherwise; the other integrators end each step with it.
+    pub fn keep_synchronised(&mut self) {
+        self.synchronised = true;
+        self.synchronise();
+    }
+
+    /// Evaluates the field at the current state if the last step left it at
+    /// the half step (drift-kick-drift), and measures the step again: its
+    /// energy, NaN until then, becomes known. A no-op otherwise.
+    pub fn synchronise(&mut self) {
+        if !self.field_at_end {
+            self.field.evaluate(&self.bodies);
+            self.field_at_end = true;
+            let d = &self.diagnostics;
+            self.diagnostics = self.measure(d.dt, d.limiter);
+        }
     }
 
     /// IAS15's state (`None` for the other integrators): its next step, and

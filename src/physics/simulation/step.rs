@@ -18,7 +18,7 @@ use crate::physics::diagnostics::Diagnostics;
 use crate::physics::events::Event;
 use crate::physics::forces::pressure;
 use crate::physics::ias15::Refused;
-use crate::physics::integrator::StepSize;
+use crate::physics::integrator::{Integrator, StepSize};
 use crate::physics::objects;
 use crate::physics::timers::Stage;
 use crate::physics::timestep::{self, Limiter};
@@ -154,11 +154,23 @@ impl Simulation {
                 .params
                 .integrator
                 .advance(&mut self.bodies, &mut self.field, dt);
+            if self.params.integrator == Integrator::LeapfrogDkd {
+                self.field_at_end = false;
+                if self.synchronised {
+                    self.synchronise_field();
+                }
+            }
             dt
         };
         self.time += dt;
         self.step += 1;
         Ok(dt)
+    }
+
+    /// The field at the step's end, without measuring (the step does).
+    fn synchronise_field(&mut self) {
+        self.field.evaluate(&self.bodies);
+        self.field_at_end = true;
     }
 
     /// Mirrors bodies that crossed the reflecting wall (none without one),
@@ -170,6 +182,7 @@ impl Simulation {
                 self.wall_impulse += hit.impulse;
                 self.wall_bounces += hit.count as u64;
                 self.field.evaluate(&self.bodies);
+                self.field_at_end = true;
                 if let Some(ias) = self.ias15.as_mut() {
                     ias.reset();
                 }
@@ -234,7 +247,12 @@ impl Simulation {
     pub(super) fn measure(&self, dt: f64, limiter: Limiter) -> Diagnostics {
         let b = &self.bodies;
         let kinetic = b.kinetic_energy();
-        let potential = self.field.potential;
+        // Unknown (NaN) while the field is at the half step.
+        let potential = if self.field_at_end {
+            self.field.potential
+        } else {
+            f64::NAN
+        };
         let budget =
             kinetic + potential + self.energy_offset - self.work.pressure - self.work.viscosity;
         let p = b.momentum();

@@ -40,6 +40,8 @@ crate::choice! {
         Euler => "euler",
         /// Kick-drift-kick leapfrog on a fixed step (parameter dt, code units).
         LeapfrogFixed => "leapfrog-fixed",
+        /// Drift-kick-drift leapfrog on a fixed step (parameter dt, code units).
+        LeapfrogDkd => "leapfrog-dkd",
         /// Kick-drift-kick leapfrog on the adaptive step (parameter η): the core's scheme.
         Leapfrog => "leapfrog",
         /// Classical RK4 on the adaptive step (parameter η).
@@ -54,9 +56,10 @@ crate::choice! {
 }
 
 /// Each method's colour, chart and recording alike, in [`Choice::ALL`] order.
-const METHOD_COLORS: [(u8, u8, u8); 7] = [
+const METHOD_COLORS: [(u8, u8, u8); 8] = [
     (200, 60, 40),
     (230, 150, 30),
+    (150, 100, 20),
     (40, 120, 200),
     (40, 160, 80),
     (140, 80, 180),
@@ -126,7 +129,7 @@ impl Method {
     /// (adaptive step).
     pub fn param_name(self) -> &'static str {
         match self {
-            Method::LeapfrogFixed | Method::Yoshida4Fixed => "dt",
+            Method::LeapfrogFixed | Method::LeapfrogDkd | Method::Yoshida4Fixed => "dt",
             Method::Ias15 => "epsilon",
             _ => "eta",
         }
@@ -137,6 +140,7 @@ impl Method {
         match self {
             Method::Euler => Integrator::Euler,
             Method::LeapfrogFixed | Method::Leapfrog => Integrator::Leapfrog,
+            Method::LeapfrogDkd => Integrator::LeapfrogDkd,
             Method::Rk4 => Integrator::Rk4,
             Method::Yoshida4 | Method::Yoshida4Fixed => Integrator::Yoshida4,
             Method::Ias15 => Integrator::Ias15,
@@ -148,7 +152,9 @@ impl Method {
         let mut p = params.clone();
         p.integrator = self.integrator();
         match self {
-            Method::LeapfrogFixed | Method::Yoshida4Fixed => p.step_size = StepSize::Fixed(value),
+            Method::LeapfrogFixed | Method::LeapfrogDkd | Method::Yoshida4Fixed => {
+                p.step_size = StepSize::Fixed(value)
+            }
             Method::Ias15 => {
                 p.step_size = StepSize::Adaptive;
                 p.step_control.epsilon = value;
@@ -352,14 +358,16 @@ pub const DEFAULT_EPSILONS: [f64; 6] = [1e-1, 1e-2, 1e-3, 1e-4, 1e-6, 1e-9];
 /// and for gravity only T/100 … T/10 000, half a decade apart.
 pub fn default_values(method: Method, reference: &Outcome, t_end: f64, gas: bool) -> Vec<f64> {
     match method {
-        Method::LeapfrogFixed | Method::Yoshida4Fixed if gas => {
+        Method::LeapfrogFixed | Method::LeapfrogDkd | Method::Yoshida4Fixed if gas => {
             let mean = t_end / reference.steps.max(1) as f64;
             [8.0, 4.0, 2.0, 1.0].iter().map(|k| k * mean).collect()
         }
-        Method::LeapfrogFixed | Method::Yoshida4Fixed => [100.0, 300.0, 1000.0, 3000.0, 10_000.0]
-            .iter()
-            .map(|k| t_end / k)
-            .collect(),
+        Method::LeapfrogFixed | Method::LeapfrogDkd | Method::Yoshida4Fixed => {
+            [100.0, 300.0, 1000.0, 3000.0, 10_000.0]
+                .iter()
+                .map(|k| t_end / k)
+                .collect()
+        }
         Method::Ias15 => DEFAULT_EPSILONS.to_vec(),
         _ => vec![0.2, 0.1, 0.05, 0.025],
     }
@@ -398,7 +406,7 @@ mod tests {
             let p = m.configure(&Params::default(), 0.01);
             assert_eq!(p.integrator, m.integrator());
             match m {
-                Method::LeapfrogFixed | Method::Yoshida4Fixed => {
+                Method::LeapfrogFixed | Method::LeapfrogDkd | Method::Yoshida4Fixed => {
                     assert_eq!(p.step_size, StepSize::Fixed(0.01))
                 }
                 Method::Ias15 => assert_eq!(p.step_control.epsilon, 0.01),
