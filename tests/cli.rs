@@ -676,9 +676,12 @@ fn closed_choices_list_their_values_in_help_and_refuse_others() {
     for (args, listed) in [
         (
             vec!["run", "--help"],
-            "possible values: auto, leapfrog, euler, rk4, yoshida4",
+            "possible values: auto, leapfrog, leapfrog-dkd, euler, rk4, yoshida4, ias15",
         ),
-        (vec!["run", "--help"], "possible values: scalar, avx2"),
+        (
+            vec!["run", "--help"],
+            "possible values: scalar, avx2, avx512, avx512-fast",
+        ),
         (vec!["run", "--help"], "fig6a, fig6b"),
         (
             vec!["validate", "--help"],
@@ -690,7 +693,7 @@ fn closed_choices_list_their_values_in_help_and_refuse_others() {
         ),
         (
             vec!["bench", "precision", "--help"],
-            "euler, leapfrog-fixed, leapfrog, rk4, yoshida4",
+            "euler, leapfrog-fixed, leapfrog-dkd, leapfrog, rk4, yoshida4, yoshida4-fixed, ias15",
         ),
     ] {
         larson()
