@@ -175,3 +175,83 @@ fn bench_precision_refuses_bad_input_before_writing() {
         );
     }
 }
+
+/// Another code's rows beside ours: dashed curves in the chart, its runs in
+/// the recording, and per error level the cheapest run of each and the ratio.
+/// A peer file that does not read is refused before any run, naming it.
+#[test]
+fn bench_precision_draws_another_codes_rows_and_compares_per_level() {
+    let dir = tempfile::tempdir().unwrap();
+    let ic = dir.path().join("plummer.csv");
+    initial::write_csv(&ic, &initial::plummer(30, 2)).unwrap();
+    let peer = dir.path().join("peer.csv");
+    std::fs::write(
+        &peer,
+        "method,param_name,param,wall_secs,error,position_rms,objects,largest_share,objects_drift,share_drift,steps,outcome\n\
+         other-ias15,epsilon,0.001,5.0,1e-13,NaN,0,NaN,0,NaN,40,ok\n\
+         other-leapfrog,dt,0.01,4.0,1e-3,NaN,0,NaN,0,NaN,20,ok\n",
+    )
+    .unwrap();
+    let prefix = dir.path().join("p");
+    let run = |peer: &std::path::Path| {
+        let mut cmd = larson();
+        cmd.args(["bench", "precision", "--ic"])
+            .arg(&ic)
+            .args([
+                "--gravity-only",
+                "--softening",
+                "0.05",
+                "--t-end-code",
+                "0.2",
+            ])
+            .args([
+                "--methods",
+                "ias15,leapfrog-dkd",
+                "--epsilon",
+                "1e-3",
+                "--dt",
+                "0.01",
+            ])
+            .args(["--repeats", "1", "--peer"])
+            .arg(peer)
+            .arg("--prefix")
+            .arg(&prefix);
+        cmd
+    };
+    let out = run(&peer).assert().success().get_output().stdout.clone();
+    let text = String::from_utf8_lossy(&out);
+    assert!(
+        text.contains("cheapest run reaching each error level"),
+        "{text}"
+    );
+    // The peer's IAS15 run reaches 1e-12 in 5 s; ours (a 30-body sphere to
+    // t = 0.2) in far less, so a ratio is printed at that level.
+    let line = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("1e-12"))
+        .unwrap();
+    assert!(line.contains("other-ias15") && line.contains('x'), "{line}");
+    let svg = std::fs::read_to_string(prefix.with_extension("svg")).unwrap();
+    assert!(
+        svg.contains("other-ias15") && svg.contains("dashed: other"),
+        "legend/title"
+    );
+    let paths = larson::record::rerun::reader::entity_paths(&prefix.with_extension("rrd")).unwrap();
+    assert!(paths.iter().any(|p| p.contains("other-ias15")), "{paths:?}");
+    // A peer file that is not one: refused, naming the flag and the file.
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "just,some\nwords,here\n").unwrap();
+    let fresh = dir.path().join("q");
+    larson()
+        .args(["bench", "precision", "--ic"])
+        .arg(&ic)
+        .args(["--gravity-only", "--t-end-code", "0.2", "--peer"])
+        .arg(&bad)
+        .arg("--prefix")
+        .arg(&fresh)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("--peer"))
+        .stderr(predicate::str::contains("bad.csv"));
+    assert!(!fresh.with_extension("csv").exists());
+}

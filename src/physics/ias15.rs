@@ -38,6 +38,10 @@
 //! step for everything. (3) Merging and reflection at the wall are jumps:
 //! the predicted b's are discarded after either.
 
+// The coefficients are indexed as in the paper (b_k, g_m, node n): index
+// loops read closer to its equations than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
@@ -45,7 +49,9 @@ use std::sync::OnceLock;
 use crate::physics::bodies::Bodies;
 use crate::physics::field::ForceField;
 
-/// The Gauss–Radau spacings on [0, 1], h₀ = 0 included.
+/// The Gauss–Radau spacings on [0, 1], h₀ = 0 included (the published
+/// 30-digit values, rounded to the nearest double by the compiler).
+#[allow(clippy::excessive_precision)]
 pub const NODES: [f64; 8] = [
     0.0,
     0.056_262_560_536_922_146_465_652_191_031_8,
@@ -70,7 +76,7 @@ pub const DEFAULT_EPSILON: f64 = 1e-9;
 /// The constants derived from the nodes, computed once.
 pub struct Radau {
     /// `c[k][m]`: the coefficient of h^{k+1} in h (h − h₁)…(h − h_m), so
-    /// b_k = Σ_{m ≥ k} c[k][m] g_m.
+    /// b_k = Σ_{m ≥ k} `c[k][m]` g_m.
     pub c: [[f64; 7]; 7],
     /// Per node n: h_n^{k+1} / ((k+2)(k+3)), the position predictor's
     /// factor on b_k (eq. 5, after the common (h Δt)²).
@@ -208,7 +214,7 @@ impl Ias15 {
     }
 
     /// One accepted step of at most `dt` (code units), adaptive (`epsilon`
-    /// > 0) or of exactly `dt` (`epsilon` = 0). The field holds the
+    /// above 0) or of exactly `dt` (`epsilon` = 0). The field holds the
     /// accelerations at the current state on entry and at the new state on
     /// return. The next step the control wants is kept in `dt_next`, at most
     /// `dt_max`.
@@ -259,10 +265,10 @@ impl Ias15 {
             } else {
                 dt * 0.1
             };
-            if !(dt_new >= SAFETY * dt) {
+            if dt_new.is_nan() || dt_new < SAFETY * dt {
                 // Redo at the smaller step, from the same start; the
                 // polynomial carries over, rescaled to the new step.
-                if !(dt_new >= dt_min) {
+                if dt_new.is_nan() || dt_new < dt_min {
                     restore(bodies, &s);
                     return Err(Refused::Collapsed(dt_new));
                 }
@@ -382,7 +388,7 @@ impl Ias15 {
                 }
             }
             let error = db6 / amax;
-            if !(error >= 1e-16) {
+            if error.is_nan() || error < 1e-16 {
                 break;
             }
             if iteration > 2 && error >= last_error {

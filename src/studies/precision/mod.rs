@@ -68,39 +68,55 @@ const METHOD_COLORS: [(u8, u8, u8); 8] = [
 ];
 
 /// The chart's curves: per method, in [`Choice::ALL`] order, the (median wall
-/// time, error) of its runs that finished with an error above 0.
+/// time, error) of its runs that finished with an error above 0, then the
+/// other codes' (dashed).
 pub fn curves(rows: &[Row]) -> Vec<Curve> {
     groups(rows)
         .into_iter()
-        .map(|(name, color, dashed, runs)| Curve {
-            name,
-            color,
-            dashed,
-            points: runs.iter().map(|r| (r.wall_secs, r.error)).collect(),
+        .map(|g| Curve {
+            name: g.name,
+            color: g.color,
+            dashed: g.peer,
+            points: g.runs.iter().map(|r| (r.wall_secs, r.error)).collect(),
         })
         .collect()
 }
 
+/// One curve's rows.
+#[derive(Debug, Clone)]
+pub struct Group<'a> {
+    /// The method's name (`rebound-ias15` for another code's).
+    pub name: String,
+    /// Its colour.
+    pub color: (u8, u8, u8),
+    /// Another code's runs.
+    pub peer: bool,
+    /// Its drawable runs.
+    pub runs: Vec<&'a Row>,
+}
+
 /// The rows by curve: ours per method in [`Choice::ALL`] order, then each
 /// other code's method (any other name, e.g. `rebound-ias15`) in the order
-/// first met, dashed, in the colour of our method of the same name after
-/// the code's prefix. Only runs that finished with an error and a time
-/// above 0 (a log-log chart has no place for an error of exactly 0).
-pub fn groups(rows: &[Row]) -> Vec<(String, (u8, u8, u8), bool, Vec<&Row>)> {
+/// first met, in the colour of our method of the same name after the code's
+/// prefix. Only runs that finished with an error and a time above 0 (a
+/// log-log chart has no place for an error of exactly 0).
+pub fn groups(rows: &[Row]) -> Vec<Group<'_>> {
     let drawable = |r: &&Row| r.outcome == "ok" && r.error > 0.0 && r.wall_secs > 0.0;
-    let mut out: Vec<(String, (u8, u8, u8), bool, Vec<&Row>)> = Method::ALL
+    let mut out: Vec<Group> = Method::ALL
         .iter()
-        .map(|&m| {
-            let runs = rows
+        .map(|&m| Group {
+            name: m.name().to_string(),
+            color: m.color(),
+            peer: false,
+            runs: rows
                 .iter()
                 .filter(|r| r.method == m.name())
                 .filter(drawable)
-                .collect();
-            (m.name().to_string(), m.color(), false, runs)
+                .collect(),
         })
         .collect();
     for r in rows {
-        if r.method.parse::<Method>().is_ok() || out.iter().any(|g| g.0 == r.method) {
+        if r.method.parse::<Method>().is_ok() || out.iter().any(|g| g.name == r.method) {
             continue;
         }
         let color = r
@@ -108,12 +124,16 @@ pub fn groups(rows: &[Row]) -> Vec<(String, (u8, u8, u8), bool, Vec<&Row>)> {
             .split_once('-')
             .and_then(|(_, m)| m.parse::<Method>().ok())
             .map_or((120, 120, 120), Method::color);
-        let runs = rows
-            .iter()
-            .filter(|x| x.method == r.method)
-            .filter(drawable)
-            .collect();
-        out.push((r.method.clone(), color, true, runs));
+        out.push(Group {
+            name: r.method.clone(),
+            color,
+            peer: true,
+            runs: rows
+                .iter()
+                .filter(|x| x.method == r.method)
+                .filter(drawable)
+                .collect(),
+        });
     }
     out
 }

@@ -34,7 +34,8 @@ pub fn write(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
         .with_media_type(rerun::MediaType::markdown()),
     )
     .map_err(err)?;
-    for (name, c, peer, mut runs) in super::groups(rows) {
+    for group in super::groups(rows) {
+        let (name, c, peer, mut runs) = (group.name, group.color, group.peer, group.runs);
         if runs.is_empty() {
             continue;
         }
