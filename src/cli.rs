@@ -389,6 +389,23 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Cost per step against N, direct gravity and the tree: the paper's cloud
+    /// at each N, a few steps each, and the tree's force error against direct
+    /// summation; CSV, log-log chart (SVG, PNG) and the fitted slopes.
+    Scaling {
+        /// Comma-separated body counts.
+        #[arg(long, value_delimiter = ',', default_values_t = vec![150, 500, 1500, 5000, 15000])]
+        n: Vec<usize>,
+        /// The tree's opening angle.
+        #[arg(long, default_value_t = 0.5)]
+        theta: f64,
+        /// Steps timed per N and solver (after one untimed).
+        #[arg(long, default_value_t = 3)]
+        steps: usize,
+        /// Output prefix: PREFIX.csv, PREFIX.svg, PREFIX.png.
+        #[arg(long, default_value = "recordings/scaling")]
+        prefix: PathBuf,
+    },
     /// Recording overhead: a scene recorded at every step against the same run unrecorded.
     Record {
         /// The scene.
@@ -549,6 +566,13 @@ pub struct RunArgs {
     /// Safety factor of the adaptive step [default: 0.05].
     #[arg(long)]
     pub eta: Option<f64>,
+    /// How gravity is summed: `direct` (every pair), `tree` (Barnes–Hut at
+    /// --theta) or `auto` [default: direct below 16 000 bodies, the tree from there].
+    #[arg(long, value_parser = choice::<larson::physics::params::GravitySolver>())]
+    pub gravity_solver: Option<larson::physics::params::GravitySolver>,
+    /// The tree's opening angle θ [default: 0.5; accepted (0, 1]].
+    #[arg(long)]
+    pub theta: Option<f64>,
     /// IAS15's accuracy parameter: the largest last-term coefficient b₆ a
     /// step may leave, relative to the largest acceleration [default: 1e-9;
     /// accepted (0, 1]].

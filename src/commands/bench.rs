@@ -75,6 +75,12 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 }
             }
         }
+        BenchCommand::Scaling {
+            n,
+            theta,
+            steps,
+            prefix,
+        } => scaling(&n, theta, steps, &prefix)?,
         BenchCommand::Record {
             scene,
             repeats,
@@ -212,4 +218,103 @@ fn cpu_secs() -> f64 {
     };
     let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
     secs(usage.ru_utime) + secs(usage.ru_stime)
+}
+
+/// `larson bench scaling`: a step of the paper's cloud at each N, direct and
+/// tree, to PREFIX.csv and a log-log chart, with the fitted slopes.
+fn scaling(ns: &[usize], theta: f64, steps: usize, prefix: &std::path::Path) -> anyhow::Result<()> {
+    use larson::physics::params::GravitySolver;
+    use larson::render::chart::{self, Curve};
+    use larson::studies::bench::{loglog_slope, scaling_row};
+    for &k in ns {
+        anyhow::ensure!(
+            (10..=100_000).contains(&k),
+            "--n = {k} is not accepted: 10 to 100000"
+        );
+    }
+    anyhow::ensure!(
+        theta > 0.0 && theta <= 1.0,
+        "--theta = {theta} is not accepted: 0 < theta <= 1"
+    );
+    anyhow::ensure!(steps >= 1, "--steps = 0 is not accepted: at least 1");
+    if let Some(dir) = prefix.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    let csv_path = prefix.with_extension("csv");
+    let mut csv = csv::Writer::from_path(&csv_path)
+        .map_err(|e| anyhow::anyhow!("--prefix {}: cannot write: {e}", csv_path.display()))?;
+    out!(
+        "{:>7} {:>7} {:>12} {:>12} {:>12} {:>12}",
+        "N",
+        "solver",
+        "s/step",
+        "gravity s",
+        "err median",
+        "err p99"
+    );
+    let mut rows = Vec::new();
+    for &k in ns {
+        for solver in [GravitySolver::Direct, GravitySolver::Tree] {
+            let row = scaling_row(k, solver, theta, steps)?;
+            out!(
+                "{:>7} {:>7} {:>12.4e} {:>12.4e} {:>12.2e} {:>12.2e}",
+                row.n,
+                row.solver,
+                row.secs_per_step,
+                row.gravity_secs_per_step,
+                row.force_error_median,
+                row.force_error_p99
+            );
+            csv.serialize(&row)?;
+            csv.flush()?;
+            rows.push(row);
+        }
+    }
+    drop(csv);
+    let curve = |solver: &str, color: (u8, u8, u8)| Curve {
+        name: format!("{solver}: whole step"),
+        color,
+        dashed: false,
+        points: rows
+            .iter()
+            .filter(|r| r.solver == solver)
+            .map(|r| (r.n as f64, r.secs_per_step))
+            .collect(),
+    };
+    let gravity = |solver: &str, color: (u8, u8, u8)| Curve {
+        name: format!("{solver}: gravity"),
+        color,
+        dashed: true,
+        points: rows
+            .iter()
+            .filter(|r| r.solver == solver)
+            .map(|r| (r.n as f64, r.gravity_secs_per_step))
+            .collect(),
+    };
+    let curves = [
+        curve("direct", (40, 120, 200)),
+        gravity("direct", (40, 120, 200)),
+        curve("tree", (200, 60, 40)),
+        gravity("tree", (200, 60, 40)),
+    ];
+    chart::loglog_chart(
+        prefix,
+        &format!("Cost per step against N (tree: theta = {theta})"),
+        ("bodies N", "wall time per step, s"),
+        &curves,
+    )?;
+    out!("log-log slope of the time per step against N, over all N and over the upper half:");
+    for c in &curves {
+        let upper: Vec<(f64, f64)> = c.points[c.points.len() / 2..].to_vec();
+        out!(
+            "  {:<22} {:>5.2}   {:>5.2}",
+            c.name,
+            loglog_slope(&c.points),
+            loglog_slope(&upper)
+        );
+    }
+    for ext in ["csv", "svg", "png"] {
+        out!("wrote {}", prefix.with_extension(ext).display());
+    }
+    Ok(())
 }

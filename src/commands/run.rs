@@ -133,6 +133,12 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
     if let Some(v) = args.epsilon {
         p.step_control.epsilon = v;
     }
+    if let Some(v) = args.gravity_solver {
+        p.gravity_solver = v;
+    }
+    if let Some(v) = args.theta {
+        p.theta = v;
+    }
     if let Some(v) = args.pressure_calibration {
         larson::physics::params::check_pressure_calibration(v)?;
         p.pressure_calibration = v;

@@ -7,7 +7,11 @@
 //! removed; the simulation books the removed energy in its offset.
 //!
 //! The closest captured pair merges first, and the search repeats, since a
-//! merged body may land within r_c of a third.
+//! merged body may land within r_c of a third. The search is every pair below
+//! [`GRID_MIN_N`] bodies and a grid of cells of side ≈ r_c from there (O(N)
+//! a search, the same pair: the same distances and the same order of ties).
+
+use glam::DVec3;
 
 use crate::physics::bodies::Bodies;
 use crate::physics::events::{Event, Formed, Merger};
@@ -26,15 +30,11 @@ pub fn merge_captured(
     }
     let rc2 = capture_radius * capture_radius;
     loop {
-        let mut closest: Option<(f64, usize, usize)> = None;
-        for i in 0..bodies.len() {
-            for j in i + 1..bodies.len() {
-                let r2 = bodies.pos[i].distance_squared(bodies.pos[j]);
-                if r2 < rc2 && closest.is_none_or(|c| r2 < c.0) {
-                    closest = Some((r2, i, j));
-                }
-            }
-        }
+        let closest = if bodies.len() >= GRID_MIN_N {
+            closest_by_grid(&bodies.pos, capture_radius)
+        } else {
+            closest_brute_force(&bodies.pos, rc2)
+        };
         let Some((r2, i, j)) = closest else {
             return events;
         };
@@ -81,6 +81,70 @@ pub fn merge_captured(
             events.push(Event::Formed(f));
         }
     }
+}
+
+/// Bodies from which the closest captured pair is found on a grid.
+pub const GRID_MIN_N: usize = 1000;
+
+/// The closest pair closer than √rc2, ties to the first (i, j) in order:
+/// every pair, O(N²).
+pub fn closest_brute_force(pos: &[DVec3], rc2: f64) -> Option<(f64, usize, usize)> {
+    let mut closest: Option<(f64, usize, usize)> = None;
+    for i in 0..pos.len() {
+        for j in i + 1..pos.len() {
+            let r2 = pos[i].distance_squared(pos[j]);
+            if r2 < rc2 && closest.is_none_or(|c| r2 < c.0) {
+                closest = Some((r2, i, j));
+            }
+        }
+    }
+    closest
+}
+
+/// [`closest_brute_force`]'s pair, found on a grid of cells a little wider
+/// than the capture radius (so two bodies closer than it are in the same or
+/// adjacent cells whatever the rounding of x / cell): O(N) a search. The
+/// same distance² of the same two positions and the same order of ties, so
+/// the same pair (`tests/capture.rs` holds the two equal).
+pub fn closest_by_grid(pos: &[DVec3], capture_radius: f64) -> Option<(f64, usize, usize)> {
+    let rc2 = capture_radius * capture_radius;
+    let cell = capture_radius * 1.001;
+    let key = |p: DVec3| {
+        let c = (p / cell).floor();
+        (c.x as i64, c.y as i64, c.z as i64)
+    };
+    if pos.iter().any(|p| !p.is_finite()) {
+        return closest_brute_force(pos, rc2);
+    }
+    let mut cells: std::collections::HashMap<(i64, i64, i64), Vec<u32>> =
+        std::collections::HashMap::with_capacity(pos.len());
+    for (i, p) in pos.iter().enumerate() {
+        cells.entry(key(*p)).or_default().push(i as u32);
+    }
+    let mut closest: Option<(f64, usize, usize)> = None;
+    for (i, p) in pos.iter().enumerate() {
+        let (cx, cy, cz) = key(*p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(list) = cells.get(&(cx + dx, cy + dy, cz + dz)) else {
+                        continue;
+                    };
+                    for &j in list {
+                        let j = j as usize;
+                        if j <= i {
+                            continue;
+                        }
+                        let r2 = pos[i].distance_squared(pos[j]);
+                        if r2 < rc2 && closest.is_none_or(|c| (r2, i, j) < c) {
+                            closest = Some((r2, i, j));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    closest
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@
 use glam::DVec3;
 
 use crate::physics::bodies::Bodies;
-use crate::physics::forces::{gravity, neighbours, pressure, PairForce};
+use crate::physics::forces::{gravity, neighbours, pressure, tree, PairForce};
 use crate::physics::params::{ForceSwitches, PairRule};
 use crate::physics::timers::{Stage, StageTimers};
 
@@ -29,6 +29,9 @@ pub struct ForceConstants {
     pub pair_rule: PairRule,
     /// Factor on the pressure of a pair with a merged body.
     pub merged_pressure: f64,
+    /// Gravity by the Barnes–Hut tree at this opening angle; `None`:
+    /// direct summation.
+    pub tree_theta: Option<f64>,
 }
 
 /// Accelerations and pair diagnostics at the current state.
@@ -61,6 +64,7 @@ pub struct ForceField {
     pub neighbours_on: bool,
     neighbour_scratch: neighbours::NeighbourScratch,
     gravity_scratch: gravity::GravityScratch,
+    tree_scratch: tree::TreeScratch,
 }
 
 impl ForceField {
@@ -80,6 +84,7 @@ impl ForceField {
             neighbours_on: true,
             neighbour_scratch: Default::default(),
             gravity_scratch: gravity::GravityScratch::new(kernel, gravity::PARALLEL_MIN_N),
+            tree_scratch: tree::TreeScratch::default(),
         }
     }
 
@@ -101,15 +106,21 @@ impl ForceField {
             self.nearest.resize(n, f64::INFINITY);
         }
         let t = self.timers.start();
-        self.potential = if c.forces.gravity {
-            gravity::accelerations(
+        self.potential = match (c.forces.gravity, c.tree_theta) {
+            (false, _) => 0.0,
+            (true, None) => gravity::accelerations(
                 bodies,
                 c.softening,
                 &mut self.gravity_scratch,
                 &mut self.gravity,
-            )
-        } else {
-            0.0
+            ),
+            (true, Some(theta)) => tree::accelerations(
+                bodies,
+                c.softening,
+                theta,
+                &mut self.tree_scratch,
+                &mut self.gravity,
+            ),
         };
         self.timers.lap(Stage::Gravity, t);
     }

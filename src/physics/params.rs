@@ -150,10 +150,58 @@ pub struct Params {
     /// (`scalar` runs everywhere).
     #[serde(default)]
     pub kernel: Option<crate::physics::forces::gravity::Kernel>,
+    /// How gravity is summed: `auto` (default; resolved when the run starts
+    /// by [`GravitySolver::resolve`]), `direct` (every pair) or `tree`
+    /// (Barnes–Hut at opening angle `theta`).
+    /// (A file from before this field was summed directly, and reads so.)
+    #[serde(default = "direct")]
+    pub gravity_solver: GravitySolver,
+    /// The tree's opening angle θ. Default 0.5; accepted (0, 1].
+    #[serde(default = "default_theta")]
+    pub theta: f64,
     /// Adaptive (default) or fixed step.
     pub step_size: StepSize,
     /// Accuracy of the adaptive step.
     pub step_control: StepControl,
+}
+
+fn direct() -> GravitySolver {
+    GravitySolver::Direct
+}
+
+fn default_theta() -> f64 {
+    crate::physics::forces::tree::DEFAULT_THETA
+}
+
+crate::choice! {
+    /// How gravity is summed.
+    #[derive(Serialize, Deserialize, Default)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum GravitySolver: "gravity solver" {
+        /// Direct below [`TREE_FROM_N`] bodies, the tree from there (the
+        /// measured crossover of `larson bench scaling`).
+        #[default]
+        Auto => "auto",
+        /// Every pair, exact to rounding (the paper's method).
+        Direct => "direct",
+        /// Barnes–Hut at opening angle `--theta`.
+        Tree => "tree",
+    }
+}
+
+/// Bodies from which `auto` sums gravity by the tree (see
+/// docs/speed-and-accuracy.md, "Scaling").
+pub const TREE_FROM_N: usize = 16_000;
+
+impl GravitySolver {
+    /// What a run of `n` bodies uses: `auto` resolved by [`TREE_FROM_N`].
+    pub fn resolve(self, n: usize) -> GravitySolver {
+        match self {
+            GravitySolver::Auto if n >= TREE_FROM_N => GravitySolver::Tree,
+            GravitySolver::Auto => GravitySolver::Direct,
+            s => s,
+        }
+    }
 }
 
 fn default_tolerance() -> f64 {
@@ -227,6 +275,8 @@ impl Default for Params {
             pair_rule: PairRule::Union,
             merged_pressure: 1.0,
             integrator: Integrator::default(),
+            gravity_solver: GravitySolver::default(),
+            theta: default_theta(),
             tolerance: default_tolerance(),
             kernel: None,
             step_size: StepSize::Adaptive,
@@ -377,6 +427,12 @@ impl Params {
                 "leapfrog-dkd for gravity only without merging (--gravity-only): it evaluates the forces at the half step, and the gas forces and the capture test need them at the step's end; use leapfrog",
             ));
         }
+        check(
+            "--theta",
+            self.theta,
+            self.theta > 0.0 && self.theta <= 1.0,
+            "0 < theta <= 1",
+        )?;
         check(
             "--epsilon",
             sc.epsilon,

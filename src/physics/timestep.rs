@@ -96,6 +96,7 @@ mod tests {
             kernel: Kernel::Scalar,
             pair_rule: crate::physics::params::PairRule::Union,
             merged_pressure: 1.0,
+            tree_theta: None,
         });
         f.pairs = vec![(0, 1)];
         f.nearest = vec![0.1, 0.1];

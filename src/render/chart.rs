@@ -319,16 +319,27 @@ pub fn largest_vs_beta<DB: DrawingBackend>(
 /// The work-precision chart to `PREFIX.{svg,png}`: error against median wall
 /// time, log-log, one curve per method (curves without points are left out).
 pub fn precision_chart(prefix: &Path, title: &str, curves: &[Curve]) -> Result<()> {
+    loglog_chart(prefix, title, ("median wall time, s", "error"), curves)
+}
+
+/// A log-log chart of `curves` to `PREFIX.{svg,png}`, axes labelled `(x, y)`.
+pub fn loglog_chart(
+    prefix: &Path,
+    title: &str,
+    axes: (&str, &str),
+    curves: &[Curve],
+) -> Result<()> {
     render(
         prefix,
-        |r| draw_precision(r, title, curves),
-        |r| draw_precision(r, title, curves),
+        |r| draw_loglog(r, title, axes, curves),
+        |r| draw_loglog(r, title, axes, curves),
     )
 }
 
-fn draw_precision<DB: DrawingBackend>(
+fn draw_loglog<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
+    axes: (&str, &str),
     curves: &[Curve],
 ) -> DrawResult {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
@@ -355,8 +366,8 @@ fn draw_precision<DB: DrawingBackend>(
         .map_err(e)?;
     chart
         .configure_mesh()
-        .x_desc("median wall time, s")
-        .y_desc("error")
+        .x_desc(axes.0)
+        .y_desc(axes.1)
         .y_label_formatter(&|v| format!("{v:.0e}"))
         .draw()
         .map_err(e)?;

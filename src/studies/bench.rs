@@ -76,3 +76,111 @@ pub fn gravity_ns_per_pair(
         ns_per_pair: samples[2],
     }
 }
+
+/// One row of `larson bench scaling`: a step of the paper's cloud at `n`
+/// bodies with one gravity solver.
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
+pub struct ScalingRow {
+    /// Bodies.
+    pub n: usize,
+    /// `direct` or `tree`.
+    pub solver: String,
+    /// The tree's opening angle (NaN for direct).
+    pub theta: f64,
+    /// Median wall time of a step (gas, neighbours, gravity, diagnostics), s.
+    pub secs_per_step: f64,
+    /// Of which the gravity evaluation, s (median per step).
+    pub gravity_secs_per_step: f64,
+    /// Steps timed.
+    pub steps: usize,
+    /// The tree's force error against direct summation at the initial state:
+    /// median of |a_tree − a_direct| / |a_direct| over the bodies (0 for direct).
+    pub force_error_median: f64,
+    /// Its 99th percentile.
+    pub force_error_p99: f64,
+}
+
+/// Times `steps` steps (after one untimed) of the paper's cloud (fig2's α and
+/// β, seed 1) at `n` bodies with `solver`, and for the tree measures its
+/// force error against direct summation at the initial state.
+pub fn scaling_row(
+    n: usize,
+    solver: crate::physics::params::GravitySolver,
+    theta: f64,
+    steps: usize,
+) -> crate::error::Result<ScalingRow> {
+    use crate::physics::params::{GravitySolver, Params};
+    use crate::physics::simulation::{InitialConditions, Simulation};
+    let params = Params {
+        n,
+        gravity_solver: solver,
+        theta,
+        t_end_tff: 100.0,
+        ..Params::default()
+    };
+    let mut sim = Simulation::new(params, InitialConditions::Sphere)?;
+    let (error_median, error_p99) = if solver == GravitySolver::Tree {
+        let b = sim.bodies();
+        let mut direct = vec![DVec3::ZERO; b.len()];
+        let mut scratch = GravityScratch::new(Kernel::detect(), gravity::PARALLEL_MIN_N);
+        gravity::accelerations(b, sim.params().softening, &mut scratch, &mut direct);
+        let mut errors: Vec<f64> = sim
+            .field()
+            .gravity
+            .iter()
+            .zip(&direct)
+            .map(|(t, d)| (*t - *d).length() / d.length())
+            .collect();
+        errors.sort_by(f64::total_cmp);
+        let at = |q: f64| errors[((errors.len() - 1) as f64 * q).round() as usize];
+        (at(0.5), at(0.99))
+    } else {
+        (0.0, 0.0)
+    };
+    sim.step(f64::INFINITY)?;
+    let mut walls = Vec::with_capacity(steps);
+    let mut gravity_walls = Vec::with_capacity(steps);
+    for _ in 0..steps.max(1) {
+        let before = sim.timers().gravity_secs;
+        let t = Instant::now();
+        sim.step(f64::INFINITY)?;
+        walls.push(t.elapsed().as_secs_f64());
+        gravity_walls.push(sim.timers().gravity_secs - before);
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    Ok(ScalingRow {
+        n,
+        solver: solver.name().to_string(),
+        theta: if solver == GravitySolver::Tree {
+            theta
+        } else {
+            f64::NAN
+        },
+        secs_per_step: median(walls),
+        gravity_secs_per_step: median(gravity_walls),
+        steps: steps.max(1),
+        force_error_median: error_median,
+        force_error_p99: error_p99,
+    })
+}
+
+/// The least-squares slope of log y against log x.
+pub fn loglog_slope(points: &[(f64, f64)]) -> f64 {
+    let pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+        .map(|p| (p.0.log10(), p.1.log10()))
+        .collect();
+    if pts.len() < 2 {
+        return f64::NAN;
+    }
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    sxy / sxx
+}

@@ -7,5 +7,6 @@ pub mod gravity_avx512;
 pub mod gravity_avx512_fast;
 pub mod neighbours;
 pub mod pressure;
+pub mod tree;
 
 pub use pressure::PairForce;

@@ -149,6 +149,7 @@ mod tests {
         kernel: crate::physics::forces::gravity::Kernel::Scalar,
         pair_rule: crate::physics::params::PairRule::Union,
         merged_pressure: 1.0,
+        tree_theta: None,
     };
 
     fn pair(mi: f64, mj: f64, vj: f64) -> Bodies {

@@ -22,7 +22,7 @@ use crate::physics::field::{ForceConstants, ForceField};
 use crate::physics::forces::gravity::Kernel;
 use crate::physics::forces::PairForce;
 use crate::physics::integrator::StepWork;
-use crate::physics::params::Params;
+use crate::physics::params::{GravitySolver, Params};
 
 /// The version of the checkpoint layout written now.
 pub const CHECKPOINT_VERSION: u32 = 1;
@@ -155,6 +155,7 @@ impl Simulation {
             }),
             pair_rule: params.pair_rule,
             merged_pressure: params.merged_pressure,
+            tree_theta: (params.gravity_solver == GravitySolver::Tree).then_some(params.theta),
         });
         // Evaluated (to size the buffers and check the checkpoint holds the
         // bodies' own positions), then the stored state put back.

@@ -21,7 +21,7 @@ use crate::physics::initial;
 use crate::physics::integrator::StepWork;
 use crate::physics::integrator::{Integrator, StepSize};
 use crate::physics::objects;
-use crate::physics::params::Params;
+use crate::physics::params::{GravitySolver, Params};
 use crate::physics::timers::StageTimers;
 use crate::physics::timestep::Limiter;
 use crate::physics::units;
@@ -99,6 +99,7 @@ impl Simulation {
                 format!("at most {MAX_BODIES} bodies, as --n"),
             ));
         }
+        params.gravity_solver = params.gravity_solver.resolve(bodies.len());
         if params.neighbours >= bodies.len() {
             return Err(Error::invalid(
                 "--neighbours",
@@ -118,6 +119,7 @@ impl Simulation {
             }),
             pair_rule: params.pair_rule,
             merged_pressure: params.merged_pressure,
+            tree_theta: (params.gravity_solver == GravitySolver::Tree).then_some(params.theta),
         });
         params.kernel = Some(field.constants.kernel);
         field.evaluate(&bodies);
