@@ -271,31 +271,32 @@ fn scaling(ns: &[usize], theta: f64, steps: usize, prefix: &std::path::Path) -> 
         }
     }
     drop(csv);
-    let curve = |solver: &str, color: (u8, u8, u8)| Curve {
-        name: format!("{solver}: whole step"),
+    // A solver's whole step (solid) or its gravity alone (dashed).
+    let series = |solver: &str, gravity: bool, color: (u8, u8, u8)| Curve {
+        name: format!(
+            "{solver}: {}",
+            if gravity { "gravity" } else { "whole step" }
+        ),
         color,
-        dashed: false,
+        dashed: gravity,
         points: rows
             .iter()
             .filter(|r| r.solver == solver)
-            .map(|r| (r.n as f64, r.secs_per_step))
-            .collect(),
-    };
-    let gravity = |solver: &str, color: (u8, u8, u8)| Curve {
-        name: format!("{solver}: gravity"),
-        color,
-        dashed: true,
-        points: rows
-            .iter()
-            .filter(|r| r.solver == solver)
-            .map(|r| (r.n as f64, r.gravity_secs_per_step))
+            .map(|r| {
+                let secs = if gravity {
+                    r.gravity_secs_per_step
+                } else {
+                    r.secs_per_step
+                };
+                (r.n as f64, secs)
+            })
             .collect(),
     };
     let curves = [
-        curve("direct", (40, 120, 200)),
-        gravity("direct", (40, 120, 200)),
-        curve("tree", (200, 60, 40)),
-        gravity("tree", (200, 60, 40)),
+        series("direct", false, (40, 120, 200)),
+        series("direct", true, (40, 120, 200)),
+        series("tree", false, (200, 60, 40)),
+        series("tree", true, (200, 60, 40)),
     ];
     chart::loglog_chart(
         prefix,

@@ -133,6 +133,31 @@ mod x86 {
         }
     }
 
+    /// Eight pairs into the row's sums (`acc`: a_x, a_y, a_z, m_j / r) and
+    /// into the sources' sinks at line `j`.
+    ///
+    /// # Safety
+    /// As [`sub`], for each of the three sinks.
+    #[inline]
+    #[target_feature(enable = "avx512f,fma")]
+    unsafe fn apply(
+        p: &Pairs,
+        j: usize,
+        acc: &mut [__m512d; 4],
+        (px, py, pz): (*mut f64, *mut f64, *mut f64),
+    ) {
+        acc[0] = _mm512_fmadd_pd(p.fj, p.dx, acc[0]);
+        acc[1] = _mm512_fmadd_pd(p.fj, p.dy, acc[1]);
+        acc[2] = _mm512_fmadd_pd(p.fj, p.dz, acc[2]);
+        acc[3] = _mm512_add_pd(acc[3], p.pot);
+        // SAFETY: the caller's contract.
+        unsafe {
+            sub(px, j, p.fi, p.dx);
+            sub(py, j, p.fi, p.dy);
+            sub(pz, j, p.fi, p.dz);
+        }
+    }
+
     /// The rows: sources j from i + 1, sixteen a pass in two interleaved
     /// chains, the head and tail masked.
     ///
@@ -146,7 +171,7 @@ mod x86 {
         assert!(range.end <= n);
         let eps2 = _mm512_set1_pd(src.eps2);
         // The sinks padded to whole 64-byte lines (see [`sub`]).
-        let (px, py, pz) = (
+        let sinks = (
             out.ax.padded_mut_ptr(),
             out.ay.padded_mut_ptr(),
             out.az.padded_mut_ptr(),
@@ -159,12 +184,8 @@ mod x86 {
                 _mm512_set1_pd(src.z[i]),
                 _mm512_set1_pd(src.m[i]),
             );
-            let (mut ax, mut ay, mut az, mut pot) = (
-                _mm512_setzero_pd(),
-                _mm512_setzero_pd(),
-                _mm512_setzero_pd(),
-                _mm512_setzero_pd(),
-            );
+            // The row's sums: a_x, a_y, a_z and m_j / r.
+            let mut acc = [_mm512_setzero_pd(); 4];
             // j from i + 1, in vectors at multiples of eight (the head masked):
             // every row then loads and stores the sinks at the same offsets,
             // so a row's loads meet the previous row's stores whole.
@@ -186,38 +207,20 @@ mod x86 {
                         };
                         let a = pairs(&src, j, ka, bi, eps2);
                         let b = pairs(&src, j + 8, kb, bi, eps2);
-                        ax = _mm512_fmadd_pd(a.fj, a.dx, ax);
-                        ay = _mm512_fmadd_pd(a.fj, a.dy, ay);
-                        az = _mm512_fmadd_pd(a.fj, a.dz, az);
-                        pot = _mm512_add_pd(pot, a.pot);
-                        ax = _mm512_fmadd_pd(b.fj, b.dx, ax);
-                        ay = _mm512_fmadd_pd(b.fj, b.dy, ay);
-                        az = _mm512_fmadd_pd(b.fj, b.dz, az);
-                        pot = _mm512_add_pd(pot, b.pot);
-                        sub(px, j, a.fi, a.dx);
-                        sub(py, j, a.fi, a.dy);
-                        sub(pz, j, a.fi, a.dz);
-                        sub(px, j + 8, b.fi, b.dx);
-                        sub(py, j + 8, b.fi, b.dy);
-                        sub(pz, j + 8, b.fi, b.dz);
+                        apply(&a, j, &mut acc, sinks);
+                        apply(&b, j + 8, &mut acc, sinks);
                         j += 16;
                     } else {
                         let a = pairs(&src, j, ka, bi, eps2);
-                        ax = _mm512_fmadd_pd(a.fj, a.dx, ax);
-                        ay = _mm512_fmadd_pd(a.fj, a.dy, ay);
-                        az = _mm512_fmadd_pd(a.fj, a.dz, az);
-                        pot = _mm512_add_pd(pot, a.pot);
-                        sub(px, j, a.fi, a.dx);
-                        sub(py, j, a.fi, a.dy);
-                        sub(pz, j, a.fi, a.dz);
+                        apply(&a, j, &mut acc, sinks);
                         j += 8;
                     }
                 }
             }
-            out.ax[i] += _mm512_reduce_add_pd(ax);
-            out.ay[i] += _mm512_reduce_add_pd(ay);
-            out.az[i] += _mm512_reduce_add_pd(az);
-            potential -= src.m[i] * _mm512_reduce_add_pd(pot);
+            out.ax[i] += _mm512_reduce_add_pd(acc[0]);
+            out.ay[i] += _mm512_reduce_add_pd(acc[1]);
+            out.az[i] += _mm512_reduce_add_pd(acc[2]);
+            potential -= src.m[i] * _mm512_reduce_add_pd(acc[3]);
         }
         potential
     }
