@@ -18,11 +18,10 @@ use super::{Calibration, Simulation};
 use crate::error::{Error, Result};
 use crate::physics::bodies::Bodies;
 use crate::physics::diagnostics::Diagnostics;
-use crate::physics::field::{ForceConstants, ForceField};
-use crate::physics::forces::gravity::Kernel;
+use crate::physics::field::ForceField;
 use crate::physics::forces::PairForce;
 use crate::physics::integrator::StepWork;
-use crate::physics::params::{GravitySolver, Params};
+use crate::physics::params::Params;
 
 /// The version of the checkpoint layout written now.
 pub const CHECKPOINT_VERSION: u32 = 1;
@@ -144,19 +143,7 @@ impl Simulation {
             ));
         }
         params.validate()?;
-        let mut field = ForceField::new(ForceConstants {
-            c2: cp.calibration.c2,
-            q: params.q,
-            softening: params.softening,
-            neighbours: params.neighbours,
-            forces: params.forces,
-            kernel: params.kernel.unwrap_or_else(|| {
-                Kernel::default_for(params.forces.pressure || params.forces.viscosity)
-            }),
-            pair_rule: params.pair_rule,
-            merged_pressure: params.merged_pressure,
-            tree_theta: (params.gravity_solver == GravitySolver::Tree).then_some(params.theta),
-        });
+        let mut field = ForceField::new(super::force_constants(&params, cp.calibration.c2));
         // Evaluated (to size the buffers and check the checkpoint holds the
         // bodies' own positions), then the stored state put back.
         field.evaluate(&cp.bodies);

@@ -41,6 +41,25 @@ pub fn needs_neighbours(params: &Params) -> bool {
         || (params.step_size == StepSize::Adaptive && params.integrator != Integrator::Ias15)
 }
 
+/// The force field's constants for `params` with applied C² `c2`: the kernel
+/// named or the default for the forces ([`Kernel::default_for`]), the tree's
+/// angle when gravity is summed by the tree.
+pub(crate) fn force_constants(params: &Params, c2: f64) -> ForceConstants {
+    ForceConstants {
+        c2,
+        q: params.q,
+        softening: params.softening,
+        neighbours: params.neighbours,
+        forces: params.forces,
+        kernel: params.kernel.unwrap_or_else(|| {
+            Kernel::default_for(params.forces.pressure || params.forces.viscosity)
+        }),
+        pair_rule: params.pair_rule,
+        merged_pressure: params.merged_pressure,
+        tree_theta: (params.gravity_solver == GravitySolver::Tree).then_some(params.theta),
+    }
+}
+
 /// Where the initial state comes from.
 #[derive(Debug, Clone)]
 pub enum InitialConditions {
@@ -108,19 +127,7 @@ impl Simulation {
             ));
         }
         let w_ref = gravity::potential_energy(&bodies, params.softening);
-        let mut field = ForceField::new(ForceConstants {
-            c2: 0.0,
-            q: params.q,
-            softening: params.softening,
-            neighbours: params.neighbours,
-            forces: params.forces,
-            kernel: params.kernel.unwrap_or_else(|| {
-                Kernel::default_for(params.forces.pressure || params.forces.viscosity)
-            }),
-            pair_rule: params.pair_rule,
-            merged_pressure: params.merged_pressure,
-            tree_theta: (params.gravity_solver == GravitySolver::Tree).then_some(params.theta),
-        });
+        let mut field = ForceField::new(force_constants(&params, 0.0));
         params.kernel = Some(field.constants.kernel);
         field.evaluate(&bodies);
         let mass = bodies.total_mass();
