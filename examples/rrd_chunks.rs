@@ -3,6 +3,10 @@
 //! debugging aid (where a recording's bytes go).
 //!
 //! cargo run --example rrd_chunks -- FILE.rrd [--totals]
+//!
+//! The sizes per entity are given twice: the Arrow arrays' memory
+//! (uncompressed, with the allocator's slack) and the bytes the entity's
+//! messages take in the file (compressed, as written).
 
 use std::io::BufReader;
 
@@ -16,6 +20,9 @@ fn main() -> anyhow::Result<()> {
         .ok_or_else(|| anyhow::anyhow!("usage: rrd_chunks FILE.rrd"))?;
     let totals_only = std::env::args().any(|a| a == "--totals");
     let mut per_entity: std::collections::BTreeMap<String, usize> = Default::default();
+    let mut on_disk: std::collections::BTreeMap<String, usize> = Default::default();
+    let frames = arrow_frame_lengths(&std::fs::read(&path)?);
+    let mut arrow_msgs = 0;
     let mut it = DecoderApp::decode_lazy(BufReader::new(std::fs::File::open(&path)?));
     for msg in &mut it {
         match msg {
@@ -26,6 +33,9 @@ fn main() -> anyhow::Result<()> {
             Ok(LogMsg::ArrowMsg(store, arrow)) => {
                 let bytes = arrow.batch.get_array_memory_size();
                 let chunk = Chunk::from_arrow_msg(&arrow)?;
+                *on_disk.entry(chunk.entity_path().to_string()).or_default() +=
+                    frames.get(arrow_msgs).copied().unwrap_or(0);
+                arrow_msgs += 1;
                 *per_entity
                     .entry(chunk.entity_path().to_string())
                     .or_default() += bytes;
@@ -64,9 +74,39 @@ fn main() -> anyhow::Result<()> {
     for (entity, bytes) in sizes.iter().take(20) {
         println!("  {:>9.2} MB  {entity}", *bytes as f64 / 1e6);
     }
+    let mut sizes: Vec<_> = on_disk.into_iter().collect();
+    sizes.sort_by_key(|s| std::cmp::Reverse(s.1));
+    let total: usize = sizes.iter().map(|s| s.1).sum();
+    println!(
+        "bytes in the file per entity (compressed; total {:.1} MB):",
+        total as f64 / 1e6
+    );
+    for (entity, bytes) in sizes.iter().take(30) {
+        println!("  {:>9.2} MB  {entity}", *bytes as f64 / 1e6);
+    }
     println!(
         "footer: {}",
         it.rrd_manifests().map(|m| !m.is_empty()).unwrap_or(false)
     );
     Ok(())
+}
+
+/// The length of each Arrow-message frame (kind 2) of an `.rrd` stream, in
+/// file order: a 12-byte stream header, then frames of a 16-byte header
+/// (kind, length, both u64 little-endian) and the body; kind 0 ends it.
+fn arrow_frame_lengths(bytes: &[u8]) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut at = 12;
+    while bytes.len() >= at + 16 {
+        let word = |k: usize| u64::from_le_bytes(bytes[at + k..at + k + 8].try_into().unwrap());
+        let (kind, len) = (word(0), word(8) as usize);
+        if kind == 0 {
+            break;
+        }
+        if kind == 2 {
+            out.push(16 + len);
+        }
+        at += 16 + len;
+    }
+    out
 }

@@ -27,7 +27,7 @@ pub struct BodyView {
     pub radius: f64,
 }
 
-/// A neighbour pair as drawn.
+/// A neighbour pair as drawn (its ends on the [`style::DRAWN_QUANTUM`] grid).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PairView {
     /// One end.
@@ -70,7 +70,8 @@ pub struct Snapshot {
     pub system_events: Vec<SystemEvent>,
 }
 
-/// Per-body acceleration arrows, lengths log-scaled.
+/// Per-body acceleration arrows, lengths log-scaled, origins and vectors on
+/// the [`style::DRAWN_QUANTUM`] grid.
 #[derive(Debug, Clone)]
 pub struct Arrows {
     /// Origins.
@@ -119,17 +120,20 @@ impl Snapshot {
                 .pair_forces
                 .iter()
                 .map(|p| PairView {
-                    a: b.pos[p.i as usize].to_array(),
-                    b: b.pos[p.j as usize].to_array(),
+                    a: style::drawn3(b.pos[p.i as usize].to_array()),
+                    b: style::drawn3(b.pos[p.j as usize].to_array()),
                     viscous: p.viscosity > 0.0,
                     force: p.pressure + p.viscosity,
                 })
                 .collect();
+            let drawn = |a: &[glam::DVec3]| -> Vec<[f64; 3]> {
+                a.iter().map(|&a| style::drawn3(style::arrow(a))).collect()
+            };
             let arrows = Arrows {
-                origins: b.pos.iter().map(|x| x.to_array()).collect(),
-                gravity: field.gravity.iter().map(|&a| style::arrow(a)).collect(),
-                pressure: field.pressure.iter().map(|&a| style::arrow(a)).collect(),
-                viscosity: field.viscosity.iter().map(|&a| style::arrow(a)).collect(),
+                origins: b.pos.iter().map(|x| style::drawn3(x.to_array())).collect(),
+                gravity: drawn(&field.gravity),
+                pressure: drawn(&field.pressure),
+                viscosity: drawn(&field.viscosity),
             };
             (pairs, Some(arrows))
         } else {

@@ -14,6 +14,12 @@
 //! - Neighbour pairs: blue while only pressure acts, orange while viscosity
 //!   acts too (the pair approaches); brightness 1 + log10(F / F_max) / 4,
 //!   clamped to [0.3, 1], F_max the step's largest pair force.
+//! - Drawn-only geometry (the projections, the disc views, the pairs, the
+//!   arrows, the orbits) on a grid of [`DRAWN_QUANTUM`] = 1/16 of a gas dot's
+//!   radius ([`drawn`]); the gas and the bodies keep their f32 positions. A
+//!   value that moved less than a quantum since the last step is the same
+//!   bytes as then, which the formats' compression removes (LZ4 in `.rrd`,
+//!   Zstandard in `.mcap`): docs/recordings.md, "Sizes and cost".
 
 use glam::DVec3;
 
@@ -67,6 +73,39 @@ pub const ORBIT_LINE_RADIUS: f64 = 0.003;
 /// Segments per drawn orbit.
 pub const ORBIT_SEGMENTS: usize = 32;
 
+/// The grid of drawn-only geometry, R0: 1/16 of a gas dot's radius, so a
+/// point, a line's end or an arrow's tip lies within 1/32 of a dot's radius
+/// (2.5e-4 R0, an eighth of a pair line's radius) of where it is. At the
+/// widest view of the cloud (about 2.5 R0 across 1 000 pixels) that is a
+/// tenth of a pixel.
+pub const DRAWN_QUANTUM: f64 = GAS_RADIUS / 16.0;
+
+/// A drawn-only coordinate on the [`DRAWN_QUANTUM`] grid: the nearest
+/// multiple (ties to even; zero stays zero). Coordinates beyond 2^50
+/// quanta (5.6e11 R0) are returned as they are.
+pub fn drawn(x: f64) -> f64 {
+    // Adding and subtracting 1.5 × 2^52 rounds to an integer in the current
+    // (nearest-even) mode without a call to libm's `round`: this runs for
+    // every drawn coordinate of every recorded step.
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let k = x * (1.0 / DRAWN_QUANTUM);
+    if k.abs() < (1u64 << 50) as f64 {
+        ((k + SHIFT) - SHIFT) * DRAWN_QUANTUM
+    } else {
+        x
+    }
+}
+
+/// [`drawn`] of each coordinate.
+pub fn drawn3(x: [f64; 3]) -> [f64; 3] {
+    x.map(drawn)
+}
+
+/// Levels of the gas colour scale: one every 1/8 decade of density over
+/// its 6 decades. A particle's colour changes only when its density crosses
+/// a level, so most colours are the bytes of the step before.
+pub const DENSITY_LEVELS: f64 = 48.0;
+
 /// A bound system's orbit colour by its hierarchy level: binaries yellow,
 /// the next level orange, higher levels magenta.
 pub fn orbit_color(level: u32) -> Rgb {
@@ -103,6 +142,7 @@ pub fn body_label(particles: u32) -> String {
 pub fn density_color(rho: f64) -> Rgb {
     let rho0 = 3.0 / (4.0 * std::f64::consts::PI);
     let s = (((rho / rho0).log10() + 1.0) / 6.0).clamp(0.0, 1.0);
+    let s = (s * DENSITY_LEVELS).round() / DENSITY_LEVELS;
     let lerp = |a: f64, b: f64, t: f64| (a + (b - a) * t).round() as u8;
     if s < 0.5 {
         let t = s / 0.5;
@@ -336,6 +376,37 @@ mod tests {
             pair_color(PAIR_PRESSURE, 10f64.powf(-0.15), 1.0),
             [66, 133, 242]
         );
+    }
+
+    #[test]
+    fn drawn_geometry_is_on_the_grid_and_within_half_a_quantum() {
+        let q = DRAWN_QUANTUM;
+        for i in -2000..=2000 {
+            let x = i as f64 * 0.000_123_456_7 + 1e-9;
+            let d = drawn(x);
+            assert!((d - x).abs() <= q / 2.0 + 1e-15, "{x} drawn at {d}");
+            assert!(((d / q) - (d / q).round()).abs() < 1e-9, "{d} off the grid");
+            // On the grid already: unchanged, so a value that stays in its
+            // cell between steps is the same bytes as before.
+            assert_eq!(drawn(d), d);
+            assert_eq!(drawn(x + q / 10.0).to_bits() == d.to_bits(), {
+                let k = (x / q).round();
+                ((x + q / 10.0) / q).round() == k
+            });
+        }
+        assert_eq!(drawn(0.0), 0.0);
+        assert_eq!(drawn(1e300), 1e300);
+        assert!(drawn(f64::NAN).is_nan());
+        // A twentieth of a dot's radius away: another cell or the same, never further.
+        assert_eq!(drawn3([0.0, q, -q]), [0.0, q, -q]);
+    }
+
+    #[test]
+    fn density_colour_comes_in_levels() {
+        let colours: std::collections::BTreeSet<Rgb> = (0..=6000)
+            .map(|i| density_color(0.0239 * 10f64.powf(i as f64 / 1000.0)))
+            .collect();
+        assert_eq!(colours.len(), DENSITY_LEVELS as usize + 1);
     }
 
     #[test]

@@ -201,9 +201,7 @@ impl SnapshotWriter for Writer {
                 &cloud(
                     ts,
                     frame,
-                    snap.gas
-                        .iter()
-                        .map(|p| ([p[a] as f32, p[b] as f32, 0.0], grey)),
+                    snap.gas.iter().map(|p| (drawn2(p[a], p[b]), grey)),
                 ),
                 ns,
             );
@@ -221,18 +219,14 @@ impl SnapshotWriter for Writer {
             (&ch.disc_face, names::DISC_FACE_ON_FRAME, face),
         ] {
             channel.log_with_time(
-                &cloud(
-                    ts,
-                    frame,
-                    pts.iter().map(|p| ([p[0] as f32, p[1] as f32, 0.0], grey)),
-                ),
+                &cloud(ts, frame, pts.iter().map(|p| (drawn2(p[0], p[1]), grey))),
                 ns,
             );
         }
         // Bound systems' orbits, as line lists (segment pairs), by level colour.
         let mut orbits: BTreeMap<Rgb, Vec<Point3>> = BTreeMap::new();
         for s in &snap.systems {
-            let pts = s.orbit_points(style::ORBIT_SEGMENTS);
+            let pts = drawn_orbit(s);
             let list = orbits.entry(style::orbit_color(s.level)).or_default();
             for w in pts.windows(2) {
                 list.extend([p3(w[0]), p3(w[1])]);
@@ -249,7 +243,7 @@ impl SnapshotWriter for Writer {
             let (a, b) = projection.axes;
             let mut lists: BTreeMap<Rgb, Vec<Point3>> = BTreeMap::new();
             for s in &snap.systems {
-                let pts = s.orbit_points(style::ORBIT_SEGMENTS);
+                let pts = drawn_orbit(s);
                 let list = lists.entry(style::orbit_color(s.level)).or_default();
                 for w in pts.windows(2) {
                     list.extend([p3([w[0][a], w[0][b], 0.0]), p3([w[1][a], w[1][b], 0.0])]);
@@ -425,4 +419,18 @@ fn plots_message(snap: &Snapshot) -> serde_json::Value {
         }
     }
     Value::Object(root)
+}
+
+/// A projected point (a, b, 0) of drawn-only geometry, on the
+/// [`style::DRAWN_QUANTUM`] grid.
+fn drawn2(a: f64, b: f64) -> [f32; 3] {
+    [style::drawn(a) as f32, style::drawn(b) as f32, 0.0]
+}
+
+/// A bound system's orbit as drawn, on the [`style::DRAWN_QUANTUM`] grid.
+fn drawn_orbit(s: &crate::analysis::systems::System) -> Vec<[f64; 3]> {
+    s.orbit_points(style::ORBIT_SEGMENTS)
+        .into_iter()
+        .map(style::drawn3)
+        .collect()
 }

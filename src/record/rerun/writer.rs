@@ -335,7 +335,11 @@ impl Writer {
             let (a, b) = projection.axes;
             let r = self.row(projection.gas, Kind::Gas2D, step, t);
             r.lens.push(snap.gas.len());
-            r.p2.extend(snap.gas.iter().map(|x| v2(x[a], x[b])));
+            r.p2.extend(
+                snap.gas
+                    .iter()
+                    .map(|x| v2(style::drawn(x[a]), style::drawn(x[b]))),
+            );
             let r = self.row(projection.objects, Kind::Bodies2D, step, t);
             r.lens.push(snap.bodies.len());
             r.p2.extend(snap.bodies.iter().map(|x| v2(x.position[a], x.position[b])));
@@ -361,7 +365,11 @@ impl Writer {
             };
             let r = self.row(members, Kind::DiscMembers, step, t);
             r.lens.push(points.len());
-            r.p2.extend(points.iter().map(|p| v2(p[0], p[1])));
+            r.p2.extend(
+                points
+                    .iter()
+                    .map(|p| v2(style::drawn(p[0]), style::drawn(p[1]))),
+            );
             let r = self.row(centre, Kind::DiscCentre, step, t);
             match &snap.disc {
                 Some(d) => {
@@ -472,7 +480,10 @@ impl Writer {
             .iter()
             .map(|s| {
                 (
-                    s.orbit_points(style::ORBIT_SEGMENTS),
+                    s.orbit_points(style::ORBIT_SEGMENTS)
+                        .into_iter()
+                        .map(style::drawn3)
+                        .collect::<Vec<_>>(),
                     style::orbit_color(s.level),
                 )
             })
