@@ -4,9 +4,9 @@
 //!
 //! cargo run --example rrd_chunks -- FILE.rrd [--totals]
 //!
-//! The sizes per entity are given twice: the Arrow arrays' memory
-//! (uncompressed, with the allocator's slack) and the bytes the entity's
-//! messages take in the file (compressed, as written).
+//! The sizes per entity are given twice: the Arrow IPC stream of its
+//! messages (uncompressed: what the file writer compresses) and the bytes
+//! they take in the file (compressed, as written).
 
 use std::io::BufReader;
 
@@ -31,7 +31,7 @@ fn main() -> anyhow::Result<()> {
                 break;
             }
             Ok(LogMsg::ArrowMsg(store, arrow)) => {
-                let bytes = arrow.batch.get_array_memory_size();
+                let bytes = ipc_bytes(&arrow.batch);
                 let chunk = Chunk::from_arrow_msg(&arrow)?;
                 *on_disk.entry(chunk.entity_path().to_string()).or_default() +=
                     frames.get(arrow_msgs).copied().unwrap_or(0);
@@ -68,7 +68,7 @@ fn main() -> anyhow::Result<()> {
     sizes.sort_by_key(|s| std::cmp::Reverse(s.1));
     let total: usize = sizes.iter().map(|s| s.1).sum();
     println!(
-        "uncompressed Arrow bytes per entity (total {:.1} MB):",
+        "uncompressed Arrow IPC bytes per entity (total {:.1} MB):",
         total as f64 / 1e6
     );
     for (entity, bytes) in sizes.iter().take(20) {
@@ -109,4 +109,16 @@ fn arrow_frame_lengths(bytes: &[u8]) -> Vec<usize> {
         at += 16 + len;
     }
     out
+}
+
+/// The bytes of a record batch as an Arrow IPC stream.
+fn ipc_bytes(batch: &rerun::external::arrow::array::RecordBatch) -> usize {
+    let mut out = Vec::new();
+    let written =
+        rerun::external::arrow::ipc::writer::StreamWriter::try_new(&mut out, &batch.schema())
+            .and_then(|mut w| {
+                w.write(batch)?;
+                w.finish()
+            });
+    written.map_or(0, |()| out.len())
 }

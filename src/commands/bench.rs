@@ -99,6 +99,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             };
             let (mut plain, mut recorded, mut bytes) = (Vec::new(), Vec::new(), 0);
             let (mut plain_cpu, mut recorded_cpu) = (Vec::new(), Vec::new());
+            let mut sim_thread_cpu = Vec::new();
             for _ in 0..repeats {
                 let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
                 let (t, c) = (Instant::now(), cpu_secs());
@@ -106,11 +107,12 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 plain.push(t.elapsed().as_secs_f64());
                 plain_cpu.push(cpu_secs() - c);
                 let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
-                let (t, c) = (Instant::now(), cpu_secs());
+                let (t, c, own) = (Instant::now(), cpu_secs(), thread_cpu_secs());
                 let mut rec = record::create(&path, &scene, options)?;
                 run::run(&mut sim, &mut rec, RunOptions::default())?;
                 recorded.push(t.elapsed().as_secs_f64());
                 recorded_cpu.push(cpu_secs() - c);
+                sim_thread_cpu.push(thread_cpu_secs() - own);
                 bytes = std::fs::metadata(&path)?.len();
             }
             let _ = std::fs::remove_dir_all(&dir);
@@ -120,6 +122,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             };
             let (p, r) = (median(&mut plain), median(&mut recorded));
             let (pc, rc) = (median(&mut plain_cpu), median(&mut recorded_cpu));
+            let own = median(&mut sim_thread_cpu);
             if json {
                 out!(
                     "{}",
@@ -127,7 +130,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                         "scene": scene, "unrecorded_secs": p, "recorded_secs": r,
                         "ratio": r / p, "file_bytes": bytes, "force_diagnostics": !no_force_diagnostics,
                         "format": format, "unrecorded_cpu_secs": pc, "recorded_cpu_secs": rc,
-                        "cpu_ratio": rc / pc,
+                        "cpu_ratio": rc / pc, "recorded_simulation_thread_cpu_secs": own,
                     }))?
                 );
             } else {
@@ -140,6 +143,11 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 out!(
                     "  cpu time (all threads): unrecorded {pc:.3} s, recorded {rc:.3} s, ratio {:.2}x",
                     rc / pc
+                );
+                out!(
+                    "  of the recorded run's cpu time: simulation thread {own:.3} s ({:.2}x the unrecorded run), writer threads {:.3} s",
+                    own / pc,
+                    rc - own
                 );
             }
         }
@@ -205,6 +213,20 @@ fn print_stages(t: &larson::physics::timers::StageTimers, median: f64) -> anyhow
         t.total_secs()
     );
     Ok(())
+}
+
+/// CPU time of the calling thread so far (user + system), seconds: in a
+/// recorded run, the simulation thread's share (the snapshot copies), the
+/// rest being the writer threads'.
+fn thread_cpu_secs() -> f64 {
+    // SAFETY: getrusage writes into the zeroed struct it is given and nothing else.
+    let usage = unsafe {
+        let mut u: libc::rusage = std::mem::zeroed();
+        libc::getrusage(libc::RUSAGE_THREAD, &mut u);
+        u
+    };
+    let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    secs(usage.ru_utime) + secs(usage.ru_stime)
 }
 
 /// CPU time of the whole process so far (user + system, all threads), seconds:

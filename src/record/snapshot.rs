@@ -93,20 +93,44 @@ impl Snapshot {
 
     /// [`Snapshot::of`] with the step's bound systems found already.
     pub fn with_systems(sim: &Simulation, force_diagnostics: bool, systems: Vec<System>) -> Self {
+        let mut snap = Self {
+            step: 0,
+            time_tff: 0.0,
+            gas: Vec::new(),
+            gas_colors: Vec::new(),
+            bodies: Vec::new(),
+            pairs: Vec::new(),
+            arrows: None,
+            disc: None,
+            diagnostics: sim.diagnostics().clone(),
+            events: Vec::new(),
+            systems: Vec::new(),
+            system_events: Vec::new(),
+        };
+        snap.refill(sim, force_diagnostics, systems);
+        snap
+    }
+
+    /// Makes this snapshot the one [`Snapshot::with_systems`] would build,
+    /// reusing its buffers: the recorder hands the writer's used snapshots
+    /// back to the simulation thread, so a step allocates nothing.
+    pub fn refill(&mut self, sim: &Simulation, force_diagnostics: bool, systems: Vec<System>) {
         let b = sim.bodies();
         let field = sim.field();
         let total = b.total_mass();
-        let mut gas = Vec::new();
-        let mut gas_colors = Vec::new();
-        let mut bodies = Vec::new();
+        self.step = sim.step_count();
+        self.time_tff = sim.time_tff();
+        self.gas.clear();
+        self.gas_colors.clear();
+        self.bodies.clear();
         for i in 0..b.len() {
             if b.particles[i] == 1 {
-                gas.push(b.pos[i].to_array());
+                self.gas.push(b.pos[i].to_array());
                 let d = field.nearest.get(i).copied().unwrap_or(f64::INFINITY);
                 let rho = b.mass[i] / (4.0 / 3.0 * std::f64::consts::PI * d.powi(3));
-                gas_colors.push(style::density_color(rho));
+                self.gas_colors.push(style::density_color(rho));
             } else {
-                bodies.push(BodyView {
+                self.bodies.push(BodyView {
                     id: b.id[i],
                     particles: b.particles[i],
                     mass_share: b.mass[i] / total,
@@ -115,44 +139,41 @@ impl Snapshot {
                 });
             }
         }
-        let (pairs, arrows) = if force_diagnostics {
-            let pairs = field
-                .pair_forces
-                .iter()
-                .map(|p| PairView {
+        self.pairs.clear();
+        if force_diagnostics {
+            self.pairs
+                .extend(field.pair_forces.iter().map(|p| PairView {
                     a: style::drawn3(b.pos[p.i as usize].to_array()),
                     b: style::drawn3(b.pos[p.j as usize].to_array()),
                     viscous: p.viscosity > 0.0,
                     force: p.pressure + p.viscosity,
-                })
-                .collect();
-            let drawn = |a: &[glam::DVec3]| -> Vec<[f64; 3]> {
-                a.iter().map(|&a| style::drawn3(style::arrow(a))).collect()
+                }));
+            let arrows = self.arrows.get_or_insert_with(|| Arrows {
+                origins: Vec::new(),
+                gravity: Vec::new(),
+                pressure: Vec::new(),
+                viscosity: Vec::new(),
+            });
+            let drawn = |to: &mut Vec<[f64; 3]>, a: &[glam::DVec3]| {
+                to.clear();
+                to.extend(a.iter().map(|&a| style::drawn3(style::arrow(a))));
             };
-            let arrows = Arrows {
-                origins: b.pos.iter().map(|x| style::drawn3(x.to_array())).collect(),
-                gravity: drawn(&field.gravity),
-                pressure: drawn(&field.pressure),
-                viscosity: drawn(&field.viscosity),
-            };
-            (pairs, Some(arrows))
+            arrows.origins.clear();
+            arrows
+                .origins
+                .extend(b.pos.iter().map(|x| style::drawn3(x.to_array())));
+            drawn(&mut arrows.gravity, &field.gravity);
+            drawn(&mut arrows.pressure, &field.pressure);
+            drawn(&mut arrows.viscosity, &field.viscosity);
         } else {
-            (Vec::new(), None)
-        };
-        Self {
-            step: sim.step_count(),
-            time_tff: sim.time_tff(),
-            gas,
-            gas_colors,
-            bodies,
-            pairs,
-            arrows,
-            disc: disc::analyse(b, disc::DISC_RADIUS),
-            diagnostics: sim.diagnostics().clone(),
-            events: sim.events().to_vec(),
-            systems,
-            system_events: Vec::new(),
+            self.arrows = None;
         }
+        self.disc = disc::analyse(b, disc::DISC_RADIUS);
+        self.diagnostics.clone_from(sim.diagnostics());
+        self.events.clear();
+        self.events.extend_from_slice(sim.events());
+        self.systems = systems;
+        self.system_events.clear();
     }
 }
 

@@ -140,9 +140,22 @@ pub fn body_label(particles: u32) -> String {
 /// A colour for a gas particle of local density `rho` (code units):
 /// log10(ρ/ρ0) from −1 to 5 maps dark blue → teal → yellow.
 pub fn density_color(rho: f64) -> Rgb {
+    static COLOURS: std::sync::OnceLock<Vec<Rgb>> = std::sync::OnceLock::new();
+    let colours = COLOURS.get_or_init(|| {
+        (0..=DENSITY_LEVELS as usize)
+            .map(|k| level_color(k as f64 / DENSITY_LEVELS))
+            .collect()
+    });
     let rho0 = 3.0 / (4.0 * std::f64::consts::PI);
-    let s = (((rho / rho0).log10() + 1.0) / 6.0).clamp(0.0, 1.0);
-    let s = (s * DENSITY_LEVELS).round() / DENSITY_LEVELS;
+    let s = ((log10_drawn(rho / rho0) + 1.0) / 6.0).clamp(0.0, 1.0);
+    // (Rounded by truncating x + 0.5, x ≥ 0: no call to libm's `round`; NaN
+    // gives level 0.)
+    let level = (s * DENSITY_LEVELS + 0.5) as usize;
+    colours[level.min(colours.len() - 1)]
+}
+
+/// The colour at `s` in [0, 1] along the density scale.
+fn level_color(s: f64) -> Rgb {
     let lerp = |a: f64, b: f64, t: f64| (a + (b - a) * t).round() as u8;
     if s < 0.5 {
         let t = s / 0.5;
@@ -161,11 +174,35 @@ pub fn density_color(rho: f64) -> Rgb {
     }
 }
 
+/// log10(x) to about 1e-10 (relative), without a call to libm: for the
+/// drawn scales (the gas colour, the arrows' lengths), computed for every
+/// body at every recorded step. Not finite or not positive: `f64::log10`.
+pub fn log10_drawn(x: f64) -> f64 {
+    if !(x.is_normal() && x > 0.0) {
+        return x.log10();
+    }
+    // x = 2^e × m with m in [√½, √2), then ln m = 2 atanh(t), t = (m−1)/(m+1),
+    // |t| ≤ 0.172: six terms of the series leave less than 1e-10.
+    let bits = x.to_bits();
+    let mut e = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    if m > std::f64::consts::SQRT_2 {
+        m *= 0.5;
+        e += 1;
+    }
+    let t = (m - 1.0) / (m + 1.0);
+    let t2 = t * t;
+    let ln_m = 2.0
+        * t
+        * (1.0 + t2 * (1.0 / 3.0 + t2 * (0.2 + t2 * (1.0 / 7.0 + t2 * (1.0 / 9.0 + t2 / 11.0)))));
+    (e as f64 * std::f64::consts::LN_2 + ln_m) * std::f64::consts::LOG10_E
+}
+
 /// An acceleration as a drawn arrow: log-scaled length, same direction.
 pub fn arrow(a: DVec3) -> [f64; 3] {
     let m = a.length();
     if m > 0.0 {
-        (a * (0.05 * (1.0 + m).log10() / m)).to_array()
+        (a * (0.05 * log10_drawn(1.0 + m) / m)).to_array()
     } else {
         [0.0; 3]
     }
@@ -192,11 +229,11 @@ pub const PAIR_BRIGHTNESS_STEPS: f64 = 20.0;
 /// list rather than a colour per vertex).
 pub fn pair_color(base: [f64; 3], force: f64, max_force: f64) -> Rgb {
     let s = if max_force > 0.0 {
-        (1.0 + (force / max_force).log10() / 4.0).clamp(0.3, 1.0)
+        (1.0 + log10_drawn(force / max_force) / 4.0).clamp(0.3, 1.0)
     } else {
         0.3
     };
-    let s = (s * PAIR_BRIGHTNESS_STEPS).round() / PAIR_BRIGHTNESS_STEPS;
+    let s = ((s * PAIR_BRIGHTNESS_STEPS + 0.5) as u32) as f64 / PAIR_BRIGHTNESS_STEPS;
     [
         (base[0] * s) as u8,
         (base[1] * s) as u8,
@@ -402,6 +439,26 @@ mod tests {
     }
 
     #[test]
+    fn the_drawn_logarithm_is_within_1e_10_of_libm() {
+        let mut x = 1e-300;
+        while x < 1e300 {
+            for f in [1.0, 1.2345, std::f64::consts::SQRT_2, 1.5, 1.999] {
+                let y = x * f;
+                let (fast, exact) = (log10_drawn(y), y.log10());
+                assert!(
+                    (fast - exact).abs() <= 1e-10 * exact.abs().max(1.0),
+                    "log10({y}): {fast} against {exact}"
+                );
+            }
+            x *= 7.3;
+        }
+        assert_eq!(log10_drawn(1.0), 0.0);
+        assert!(log10_drawn(0.0).is_infinite() && log10_drawn(-1.0).is_nan());
+        assert!(log10_drawn(f64::INFINITY).is_infinite() && log10_drawn(f64::NAN).is_nan());
+        assert!((log10_drawn(1e-310) - 1e-310f64.log10()).abs() < 1e-12);
+    }
+
+    #[test]
     fn density_colour_comes_in_levels() {
         let colours: std::collections::BTreeSet<Rgb> = (0..=6000)
             .map(|i| density_color(0.0239 * 10f64.powf(i as f64 / 1000.0)))
@@ -423,7 +480,8 @@ mod tests {
     fn arrows_keep_direction_and_scale_logarithmically() {
         let a = arrow(DVec3::new(0.0, 0.0, -9.0));
         assert_eq!(a[0], 0.0);
-        assert!((a[2] + 0.05).abs() < 1e-15, "|a| = 9 draws 0.05 R0: {a:?}");
+        // (to the drawn logarithm's 1e-10)
+        assert!((a[2] + 0.05).abs() < 1e-11, "|a| = 9 draws 0.05 R0: {a:?}");
         assert_eq!(arrow(DVec3::ZERO), [0.0; 3]);
     }
 

@@ -5,7 +5,7 @@
 //! record the same steps and finish the same way on every exit path.
 
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::SyncSender;
+use std::sync::mpsc::{Receiver, SyncSender};
 use std::thread::JoinHandle;
 
 use std::collections::VecDeque;
@@ -36,6 +36,13 @@ pub trait SnapshotWriter: Send + 'static {
     fn close(self) -> Result<()>;
 }
 
+/// Messages are handed to the worker in batches of this many: one wake-up
+/// of the worker (a futex call on each side) per batch rather than per step.
+const BATCH: usize = 32;
+
+/// Batches in flight before the simulation thread waits for the writer.
+const BATCHES_IN_FLIGHT: usize = 4;
+
 enum Message {
     Static(Box<RecordedParams>),
     Step(Box<Snapshot>),
@@ -48,7 +55,11 @@ pub struct ThreadedRecorder {
     path: PathBuf,
     label: String,
     options: RecordOptions,
-    sender: Option<SyncSender<Message>>,
+    sender: Option<SyncSender<Vec<Message>>>,
+    /// Messages not yet handed over (at most [`BATCH`]).
+    outbox: Vec<Message>,
+    /// Snapshots the writer has written, handed back to be refilled.
+    returned: Receiver<Box<Snapshot>>,
     worker: Option<JoinHandle<Result<()>>>,
     last_recorded: Option<u64>,
     cadence: Cadence,
@@ -70,13 +81,20 @@ impl ThreadedRecorder {
         options: RecordOptions,
         mut writer: W,
     ) -> Result<Self> {
-        let (sender, receiver) = std::sync::mpsc::sync_channel::<Message>(64);
+        let (sender, receiver) = std::sync::mpsc::sync_channel::<Vec<Message>>(BATCHES_IN_FLIGHT);
+        let (give_back, returned) =
+            std::sync::mpsc::sync_channel::<Box<Snapshot>>(BATCH * (BATCHES_IN_FLIGHT + 1));
         let worker = std::thread::Builder::new()
             .name("recording-writer".into())
             .spawn(move || {
-                let result = receiver.iter().try_for_each(|m| match m {
+                let result = receiver.iter().flatten().try_for_each(|m| match m {
                     Message::Static(p) => writer.write_static(&p),
-                    Message::Step(s) => writer.write_step(&s),
+                    Message::Step(s) => {
+                        let written = writer.write_step(&s);
+                        // Back to the simulation thread for reuse (or dropped when it has enough).
+                        let _ = give_back.try_send(s);
+                        written
+                    }
                     Message::Warning(step, t, text) => writer.write_warning(step, t, &text),
                     Message::Checkpoint(step, t, json) => {
                         let sum = crate::physics::simulation::checkpoint::checksum(&json);
@@ -92,6 +110,8 @@ impl ThreadedRecorder {
             label: label.to_string(),
             options,
             sender: Some(sender),
+            outbox: Vec::with_capacity(BATCH),
+            returned,
             worker: Some(worker),
             last_recorded: None,
             cadence: Cadence::new(options),
@@ -102,14 +122,31 @@ impl ThreadedRecorder {
         })
     }
 
+    /// Queues a message; hands the queue over when it is full.
     fn send(&mut self, message: Message) -> Result<()> {
-        let Some(sender) = &self.sender else {
+        if self.sender.is_none() {
             return Err(Error::Recorder(format!(
                 "{}: already finished",
                 self.path.display()
             )));
+        }
+        self.outbox.push(message);
+        if self.outbox.len() >= BATCH {
+            self.hand_over()?;
+        }
+        Ok(())
+    }
+
+    /// Hands the queued messages to the worker.
+    fn hand_over(&mut self) -> Result<()> {
+        let Some(sender) = &self.sender else {
+            return Ok(());
         };
-        if sender.send(message).is_err() {
+        if self.outbox.is_empty() {
+            return Ok(());
+        }
+        let batch = std::mem::replace(&mut self.outbox, Vec::with_capacity(BATCH));
+        if sender.send(batch).is_err() {
             // The worker stopped on an error: report it.
             self.sender = None;
             return self.join();
@@ -135,9 +172,21 @@ impl ThreadedRecorder {
     ) -> Result<()> {
         self.last_recorded = Some(sim.step_count());
         self.held.clear();
-        let mut snap = Snapshot::with_systems(sim, self.options.force_diagnostics, systems);
+        let mut snap = self.snapshot(sim, systems);
         snap.system_events = system_events;
-        self.send(Message::Step(Box::new(snap)))
+        self.send(Message::Step(snap))
+    }
+
+    /// This step's snapshot, in a used one when the writer has handed one back.
+    fn snapshot(&mut self, sim: &Simulation, systems: Vec<System>) -> Box<Snapshot> {
+        let diagnostics = self.options.force_diagnostics;
+        match self.returned.try_recv() {
+            Ok(mut snap) => {
+                snap.refill(sim, diagnostics, systems);
+                snap
+            }
+            Err(_) => Box::new(Snapshot::with_systems(sim, diagnostics, systems)),
+        }
     }
 
     /// Sends a checkpoint of this step.
@@ -208,12 +257,20 @@ impl Observer for ThreadedRecorder {
                 self.step(sim, system_events)
             }
             Decision::Hold => {
-                if self.held.len() == self.cadence.window() {
-                    self.held.pop_front();
-                }
-                let snap =
-                    Snapshot::with_systems(sim, self.options.force_diagnostics, system_events.0);
-                self.held.push_back(Box::new(snap));
+                let oldest = if self.held.len() == self.cadence.window() {
+                    // The oldest held step leaves the window: its buffers hold this one.
+                    self.held.pop_front()
+                } else {
+                    None
+                };
+                let snap = match oldest {
+                    Some(mut old) => {
+                        old.refill(sim, self.options.force_diagnostics, system_events.0);
+                        old
+                    }
+                    None => self.snapshot(sim, system_events.0),
+                };
+                self.held.push_back(snap);
                 Ok(())
             }
             Decision::Skip => Ok(()),
@@ -264,14 +321,17 @@ impl Observer for ThreadedRecorder {
         } else {
             Ok(())
         };
+        let handed = self.hand_over();
         self.sender = None; // closes the channel: the worker drains it and closes the file
         let joined = self.join();
-        last.and(warned).and(joined)
+        last.and(warned).and(handed).and(joined)
     }
 }
 
 impl Drop for ThreadedRecorder {
     fn drop(&mut self) {
+        // What was queued still reaches the file.
+        let _ = self.hand_over();
         self.sender = None;
         let _ = self.join();
     }

@@ -9,7 +9,10 @@
 
 use std::sync::Arc;
 
-use rerun::external::arrow::array::{ArrayRef, FixedSizeListArray, Float32Array, UInt32Array};
+use rerun::external::arrow::array::{
+    ArrayRef, FixedSizeListArray, Float32Array, ListArray, UInt32Array,
+};
+use rerun::external::arrow::buffer::OffsetBuffer;
 use rerun::external::arrow::datatypes::{DataType, Field};
 use rerun::external::glam::{Vec2, Vec3};
 use rerun::{
@@ -74,6 +77,39 @@ fn vec2s(
     )
 }
 
+/// A column of line strips (`List<FixedSizeList<Float32, width>>`, Rerun's
+/// `LineStrip3D` / `LineStrip2D`): the strips' points flat, `width` floats
+/// each, with the points per strip, and the strips per row.
+fn strips(
+    descriptor: ComponentDescriptor,
+    datatype: DataType,
+    flat: Vec<f32>,
+    strip_lens: &[usize],
+    lens: &[usize],
+) -> rerun::SerializationResult<SerializedComponentColumn> {
+    // (The errors are not reached: the strip components are lists of points.)
+    let DataType::List(item) = datatype else {
+        return Err(rerun::SerializationError::not_implemented(
+            descriptor.component.as_str(),
+            "not a list of points",
+        ));
+    };
+    let DataType::FixedSizeList(point, width) = item.data_type().clone() else {
+        return Err(rerun::SerializationError::not_implemented(
+            descriptor.component.as_str(),
+            "not a list of fixed-size points",
+        ));
+    };
+    let points = FixedSizeListArray::new(point, width, Arc::new(Float32Array::from(flat)), None);
+    let array: ArrayRef = Arc::new(ListArray::new(
+        item,
+        OffsetBuffer::from_lengths(strip_lens.iter().copied()),
+        Arc::new(points),
+        None,
+    ));
+    SerializedComponentBatch::new(array, descriptor).partitioned(lens.iter().copied())
+}
+
 fn colors(
     descriptor: ComponentDescriptor,
     c: &[Color],
@@ -111,31 +147,48 @@ pub(super) struct Rows {
     pub(super) colors: Vec<Color>,
     pub(super) labels: Vec<String>,
     pub(super) class_ids: Vec<u16>,
-    pub(super) strips: Vec<[Vec3; 2]>,
-    pub(super) polylines3: Vec<Vec<Vec3>>,
-    pub(super) polylines2: Vec<Vec<Vec2>>,
+    /// Line strips' points, flat (3 floats a point in 3D, 2 in 2D).
+    pub(super) strip_points: Vec<f32>,
+    /// Points per line strip.
+    pub(super) strip_lens: Vec<usize>,
     pub(super) vectors: Vec<Vec3>,
 }
 
 impl Rows {
-    pub(super) fn columns(self, kind: Kind) -> Columns {
-        let lens = self.lens;
+    /// Empties the rows, keeping their buffers for the next batch.
+    pub(super) fn clear(&mut self) {
+        self.steps.clear();
+        self.times.clear();
+        self.lens.clear();
+        self.p3.clear();
+        self.p2.clear();
+        self.radii.clear();
+        self.colors.clear();
+        self.labels.clear();
+        self.class_ids.clear();
+        self.strip_points.clear();
+        self.strip_lens.clear();
+        self.vectors.clear();
+    }
+
+    pub(super) fn columns(&self, kind: Kind) -> Columns {
+        let lens = &self.lens;
         let cols: Vec<SerializedComponentColumn> = match kind {
             Kind::Gas3D => vec![
-                vec3s(rerun::Points3D::descriptor_positions(), &self.p3, &lens)?,
-                colors(rerun::Points3D::descriptor_colors(), &self.colors, &lens)?,
+                vec3s(rerun::Points3D::descriptor_positions(), &self.p3, lens)?,
+                colors(rerun::Points3D::descriptor_colors(), &self.colors, lens)?,
             ],
             Kind::Bodies3D => {
                 let mut c = vec![vec3s(
                     rerun::Points3D::descriptor_positions(),
                     &self.p3,
-                    &lens,
+                    lens,
                 )?];
                 c.extend(
                     rerun::Points3D::update_fields()
-                        .with_radii(self.radii)
-                        .with_labels(self.labels)
-                        .with_class_ids(self.class_ids)
+                        .with_radii(self.radii.iter().copied())
+                        .with_labels(self.labels.iter().map(String::as_str))
+                        .with_class_ids(self.class_ids.iter().copied())
                         .columns(lens.iter().copied())?,
                 );
                 c
@@ -143,52 +196,50 @@ impl Rows {
             Kind::Gas2D | Kind::DiscMembers => vec![vec2s(
                 rerun::Points2D::descriptor_positions(),
                 &self.p2,
-                &lens,
+                lens,
             )?],
             Kind::Bodies2D => {
                 let mut c = vec![vec2s(
                     rerun::Points2D::descriptor_positions(),
                     &self.p2,
-                    &lens,
+                    lens,
                 )?];
                 c.extend(
                     rerun::Points2D::update_fields()
-                        .with_radii(self.radii)
-                        .with_labels(self.labels)
+                        .with_radii(self.radii.iter().copied())
+                        .with_labels(self.labels.iter().map(String::as_str))
                         .columns(lens.iter().copied())?,
                 );
                 c
             }
             Kind::DiscCentre => rerun::Points2D::update_fields()
-                .with_positions(self.p2)
-                .with_radii(self.radii)
-                .columns(lens)?
-                .collect(),
-            Kind::Pairs => {
-                let mut c: Vec<SerializedComponentColumn> = rerun::LineStrips3D::update_fields()
-                    .with_strips(self.strips)
-                    .columns(lens.iter().copied())?
-                    .collect();
-                c.push(colors(
-                    rerun::LineStrips3D::descriptor_colors(),
-                    &self.colors,
-                    &lens,
-                )?);
-                c
-            }
-            Kind::Polylines3D => rerun::LineStrips3D::update_fields()
-                .with_strips(self.polylines3)
-                .with_colors(self.colors)
+                .with_positions(self.p2.iter().copied())
+                .with_radii(self.radii.iter().copied())
                 .columns(lens.iter().copied())?
                 .collect(),
-            Kind::Polylines2D => rerun::LineStrips2D::update_fields()
-                .with_strips(self.polylines2)
-                .with_colors(self.colors)
-                .columns(lens.iter().copied())?
-                .collect(),
+            Kind::Pairs | Kind::Polylines3D => vec![
+                strips(
+                    rerun::LineStrips3D::descriptor_strips(),
+                    <rerun::components::LineStrip3D as Loggable>::arrow_datatype(),
+                    self.strip_points.clone(),
+                    &self.strip_lens,
+                    lens,
+                )?,
+                colors(rerun::LineStrips3D::descriptor_colors(), &self.colors, lens)?,
+            ],
+            Kind::Polylines2D => vec![
+                strips(
+                    rerun::LineStrips2D::descriptor_strips(),
+                    <rerun::components::LineStrip2D as Loggable>::arrow_datatype(),
+                    self.strip_points.clone(),
+                    &self.strip_lens,
+                    lens,
+                )?,
+                colors(rerun::LineStrips2D::descriptor_colors(), &self.colors, lens)?,
+            ],
             Kind::Arrows => vec![
-                vec3s(rerun::Arrows3D::descriptor_vectors(), &self.vectors, &lens)?,
-                vec3s(rerun::Arrows3D::descriptor_origins(), &self.p3, &lens)?,
+                vec3s(rerun::Arrows3D::descriptor_vectors(), &self.vectors, lens)?,
+                vec3s(rerun::Arrows3D::descriptor_origins(), &self.p3, lens)?,
             ],
         };
         Ok(cols)

@@ -188,15 +188,17 @@ impl Writer {
 
     /// Sends every buffered row as columns.
     pub fn flush(&mut self) -> Result<()> {
-        for (path, (kind, rows)) in std::mem::take(&mut self.rows) {
+        for (path, (kind, rows)) in &mut self.rows {
             if rows.steps.is_empty() {
                 continue;
             }
-            let (steps, times) = (rows.steps.clone(), rows.times.clone());
-            let columns = rows.columns(kind).map_err(|e| self.err(e))?;
+            let columns = rows.columns(*kind).map_err(|e| rerun_err(&self.path, e))?;
+            let indexes = Self::indexes(rows.steps.clone(), rows.times.clone());
             self.rec
-                .send_columns(path, Self::indexes(steps, times), columns)
-                .map_err(|e| self.err(e))?;
+                .send_columns(*path, indexes, columns)
+                .map_err(|e| rerun_err(&self.path, e))?;
+            // The buffers stay, at their size, for the next batch.
+            rows.clear();
         }
         for (path, (steps, times, values)) in std::mem::take(&mut self.series) {
             let columns = rerun::Scalars::new(values)
@@ -492,15 +494,22 @@ impl Writer {
         let r = self.row(names::ORBITS, Kind::Polylines3D, step, t);
         r.lens.push(orbits.len());
         for (pts, c) in &orbits {
-            r.polylines3.push(pts.iter().map(|&p| v3(p)).collect());
+            r.strip_lens.push(pts.len());
+            r.strip_points.extend(
+                pts.iter()
+                    .flat_map(|p| [p[0] as f32, p[1] as f32, p[2] as f32]),
+            );
             r.colors.push(color(*c));
         }
         for (path, (a, b)) in [(names::XY_ORBITS, (0, 1)), (names::XZ_ORBITS, (0, 2))] {
             let r = self.row(path, Kind::Polylines2D, step, t);
             r.lens.push(orbits.len());
             for (pts, c) in &orbits {
-                r.polylines2
-                    .push(pts.iter().map(|p| v2(p[a], p[b])).collect());
+                r.strip_lens.push(pts.len());
+                r.strip_points.extend(pts.iter().flat_map(|p| {
+                    let v = v2(p[a], p[b]);
+                    [v.x, v.y]
+                }));
                 r.colors.push(color(*c));
             }
         }
@@ -513,7 +522,12 @@ impl Writer {
             let r = self.row(path, Kind::Pairs, step, t);
             let mut n = 0;
             for p in snap.pairs.iter().filter(|p| p.viscous == viscous) {
-                r.strips.push([v3(p.a), v3(p.b)]);
+                r.strip_lens.push(2);
+                r.strip_points.extend(
+                    [p.a, p.b]
+                        .iter()
+                        .flat_map(|x| [x[0] as f32, x[1] as f32, x[2] as f32]),
+                );
                 r.colors
                     .push(color(style::pair_color(base, p.force, max_force)));
                 n += 1;
