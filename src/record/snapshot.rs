@@ -230,7 +230,7 @@ pub struct RecordOptions {
 /// Steps between checkpoints when no event comes sooner. fig2 at N = 150
 /// writes 51 (its event steps, every 1 000th step, the first and the last):
 /// 3.2 MB of JSON, 2.2 MB in the `.rrd` and 1.4 MB in the `.mcap`, beside a
-/// 183 MB every-step `.rrd` (docs/recordings.md).
+/// 76 MB every-step `.rrd` (docs/recordings.md).
 pub const DEFAULT_CHECKPOINT_EVERY: u64 = 1000;
 
 impl Default for RecordOptions {

@@ -54,6 +54,9 @@ pub(super) struct Writer {
     handle: McapWriterHandle<BufWriter<File>>,
     channels: Channels,
     force_diagnostics: bool,
+    /// The frame transforms are still to be written (at the first step's
+    /// time, so a branch's timeline starts at its first step, not at 0).
+    transforms_due: bool,
 }
 
 impl Writer {
@@ -120,6 +123,7 @@ impl Writer {
             _context: context,
             handle,
             channels,
+            transforms_due: true,
             force_diagnostics,
         })
     }
@@ -145,14 +149,17 @@ impl SnapshotWriter for Writer {
         self.handle
             .write_metadata(names::PARAMS, map)
             .map_err(|e| mcap_err(&self.path, e))?;
-        self.channels
-            .transforms
-            .log_with_time(&view_transforms(), 0);
         Ok(())
     }
 
     fn write_step(&mut self, snap: &Snapshot) -> Result<()> {
         let (ns, ts) = timestamp(snap.time_tff);
+        if std::mem::take(&mut self.transforms_due) {
+            // Static for every later step (latest-at), placed at the first.
+            self.channels
+                .transforms
+                .log_with_time(&view_transforms(), ns);
+        }
         let ch = &self.channels;
         let f32s = |x: [f64; 3]| [x[0] as f32, x[1] as f32, x[2] as f32];
         ch.gas.log_with_time(
