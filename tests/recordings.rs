@@ -229,3 +229,46 @@ fn bad(ext: &str) {
         "{err}"
     );
 }
+
+/// The drawn-only geometry (pairs' ends, arrows' origins and tips) lies on
+/// the drawing grid, within half a quantum per coordinate of where it is;
+/// the gas and the bodies keep their exact positions.
+#[test]
+fn drawn_geometry_is_on_the_grid_and_the_gas_is_exact() {
+    use larson::record::snapshot::Snapshot;
+    use larson::record::style::{self, DRAWN_QUANTUM};
+    let (scene, seed) = larson::Scene::find("fig2").unwrap();
+    let mut params = scene.params(seed);
+    params.t_end_tff = 1.0;
+    let mut sim = Simulation::new(params, InitialConditions::Sphere).unwrap();
+    run::run(&mut sim, &mut (), run::RunOptions::default()).unwrap();
+    let snap = Snapshot::of(&sim, true);
+    let b = sim.bodies();
+    let on_grid = |x: f64| ((x / DRAWN_QUANTUM) - (x / DRAWN_QUANTUM).round()).abs() < 1e-6;
+    let near = |drawn: [f64; 3], exact: [f64; 3]| {
+        drawn
+            .iter()
+            .zip(exact)
+            .all(|(d, e)| on_grid(*d) && (d - e).abs() <= DRAWN_QUANTUM / 2.0 + 1e-12)
+    };
+    assert!(
+        !snap.pairs.is_empty(),
+        "fig2 at 1 t_ff has interacting pairs"
+    );
+    for (p, f) in snap.pairs.iter().zip(&sim.field().pair_forces) {
+        assert!(near(p.a, b.pos[f.i as usize].to_array()), "{p:?}");
+        assert!(near(p.b, b.pos[f.j as usize].to_array()), "{p:?}");
+    }
+    let arrows = snap.arrows.as_ref().unwrap();
+    for (i, (o, g)) in arrows.origins.iter().zip(&arrows.gravity).enumerate() {
+        assert!(near(*o, b.pos[i].to_array()));
+        assert!(near(*g, style::arrow(sim.field().gravity[i])));
+    }
+    // Not on the grid: the gas as recorded is the bodies' own positions.
+    let gas: Vec<[f64; 3]> = (0..b.len())
+        .filter(|&i| b.particles[i] == 1)
+        .map(|i| b.pos[i].to_array())
+        .collect();
+    assert_eq!(snap.gas, gas);
+    assert!(gas.iter().flatten().any(|&x| !on_grid(x)));
+}
