@@ -68,3 +68,72 @@ fn the_tree_finds_the_brute_force_pairs_on_random_clumped_and_tied_sets() {
         both(&rotating_sphere(3, 0.3, 1, 0.0), k);
     }
 }
+
+/// The vectorised k = 1 pass: every path this CPU runs gives the scalar
+/// pass's nearest index and distance² for every body, to the bit, on random,
+/// clumped, tied and non-finite sets of every size around the vector widths.
+#[test]
+fn every_nearest_path_finds_the_scalar_pass_bodies_and_distances() {
+    use larson::physics::forces::nearest::{nearest, Path};
+    let paths: Vec<Path> = [Path::Avx2, Path::Avx512]
+        .into_iter()
+        .filter(|p| p.available())
+        .collect();
+    eprintln!("vector paths on this CPU: {paths:?}");
+    let check = |b: &Bodies, what: &str| {
+        let n = b.len();
+        let (x, y, z): (Vec<f64>, Vec<f64>, Vec<f64>) = (
+            b.pos.iter().map(|p| p.x).collect(),
+            b.pos.iter().map(|p| p.y).collect(),
+            b.pos.iter().map(|p| p.z).collect(),
+        );
+        let (mut d0, mut j0) = (vec![0.0; n], vec![0u64; n]);
+        nearest(Path::Scalar, &x, &y, &z, &mut d0, &mut j0);
+        // The scalar pass against a plain scan per body (ties to the lowest index).
+        for i in 0..n {
+            let mut best = (f64::INFINITY, u64::MAX);
+            for j in (0..n).filter(|&j| j != i) {
+                let d2 = b.pos[i].distance_squared(b.pos[j]);
+                if d2 < best.0 {
+                    best = (d2, j as u64);
+                }
+            }
+            assert_eq!(
+                (d0[i].to_bits(), j0[i]),
+                (best.0.to_bits(), best.1),
+                "{what}: body {i}"
+            );
+        }
+        for &p in &paths {
+            let (mut d, mut j) = (vec![0.0; n], vec![0u64; n]);
+            nearest(p, &x, &y, &z, &mut d, &mut j);
+            assert_eq!(j, j0, "{what}, {p:?}: indices");
+            assert_eq!(
+                d.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                d0.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                "{what}, {p:?}: distances"
+            );
+        }
+    };
+    for n in 0..=40 {
+        check(
+            &rotating_sphere(n, 0.3, n as u64, 0.0),
+            &format!("sphere {n}"),
+        );
+        check(&clumped(n, n as u64), &format!("clumped {n}"));
+    }
+    for seed in 0..3 {
+        check(&rotating_sphere(150, 0.3, seed, 0.0), "sphere 150");
+        check(&plummer(1000, seed), "plummer 1000");
+        check(&clumped(333, seed), "clumped 333");
+    }
+    check(&lattice(4), "lattice 64");
+    check(&lattice(6), "lattice 216");
+    // Coincident bodies (distance 0), and NaN and infinite positions.
+    let mut b = lattice(3);
+    b.pos[5] = b.pos[4];
+    b.pos[7] = DVec3::new(f64::NAN, 0.0, 0.0);
+    b.pos[11] = DVec3::new(f64::INFINITY, 0.0, 0.0);
+    b.pos[12] = DVec3::new(f64::INFINITY, 0.0, 0.0);
+    check(&b, "coincident and non-finite");
+}

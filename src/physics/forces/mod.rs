@@ -5,6 +5,7 @@ pub mod gravity;
 pub mod gravity_avx2;
 pub mod gravity_avx512;
 pub mod gravity_avx512_fast;
+pub mod nearest;
 pub mod neighbours;
 pub mod pressure;
 pub mod tree;

@@ -26,6 +26,16 @@ pub struct NeighbourScratch {
     candidates: Vec<(f64, u32)>,
     best: Vec<(f64, u32)>,
     order: Vec<u32>,
+    /// Positions by coordinate, and each body's best (distance², index), for
+    /// the vectorised k = 1 pass ([`super::nearest`]).
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    best_d2: Vec<f64>,
+    best_j: Vec<u64>,
+    /// Pairs per first index, for [`finish`]'s counting sort.
+    counts: Vec<u32>,
+    sorted: Vec<(u32, u32)>,
 }
 
 /// Finds the unique pairs (i < j, indices into `bodies`) sorted by (i, j), and
@@ -73,6 +83,43 @@ fn search_pairs(
 /// Sorts the pairs, and keeps each once if `unique`.
 fn finish(pairs: &mut Vec<(u32, u32)>, unique: bool) {
     pairs.sort_unstable();
+    if unique {
+        pairs.dedup();
+    }
+}
+
+/// [`finish`] for pairs whose first index is below `n`: a counting sort on
+/// the first index, then each (short) run sorted by the second, and the
+/// repeats dropped if `unique`: the same list as `finish`'s `sort_unstable`
+/// (+ `dedup`).
+fn finish_counting(pairs: &mut Vec<(u32, u32)>, n: usize, unique: bool, s: &mut NeighbourScratch) {
+    s.counts.clear();
+    s.counts.resize(n + 1, 0);
+    for &(a, _) in pairs.iter() {
+        s.counts[a as usize + 1] += 1;
+    }
+    for i in 0..n {
+        s.counts[i + 1] += s.counts[i];
+    }
+    s.sorted.clear();
+    s.sorted.resize(pairs.len(), (0, 0));
+    for &(a, b) in pairs.iter() {
+        let at = &mut s.counts[a as usize];
+        s.sorted[*at as usize] = (a, b);
+        *at += 1;
+    }
+    // Each run of one first index is now in place; sort it by the second.
+    let mut start = 0;
+    while start < s.sorted.len() {
+        let a = s.sorted[start].0;
+        let mut end = start + 1;
+        while end < s.sorted.len() && s.sorted[end].0 == a {
+            end += 1;
+        }
+        s.sorted[start..end].sort_unstable();
+        start = end;
+    }
+    std::mem::swap(pairs, &mut s.sorted);
     if unique {
         pairs.dedup();
     }
@@ -252,39 +299,35 @@ fn brute_force_search(
         return;
     };
     if k == 1 {
-        // The paper's rule: each body's nearest, ties to the lower index. One
-        // symmetric pass over the pairs i < j updates both ends; each body
-        // meets its candidates in ascending index (j < i from earlier rows,
-        // then its own row), so a strict `<` keeps the lowest index of a tie,
-        // exactly as a full scan per body would.
-        let best = &mut scratch.best;
-        best.clear();
-        best.resize(n, (f64::INFINITY, u32::MAX));
-        for i in 0..n {
-            let xi = bodies.pos[i];
-            let (mut bi, mut bj) = best[i];
-            for (j, xj) in bodies.pos.iter().enumerate().skip(i + 1) {
-                let d2 = xi.distance_squared(*xj);
-                if d2 < bi {
-                    (bi, bj) = (d2, j as u32);
-                }
-                if d2 < best[j].0 {
-                    best[j] = (d2, i as u32);
-                }
-            }
-            best[i] = (bi, bj);
+        // The paper's rule: each body's nearest, ties to the lower index: one
+        // symmetric pass over the pairs i < j updates both ends, vectorised
+        // where the CPU allows, every path the same pairs ([`super::nearest`]).
+        let s = &mut *scratch;
+        for (v, axis) in [(&mut s.x, 0), (&mut s.y, 1), (&mut s.z, 2)] {
+            v.clear();
+            v.extend(bodies.pos.iter().map(|p| p[axis]));
         }
-        for (i, &(d2, j)) in best.iter().enumerate() {
+        s.best_d2.resize(n, f64::INFINITY);
+        s.best_j.resize(n, u64::MAX);
+        super::nearest::nearest(
+            super::nearest::Path::best(),
+            &s.x,
+            &s.y,
+            &s.z,
+            &mut s.best_d2,
+            &mut s.best_j,
+        );
+        for (i, (&d2, &j)) in s.best_d2.iter().zip(&s.best_j).enumerate() {
             nearest[i] = d2.sqrt();
             // No finite distance to any body (NaN or infinite positions):
             // no neighbour, rather than the sentinel index.
-            if j == u32::MAX {
+            if j == u64::MAX {
                 continue;
             }
-            let i = i as u32;
+            let (i, j) = (i as u32, j as u32);
             pairs.push(if i < j { (i, j) } else { (j, i) });
         }
-        finish(pairs, unique);
+        finish_counting(pairs, n, unique, s);
         return;
     }
     let cands = &mut scratch.candidates;
@@ -326,6 +369,29 @@ pub fn mean_partners(pairs: usize, bodies: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_counting_sort_gives_the_sorted_list_with_and_without_repeats() {
+        let mut s = NeighbourScratch::default();
+        let mut state = 12345u64;
+        for n in [1usize, 2, 7, 150, 1000] {
+            for unique in [true, false] {
+                let mut pairs = Vec::new();
+                for _ in 0..2 * n {
+                    state = state
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    let a = ((state >> 33) % n as u64) as u32;
+                    let b = ((state >> 13) % n as u64) as u32;
+                    pairs.push((a.min(b), a.max(b)));
+                }
+                let mut want = pairs.clone();
+                finish(&mut want, unique);
+                finish_counting(&mut pairs, n, unique, &mut s);
+                assert_eq!(pairs, want, "n = {n}, unique = {unique}");
+            }
+        }
+    }
     use glam::DVec3;
 
     #[test]
