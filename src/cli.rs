@@ -271,6 +271,14 @@ pub struct MergeArgs {
     /// Write the merged rows to this CSV.
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
+    /// Count objects of at least K particles instead of the runs' own rule:
+    /// recounted from each row's `object_particles`, not rerun (the rule
+    /// names objects and does not change the dynamics); K must be at least
+    /// every row's own --min-particles. The object count, largest share and
+    /// accreted share are recounted; the bound-systems columns are dropped
+    /// (found among the objects of the runs' own rule).
+    #[arg(long, value_name = "K")]
+    pub count_from: Option<u32>,
     /// Where the charts and table files go.
     #[command(flatten)]
     pub charts: ChartArgs,

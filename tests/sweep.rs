@@ -483,3 +483,78 @@ fn calibrate_fits_a_scan_and_refuses_one_f() {
         "{stderr}"
     );
 }
+
+/// `sweep merge --count-from K` recounts the objects of at least K particles
+/// from each row's `object_particles`, without rerunning: the count, the
+/// largest and the accreted share follow, the bound-systems columns go, and a
+/// K below the runs' own rule is refused with the value and what is accepted.
+#[test]
+fn merge_recounts_objects_from_a_higher_rule_and_refuses_a_lower_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("rows.csv");
+    let header = "alpha,beta,seed,n,neighbours,min_particles,pressure_calibration,pair_rule,merged_pressure,t_end_tff,object_count,largest_share,accreted_share,object_particles,steps,energy_budget_residual,binaries,multiplicity,binary_fraction";
+    let rows = [
+        "0.25,0.3,1,1500,1,2,0.65,union,1,4,4,0.1,0.16,150;60;24;6,100,0.001,1,2,0.5",
+        "0.25,0.3,2,1500,1,2,0.65,union,1,4,3,0.02,0.028,30;9;3,100,0.001,0,1,0",
+        "0.25,0.3,3,1500,1,2,0.65,union,1,4,2,0.006,0.008,9;3,100,0.001,0,1,0",
+    ];
+    std::fs::write(&csv, format!("{header}\n{}\n", rows.join("\n"))).unwrap();
+    let out = dir.path().join("recounted.csv");
+    let o = common::larson()
+        .args(["sweep", "merge"])
+        .arg(&csv)
+        .args([
+            "--alpha", "0.25", "--beta", "0.3", "--seeds", "3", "--n", "1500",
+        ])
+        .args(["--count-from", "20", "--no-charts", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(stdout.contains("objects of ≥ 20 particles"), "{stdout}");
+    assert!(!stdout.contains("Bound systems"), "{stdout}");
+    let got = sweep::merge(std::slice::from_ref(&out)).unwrap();
+    let counts: Vec<_> = got
+        .iter()
+        .map(|r| {
+            (
+                r.seed,
+                r.min_particles,
+                r.object_count,
+                r.object_particles.as_str(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        counts,
+        [(1, 20, 3, "150;60;24"), (2, 20, 1, "30"), (3, 20, 0, "")]
+    );
+    assert!((got[0].largest_share - 0.1).abs() < 1e-12);
+    assert!((got[0].accreted_share - 234.0 / 1500.0).abs() < 1e-12);
+    assert_eq!((got[2].largest_share, got[2].accreted_share), (0.0, 0.0));
+    assert!(got
+        .iter()
+        .all(|r| r.binaries.is_none() && r.multiplicity.is_none()));
+    // Below the runs' own rule: refused, nothing written.
+    let refused = dir.path().join("refused.csv");
+    let o = common::larson()
+        .args(["sweep", "merge"])
+        .arg(&csv)
+        .args(["--count-from", "1", "--no-charts", "--out"])
+        .arg(&refused)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("--count-from = 1 is not accepted: an integer >= 2"),
+        "{stderr}"
+    );
+    assert!(!refused.exists());
+}

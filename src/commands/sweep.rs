@@ -306,6 +306,10 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
         }
         code = ExitCode::from(3);
     }
+    let rows = match args.count_from {
+        Some(k) => sweep::recounted(rows, k)?,
+        None => rows,
+    };
     if let Some(out) = &args.out {
         let text = sweep::csv_text(&rows, true)?;
         std::fs::write(out, text).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;

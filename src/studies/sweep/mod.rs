@@ -189,6 +189,47 @@ pub struct Row {
     pub binary_fraction: Option<f64>,
 }
 
+/// The rows counted under another rule: objects of at least `rule`
+/// particles, from each row's `object_particles` (as [`calibrate::recount`] counts),
+/// with the rule as the rows' `min_particles`; the object count, largest
+/// share and accreted share follow. The bound-systems columns are dropped
+/// (they were found among the objects of the run's own rule).
+/// Refused, naming the value, when a row was counted from more particles than
+/// `rule` (its smaller bodies are not in the row) or `rule` is 0.
+pub fn recounted(mut rows: Vec<Row>, rule: u32) -> Result<Vec<Row>> {
+    let lowest = rows.iter().map(|r| r.min_particles).max().unwrap_or(1);
+    if rule == 0 || rule < lowest {
+        return Err(crate::Error::invalid(
+            "--count-from",
+            rule,
+            format!(
+                "an integer >= {} (the rows were counted from {lowest} particles, so smaller bodies are not in them)",
+                lowest.max(1)
+            ),
+        ));
+    }
+    for row in &mut rows {
+        let particles: Vec<u32> = row
+            .object_particles
+            .split(';')
+            .filter_map(|s| s.parse().ok())
+            .filter(|&p| p >= rule)
+            .collect();
+        let n = row.n as f64;
+        row.object_count = particles.len();
+        row.largest_share = particles.iter().copied().max().unwrap_or(0) as f64 / n;
+        row.accreted_share = particles.iter().map(|&p| p as f64).sum::<f64>() / n;
+        row.object_particles = particles
+            .iter()
+            .map(u32::to_string)
+            .collect::<Vec<_>>()
+            .join(";");
+        row.min_particles = rule;
+        (row.binaries, row.multiplicity, row.binary_fraction) = (None, None, None);
+    }
+    Ok(rows)
+}
+
 /// The key a row is known by (for resume, shards and merge): α and β (bits),
 /// seed, N, k, min-particles, f (bits), pair rule (its index), merged-pressure factor (bits).
 pub type Key = (u64, u64, u64, usize, usize, u32, u64, u8, u64);
