@@ -64,26 +64,8 @@ fn main() -> anyhow::Result<()> {
             ),
         }
     }
-    let mut sizes: Vec<_> = per_entity.into_iter().collect();
-    sizes.sort_by_key(|s| std::cmp::Reverse(s.1));
-    let total: usize = sizes.iter().map(|s| s.1).sum();
-    println!(
-        "uncompressed Arrow IPC bytes per entity (total {:.1} MB):",
-        total as f64 / 1e6
-    );
-    for (entity, bytes) in sizes.iter().take(20) {
-        println!("  {:>9.2} MB  {entity}", *bytes as f64 / 1e6);
-    }
-    let mut sizes: Vec<_> = on_disk.into_iter().collect();
-    sizes.sort_by_key(|s| std::cmp::Reverse(s.1));
-    let total: usize = sizes.iter().map(|s| s.1).sum();
-    println!(
-        "bytes in the file per entity (compressed; total {:.1} MB):",
-        total as f64 / 1e6
-    );
-    for (entity, bytes) in sizes.iter().take(30) {
-        println!("  {:>9.2} MB  {entity}", *bytes as f64 / 1e6);
-    }
+    print_sizes("uncompressed Arrow IPC bytes per entity", per_entity, 20);
+    print_sizes("bytes in the file per entity (compressed)", on_disk, 30);
     println!(
         "footer: {}",
         it.rrd_manifests().map(|m| !m.is_empty()).unwrap_or(false)
@@ -121,4 +103,15 @@ fn ipc_bytes(batch: &rerun::external::arrow::array::RecordBatch) -> usize {
                 w.finish()
             });
     written.map_or(0, |()| out.len())
+}
+
+/// The `top` largest entities of `sizes`, largest first, under `title` with the total.
+fn print_sizes(title: &str, sizes: std::collections::BTreeMap<String, usize>, top: usize) {
+    let mut sizes: Vec<_> = sizes.into_iter().collect();
+    sizes.sort_by_key(|s| std::cmp::Reverse(s.1));
+    let total: usize = sizes.iter().map(|s| s.1).sum();
+    println!("{title} (total {:.1} MB):", total as f64 / 1e6);
+    for (entity, bytes) in sizes.iter().take(top) {
+        println!("  {:>9.2} MB  {entity}", *bytes as f64 / 1e6);
+    }
 }

@@ -219,23 +219,21 @@ fn print_stages(t: &larson::physics::timers::StageTimers, median: f64) -> anyhow
 /// recorded run, the simulation thread's share (the snapshot copies), the
 /// rest being the writer threads'.
 fn thread_cpu_secs() -> f64 {
-    // SAFETY: getrusage writes into the zeroed struct it is given and nothing else.
-    let usage = unsafe {
-        let mut u: libc::rusage = std::mem::zeroed();
-        libc::getrusage(libc::RUSAGE_THREAD, &mut u);
-        u
-    };
-    let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
-    secs(usage.ru_utime) + secs(usage.ru_stime)
+    rusage_secs(libc::RUSAGE_THREAD)
 }
 
 /// CPU time of the whole process so far (user + system, all threads), seconds:
 /// steadier than wall time on a shared machine (`bench record` prints both).
 fn cpu_secs() -> f64 {
+    rusage_secs(libc::RUSAGE_SELF)
+}
+
+/// User + system time of `who` (`getrusage`), seconds.
+fn rusage_secs(who: libc::c_int) -> f64 {
     // SAFETY: getrusage writes into the zeroed struct it is given and nothing else.
     let usage = unsafe {
         let mut u: libc::rusage = std::mem::zeroed();
-        libc::getrusage(libc::RUSAGE_SELF, &mut u);
+        libc::getrusage(who, &mut u);
         u
     };
     let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;

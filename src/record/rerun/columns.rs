@@ -171,6 +171,25 @@ impl Rows {
         self.vectors.clear();
     }
 
+    /// The line strips and their colours.
+    fn strip_columns(
+        &self,
+        strips_descriptor: ComponentDescriptor,
+        datatype: DataType,
+        colors_descriptor: ComponentDescriptor,
+    ) -> Columns {
+        Ok(vec![
+            strips(
+                strips_descriptor,
+                datatype,
+                self.strip_points.clone(),
+                &self.strip_lens,
+                &self.lens,
+            )?,
+            colors(colors_descriptor, &self.colors, &self.lens)?,
+        ])
+    }
+
     pub(super) fn columns(&self, kind: Kind) -> Columns {
         let lens = &self.lens;
         let cols: Vec<SerializedComponentColumn> = match kind {
@@ -217,26 +236,16 @@ impl Rows {
                 .with_radii(self.radii.iter().copied())
                 .columns(lens.iter().copied())?
                 .collect(),
-            Kind::Pairs | Kind::Polylines3D => vec![
-                strips(
-                    rerun::LineStrips3D::descriptor_strips(),
-                    <rerun::components::LineStrip3D as Loggable>::arrow_datatype(),
-                    self.strip_points.clone(),
-                    &self.strip_lens,
-                    lens,
-                )?,
-                colors(rerun::LineStrips3D::descriptor_colors(), &self.colors, lens)?,
-            ],
-            Kind::Polylines2D => vec![
-                strips(
-                    rerun::LineStrips2D::descriptor_strips(),
-                    <rerun::components::LineStrip2D as Loggable>::arrow_datatype(),
-                    self.strip_points.clone(),
-                    &self.strip_lens,
-                    lens,
-                )?,
-                colors(rerun::LineStrips2D::descriptor_colors(), &self.colors, lens)?,
-            ],
+            Kind::Pairs | Kind::Polylines3D => self.strip_columns(
+                rerun::LineStrips3D::descriptor_strips(),
+                <rerun::components::LineStrip3D as Loggable>::arrow_datatype(),
+                rerun::LineStrips3D::descriptor_colors(),
+            )?,
+            Kind::Polylines2D => self.strip_columns(
+                rerun::LineStrips2D::descriptor_strips(),
+                <rerun::components::LineStrip2D as Loggable>::arrow_datatype(),
+                rerun::LineStrips2D::descriptor_colors(),
+            )?,
             Kind::Arrows => vec![
                 vec3s(rerun::Arrows3D::descriptor_vectors(), &self.vectors, lens)?,
                 vec3s(rerun::Arrows3D::descriptor_origins(), &self.p3, lens)?,
