@@ -397,6 +397,19 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Microseconds per neighbour search (k = 1) at each N, by the pass over
+    /// all pairs and by the k-d tree, and which one runs use there.
+    Neighbours {
+        /// Comma-separated body counts.
+        #[arg(long, value_delimiter = ',', default_values_t = vec![150, 500, 1000, 1500, 2000, 3000, 4000])]
+        n: Vec<usize>,
+        /// Seconds to spend per N and search.
+        #[arg(long, default_value_t = 0.5)]
+        secs: f64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Cost per step against N, direct gravity and the tree: the paper's cloud
     /// at each N, a few steps each, and the tree's force error against direct
     /// summation; CSV, log-log chart (SVG, PNG) and the fitted slopes.

@@ -744,6 +744,48 @@ fn bench_record_reports_wall_and_cpu_time_of_both_runs() {
     assert!((f("cpu_ratio") - f("recorded_cpu_secs") / f("unrecorded_cpu_secs")).abs() < 1e-9);
     assert!(v["file_bytes"].as_u64().unwrap() > 100_000, "{v}");
     assert_eq!(v["format"], "rrd");
+    // The simulation thread's own share is part of the whole.
+    let own = f("recorded_simulation_thread_cpu_secs");
+    assert!(own > 0.0 && own < f("recorded_cpu_secs"), "{v}");
+}
+
+#[test]
+fn bench_neighbours_times_both_searches_and_names_the_one_runs_use() {
+    use larson::physics::forces::neighbours::tree_min_n;
+    let big = tree_min_n(1) + 10;
+    let out = larson()
+        .args(["bench", "neighbours", "--secs", "0.02", "--json", "--n"])
+        .arg(format!("100,{big}"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 2, "{v}");
+    assert_eq!(
+        (rows[0]["n"].as_u64(), rows[1]["n"].as_u64()),
+        (Some(100), Some(big as u64))
+    );
+    assert_eq!(
+        (rows[0]["used"].as_str(), rows[1]["used"].as_str()),
+        (Some("brute force"), Some("tree"))
+    );
+    for r in rows {
+        for k in ["brute_force_us", "tree_us"] {
+            assert!(r[k].as_f64().unwrap() > 0.0, "{k} in {r}");
+        }
+    }
+    larson()
+        .args(["bench", "neighbours", "--n", "1"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "--n = 1 is not accepted: 2 to 100000",
+        ));
 }
 
 #[test]

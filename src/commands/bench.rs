@@ -81,6 +81,42 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             steps,
             prefix,
         } => scaling(&n, theta, steps, &prefix)?,
+        BenchCommand::Neighbours { n, secs, json } => {
+            for &k in &n {
+                anyhow::ensure!(
+                    (2..=100_000).contains(&k),
+                    "--n = {k} is not accepted: 2 to 100000"
+                );
+            }
+            anyhow::ensure!(
+                secs > 0.0 && secs.is_finite(),
+                "--secs = {secs} is not accepted: > 0"
+            );
+            let rows: Vec<_> = n
+                .iter()
+                .map(|&k| larson::studies::bench::neighbour_search_us(k, secs))
+                .collect();
+            if json {
+                out!("{}", serde_json::to_string_pretty(&rows)?);
+            } else {
+                out!(
+                    "{:>7} {:>16} {:>10} {:>12}",
+                    "N",
+                    "brute force µs",
+                    "tree µs",
+                    "runs use"
+                );
+                for r in &rows {
+                    out!(
+                        "{:>7} {:>16.1} {:>10.1} {:>12}",
+                        r.n,
+                        r.brute_force_us,
+                        r.tree_us,
+                        r.used
+                    );
+                }
+            }
+        }
         BenchCommand::Record {
             scene,
             repeats,

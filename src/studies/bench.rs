@@ -184,3 +184,61 @@ pub fn loglog_slope(points: &[(f64, f64)]) -> f64 {
     let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
     sxy / sxx
 }
+
+/// One N of `larson bench neighbours`: microseconds per neighbour search
+/// (k = 1, the paper's rule) by each method, on the paper's initial cloud.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NeighbourTiming {
+    /// Bodies.
+    pub n: usize,
+    /// The pass over all pairs (vectorised where the CPU allows), µs, the
+    /// median of 5 repeats.
+    pub brute_force_us: f64,
+    /// The k-d tree, µs, the median of 5 repeats.
+    pub tree_us: f64,
+    /// Which one the runs use at this N ([`neighbours::TREE_MIN_N`]).
+    pub used: &'static str,
+}
+
+/// Times both neighbour searches at `n` bodies for about `budget_secs`.
+pub fn neighbour_search_us(n: usize, budget_secs: f64) -> NeighbourTiming {
+    use crate::physics::forces::neighbours::{self, NeighbourScratch};
+    let bodies = rotating_sphere(n, 0.3, 42, 0.0);
+    let mut scratch = NeighbourScratch::default();
+    let (mut pairs, mut nearest) = (Vec::new(), Vec::new());
+    type Search<'a> = &'a dyn Fn(&mut NeighbourScratch, &mut Vec<(u32, u32)>, &mut Vec<f64>);
+    let mut time = |search: Search| {
+        let warm = Instant::now();
+        let mut calls = 0u64;
+        while warm.elapsed().as_secs_f64() < 0.05 || calls < 1 {
+            search(&mut scratch, &mut pairs, &mut nearest);
+            calls += 1;
+        }
+        let per_call = warm.elapsed().as_secs_f64() / calls as f64;
+        let repeats = ((budget_secs / 10.0 / per_call) as u64).max(1);
+        let mut samples: Vec<f64> = (0..5)
+            .map(|_| {
+                let t = Instant::now();
+                for _ in 0..repeats {
+                    search(&mut scratch, &mut pairs, &mut nearest);
+                    std::hint::black_box(&pairs);
+                }
+                t.elapsed().as_secs_f64() * 1e6 / repeats as f64
+            })
+            .collect();
+        samples.sort_by(f64::total_cmp);
+        samples[2]
+    };
+    let brute_force_us = time(&|s, p, d| neighbours::brute_force_pairs(&bodies, 1, s, p, d));
+    let tree_us = time(&|s, p, d| neighbours::tree_pairs(&bodies, 1, s, p, d));
+    NeighbourTiming {
+        n,
+        brute_force_us,
+        tree_us,
+        used: if n >= neighbours::TREE_MIN_N {
+            "tree"
+        } else {
+            "brute force"
+        },
+    }
+}

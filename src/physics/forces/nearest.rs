@@ -146,18 +146,10 @@ mod x86 {
                 _mm512_set1_pd(z[i]),
             );
             let iv = _mm512_set1_epi64(i as i64);
-            let mut vmin = inf;
-            let mut vidx = _mm512_set1_epi64(-1);
-            let mut j = 0;
-            while j < n {
-                // The last block is masked: lanes past n read nothing and
-                // count as infinitely far.
-                let live: __mmask8 = if n - j >= L {
-                    0xff
-                } else {
-                    (1u8 << (n - j)) - 1
-                };
-                // SAFETY: only the `live` lanes, j … min(j + L, n) − 1, are read.
+            // One block: the distance² of lanes j … j + 7 and which of them
+            // are candidates (not the body itself, not past n).
+            let block = |j: usize, live: __mmask8| {
+                // SAFETY: only the `live` lanes, all below n, are read.
                 let (dx, dy, dz) = unsafe {
                     (
                         _mm512_sub_pd(xi, _mm512_maskz_loadu_pd(live, x.as_ptr().add(j))),
@@ -170,13 +162,40 @@ mod x86 {
                     _mm512_mul_pd(dz, dz),
                 );
                 let jv = _mm512_add_epi64(_mm512_set1_epi64(j as i64), lane);
-                // The body itself and the lanes past n are no candidates.
-                let candidate = live & !_mm512_cmpeq_epi64_mask(jv, iv);
-                let row = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(candidate, d2, vmin);
-                vmin = _mm512_mask_blend_pd(row, vmin, d2);
-                vidx = _mm512_mask_blend_epi64(row, vidx, jv);
+                (d2, jv, live & !_mm512_cmpeq_epi64_mask(jv, iv))
+            };
+            // Each lane keeps its smallest distance² (ascending j, strict <).
+            let keep = |(vmin, vidx): &mut (__m512d, __m512i), (d2, jv, c)| {
+                let row = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(c, d2, *vmin);
+                *vmin = _mm512_mask_blend_pd(row, *vmin, d2);
+                *vidx = _mm512_mask_blend_epi64(row, *vidx, jv);
+            };
+            // Two accumulators over alternate blocks, so a block's
+            // compare-and-blend does not wait for the one before it.
+            let none = (inf, _mm512_set1_epi64(-1));
+            let (mut a, mut b) = (none, none);
+            let mut j = 0;
+            while j + 2 * L <= n {
+                keep(&mut a, block(j, 0xff));
+                keep(&mut b, block(j + L, 0xff));
+                j += 2 * L;
+            }
+            while j < n {
+                // The last block is masked: lanes past n read nothing.
+                let live: __mmask8 = if n - j >= L {
+                    0xff
+                } else {
+                    (1u8 << (n - j)) - 1
+                };
+                keep(&mut a, block(j, live));
                 j += L;
             }
+            // Lane by lane, b's entry where it is smaller, or equal with a
+            // lower index: each lane then holds its lowest-index minimum.
+            let take = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(b.0, a.0)
+                | (_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(b.0, a.0) & _mm512_cmplt_epu64_mask(b.1, a.1));
+            let vmin = _mm512_mask_blend_pd(take, a.0, b.0);
+            let vidx = _mm512_mask_blend_epi64(take, a.1, b.1);
             // The smallest distance², then the lowest index among the lanes
             // that hold it (each lane holds its own lowest). A lane that
             // found nothing holds (∞, u64::MAX), so no candidate gives that.

@@ -7,15 +7,15 @@
 //! neighbours are its k smallest (distance², index) pairs. Two searches give
 //! exactly the same lists ([`find_pairs`] picks; `tests/neighbours.rs` holds
 //! them equal on random, clumped and lattice sets, ties everywhere):
-//! - a k-d tree (from [`TREE_MIN_N`] bodies): rebuilt every call by median
+//! - a k-d tree (from [`tree_min_n`] bodies: 2 000 at k = 1, 1 000 above): rebuilt every call by median
 //!   splits (O(N log N)), searched per body near side first, the far side
 //!   skipped when the gap to the split plane alone exceeds the k-th best
 //!   distance. A candidate's distance² is the brute force's own
 //!   (`distance_squared` of the same two positions), and the gap test is exact
 //!   (a rounded sum of squares is never below one of its terms), so the k
 //!   smallest (distance², index) are the brute force's;
-//! - brute force, O(N²), the reference: below [`TREE_MIN_N`], where its
-//!   symmetric pass (each pair once, both ends updated) is faster, and for
+//! - brute force, O(N²), the reference: below [`tree_min_n`], where it is
+//!   faster (at k = 1 the vectorised pass of [`super::nearest`]), and for
 //!   positions that are not all finite.
 
 use crate::physics::bodies::Bodies;
@@ -40,7 +40,7 @@ pub struct NeighbourScratch {
 
 /// Finds the unique pairs (i < j, indices into `bodies`) sorted by (i, j), and
 /// each body's nearest-neighbour distance: by the k-d tree from
-/// [`TREE_MIN_N`] bodies with finite positions, else by brute force.
+/// [`tree_min_n`] bodies with finite positions, else by brute force.
 pub fn find_pairs(
     bodies: &Bodies,
     k: usize,
@@ -73,7 +73,7 @@ fn search_pairs(
     pairs: &mut Vec<(u32, u32)>,
     nearest: &mut Vec<f64>,
 ) {
-    if bodies.len() >= TREE_MIN_N && bodies.pos.iter().all(|p| p.is_finite()) {
+    if bodies.len() >= tree_min_n(k) && bodies.pos.iter().all(|p| p.is_finite()) {
         tree_search(bodies, k, unique, scratch, pairs, nearest);
     } else {
         brute_force_search(bodies, k, unique, scratch, pairs, nearest);
@@ -144,12 +144,30 @@ fn closer(a: &(f64, u32), b: &(f64, u32)) -> std::cmp::Ordering {
     a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
 }
 
-/// Bodies from which [`find_pairs`] uses the tree: below, the symmetric
-/// brute-force pass is faster. Measured (`larson run --n N --t-end 0.3`, the
-/// neighbour stage, 2-core Xeon with AVX-512): N = 600, tree 0.044 s against
-/// brute force 0.037 s; N = 1500, 0.128 against 0.259; N = 4000, 0.55
-/// against 2.58. The paper's N ≤ 150 never reaches it.
-pub const TREE_MIN_N: usize = 1000;
+/// Bodies from which [`find_pairs`] uses the tree at k = 1: below, the
+/// vectorised pass over all pairs ([`super::nearest`]) is faster. Measured
+/// with `larson bench neighbours` (the paper's initial cloud, µs a search,
+/// 2-core Xeon with AVX-512, twice): N = 1000, pass 315–322 against tree
+/// 429–440; N = 1500, 662–665 against 736–740; N = 2000, 1 099–1 101
+/// against 1 019–1 078; N = 3000, 3 074–3 079 against 1 680–1 816. The
+/// paper's N ≤ 150 never reaches it.
+pub const TREE_MIN_N: usize = 2000;
+
+/// [`TREE_MIN_N`] for k ≥ 2, whose brute force is the scalar pass (each
+/// body's k smallest): measured before the vector pass (`larson run --n N
+/// --t-end 0.3`, the neighbour stage, k = 1 then): N = 600, tree 0.044 s
+/// against brute force 0.037 s; N = 1500, 0.128 against 0.259; N = 4000,
+/// 0.55 against 2.58.
+pub const TREE_MIN_N_K: usize = 1000;
+
+/// The bodies from which the search at `k` neighbours uses the tree.
+pub fn tree_min_n(k: usize) -> usize {
+    if k == 1 {
+        TREE_MIN_N
+    } else {
+        TREE_MIN_N_K
+    }
+}
 
 /// Leaves of the tree hold at most this many bodies.
 const LEAF: usize = 8;
@@ -412,7 +430,7 @@ mod tests {
         assert_eq!(distinct_pairs(&own), union.len());
         // The tree gives the same repeats (k = 2, more bodies than its minimum).
         let mut big = Bodies::default();
-        for i in 0..TREE_MIN_N as u32 + 7 {
+        for i in 0..TREE_MIN_N_K as u32 + 7 {
             let t = i as f64;
             big.push(
                 i,
