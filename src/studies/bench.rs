@@ -196,7 +196,7 @@ pub struct NeighbourTiming {
     pub brute_force_us: f64,
     /// The k-d tree, µs, the median of 5 repeats.
     pub tree_us: f64,
-    /// Which one the runs use at this N ([`neighbours::TREE_MIN_N`]).
+    /// Which one the runs use at this N ([`crate::physics::forces::neighbours::tree_min_n`]).
     pub used: &'static str,
 }
 
