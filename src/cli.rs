@@ -189,6 +189,11 @@ pub struct GridArgs {
     /// merged bodies out of the pressure (viscosity unchanged) [default: 1]; recorded per row.
     #[arg(long, value_name = "S")]
     pub merged_pressure: Option<f64>,
+    /// Capture radius r_c in R0, 0 <= r_c < 1 (0 disables merging) [default:
+    /// 0.005, the paper's R0/200]; recorded per row. At another N, r_c scaled
+    /// with the mean spacing is 0.005 × (150/N)^(1/3).
+    #[arg(long, value_name = "R")]
+    pub capture_radius: Option<f64>,
     /// Comma-separated pressure calibration factors f in (0, 5] (C² = f ×
     /// C²_virial), each run over the whole grid: several make a calibration
     /// scan [default: the scheme's default f].
@@ -228,7 +233,7 @@ pub struct SweepArgs {
 #[derive(Debug, Subcommand)]
 pub enum SweepCommand {
     /// Combine shard outputs (files, or folders of *.csv) into one table.
-    Merge(MergeArgs),
+    Merge(Box<MergeArgs>),
     /// Fit the pressure factor f and the counting rule jointly to Tables 1
     /// and 2 from a calibration scan (docs/calibration.md).
     Calibrate(CalibrateArgs),

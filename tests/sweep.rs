@@ -144,6 +144,10 @@ fn bad_sweep_input_is_refused_clearly() {
             vec!["--min-particles", "200"],
             "--min-particles = 200 is not accepted: at most N = 150",
         ),
+        (
+            vec!["--capture-radius", "1.5"],
+            "--capture-radius = 1.5 is not accepted: 0 <= capture-radius < 1",
+        ),
     ] {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("bad.csv");
@@ -388,6 +392,7 @@ fn an_older_sweep_csv_reads_at_its_defaults_but_is_not_appended_to() {
     );
     assert_eq!(rows[0].pair_rule, larson::physics::params::PairRule::Union);
     assert_eq!(rows[0].merged_pressure, 1.0);
+    assert_eq!(rows[0].capture_radius, 0.005);
     // Resuming into it is refused, the file untouched, the way out named.
     let o = common::larson()
         .args([
@@ -557,4 +562,43 @@ fn merge_recounts_objects_from_a_higher_rule_and_refuses_a_lower_one() {
         "{stderr}"
     );
     assert!(!refused.exists());
+}
+
+/// `--capture-radius` is part of a row: its runs are the single runs at that
+/// r_c, the column carries it, its rows are other runs than the default's
+/// (their keys differ, so a resume never mixes them), and the tables name it.
+#[test]
+fn a_sweep_at_another_capture_radius_runs_it_and_says_so() {
+    let spec = SweepSpec {
+        capture_radius: 0.003,
+        ..tiny()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rc.csv");
+    let rows = run(&spec, &out, 2);
+    assert_eq!(rows.len(), 4);
+    for job in spec.jobs() {
+        assert_eq!(job.params(1.5).capture_radius, 0.003);
+        let expected = sweep::run_job(&job, 1.5).unwrap();
+        let got = rows.iter().find(|r| r.key() == job.key()).unwrap();
+        assert_eq!(got, &expected);
+        assert_eq!(got.capture_radius, 0.003);
+    }
+    let default_keys: Vec<_> = tiny().jobs().iter().map(|j| j.key()).collect();
+    assert!(rows.iter().all(|r| !default_keys.contains(&r.key())));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.lines().next().unwrap().contains(",capture_radius,"));
+    let tables = larson::studies::sweep::tables::markdown(
+        &larson::studies::sweep::tables::cells(&rows),
+        1.5,
+        Some(&larson::studies::sweep::tables::Setup::of(&rows[0])),
+    );
+    assert!(tables.contains("r_c = 0.003"), "{tables}");
+    // The same cells at the default r_c are other outcomes (merging is part of the run).
+    let default = run(&tiny(), &dir.path().join("default.csv"), 2);
+    assert!(default.iter().all(|r| r.capture_radius == 0.005));
+    assert_ne!(
+        rows.iter().map(|r| r.steps).collect::<Vec<_>>(),
+        default.iter().map(|r| r.steps).collect::<Vec<_>>()
+    );
 }

@@ -31,6 +31,7 @@ fn spec(grid: &GridArgs, shard: Option<(u64, u64)>) -> anyhow::Result<SweepSpec>
         pressure_calibrations: grid.pressure_calibration.clone(),
         pair_rule: grid.pair_rule.unwrap_or_default(),
         merged_pressure: grid.merged_pressure.unwrap_or(1.0),
+        capture_radius: grid.capture_radius.unwrap_or(sweep::LEGACY_CAPTURE_RADIUS),
         shard,
     };
     spec.validate()?;
@@ -105,7 +106,7 @@ fn report(rows: &[Row], prefix: Option<&Path>) -> anyhow::Result<()> {
 pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
     let args = *args;
     match args.command {
-        Some(SweepCommand::Merge(m)) => return merge(m),
+        Some(SweepCommand::Merge(m)) => return merge(*m),
         Some(SweepCommand::Calibrate(c)) => return calibrate(c),
         None => {}
     }

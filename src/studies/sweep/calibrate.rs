@@ -156,12 +156,13 @@ fn scan(rows: &[Row], source: &Path) -> Result<Scan> {
             || r.neighbours != first.neighbours
             || r.pair_rule != first.pair_rule
             || r.merged_pressure != first.merged_pressure
+            || r.capture_radius != first.capture_radius
             || (r.t_end_tff - first.t_end_tff).abs() > 1e-6
     }) {
         return Err(bad(format!(
-            "rows of two setups (N = {}, k = {}, {} pairs, merged pressure × {}, t_end {:.2} and N = {}, k = {}, {} pairs, merged pressure × {}, t_end {:.2})",
-            first.n, first.neighbours, first.pair_rule, first.merged_pressure, first.t_end_tff,
-            r.n, r.neighbours, r.pair_rule, r.merged_pressure, r.t_end_tff
+            "rows of two setups (N = {}, k = {}, {} pairs, merged pressure × {}, r_c = {}, t_end {:.2} and N = {}, k = {}, {} pairs, merged pressure × {}, r_c = {}, t_end {:.2})",
+            first.n, first.neighbours, first.pair_rule, first.merged_pressure, first.capture_radius, first.t_end_tff,
+            r.n, r.neighbours, r.pair_rule, r.merged_pressure, r.capture_radius, r.t_end_tff
         )));
     }
     let mut fs: Vec<f64> = rows.iter().map(|r| r.pressure_calibration).collect();
@@ -527,6 +528,7 @@ mod tests {
             pressure_calibration: f,
             pair_rule: crate::physics::params::PairRule::Union,
             merged_pressure: 1.0,
+            capture_radius: crate::studies::sweep::LEGACY_CAPTURE_RADIUS,
             t_end_tff: 4.0,
             object_count: 0,
             largest_share: 0.0,

@@ -154,14 +154,16 @@ impl SweepFile {
 
 /// The columns an older sweep CSV's header lacks, if it is one: the header
 /// is today's with only columns that have a legacy default left out
-/// (`min_particles`, `pressure_calibration`, `pair_rule`, `merged_pressure`;
+/// (`min_particles`, `pressure_calibration`, `pair_rule`, `merged_pressure`,
+/// `capture_radius`;
 /// the bound-system columns, empty when missing).
 fn legacy_columns(first: &str) -> Option<Vec<&'static str>> {
-    const DEFAULTED: [&str; 7] = [
+    const DEFAULTED: [&str; 8] = [
         "min_particles",
         "pressure_calibration",
         "pair_rule",
         "merged_pressure",
+        "capture_radius",
         "binaries",
         "multiplicity",
         "binary_fraction",

@@ -61,6 +61,8 @@ pub struct SweepSpec {
     pub pair_rule: PairRule,
     /// Factor on the pressure of pairs with a merged body.
     pub merged_pressure: f64,
+    /// Capture radius r_c, R0.
+    pub capture_radius: f64,
     /// Skip the paper's empty cell (α = 0.07, β = 0.11). True for the default grid.
     pub skip_paper_gap: bool,
     /// Run only the runs of shard I of N (0-based).
@@ -80,6 +82,7 @@ impl Default for SweepSpec {
             pressure_calibrations: vec![DEFAULT_PRESSURE_CALIBRATION],
             pair_rule: PairRule::Union,
             merged_pressure: 1.0,
+            capture_radius: LEGACY_CAPTURE_RADIUS,
             skip_paper_gap: true,
             shard: None,
         }
@@ -107,6 +110,8 @@ pub struct Job {
     pub pair_rule: PairRule,
     /// Factor on the pressure of pairs with a merged body.
     pub merged_pressure: f64,
+    /// Capture radius r_c, R0.
+    pub capture_radius: f64,
 }
 
 fn default_min_particles() -> u32 {
@@ -123,6 +128,14 @@ fn legacy_pressure_calibration() -> f64 {
 
 fn full_merged_pressure() -> f64 {
     1.0
+}
+
+/// The r_c of every row written before the sweep had the column: R0/200,
+/// the paper's, which every sweep ran at.
+pub const LEGACY_CAPTURE_RADIUS: f64 = 0.005;
+
+fn legacy_capture_radius() -> f64 {
+    LEGACY_CAPTURE_RADIUS
 }
 
 /// One finished run: a CSV row. The columns are this struct's fields, in
@@ -156,6 +169,9 @@ pub struct Row {
     /// without the column).
     #[serde(default = "full_merged_pressure", serialize_with = "shortest")]
     pub merged_pressure: f64,
+    /// Capture radius r_c, R0 (R0/200 in files without the column).
+    #[serde(default = "legacy_capture_radius", serialize_with = "shortest")]
+    pub capture_radius: f64,
     /// End time reached, t_ff.
     #[serde(serialize_with = "shortest")]
     pub t_end_tff: f64,
@@ -231,8 +247,9 @@ pub fn recounted(mut rows: Vec<Row>, rule: u32) -> Result<Vec<Row>> {
 }
 
 /// The key a row is known by (for resume, shards and merge): α and β (bits),
-/// seed, N, k, min-particles, f (bits), pair rule (its index), merged-pressure factor (bits).
-pub type Key = (u64, u64, u64, usize, usize, u32, u64, u8, u64);
+/// seed, N, k, min-particles, f (bits), pair rule (its index), merged-pressure factor (bits),
+/// capture radius (bits).
+pub type Key = (u64, u64, u64, usize, usize, u32, u64, u8, u64, u64);
 
 impl Job {
     /// The key, with α and β as their bit patterns.
@@ -247,6 +264,7 @@ impl Job {
             self.pressure_calibration.to_bits(),
             self.pair_rule as u8,
             self.merged_pressure.to_bits(),
+            self.capture_radius.to_bits(),
         )
     }
 
@@ -266,6 +284,9 @@ impl Job {
         }
         if self.merged_pressure != 1.0 {
             text.push_str(&format!("|m{}", self.merged_pressure));
+        }
+        if self.capture_radius != LEGACY_CAPTURE_RADIUS {
+            text.push_str(&format!("|r{}", self.capture_radius));
         }
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
         for b in text.bytes() {
@@ -287,6 +308,7 @@ impl Job {
             pressure_calibration: self.pressure_calibration,
             pair_rule: self.pair_rule,
             merged_pressure: self.merged_pressure,
+            capture_radius: self.capture_radius,
             t_end_tff,
             ..Params::default()
         }
@@ -306,6 +328,7 @@ impl Row {
             pressure_calibration: self.pressure_calibration,
             pair_rule: self.pair_rule,
             merged_pressure: self.merged_pressure,
+            capture_radius: self.capture_radius,
         }
         .key()
     }
@@ -376,6 +399,13 @@ impl SweepSpec {
                 "a factor in [0, 1]",
             ));
         }
+        if !(0.0..1.0).contains(&self.capture_radius) {
+            return Err(Error::invalid(
+                "--capture-radius",
+                self.capture_radius,
+                "0 <= capture-radius < 1, R0 (0 disables merging)",
+            ));
+        }
         if let Some((i, n)) = self.shard {
             if n == 0 || i >= n {
                 return Err(Error::invalid(
@@ -411,6 +441,7 @@ impl SweepSpec {
                             pressure_calibration,
                             pair_rule: self.pair_rule,
                             merged_pressure: self.merged_pressure,
+                            capture_radius: self.capture_radius,
                         });
                     }
                 }
@@ -455,6 +486,7 @@ pub fn run_job(job: &Job, t_end_tff: f64) -> Result<Row> {
         pressure_calibration: job.pressure_calibration,
         pair_rule: job.pair_rule,
         merged_pressure: job.merged_pressure,
+        capture_radius: job.capture_radius,
         t_end_tff: s.time_tff,
         object_count: s.object_count,
         largest_share: s.largest_share,
@@ -649,6 +681,7 @@ pub fn header() -> String {
         pressure_calibration: 0.0,
         pair_rule: PairRule::Union,
         merged_pressure: 0.0,
+        capture_radius: LEGACY_CAPTURE_RADIUS,
         t_end_tff: 0.0,
         object_count: 0,
         largest_share: 0.0,
@@ -724,6 +757,7 @@ mod tests {
             pressure_calibration: 0.6,
             pair_rule: PairRule::Union,
             merged_pressure: 1.0,
+            capture_radius: LEGACY_CAPTURE_RADIUS,
             t_end_tff: 4.0,
             object_count: 3,
             largest_share: 0.17333333333333298,
@@ -741,13 +775,13 @@ mod tests {
     fn the_columns_are_the_row_fields_and_floats_are_shortest_decimals() {
         assert_eq!(
             header(),
-            "alpha,beta,seed,n,neighbours,min_particles,pressure_calibration,pair_rule,merged_pressure,t_end_tff,object_count,\
+            "alpha,beta,seed,n,neighbours,min_particles,pressure_calibration,pair_rule,merged_pressure,capture_radius,t_end_tff,object_count,\
              largest_share,accreted_share,object_particles,steps,energy_budget_residual,\
              binaries,multiplicity,binary_fraction"
         );
         assert_eq!(
             row_line(&row(0.25, 1)).unwrap(),
-            "0.25,0.3,1,150,1,3,0.6,union,1,4,3,0.17333333333333298,0.346666666666666,26;14;12,12970,-0.00000012,1,3,0.6666666666666666"
+            "0.25,0.3,1,150,1,3,0.6,union,1,0.005,4,3,0.17333333333333298,0.346666666666666,26;14;12,12970,-0.00000012,1,3,0.6666666666666666"
         );
     }
 

@@ -126,6 +126,8 @@ pub struct Setup {
     pub pair_rule: crate::physics::params::PairRule,
     /// Factor on the pressure of pairs with a merged body.
     pub merged_pressure: f64,
+    /// Capture radius r_c, R0.
+    pub capture_radius: f64,
 }
 
 impl Setup {
@@ -138,6 +140,7 @@ impl Setup {
             neighbours: r.neighbours,
             pair_rule: r.pair_rule,
             merged_pressure: r.merged_pressure,
+            capture_radius: r.capture_radius,
         }
     }
 
@@ -153,6 +156,9 @@ impl Setup {
         }
         if self.merged_pressure != 1.0 {
             text.push_str(&format!(", merged pressure × {}", self.merged_pressure));
+        }
+        if self.capture_radius != super::LEGACY_CAPTURE_RADIUS {
+            text.push_str(&format!(", r_c = {}", self.capture_radius));
         }
         text
     }
@@ -180,6 +186,9 @@ impl Setup {
         if differs(|s| s.merged_pressure.to_string()) {
             parts.push(format!("mp{}", self.merged_pressure));
         }
+        if differs(|s| s.capture_radius.to_string()) {
+            parts.push(format!("rc{}", self.capture_radius));
+        }
         parts.join("-")
     }
 }
@@ -195,6 +204,7 @@ pub fn groups(rows: &[Row]) -> Vec<(Setup, Vec<Row>)> {
             .then(a.neighbours.cmp(&b.neighbours))
             .then((a.pair_rule as u8).cmp(&(b.pair_rule as u8)))
             .then(a.merged_pressure.total_cmp(&b.merged_pressure))
+            .then(a.capture_radius.total_cmp(&b.capture_radius))
     });
     setups.dedup();
     setups
@@ -393,6 +403,7 @@ mod tests {
             pressure_calibration: 0.6,
             pair_rule: crate::physics::params::PairRule::Union,
             merged_pressure: 1.0,
+            capture_radius: crate::studies::sweep::LEGACY_CAPTURE_RADIUS,
             t_end_tff: 4.0,
             object_count: objects,
             largest_share: largest,
