@@ -30,16 +30,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             parallel_from,
             json,
         } => {
-            for &k in &n {
-                anyhow::ensure!(
-                    (2..=100_000).contains(&k),
-                    "--n = {k} is not accepted: 2 to 100000"
-                );
-            }
-            anyhow::ensure!(
-                secs > 0.0 && secs.is_finite(),
-                "--secs = {secs} is not accepted: > 0"
-            );
+            check_timing_args(&n, secs)?;
             let kernel = kernel.unwrap_or_else(Kernel::detect);
             anyhow::ensure!(
                 kernel.available(),
@@ -82,16 +73,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             prefix,
         } => scaling(&n, theta, steps, &prefix)?,
         BenchCommand::Neighbours { n, secs, json } => {
-            for &k in &n {
-                anyhow::ensure!(
-                    (2..=100_000).contains(&k),
-                    "--n = {k} is not accepted: 2 to 100000"
-                );
-            }
-            anyhow::ensure!(
-                secs > 0.0 && secs.is_finite(),
-                "--secs = {secs} is not accepted: > 0"
-            );
+            check_timing_args(&n, secs)?;
             let rows: Vec<_> = n
                 .iter()
                 .map(|&k| larson::studies::bench::neighbour_search_us(k, secs))
@@ -247,6 +229,22 @@ fn print_stages(t: &larson::physics::timers::StageTimers, median: f64) -> anyhow
         "  {:<12} {:>8.4} s (median run {median:.3} s)",
         "sum",
         t.total_secs()
+    );
+    Ok(())
+}
+
+/// Refuses body counts outside 2 to 100 000 and a time budget that is not
+/// positive, naming the value (`bench forces`, `bench neighbours`).
+fn check_timing_args(n: &[usize], secs: f64) -> anyhow::Result<()> {
+    for &k in n {
+        anyhow::ensure!(
+            (2..=100_000).contains(&k),
+            "--n = {k} is not accepted: 2 to 100000"
+        );
+    }
+    anyhow::ensure!(
+        secs > 0.0 && secs.is_finite(),
+        "--secs = {secs} is not accepted: > 0"
     );
     Ok(())
 }

@@ -221,6 +221,8 @@ impl Observer for ThreadedRecorder {
     fn start(&mut self, sim: &Simulation) -> Result<()> {
         let params = RecordedParams::of(&self.label, sim);
         self.send(Message::Static(Box::new(params)))?;
+        // At once, not with the first batch: a file killed early still holds them.
+        self.hand_over()?;
         let system_events = self.system_events(sim);
         self.cadence.decide(
             sim.step_count(),
