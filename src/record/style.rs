@@ -101,6 +101,15 @@ pub fn drawn3(x: [f64; 3]) -> [f64; 3] {
     x.map(drawn)
 }
 
+/// A bound system's orbit as drawn ([`ORBIT_SEGMENTS`] segments), on the
+/// [`DRAWN_QUANTUM`] grid: what both writers draw.
+pub fn drawn_orbit(s: &crate::analysis::systems::System) -> Vec<[f64; 3]> {
+    s.orbit_points(ORBIT_SEGMENTS)
+        .into_iter()
+        .map(drawn3)
+        .collect()
+}
+
 /// Levels of the gas colour scale: one every 1/8 decade of density over
 /// its 6 decades. A particle's colour changes only when its density crosses
 /// a level, so most colours are the bytes of the step before.

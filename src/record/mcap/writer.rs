@@ -233,7 +233,7 @@ impl SnapshotWriter for Writer {
         // Bound systems' orbits, as line lists (segment pairs), by level colour.
         let mut orbits: BTreeMap<Rgb, Vec<Point3>> = BTreeMap::new();
         for s in &snap.systems {
-            let pts = drawn_orbit(s);
+            let pts = style::drawn_orbit(s);
             let list = orbits.entry(style::orbit_color(s.level)).or_default();
             for w in pts.windows(2) {
                 list.extend([p3(w[0]), p3(w[1])]);
@@ -250,7 +250,7 @@ impl SnapshotWriter for Writer {
             let (a, b) = projection.axes;
             let mut lists: BTreeMap<Rgb, Vec<Point3>> = BTreeMap::new();
             for s in &snap.systems {
-                let pts = drawn_orbit(s);
+                let pts = style::drawn_orbit(s);
                 let list = lists.entry(style::orbit_color(s.level)).or_default();
                 for w in pts.windows(2) {
                     list.extend([p3([w[0][a], w[0][b], 0.0]), p3([w[1][a], w[1][b], 0.0])]);
@@ -432,12 +432,4 @@ fn plots_message(snap: &Snapshot) -> serde_json::Value {
 /// [`style::DRAWN_QUANTUM`] grid.
 fn drawn2(a: f64, b: f64) -> [f32; 3] {
     [style::drawn(a) as f32, style::drawn(b) as f32, 0.0]
-}
-
-/// A bound system's orbit as drawn, on the [`style::DRAWN_QUANTUM`] grid.
-fn drawn_orbit(s: &crate::analysis::systems::System) -> Vec<[f64; 3]> {
-    s.orbit_points(style::ORBIT_SEGMENTS)
-        .into_iter()
-        .map(style::drawn3)
-        .collect()
 }

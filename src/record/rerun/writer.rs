@@ -480,15 +480,7 @@ impl Writer {
         let orbits: Vec<(Vec<[f64; 3]>, Rgb)> = snap
             .systems
             .iter()
-            .map(|s| {
-                (
-                    s.orbit_points(style::ORBIT_SEGMENTS)
-                        .into_iter()
-                        .map(style::drawn3)
-                        .collect::<Vec<_>>(),
-                    style::orbit_color(s.level),
-                )
-            })
+            .map(|s| (style::drawn_orbit(s), style::orbit_color(s.level)))
             .filter(|(p, _)| !p.is_empty())
             .collect();
         let r = self.row(names::ORBITS, Kind::Polylines3D, step, t);
