@@ -2,12 +2,9 @@
 //! and the builders of Foxglove's protobuf messages (point clouds, scene
 //! updates of spheres, labels and lines) from the shared drawing vocabulary.
 
-use foxglove::bytes::Bytes;
 use foxglove::messages::{
-    line_primitive, packed_element_field::NumericType, scene_entity_deletion, Color,
-    FrameTransform, FrameTransforms, LinePrimitive, PackedElementField, Point3, PointCloud, Pose,
-    Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, SpherePrimitive, TextPrimitive,
-    Timestamp, Vector3,
+    scene_entity_deletion, Color, FrameTransform, FrameTransforms, Pose, Quaternion, SceneEntity,
+    SceneEntityDeletion, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3,
 };
 use serde::{Deserialize, Serialize};
 
@@ -94,42 +91,6 @@ pub(super) fn rgb(c: Rgb) -> Color {
     }
 }
 
-/// A cloud with float32 x, y, z and packed rgba (uint8 × 4) per point.
-pub(super) fn cloud(
-    ts: Timestamp,
-    frame: &str,
-    points: impl Iterator<Item = ([f32; 3], Rgb)>,
-) -> PointCloud {
-    let mut data = Vec::new();
-    for (p, c) in points {
-        for v in p {
-            data.extend_from_slice(&v.to_le_bytes());
-        }
-        data.extend_from_slice(&[c[0], c[1], c[2], 255]);
-    }
-    let f = |name: &str, offset, t: NumericType| PackedElementField {
-        name: name.into(),
-        offset,
-        r#type: t as i32,
-    };
-    PointCloud {
-        timestamp: Some(ts),
-        frame_id: frame.into(),
-        pose: Some(pose(0.0, 0.0, 0.0)),
-        point_stride: 16,
-        fields: vec![
-            f("x", 0, NumericType::Float32),
-            f("y", 4, NumericType::Float32),
-            f("z", 8, NumericType::Float32),
-            f("red", 12, NumericType::Uint8),
-            f("green", 13, NumericType::Uint8),
-            f("blue", 14, NumericType::Uint8),
-            f("alpha", 15, NumericType::Uint8),
-        ],
-        data: Bytes::from(data),
-    }
-}
-
 /// The transforms that place every view's frame in `world`
 /// ([`style::VIEW_PLACEMENTS`]): written once at t = 0, so a viewer that
 /// resolves frames (Rerun's MCAP importer needs one root to draw anything in
@@ -204,52 +165,6 @@ pub(super) fn bodies_update(
         }],
         entities,
     }
-}
-
-/// Line lists as one scene update (entity id = the topic): one primitive
-/// per colour, so no vertex carries a colour of its own.
-pub(super) fn lines_update(ts: Timestamp, id: &str, lists: Vec<(Rgb, Vec<Point3>)>) -> SceneUpdate {
-    lines_update_in(ts, names::WORLD, id, lists)
-}
-
-/// [`lines_update`] in another frame (the XY and XZ views').
-pub(super) fn lines_update_in(
-    ts: Timestamp,
-    frame: &str,
-    id: &str,
-    lists: Vec<(Rgb, Vec<Point3>)>,
-) -> SceneUpdate {
-    let lines = lists
-        .into_iter()
-        .map(|(color, points)| LinePrimitive {
-            r#type: line_primitive::Type::LineList as i32,
-            pose: Some(pose(0.0, 0.0, 0.0)),
-            thickness: style::LINE_THICKNESS_PX,
-            scale_invariant: true,
-            points,
-            color: Some(rgb(color)),
-            colors: Vec::new(),
-            indices: Vec::new(),
-        })
-        .collect();
-    SceneUpdate {
-        deletions: Vec::new(),
-        entities: vec![SceneEntity {
-            timestamp: Some(ts),
-            frame_id: frame.into(),
-            id: id.into(),
-            lines,
-            ..Default::default()
-        }],
-    }
-}
-
-/// A point at single precision (stored as protobuf doubles): what the
-/// `.rrd` and the point clouds hold, and the low mantissa bytes are zeros
-/// that the chunk compression removes.
-pub(super) fn p3(x: [f64; 3]) -> Point3 {
-    let [x, y, z] = f32_precision(x);
-    Point3 { x, y, z }
 }
 
 /// Coordinates rounded to single precision.

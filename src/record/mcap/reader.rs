@@ -15,7 +15,7 @@ use prost::Message as _;
 
 use super::messages::SummaryMessage;
 
-/// The smallest limit on one record's length, bytes (the writer's chunks are 256 KiB).
+/// The smallest limit on one record's length, bytes (the writer's chunks are 4 MiB).
 const RECORD_LIMIT: usize = 64 << 20;
 use crate::error::{Error, Result};
 use crate::record::names;

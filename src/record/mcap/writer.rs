@@ -7,45 +7,58 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use foxglove::messages::{log, FrameTransforms, Log, Point3, PointCloud, SceneUpdate};
+use foxglove::messages::{log, FrameTransforms, Log, PointCloud, SceneUpdate, Timestamp};
 use foxglove::{
-    Channel, Context, McapCompression, McapWriteOptions, McapWriterHandle, PartialMetadata,
+    Channel, Context, Encode, McapCompression, McapWriteOptions, McapWriterHandle, PartialMetadata,
     RawChannel, Schema,
 };
 use serde::Serialize;
 
 use super::messages::{
-    bodies_update, cloud, lines_update, lines_update_in, mcap_err, p3, timestamp, view_transforms,
-    Energies, SummaryMessage,
+    bodies_update, f32_precision, mcap_err, timestamp, view_transforms, Energies, SummaryMessage,
 };
+use super::proto;
 use crate::error::{Error, Result};
 use crate::record::names;
 use crate::record::snapshot::{BodyView, RecordedParams, Snapshot};
 use crate::record::style::{self, EventLevel, Rgb};
 use crate::record::threaded::SnapshotWriter;
 
+/// The topics. Point clouds and line lists go through raw channels with
+/// Foxglove's schemas, their bytes encoded by [`proto`]; the rest through
+/// the crate's typed channels.
 pub(super) struct Channels {
-    gas: Channel<PointCloud>,
+    gas: Arc<RawChannel>,
     objects: Channel<SceneUpdate>,
-    xy_gas: Channel<PointCloud>,
+    xy_gas: Arc<RawChannel>,
     xy_objects: Channel<SceneUpdate>,
-    xz_gas: Channel<PointCloud>,
+    xz_gas: Arc<RawChannel>,
     xz_objects: Channel<SceneUpdate>,
-    disc_edge: Channel<PointCloud>,
-    disc_face: Channel<PointCloud>,
-    pairs_pressure: Channel<SceneUpdate>,
-    pairs_viscous: Channel<SceneUpdate>,
-    orbits: Channel<SceneUpdate>,
+    disc_edge: Arc<RawChannel>,
+    disc_face: Arc<RawChannel>,
+    pairs_pressure: Arc<RawChannel>,
+    pairs_viscous: Arc<RawChannel>,
+    orbits: Arc<RawChannel>,
     /// The orbits in the XY and XZ frames.
-    orbits_2d: [Channel<SceneUpdate>; 2],
-    accel: [Channel<SceneUpdate>; 3],
+    orbits_2d: [Arc<RawChannel>; 2],
+    accel: [Arc<RawChannel>; 3],
     events: Channel<Log>,
     transforms: Channel<FrameTransforms>,
-    object_points: [Channel<PointCloud>; 3],
+    object_points: [Arc<RawChannel>; 3],
     plots: Arc<RawChannel>,
     summary: Arc<RawChannel>,
     checkpoints: Arc<RawChannel>,
 }
+
+/// Uncompressed bytes a chunk holds before it is compressed and written.
+/// Measured on fig2 every step (`larson bench record --format mcap`, 2-core
+/// Xeon with AVX-512, one sitting, two runs each): 256 KiB 80.9 MB and
+/// 2.14–2.29 s; 1 MiB 68.0 MB, 1.87–2.13 s; 4 MiB 64.7 MB, 1.46–1.67 s;
+/// 16 MiB 63.8 MB, 1.25 s. Zstandard finds more of a step's bytes in the
+/// steps before within one chunk. 4 MiB keeps most of the gain and bounds
+/// what a killed run (SIGKILL, power loss) loses to about 90 steps of fig2:
+/// the chunk being filled (SIGTERM and Ctrl-C close the file properly).
+const CHUNK_BYTES: u64 = 4 << 20;
 
 pub(super) struct Writer {
     path: PathBuf,
@@ -57,6 +70,11 @@ pub(super) struct Writer {
     /// The frame transforms are still to be written (at the first step's
     /// time, so a branch's timeline starts at its first step, not at 0).
     transforms_due: bool,
+    /// A message's bytes, kept from one message to the next.
+    buf: Vec<u8>,
+    /// Line-list points by colour, kept from one step to the next (a
+    /// colour with no points this step is left out of the message).
+    lists: BTreeMap<Rgb, Vec<[f64; 3]>>,
 }
 
 impl Writer {
@@ -68,7 +86,7 @@ impl Writer {
         let context = Context::new();
         let options = McapWriteOptions::new()
             .compression(Some(McapCompression::Zstd))
-            .chunk_size(Some(256 * 1024))
+            .chunk_size(Some(CHUNK_BYTES))
             .compression_level(1);
         let handle = context
             .mcap_writer_with_options(options)
@@ -86,33 +104,46 @@ impl Writer {
                 .build_raw()
                 .map_err(|e| mcap_err(path, e))
         };
+        // A raw channel with the schema and encoding of Foxglove's message T.
+        fn raw<T: Encode>(
+            context: &Arc<Context>,
+            topic: &str,
+            path: &Path,
+        ) -> Result<Arc<RawChannel>> {
+            let mut builder = context
+                .channel_builder(topic)
+                .message_encoding(T::get_message_encoding());
+            if let Some(schema) = T::get_schema() {
+                builder = builder.schema(schema);
+            }
+            builder.build_raw().map_err(|e| mcap_err(path, e))
+        }
+        let cloud = |topic| raw::<PointCloud>(&context, topic, path);
+        let lines = |topic| raw::<SceneUpdate>(&context, topic, path);
         let channels = Channels {
-            gas: context.channel_builder(names::GAS).build(),
+            gas: cloud(names::GAS)?,
             objects: context.channel_builder(names::OBJECTS).build(),
-            xy_gas: context.channel_builder(names::XY_GAS).build(),
+            xy_gas: cloud(names::XY_GAS)?,
             xy_objects: context.channel_builder(names::XY_OBJECTS).build(),
-            xz_gas: context.channel_builder(names::XZ_GAS).build(),
+            xz_gas: cloud(names::XZ_GAS)?,
             xz_objects: context.channel_builder(names::XZ_OBJECTS).build(),
-            disc_edge: context.channel_builder(names::DISC_EDGE_ON_MEMBERS).build(),
-            disc_face: context.channel_builder(names::DISC_FACE_ON_MEMBERS).build(),
-            pairs_pressure: context.channel_builder(names::PAIRS_PRESSURE).build(),
-            pairs_viscous: context.channel_builder(names::PAIRS_VISCOUS).build(),
-            orbits: context.channel_builder(names::ORBITS).build(),
-            orbits_2d: [
-                context.channel_builder(names::XY_ORBITS).build(),
-                context.channel_builder(names::XZ_ORBITS).build(),
-            ],
+            disc_edge: cloud(names::DISC_EDGE_ON_MEMBERS)?,
+            disc_face: cloud(names::DISC_FACE_ON_MEMBERS)?,
+            pairs_pressure: lines(names::PAIRS_PRESSURE)?,
+            pairs_viscous: lines(names::PAIRS_VISCOUS)?,
+            orbits: lines(names::ORBITS)?,
+            orbits_2d: [lines(names::XY_ORBITS)?, lines(names::XZ_ORBITS)?],
             accel: [
-                context.channel_builder(names::ACCEL_GRAVITY).build(),
-                context.channel_builder(names::ACCEL_PRESSURE).build(),
-                context.channel_builder(names::ACCEL_VISCOSITY).build(),
+                lines(names::ACCEL_GRAVITY)?,
+                lines(names::ACCEL_PRESSURE)?,
+                lines(names::ACCEL_VISCOSITY)?,
             ],
             events: context.channel_builder(names::EVENTS).build(),
             transforms: context.channel_builder(names::TRANSFORMS).build(),
             object_points: [
-                context.channel_builder(names::OBJECT_POINTS).build(),
-                context.channel_builder(names::XY_OBJECT_POINTS).build(),
-                context.channel_builder(names::XZ_OBJECT_POINTS).build(),
+                cloud(names::OBJECT_POINTS)?,
+                cloud(names::XY_OBJECT_POINTS)?,
+                cloud(names::XZ_OBJECT_POINTS)?,
             ],
             plots: json(names::PLOTS, "larson.Plots")?,
             summary: json(names::SUMMARY, "larson.Summary")?,
@@ -125,6 +156,8 @@ impl Writer {
             channels,
             transforms_due: true,
             force_diagnostics,
+            buf: Vec::new(),
+            lists: BTreeMap::new(),
         })
     }
 
@@ -153,25 +186,30 @@ impl SnapshotWriter for Writer {
     }
 
     fn write_step(&mut self, snap: &Snapshot) -> Result<()> {
-        let (ns, ts) = timestamp(snap.time_tff);
+        let t = timestamp(snap.time_tff);
+        let (ns, ts) = t;
         if std::mem::take(&mut self.transforms_due) {
             // Static for every later step (latest-at), placed at the first.
             self.channels
                 .transforms
                 .log_with_time(&view_transforms(), ns);
         }
-        let ch = &self.channels;
+        let Self {
+            channels: ch,
+            buf,
+            lists,
+            ..
+        } = self;
         let f32s = |x: [f64; 3]| [x[0] as f32, x[1] as f32, x[2] as f32];
-        ch.gas.log_with_time(
-            &cloud(
-                ts,
-                names::WORLD,
-                snap.gas
-                    .iter()
-                    .zip(&snap.gas_colors)
-                    .map(|(p, c)| (f32s(*p), *c)),
-            ),
-            ns,
+        send_cloud(
+            buf,
+            &ch.gas,
+            t,
+            names::WORLD,
+            snap.gas
+                .iter()
+                .zip(&snap.gas_colors)
+                .map(|(p, c)| (f32s(*p), *c)),
         );
         ch.objects
             .log_with_time(&bodies_update(ts, names::WORLD, &snap.bodies, |p| *p), ns);
@@ -196,7 +234,7 @@ impl SnapshotWriter for Writer {
                 };
                 (xyz, style::BODY_POINT)
             });
-            channel.log_with_time(&cloud(ts, frame, points), ns);
+            send_cloud(buf, channel, t, frame, points);
         }
         let grey = style::PROJECTED_GAS;
         for (projection, gas, objects) in [
@@ -204,13 +242,12 @@ impl SnapshotWriter for Writer {
             (names::PROJECTIONS[1], &ch.xz_gas, &ch.xz_objects),
         ] {
             let (frame, (a, b)) = (projection.frame, projection.axes);
-            gas.log_with_time(
-                &cloud(
-                    ts,
-                    frame,
-                    snap.gas.iter().map(|p| (drawn2(p[a], p[b]), grey)),
-                ),
-                ns,
+            send_cloud(
+                buf,
+                gas,
+                t,
+                frame,
+                snap.gas.iter().map(|p| (drawn2(p[a], p[b]), grey)),
             );
             objects.log_with_time(
                 &bodies_update(ts, frame, &snap.bodies, |p| [p[a], p[b], 0.0]),
@@ -225,41 +262,40 @@ impl SnapshotWriter for Writer {
             (&ch.disc_edge, names::DISC_EDGE_ON_FRAME, edge),
             (&ch.disc_face, names::DISC_FACE_ON_FRAME, face),
         ] {
-            channel.log_with_time(
-                &cloud(ts, frame, pts.iter().map(|p| (drawn2(p[0], p[1]), grey))),
-                ns,
+            send_cloud(
+                buf,
+                channel,
+                t,
+                frame,
+                pts.iter().map(|p| (drawn2(p[0], p[1]), grey)),
             );
         }
-        // Bound systems' orbits, as line lists (segment pairs), by level colour.
-        let mut orbits: BTreeMap<Rgb, Vec<Point3>> = BTreeMap::new();
+        // Bound systems' orbits, as line lists (segment pairs), by level
+        // colour: in 3D, then in the XY and XZ frames.
         for s in &snap.systems {
             let pts = style::drawn_orbit(s);
-            let list = orbits.entry(style::orbit_color(s.level)).or_default();
+            let list = lists.entry(style::orbit_color(s.level)).or_default();
             for w in pts.windows(2) {
-                list.extend([p3(w[0]), p3(w[1])]);
+                list.extend([f32_precision(w[0]), f32_precision(w[1])]);
             }
         }
-        ch.orbits.log_with_time(
-            &lines_update(ts, names::ORBITS, orbits.into_iter().collect()),
-            ns,
-        );
+        send_lines(buf, lists, &ch.orbits, t, names::WORLD, names::ORBITS);
         for (channel, (projection, id)) in ch.orbits_2d.iter().zip([
             (names::PROJECTIONS[0], names::XY_ORBITS),
             (names::PROJECTIONS[1], names::XZ_ORBITS),
         ]) {
             let (a, b) = projection.axes;
-            let mut lists: BTreeMap<Rgb, Vec<Point3>> = BTreeMap::new();
             for s in &snap.systems {
                 let pts = style::drawn_orbit(s);
                 let list = lists.entry(style::orbit_color(s.level)).or_default();
                 for w in pts.windows(2) {
-                    list.extend([p3([w[0][a], w[0][b], 0.0]), p3([w[1][a], w[1][b], 0.0])]);
+                    list.extend([
+                        f32_precision([w[0][a], w[0][b], 0.0]),
+                        f32_precision([w[1][a], w[1][b], 0.0]),
+                    ]);
                 }
             }
-            channel.log_with_time(
-                &lines_update_in(ts, projection.frame, id, lists.into_iter().collect()),
-                ns,
-            );
+            send_lines(buf, lists, channel, t, projection.frame, id);
         }
         if self.force_diagnostics {
             let max_force = snap.pairs.iter().map(|p| p.force).fold(0.0, f64::max);
@@ -267,26 +303,28 @@ impl SnapshotWriter for Writer {
                 .into_iter()
                 .zip([&ch.pairs_pressure, &ch.pairs_viscous])
             {
-                let mut lists: BTreeMap<Rgb, Vec<Point3>> = BTreeMap::new();
                 for p in snap.pairs.iter().filter(|p| p.viscous == viscous) {
                     let c = style::pair_color(base, p.force, max_force);
-                    lists.entry(c).or_default().extend([p3(p.a), p3(p.b)]);
+                    lists
+                        .entry(c)
+                        .or_default()
+                        .extend([f32_precision(p.a), f32_precision(p.b)]);
                 }
-                channel.log_with_time(&lines_update(ts, id, lists.into_iter().collect()), ns);
+                send_lines(buf, lists, channel, t, names::WORLD, id);
             }
             if let Some(a) = &snap.arrows {
                 let fields = [&a.gravity, &a.pressure, &a.viscosity];
                 for ((field, (id, color)), channel) in
                     fields.iter().zip(style::ACCELERATIONS).zip(&ch.accel)
                 {
-                    let mut points = Vec::new();
+                    let points = lists.entry(color).or_default();
                     for (v, o) in field.iter().zip(&a.origins) {
                         if *v != [0.0; 3] {
-                            points.push(p3(*o));
-                            points.push(p3([o[0] + v[0], o[1] + v[1], o[2] + v[2]]));
+                            points.push(f32_precision(*o));
+                            points.push(f32_precision([o[0] + v[0], o[1] + v[1], o[2] + v[2]]));
                         }
                     }
-                    channel.log_with_time(&lines_update(ts, id, vec![(color, points)]), ns);
+                    send_lines(buf, lists, channel, t, names::WORLD, id);
                 }
             }
         }
@@ -388,6 +426,41 @@ impl SnapshotWriter for Writer {
         let path = self.path.clone();
         self.handle.close().map_err(|e| mcap_err(&path, e))?;
         Ok(())
+    }
+}
+
+/// A point cloud in `frame` on `channel`, encoded in `buf`.
+fn send_cloud(
+    buf: &mut Vec<u8>,
+    channel: &RawChannel,
+    (ns, ts): (u64, Timestamp),
+    frame: &str,
+    points: impl ExactSizeIterator<Item = ([f32; 3], Rgb)>,
+) {
+    proto::cloud(buf, ts, frame, points);
+    channel.log_with_meta(buf, PartialMetadata::with_log_time(ns));
+}
+
+/// `lists` as one line-list scene update (entity `id`) in `frame` on
+/// `channel`, encoded in `buf`; the lists are left empty (their colours
+/// kept, and left out of the next message while empty).
+fn send_lines(
+    buf: &mut Vec<u8>,
+    lists: &mut BTreeMap<Rgb, Vec<[f64; 3]>>,
+    channel: &RawChannel,
+    (ns, ts): (u64, Timestamp),
+    frame: &str,
+    id: &str,
+) {
+    let nonempty: Vec<(Rgb, &[[f64; 3]])> = lists
+        .iter()
+        .filter(|(_, v)| !v.is_empty())
+        .map(|(c, v)| (*c, v.as_slice()))
+        .collect();
+    proto::line_lists(buf, ts, frame, id, &nonempty);
+    channel.log_with_meta(buf, PartialMetadata::with_log_time(ns));
+    for v in lists.values_mut() {
+        v.clear();
     }
 }
 
