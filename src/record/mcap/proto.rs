@@ -12,6 +12,7 @@
 //! a `Point3` of at most three doubles), and a nested message's length is
 //! put in front of it once it is written.
 
+use foxglove::messages::line_primitive::Type as LineType;
 use foxglove::messages::packed_element_field::NumericType;
 use foxglove::messages::Timestamp;
 
@@ -115,26 +116,25 @@ fn point3(buf: &mut Vec<u8>, field: u32, p: [f64; 3]) {
 }
 
 /// A `foxglove.SceneUpdate` of one entity (id `id`, in `frame`) holding one
-/// line list per colour: the bytes of prost's encoding of that message, into `buf` (cleared first).
-pub(super) fn line_lists(
+/// line primitive of type `kind` per entry of `lines` (its colour and
+/// points): the bytes of prost's encoding of that message, into `buf`
+/// (cleared first).
+pub(super) fn lines(
     buf: &mut Vec<u8>,
     ts: Timestamp,
     frame: &str,
     id: &str,
-    lists: &[(Rgb, &[[f64; 3]])],
+    kind: LineType,
+    lines: &[(Rgb, &[[f64; 3]])],
 ) {
     buf.clear();
     nested(buf, 2, |e| {
         timestamp(e, 1, ts);
         string(e, 2, frame);
         string(e, 3, id);
-        for (c, points) in lists {
+        for (c, points) in lines {
             nested(e, 11, |l| {
-                uint(
-                    l,
-                    1,
-                    foxglove::messages::line_primitive::Type::LineList as u64,
-                );
+                uint(l, 1, kind as u64);
                 identity_pose(l, 2);
                 double(l, 3, style::LINE_THICKNESS_PX);
                 uint(l, 4, 1);
@@ -200,8 +200,7 @@ mod tests {
     use crate::record::mcap::messages::{f32_precision, pose, rgb};
     use foxglove::bytes::Bytes;
     use foxglove::messages::{
-        line_primitive, LinePrimitive, PackedElementField, Point3, PointCloud, SceneEntity,
-        SceneUpdate,
+        LinePrimitive, PackedElementField, Point3, PointCloud, SceneEntity, SceneUpdate,
     };
     use prost::Message;
 
@@ -242,18 +241,19 @@ mod tests {
         }
     }
 
-    /// [`line_lists`]' message built from `foxglove`'s types, as the writer
+    /// [`lines`]' message built from `foxglove`'s types, as the writer
     /// built it before, for prost to encode: the reference.
     fn prost_lines(
         ts: Timestamp,
         frame: &str,
         id: &str,
+        kind: LineType,
         lists: Vec<(Rgb, Vec<Point3>)>,
     ) -> SceneUpdate {
         let lines = lists
             .into_iter()
             .map(|(color, points)| LinePrimitive {
-                r#type: line_primitive::Type::LineList as i32,
+                r#type: kind as i32,
                 pose: Some(pose(0.0, 0.0, 0.0)),
                 thickness: style::LINE_THICKNESS_PX,
                 scale_invariant: true,
@@ -310,7 +310,7 @@ mod tests {
     }
 
     #[test]
-    fn line_lists_are_prosts_bytes() {
+    fn lines_are_prosts_bytes() {
         let mut buf = Vec::new();
         for (seed, (sizes, sec, nsec)) in [
             (vec![], 0, 0),
@@ -333,15 +333,17 @@ mod tests {
                     )
                 })
                 .collect();
-            for (frame, id) in [
-                ("world", "world/pairs/pressure"),
-                ("", ""),
-                ("xy", "xy/orbits"),
+            for (frame, id, kind) in [
+                ("world", "world/pairs/pressure", LineType::LineList),
+                ("", "", LineType::LineList),
+                ("xy", "xy/orbits", LineType::LineStrip),
+                ("world", "world/orbits", LineType::LineLoop),
             ] {
                 let reference = prost_lines(
                     ts,
                     frame,
                     id,
+                    kind,
                     lists
                         .iter()
                         .map(|(c, v)| (*c, v.iter().map(|p| p3(*p)).collect()))
@@ -350,7 +352,7 @@ mod tests {
                 .encode_to_vec();
                 let borrowed: Vec<(Rgb, &[[f64; 3]])> =
                     lists.iter().map(|(c, v)| (*c, v.as_slice())).collect();
-                line_lists(&mut buf, ts, frame, id, &borrowed);
+                lines(&mut buf, ts, frame, id, kind, &borrowed);
                 assert_eq!(buf, reference, "sizes {sizes:?}, frame {frame:?}");
             }
         }

@@ -7,6 +7,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use foxglove::messages::line_primitive::Type as LineType;
 use foxglove::messages::{log, FrameTransforms, Log, PointCloud, SceneUpdate, Timestamp};
 use foxglove::{
     Channel, Context, Encode, McapCompression, McapWriteOptions, McapWriterHandle, PartialMetadata,
@@ -75,6 +76,8 @@ pub(super) struct Writer {
     /// Line-list points by colour, kept from one step to the next (a
     /// colour with no points this step is left out of the message).
     lists: BTreeMap<Rgb, Vec<[f64; 3]>>,
+    /// The orbits' line strips, one a system, kept likewise.
+    strips: Vec<(Rgb, Vec<[f64; 3]>)>,
 }
 
 impl Writer {
@@ -158,6 +161,7 @@ impl Writer {
             force_diagnostics,
             buf: Vec::new(),
             lists: BTreeMap::new(),
+            strips: Vec::new(),
         })
     }
 
@@ -198,6 +202,7 @@ impl SnapshotWriter for Writer {
             channels: ch,
             buf,
             lists,
+            strips,
             ..
         } = self;
         let f32s = |x: [f64; 3]| [x[0] as f32, x[1] as f32, x[2] as f32];
@@ -270,32 +275,41 @@ impl SnapshotWriter for Writer {
                 pts.iter().map(|p| (drawn2(p[0], p[1]), grey)),
             );
         }
-        // Bound systems' orbits, as line lists (segment pairs), by level
-        // colour: in 3D, then in the XY and XZ frames.
-        for s in &snap.systems {
-            let pts = style::drawn_orbit(s);
-            let list = lists.entry(style::orbit_color(s.level)).or_default();
-            for w in pts.windows(2) {
-                list.extend([f32_precision(w[0]), f32_precision(w[1])]);
+        // Bound systems' orbits, one line strip each in its level's colour:
+        // in 3D, then in the XY and XZ frames.
+        let orbits: Vec<_> = snap
+            .systems
+            .iter()
+            .map(|s| (style::orbit_color(s.level), style::drawn_orbit(s)))
+            .collect();
+        for (channel, frame, id, axes) in [
+            (&ch.orbits, names::WORLD, names::ORBITS, None),
+            (
+                &ch.orbits_2d[0],
+                names::PROJECTIONS[0].frame,
+                names::XY_ORBITS,
+                Some(names::PROJECTIONS[0].axes),
+            ),
+            (
+                &ch.orbits_2d[1],
+                names::PROJECTIONS[1].frame,
+                names::XZ_ORBITS,
+                Some(names::PROJECTIONS[1].axes),
+            ),
+        ] {
+            strips.resize_with(orbits.len(), Default::default);
+            for ((color, points), (c, orbit)) in strips.iter_mut().zip(&orbits) {
+                *color = *c;
+                points.clear();
+                points.extend(orbit.iter().map(|p| match axes {
+                    None => f32_precision(*p),
+                    Some((a, b)) => f32_precision([p[a], p[b], 0.0]),
+                }));
             }
-        }
-        send_lines(buf, lists, &ch.orbits, t, names::WORLD, names::ORBITS);
-        for (channel, (projection, id)) in ch.orbits_2d.iter().zip([
-            (names::PROJECTIONS[0], names::XY_ORBITS),
-            (names::PROJECTIONS[1], names::XZ_ORBITS),
-        ]) {
-            let (a, b) = projection.axes;
-            for s in &snap.systems {
-                let pts = style::drawn_orbit(s);
-                let list = lists.entry(style::orbit_color(s.level)).or_default();
-                for w in pts.windows(2) {
-                    list.extend([
-                        f32_precision([w[0][a], w[0][b], 0.0]),
-                        f32_precision([w[1][a], w[1][b], 0.0]),
-                    ]);
-                }
-            }
-            send_lines(buf, lists, channel, t, projection.frame, id);
+            let lines: Vec<(Rgb, &[[f64; 3]])> =
+                strips.iter().map(|(c, v)| (*c, v.as_slice())).collect();
+            proto::lines(buf, ts, frame, id, LineType::LineStrip, &lines);
+            channel.log_with_meta(buf, PartialMetadata::with_log_time(ns));
         }
         if self.force_diagnostics {
             let max_force = snap.pairs.iter().map(|p| p.force).fold(0.0, f64::max);
@@ -457,7 +471,7 @@ fn send_lines(
         .filter(|(_, v)| !v.is_empty())
         .map(|(c, v)| (*c, v.as_slice()))
         .collect();
-    proto::line_lists(buf, ts, frame, id, &nonempty);
+    proto::lines(buf, ts, frame, id, LineType::LineList, &nonempty);
     channel.log_with_meta(buf, PartialMetadata::with_log_time(ns));
     for v in lists.values_mut() {
         v.clear();
