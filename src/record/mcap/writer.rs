@@ -56,10 +56,15 @@ pub(super) struct Channels {
 /// Xeon with AVX-512, one sitting, two runs each): 256 KiB 80.9 MB and
 /// 2.14–2.29 s; 1 MiB 68.0 MB, 1.87–2.13 s; 4 MiB 64.7 MB, 1.46–1.67 s;
 /// 16 MiB 63.8 MB, 1.25 s. Zstandard finds more of a step's bytes in the
-/// steps before within one chunk. 4 MiB keeps most of the gain and bounds
-/// what a killed run (SIGKILL, power loss) loses to about 90 steps of fig2:
-/// the chunk being filled (SIGTERM and Ctrl-C close the file properly).
+/// steps before within one chunk.
 const CHUNK_BYTES: u64 = 4 << 20;
+
+/// Recorded steps after which the chunk is finished and the file flushed
+/// whatever its size (a checkpoint finishes one too), so a killed run (SIGKILL, power loss; SIGTERM and
+/// Ctrl-C close the file properly) loses at most this many recorded steps,
+/// and a sparse recording (`--log-every 50`) is not one chunk that a cut
+/// anywhere makes unreadable. About 2.8 MB of fig2 at every step.
+const CHUNK_STEPS: u32 = 64;
 
 pub(super) struct Writer {
     path: PathBuf,
@@ -71,6 +76,8 @@ pub(super) struct Writer {
     /// The frame transforms are still to be written (at the first step's
     /// time, so a branch's timeline starts at its first step, not at 0).
     transforms_due: bool,
+    /// Steps written into the chunk being filled.
+    steps_in_chunk: u32,
     /// A message's bytes, kept from one message to the next.
     buf: Vec<u8>,
     /// Line-list points by colour, kept from one step to the next (a
@@ -158,6 +165,7 @@ impl Writer {
             handle,
             channels,
             transforms_due: true,
+            steps_in_chunk: 0,
             force_diagnostics,
             buf: Vec::new(),
             lists: BTreeMap::new(),
@@ -401,7 +409,13 @@ impl SnapshotWriter for Writer {
             systems: snap.systems.clone(),
             system_events: snap.system_events.clone(),
         };
-        self.json(&self.channels.summary, &summary, ns)
+        self.json(&self.channels.summary, &summary, ns)?;
+        self.steps_in_chunk += 1;
+        if self.steps_in_chunk >= CHUNK_STEPS {
+            self.steps_in_chunk = 0;
+            self.handle.flush().map_err(|e| mcap_err(&self.path, e))?;
+        }
+        Ok(())
     }
 
     fn write_checkpoint(
@@ -418,7 +432,11 @@ impl SnapshotWriter for Writer {
             "checksum": checksum.to_string(),
             "checkpoint": json,
         });
-        self.json(&self.channels.checkpoints, &message, ns)
+        self.json(&self.channels.checkpoints, &message, ns)?;
+        // The chunk ends with it, so the last checkpoint (where a crashed
+        // run branches from) is on disk once written.
+        self.steps_in_chunk = 0;
+        self.handle.flush().map_err(|e| mcap_err(&self.path, e))
     }
 
     fn write_warning(&mut self, _step: u64, time_tff: f64, text: &str) -> Result<()> {
