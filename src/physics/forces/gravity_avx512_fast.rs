@@ -11,7 +11,12 @@
 //!   trip through single precision;
 //! - a row's own sums in eight-lane accumulators, reduced once per row;
 //! - the row's tail in one masked pass instead of a four-lane chunk and
-//!   scalar lanes.
+//!   scalar lanes;
+//! - two rows a pass over aligned lines, so each line of the sinks is loaded
+//!   and stored once for both (the same sums in the same order as one row a
+//!   pass, tested to the bit): 0.852–0.887 against 0.862–1.33 ns a pair at
+//!   N = 1000 on one thread, alternately in one sitting (`larson bench
+//!   forces`), where nbk.c's best read 0.69–1.09.
 //!
 //! So its results differ from the AVX2 kernel's in the last bits (tested to
 //! 1e-12 against the scalar reference), and a chaotic run with it diverges
@@ -158,8 +163,22 @@ mod x86 {
         }
     }
 
-    /// The rows: sources j from i + 1, sixteen a pass in two interleaved
-    /// chains, the head and tail masked.
+    /// The lanes of the line at `j` from `start` on and below `n`.
+    #[inline]
+    fn lanes(j: usize, start: usize, n: usize) -> __mmask8 {
+        let head: __mmask8 = if start <= j {
+            0xff
+        } else if start - j >= 8 {
+            0
+        } else {
+            0xff << (start - j)
+        };
+        let left = n - j;
+        head & if left >= 8 { 0xff } else { (1u8 << left) - 1 }
+    }
+
+    /// The rows, two at a time ([`two_rows`]; the last alone if the range
+    /// holds an odd number).
     ///
     /// # Safety
     /// The CPU must support AVX-512F and FMA.
@@ -169,6 +188,39 @@ mod x86 {
         assert!(src.y.len() == n && src.z.len() == n && src.m.len() == n);
         assert!(out.ax.len() == n && out.ay.len() == n && out.az.len() == n);
         assert!(range.end <= n);
+        let mut potential = 0.0;
+        let mut i = range.start;
+        while i < range.end {
+            let both = i + 1 < range.end;
+            // SAFETY: the CPU supports AVX-512F and FMA (the caller's
+            // contract); i (and i + 1 when both) are rows below n.
+            unsafe { two_rows(&src, i, both, out, &mut potential) };
+            i += if both { 2 } else { 1 };
+        }
+        potential
+    }
+
+    /// Row i, and row k = i + 1 if `both`, their share of W taken from
+    /// `potential` in row order, in one pass over the sources'
+    /// lines from i + 1 (at multiples of eight, the heads masked): each line
+    /// of the sinks is loaded once, takes row i's pairs and then row k's,
+    /// and is stored once. Every sum takes its terms in the order of one row
+    /// after the other (a sink at j takes row i's term, then row k's; a
+    /// row's own sums go line by line), so the results are those of the
+    /// rows one at a time, with half the sinks' loads and stores.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F and FMA; i < n, and i + 1 < n if `both`.
+    #[inline]
+    #[target_feature(enable = "avx512f,fma")]
+    pub(super) unsafe fn two_rows(
+        src: &Sources,
+        i: usize,
+        both: bool,
+        out: &mut Sinks,
+        potential: &mut f64,
+    ) {
+        let n = src.x.len();
         let eps2 = _mm512_set1_pd(src.eps2);
         // The sinks padded to whole 64-byte lines (see [`sub`]).
         let sinks = (
@@ -176,52 +228,168 @@ mod x86 {
             out.ay.padded_mut_ptr(),
             out.az.padded_mut_ptr(),
         );
-        let mut potential = 0.0;
-        for i in range {
-            let bi = (
-                _mm512_set1_pd(src.x[i]),
-                _mm512_set1_pd(src.y[i]),
-                _mm512_set1_pd(src.z[i]),
-                _mm512_set1_pd(src.m[i]),
-            );
-            // The row's sums: a_x, a_y, a_z and m_j / r.
-            let mut acc = [_mm512_setzero_pd(); 4];
-            // j from i + 1, in vectors at multiples of eight (the head masked):
-            // every row then loads and stores the sinks at the same offsets,
-            // so a row's loads meet the previous row's stores whole.
-            let mut j = (i + 1) & !7;
-            let mut head: __mmask8 = 0xff << ((i + 1) - j);
-            while j < n {
-                let left = n - j;
-                let ka: __mmask8 = head & if left >= 8 { 0xff } else { (1u8 << left) - 1 };
-                head = 0xff;
-                // SAFETY: j < n and the masks keep source lanes below n only;
-                // j is a multiple of 8, so the sinks' line at j (and at j + 8
-                // when more than 8 lanes are left) lies within their padding.
-                unsafe {
-                    if left > 8 {
-                        let kb: __mmask8 = if left >= 16 {
-                            0xff
-                        } else {
-                            (1u8 << (left - 8)) - 1
-                        };
-                        let a = pairs(&src, j, ka, bi, eps2);
-                        let b = pairs(&src, j + 8, kb, bi, eps2);
-                        apply(&a, j, &mut acc, sinks);
-                        apply(&b, j + 8, &mut acc, sinks);
-                        j += 16;
-                    } else {
-                        let a = pairs(&src, j, ka, bi, eps2);
-                        apply(&a, j, &mut acc, sinks);
-                        j += 8;
-                    }
+        let body = |b: usize| {
+            (
+                _mm512_set1_pd(src.x[b]),
+                _mm512_set1_pd(src.y[b]),
+                _mm512_set1_pd(src.z[b]),
+                _mm512_set1_pd(src.m[b]),
+            )
+        };
+        let k = i + 1;
+        let (bi, bk) = (body(i), if both { body(k) } else { body(i) });
+        // The rows' sums: a_x, a_y, a_z and m_j / r.
+        let mut acc_i = [_mm512_setzero_pd(); 4];
+        let mut acc_k = [_mm512_setzero_pd(); 4];
+        let mut j = (i + 1) & !7;
+        while j < n {
+            let ki = lanes(j, i + 1, n);
+            let kk = if both { lanes(j, k + 1, n) } else { 0 };
+            // SAFETY: j < n and the masks keep source lanes below n only; j
+            // is a multiple of 8, so the sinks' line at j lies within their
+            // padding.
+            unsafe {
+                let a = pairs(src, j, ki, bi, eps2);
+                if kk == 0 {
+                    apply(&a, j, &mut acc_i, sinks);
+                } else {
+                    let b = pairs(src, j, kk, bk, eps2);
+                    apply2(&a, &b, j, (&mut acc_i, &mut acc_k), sinks);
                 }
             }
-            out.ax[i] += _mm512_reduce_add_pd(acc[0]);
-            out.ay[i] += _mm512_reduce_add_pd(acc[1]);
-            out.az[i] += _mm512_reduce_add_pd(acc[2]);
-            potential -= src.m[i] * _mm512_reduce_add_pd(acc[3]);
+            j += 8;
         }
-        potential
+        for (row, acc) in [(i, &acc_i), (k, &acc_k)]
+            .into_iter()
+            .take(1 + both as usize)
+        {
+            out.ax[row] += _mm512_reduce_add_pd(acc[0]);
+            out.ay[row] += _mm512_reduce_add_pd(acc[1]);
+            out.az[row] += _mm512_reduce_add_pd(acc[2]);
+            *potential -= src.m[row] * _mm512_reduce_add_pd(acc[3]);
+        }
+    }
+
+    /// [`apply`] of two rows' pairs `a` and `b` on the line at `j`: each
+    /// sink line loaded once, `a`'s term taken before `b`'s, stored once.
+    ///
+    /// # Safety
+    /// As [`sub`], for each of the three sinks.
+    #[inline]
+    #[target_feature(enable = "avx512f,fma")]
+    unsafe fn apply2(
+        a: &Pairs,
+        b: &Pairs,
+        j: usize,
+        (acc_a, acc_b): (&mut [__m512d; 4], &mut [__m512d; 4]),
+        (px, py, pz): (*mut f64, *mut f64, *mut f64),
+    ) {
+        for (p, acc) in [(a, &mut *acc_a), (b, &mut *acc_b)] {
+            acc[0] = _mm512_fmadd_pd(p.fj, p.dx, acc[0]);
+            acc[1] = _mm512_fmadd_pd(p.fj, p.dy, acc[1]);
+            acc[2] = _mm512_fmadd_pd(p.fj, p.dz, acc[2]);
+            acc[3] = _mm512_add_pd(acc[3], p.pot);
+        }
+        // SAFETY: the caller's contract.
+        unsafe {
+            for (s, da, db) in [(px, a.dx, b.dx), (py, a.dy, b.dy), (pz, a.dz, b.dz)] {
+                let line = s.add(j);
+                let v = _mm512_fnmadd_pd(a.fi, da, _mm512_load_pd(line));
+                _mm512_store_pd(line, _mm512_fnmadd_pd(b.fi, db, v));
+            }
+        }
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::physics::forces::gravity::Sinks;
+
+    /// `n` bodies of a seeded cloud, some of them at the same place.
+    fn cloud(n: usize, seed: u64) -> [Vec<f64>; 4] {
+        let mut s = seed;
+        let mut next = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut c: [Vec<f64>; 4] = Default::default();
+        for b in 0..n {
+            let p = if b % 7 == 3 && b > 0 {
+                [c[0][b - 1], c[1][b - 1], c[2][b - 1]]
+            } else {
+                [next() - 0.5, next() - 0.5, next() - 0.5]
+            };
+            for (v, x) in c.iter_mut().zip(p) {
+                v.push(x);
+            }
+            c[3].push(0.5 + next());
+        }
+        c
+    }
+
+    fn sinks(n: usize) -> Sinks {
+        let mut s = Sinks::default();
+        for v in [&mut s.ax, &mut s.ay, &mut s.az] {
+            v.resize(n, 0.0);
+        }
+        s
+    }
+
+    /// Two rows a pass give every sum, bit for bit, that one row a pass
+    /// gives (the same terms in the same order), over whole and partial
+    /// ranges of rows (the parallel blocks' ranges), odd and even, with and
+    /// without softening. Without AVX-512 there is nothing to compare.
+    #[test]
+    fn two_rows_a_pass_are_one_row_a_pass_bit_for_bit() {
+        if !available() {
+            return;
+        }
+        let mut compared = 0;
+        for n in [1usize, 2, 3, 7, 8, 9, 10, 15, 16, 17, 40, 150, 333, 1000] {
+            let [x, y, z, m] = cloud(n, n as u64);
+            for eps2 in [0.0, 1e-4] {
+                let src = Sources {
+                    x: &x,
+                    y: &y,
+                    z: &z,
+                    m: &m,
+                    eps2,
+                };
+                for range in [0..n, 1..n, 0..n / 2, n / 3..n, n / 2..n / 2 + 1] {
+                    let (mut pairs, mut single) = (sinks(n), sinks(n));
+                    // SAFETY: the CPU runs AVX-512F and FMA (checked above).
+                    let w_pairs = unsafe { x86::rows(src, range.clone(), &mut pairs) };
+                    let mut w_single = 0.0;
+                    for i in range.clone() {
+                        // SAFETY: as above; i < n.
+                        unsafe { x86::two_rows(&src, i, false, &mut single, &mut w_single) };
+                    }
+                    assert!(
+                        w_pairs.to_bits() == w_single.to_bits()
+                            || (w_pairs.is_nan() && w_single.is_nan()),
+                        "n {n}, {range:?}"
+                    );
+                    for (a, b) in [
+                        (&pairs.ax, &single.ax),
+                        (&pairs.ay, &single.ay),
+                        (&pairs.az, &single.az),
+                    ] {
+                        // Bits, NaNs as one (coincident bodies without
+                        // softening: which NaN comes out is not a result).
+                        let bits = |v: &[f64]| {
+                            v.iter()
+                                .map(|x| if x.is_nan() { u64::MAX } else { x.to_bits() })
+                                .collect::<Vec<_>>()
+                        };
+                        assert_eq!(bits(a), bits(b), "n {n}, {range:?}, eps² {eps2}");
+                    }
+                    compared += 1;
+                }
+            }
+        }
+        assert_eq!(compared, 14 * 2 * 5);
     }
 }
