@@ -235,7 +235,7 @@ pub fn neighbour_search_us(n: usize, budget_secs: f64) -> NeighbourTiming {
         n,
         brute_force_us,
         tree_us,
-        used: if n >= neighbours::TREE_MIN_N {
+        used: if n >= neighbours::tree_min_n(1) {
             "tree"
         } else {
             "brute force"

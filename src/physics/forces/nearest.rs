@@ -5,12 +5,15 @@
 //! The scalar path, the reference, is one symmetric pass over the pairs
 //! i < j: each body meets its candidates in ascending index (the rows before
 //! it update it as a column, then its own row), and a strictly smaller
-//! distance² replaces the best, so a tie keeps the lowest index. The vector
-//! paths scan every body's whole row instead (twice the pairs, but no stores
+//! distance² replaces the best, so a tie keeps the lowest index. The AVX2
+//! path scans every body's whole row instead (twice the pairs, but no stores
 //! into other bodies' bests, whose store-to-load forwarding across
-//! overlapping rows stalled the symmetric vector pass): the minimum is kept
-//! per lane (ascending j within a lane, strict <, the body itself masked
-//! out) and reduced to the smallest distance², ties to the lowest index.
+//! overlapping rows stalled a symmetric vector pass of one row at a time):
+//! the minimum is kept per lane (ascending j within a lane, strict <, the
+//! body itself masked out) and reduced to the smallest distance², ties to the
+//! lowest index. The AVX-512 path is symmetric again, in tiles of eight rows
+//! by eight columns (`x86::nearest_avx512`): a column block's bests are
+//! loaded and stored once a tile, not once a row.
 //! Each pair's distance² is computed as `glam`'s `distance_squared` does,
 //! ((Δx² + Δy²) + Δz²), rounded after every operation and without fused
 //! multiply-adds; xᵢ − xⱼ is exactly −(xⱼ − xᵢ), so a row and a column see
@@ -125,8 +128,22 @@ fn row_scalar(
 mod x86 {
     use std::arch::x86_64::*;
 
+    /// The symmetric pass over the pairs i < j in tiles of eight rows by
+    /// eight columns: each row keeps its best per lane in a register across
+    /// its tiles; each column block's best from the rows before it (d² and
+    /// row index per lane) is loaded once a tile, takes the tile's eight rows
+    /// in ascending order, and is stored once, in `best_d2`/`best_j`
+    /// themselves. A column block is final once its own rows' diagonal tile
+    /// is done, the first tile of its row block; the row block's own bests are
+    /// then reduced (smallest d², lowest index) and taken only when strictly
+    /// smaller than the column part, whose indices are all lower. So every
+    /// body sees its candidates in the scalar pass's order and tie rule, with
+    /// half the pairs of a whole-row scan and one sink load and store per
+    /// tile rather than per row.
+    ///
     /// # Safety
-    /// The CPU must support AVX-512F; all slices have the same length.
+    /// The CPU must support AVX-512F; all slices have the same length, and
+    /// `best_d2`, `best_j` hold ∞ and `u64::MAX`.
     #[target_feature(enable = "avx512f")]
     pub unsafe fn nearest_avx512(
         x: &[f64],
@@ -137,72 +154,87 @@ mod x86 {
     ) {
         let n = x.len();
         const L: usize = 8;
+        let blocks = n.div_ceil(L);
         let lane = _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0);
         let inf = _mm512_set1_pd(f64::INFINITY);
-        for i in 0..n {
-            let (xi, yi, zi) = (
-                _mm512_set1_pd(x[i]),
-                _mm512_set1_pd(y[i]),
-                _mm512_set1_pd(z[i]),
-            );
-            let iv = _mm512_set1_epi64(i as i64);
-            // One block: the distance² of lanes j … j + 7 and which of them
-            // are candidates (not the body itself, not past n).
-            let block = |j: usize, live: __mmask8| {
-                // SAFETY: only the `live` lanes, all below n, are read.
-                let (dx, dy, dz) = unsafe {
+        let none = _mm512_set1_epi64(-1);
+        for bi in 0..blocks {
+            let i0 = bi * L;
+            let rows = (n - i0).min(L);
+            let mut rmin = [inf; L];
+            let mut ridx = [none; L];
+            for bj in bi..blocks {
+                let j0 = bj * L;
+                let left = n - j0;
+                let live: __mmask8 = if left >= L { 0xff } else { (1u8 << left) - 1 };
+                // SAFETY: only the `live` lanes, all below n, are read and
+                // written.
+                let (xj, yj, zj, mut cmin, mut cidx) = unsafe {
                     (
-                        _mm512_sub_pd(xi, _mm512_maskz_loadu_pd(live, x.as_ptr().add(j))),
-                        _mm512_sub_pd(yi, _mm512_maskz_loadu_pd(live, y.as_ptr().add(j))),
-                        _mm512_sub_pd(zi, _mm512_maskz_loadu_pd(live, z.as_ptr().add(j))),
+                        _mm512_maskz_loadu_pd(live, x.as_ptr().add(j0)),
+                        _mm512_maskz_loadu_pd(live, y.as_ptr().add(j0)),
+                        _mm512_maskz_loadu_pd(live, z.as_ptr().add(j0)),
+                        _mm512_maskz_loadu_pd(live, best_d2.as_ptr().add(j0)),
+                        _mm512_maskz_loadu_epi64(live, best_j.as_ptr().add(j0).cast::<i64>()),
                     )
                 };
-                let d2 = _mm512_add_pd(
-                    _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
-                    _mm512_mul_pd(dz, dz),
-                );
-                let jv = _mm512_add_epi64(_mm512_set1_epi64(j as i64), lane);
-                (d2, jv, live & !_mm512_cmpeq_epi64_mask(jv, iv))
-            };
-            // Each lane keeps its smallest distance² (ascending j, strict <).
-            let keep = |(vmin, vidx): &mut (__m512d, __m512i), (d2, jv, c)| {
-                let row = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(c, d2, *vmin);
-                *vmin = _mm512_mask_blend_pd(row, *vmin, d2);
-                *vidx = _mm512_mask_blend_epi64(row, *vidx, jv);
-            };
-            // Two accumulators over alternate blocks, so a block's
-            // compare-and-blend does not wait for the one before it.
-            let none = (inf, _mm512_set1_epi64(-1));
-            let (mut a, mut b) = (none, none);
-            let mut j = 0;
-            while j + 2 * L <= n {
-                keep(&mut a, block(j, 0xff));
-                keep(&mut b, block(j + L, 0xff));
-                j += 2 * L;
-            }
-            while j < n {
-                // The last block is masked: lanes past n read nothing.
-                let live: __mmask8 = if n - j >= L {
-                    0xff
-                } else {
-                    (1u8 << (n - j)) - 1
+                let jv = _mm512_add_epi64(_mm512_set1_epi64(j0 as i64), lane);
+                // Row r of the block against the tile's columns `cand`.
+                let mut pair = |r: usize, cand: __mmask8| {
+                    let i = i0 + r;
+                    let dx = _mm512_sub_pd(_mm512_set1_pd(x[i]), xj);
+                    let dy = _mm512_sub_pd(_mm512_set1_pd(y[i]), yj);
+                    let dz = _mm512_sub_pd(_mm512_set1_pd(z[i]), zj);
+                    let d2 = _mm512_add_pd(
+                        _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+                        _mm512_mul_pd(dz, dz),
+                    );
+                    let row = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(cand, d2, rmin[r]);
+                    rmin[r] = _mm512_mask_blend_pd(row, rmin[r], d2);
+                    ridx[r] = _mm512_mask_blend_epi64(row, ridx[r], jv);
+                    let col = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(cand, d2, cmin);
+                    cmin = _mm512_mask_blend_pd(col, cmin, d2);
+                    cidx = _mm512_mask_blend_epi64(col, cidx, _mm512_set1_epi64(i as i64));
                 };
-                keep(&mut a, block(j, live));
-                j += L;
+                if bj > bi && rows == L {
+                    // A whole block against a later one: every lane a
+                    // candidate (a constant loop, unrolled).
+                    for r in 0..L {
+                        pair(r, live);
+                    }
+                } else {
+                    for r in 0..rows {
+                        // The columns after row i: all of a later block,
+                        // the lanes past r in the row's own.
+                        let cand: __mmask8 = if bj > bi {
+                            live
+                        } else {
+                            live & (0xff00u16 >> (7 - r)) as u8
+                        };
+                        if cand != 0 {
+                            pair(r, cand);
+                        }
+                    }
+                }
+                // SAFETY: as above.
+                unsafe {
+                    _mm512_mask_storeu_pd(best_d2.as_mut_ptr().add(j0), live, cmin);
+                    _mm512_mask_storeu_epi64(best_j.as_mut_ptr().add(j0).cast::<i64>(), live, cidx);
+                }
             }
-            // Lane by lane, b's entry where it is smaller, or equal with a
-            // lower index: each lane then holds its lowest-index minimum.
-            let take = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(b.0, a.0)
-                | (_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(b.0, a.0) & _mm512_cmplt_epu64_mask(b.1, a.1));
-            let vmin = _mm512_mask_blend_pd(take, a.0, b.0);
-            let vidx = _mm512_mask_blend_epi64(take, a.1, b.1);
-            // The smallest distance², then the lowest index among the lanes
-            // that hold it (each lane holds its own lowest). A lane that
-            // found nothing holds (∞, u64::MAX), so no candidate gives that.
-            let md = _mm512_reduce_min_pd(vmin);
-            let at = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(vmin, _mm512_set1_pd(md));
-            best_d2[i] = md;
-            best_j[i] = _mm512_mask_reduce_min_epu64(at, vidx);
+            // The row block's columns are final: each row's own best (the
+            // smallest d², then the lowest index among the lanes holding it;
+            // a lane that found nothing holds ∞ and u64::MAX) replaces the
+            // columns' only when strictly smaller.
+            for r in 0..rows {
+                let i = i0 + r;
+                let md = _mm512_reduce_min_pd(rmin[r]);
+                let at = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(rmin[r], _mm512_set1_pd(md));
+                if md < best_d2[i] {
+                    best_d2[i] = md;
+                    best_j[i] = _mm512_mask_reduce_min_epu64(at, ridx[r]);
+                }
+            }
         }
     }
 
