@@ -82,19 +82,25 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 out!("{}", serde_json::to_string_pretty(&rows)?);
             } else {
                 out!(
-                    "{:>7} {:>16} {:>10} {:>12}",
+                    "{:>7} {:>16} {:>10} {:>12}   the k = 1 pass alone by path, µs",
                     "N",
                     "brute force µs",
                     "tree µs",
                     "runs use"
                 );
                 for r in &rows {
+                    let paths: Vec<String> = r
+                        .paths
+                        .iter()
+                        .map(|(name, us)| format!("{name} {us:.1}"))
+                        .collect();
                     out!(
-                        "{:>7} {:>16.1} {:>10.1} {:>12}",
+                        "{:>7} {:>16.1} {:>10.1} {:>12}   {}",
                         r.n,
                         r.brute_force_us,
                         r.tree_us,
-                        r.used
+                        r.used,
+                        paths.join(", ")
                     );
                 }
             }

@@ -198,6 +198,9 @@ pub struct NeighbourTiming {
     pub tree_us: f64,
     /// Which one the runs use at this N ([`crate::physics::forces::neighbours::tree_min_n`]).
     pub used: &'static str,
+    /// The k = 1 pass alone ([`crate::physics::forces::nearest`]) by each
+    /// path this CPU runs (`scalar`, `avx2`, `avx512`), µs, the median of 5.
+    pub paths: Vec<(&'static str, f64)>,
 }
 
 /// Times both neighbour searches at `n` bodies for about `budget_secs`.
@@ -231,10 +234,31 @@ pub fn neighbour_search_us(n: usize, budget_secs: f64) -> NeighbourTiming {
     };
     let brute_force_us = time(&|s, p, d| neighbours::brute_force_pairs(&bodies, 1, s, p, d));
     let tree_us = time(&|s, p, d| neighbours::tree_pairs(&bodies, 1, s, p, d));
+    use crate::physics::forces::nearest::{self, Path};
+    let coord = |a: usize| bodies.pos.iter().map(|p| p[a]).collect::<Vec<f64>>();
+    let (x, y, z) = (coord(0), coord(1), coord(2));
+    // The outputs, behind a RefCell: the timer takes a `Fn`.
+    let out = std::cell::RefCell::new((vec![0.0; n], vec![0u64; n]));
+    let paths = [
+        ("scalar", Path::Scalar),
+        ("avx2", Path::Avx2),
+        ("avx512", Path::Avx512),
+    ]
+    .into_iter()
+    .filter(|(_, path)| path.available())
+    .map(|(name, path)| {
+        let us = time(&|_, _, _| {
+            let (d2, j) = &mut *out.borrow_mut();
+            nearest::nearest(path, &x, &y, &z, d2, j);
+        });
+        (name, us)
+    })
+    .collect();
     NeighbourTiming {
         n,
         brute_force_us,
         tree_us,
+        paths,
         used: if n >= neighbours::tree_min_n(1) {
             "tree"
         } else {
