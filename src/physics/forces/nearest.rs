@@ -1,19 +1,18 @@
 //! The paper's neighbour rule at k = 1, every body's nearest other: the
 //! brute force of [`super::neighbours`] below its tree's
-//! [`super::neighbours::TREE_MIN_N`], vectorised.
+//! [`super::neighbours::tree_min_n`], vectorised.
 //!
 //! The scalar path, the reference, is one symmetric pass over the pairs
 //! i < j: each body meets its candidates in ascending index (the rows before
 //! it update it as a column, then its own row), and a strictly smaller
-//! distance² replaces the best, so a tie keeps the lowest index. The AVX2
-//! path scans every body's whole row instead (twice the pairs, but no stores
-//! into other bodies' bests, whose store-to-load forwarding across
-//! overlapping rows stalled a symmetric vector pass of one row at a time):
-//! the minimum is kept per lane (ascending j within a lane, strict <, the
-//! body itself masked out) and reduced to the smallest distance², ties to the
-//! lowest index. The AVX-512 path is symmetric again, in tiles of eight rows
-//! by eight columns (`x86::nearest_avx512`): a column block's bests are
-//! loaded and stored once a tile, not once a row.
+//! distance² replaces the best, so a tie keeps the lowest index. The vector
+//! paths are symmetric too, in tiles (eight rows by eight columns with
+//! AVX-512, four by four with AVX2): a column block's bests are loaded and
+//! stored once a tile, not once a row (a symmetric vector pass of one row at
+//! a time stalled on store-to-load forwarding across overlapping rows, and a
+//! scan of every whole row did twice the pairs). Within a tile the minimum
+//! is kept per lane (ascending index, strict <) and reduced to the smallest
+//! distance², ties to the lowest index.
 //! Each pair's distance² is computed as `glam`'s `distance_squared` does,
 //! ((Δx² + Δy²) + Δz²), rounded after every operation and without fused
 //! multiply-adds; xᵢ − xⱼ is exactly −(xⱼ − xᵢ), so a row and a column see
@@ -238,8 +237,17 @@ mod x86 {
         }
     }
 
+    /// The AVX2 pass, symmetric in tiles of four rows by four columns, as
+    /// [`nearest_avx512`]'s: the whole blocks of four in tiles (a column
+    /// block's bests loaded and stored once a tile), then the last n mod 4
+    /// bodies one pair at a time. Every update keeps the smaller distance²,
+    /// finite ties to the lower index, so the order of the updates does not
+    /// change what each body ends with: the scalar pass's nearest and
+    /// distance².
+    ///
     /// # Safety
-    /// The CPU must support AVX2; all slices have the same length.
+    /// The CPU must support AVX2; all slices have the same length, and
+    /// `best_d2`, `best_j` hold ∞ and `u64::MAX`.
     #[target_feature(enable = "avx2")]
     pub unsafe fn nearest_avx2(
         x: &[f64],
@@ -253,72 +261,93 @@ mod x86 {
         let blocks = n / L;
         let lane = _mm256_set_epi64x(3, 2, 1, 0);
         let inf = _mm256_set1_pd(f64::INFINITY);
-        for i in 0..n {
-            let (xi, yi, zi) = (
-                _mm256_set1_pd(x[i]),
-                _mm256_set1_pd(y[i]),
-                _mm256_set1_pd(z[i]),
-            );
-            let iv = _mm256_set1_epi64x(i as i64);
-            let mut vmin = inf;
-            let mut vidx = _mm256_set1_epi64x(-1);
-            for b in 0..blocks {
-                let j = b * L;
-                // SAFETY: j + L <= n, and every slice has n entries.
-                let (dx, dy, dz) = unsafe {
+        let none = _mm256_set1_epi64x(-1);
+        // Lanes past row r of a diagonal tile (the pairs i < j in it).
+        let past =
+            |r: usize| _mm256_castsi256_pd(_mm256_cmpgt_epi64(lane, _mm256_set1_epi64x(r as i64)));
+        let blend_idx = |a: __m256i, b: __m256i, m: __m256d| {
+            _mm256_castpd_si256(_mm256_blendv_pd(
+                _mm256_castsi256_pd(a),
+                _mm256_castsi256_pd(b),
+                m,
+            ))
+        };
+        for bi in 0..blocks {
+            let i0 = bi * L;
+            let mut rmin = [inf; L];
+            let mut ridx = [none; L];
+            for bj in bi..blocks {
+                let j0 = bj * L;
+                // SAFETY: j0 + L <= n, and every slice has n entries.
+                let (xj, yj, zj, mut cmin, mut cidx) = unsafe {
                     (
-                        _mm256_sub_pd(xi, _mm256_loadu_pd(x.as_ptr().add(j))),
-                        _mm256_sub_pd(yi, _mm256_loadu_pd(y.as_ptr().add(j))),
-                        _mm256_sub_pd(zi, _mm256_loadu_pd(z.as_ptr().add(j))),
+                        _mm256_loadu_pd(x.as_ptr().add(j0)),
+                        _mm256_loadu_pd(y.as_ptr().add(j0)),
+                        _mm256_loadu_pd(z.as_ptr().add(j0)),
+                        _mm256_loadu_pd(best_d2.as_ptr().add(j0)),
+                        _mm256_loadu_si256(best_j.as_ptr().add(j0).cast()),
                     )
                 };
-                let d2 = _mm256_add_pd(
-                    _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-                    _mm256_mul_pd(dz, dz),
-                );
-                let jv = _mm256_add_epi64(_mm256_set1_epi64x(j as i64), lane);
-                // The body itself is no candidate.
-                let own = _mm256_castsi256_pd(_mm256_cmpeq_epi64(jv, iv));
-                let d2 = _mm256_blendv_pd(d2, inf, own);
-                let row = _mm256_cmp_pd::<_CMP_LT_OQ>(d2, vmin);
-                vmin = _mm256_blendv_pd(vmin, d2, row);
-                vidx = _mm256_castpd_si256(_mm256_blendv_pd(
-                    _mm256_castsi256_pd(vidx),
-                    _mm256_castsi256_pd(jv),
-                    row,
-                ));
+                let jv = _mm256_add_epi64(_mm256_set1_epi64x(j0 as i64), lane);
+                for r in 0..L {
+                    let i = i0 + r;
+                    let dx = _mm256_sub_pd(_mm256_set1_pd(x[i]), xj);
+                    let dy = _mm256_sub_pd(_mm256_set1_pd(y[i]), yj);
+                    let dz = _mm256_sub_pd(_mm256_set1_pd(z[i]), zj);
+                    let d2 = _mm256_add_pd(
+                        _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                        _mm256_mul_pd(dz, dz),
+                    );
+                    let (mut row, mut col) = (
+                        _mm256_cmp_pd::<_CMP_LT_OQ>(d2, rmin[r]),
+                        _mm256_cmp_pd::<_CMP_LT_OQ>(d2, cmin),
+                    );
+                    if bj == bi {
+                        let m = past(r);
+                        (row, col) = (_mm256_and_pd(row, m), _mm256_and_pd(col, m));
+                    }
+                    rmin[r] = _mm256_blendv_pd(rmin[r], d2, row);
+                    ridx[r] = blend_idx(ridx[r], jv, row);
+                    cmin = _mm256_blendv_pd(cmin, d2, col);
+                    cidx = blend_idx(cidx, _mm256_set1_epi64x(i as i64), col);
+                }
+                // SAFETY: as above.
+                unsafe {
+                    _mm256_storeu_pd(best_d2.as_mut_ptr().add(j0), cmin);
+                    _mm256_storeu_si256(best_j.as_mut_ptr().add(j0).cast(), cidx);
+                }
             }
-            let mut d = [0.0f64; L];
-            let mut k = [0u64; L];
-            // SAFETY: the arrays hold L lanes.
-            unsafe {
-                _mm256_storeu_pd(d.as_mut_ptr(), vmin);
-                _mm256_storeu_si256(k.as_mut_ptr().cast(), vidx);
-            }
-            let best = reduce(&d, &k);
-            (best_d2[i], best_j[i]) = tail(i, blocks * L, best, x, y, z);
-        }
-    }
-
-    /// Body i against the bodies `from..n` one at a time, after the vector
-    /// part's best (all of lower index): a strictly smaller distance² wins.
-    #[inline]
-    fn tail(
-        i: usize,
-        from: usize,
-        (mut bd, mut bj): (f64, u64),
-        x: &[f64],
-        y: &[f64],
-        z: &[f64],
-    ) -> (f64, u64) {
-        for j in (from..x.len()).filter(|&j| j != i) {
-            let (dx, dy, dz) = (x[i] - x[j], y[i] - y[j], z[i] - z[j]);
-            let d2 = dx * dx + dy * dy + dz * dz;
-            if d2 < bd {
-                (bd, bj) = (d2, j as u64);
+            for r in 0..L {
+                let mut d = [0.0f64; L];
+                let mut k = [0u64; L];
+                // SAFETY: the arrays hold L lanes.
+                unsafe {
+                    _mm256_storeu_pd(d.as_mut_ptr(), rmin[r]);
+                    _mm256_storeu_si256(k.as_mut_ptr().cast(), ridx[r]);
+                }
+                let (md, mk) = reduce(&d, &k);
+                let i = i0 + r;
+                if md < best_d2[i] || (md == best_d2[i] && md < f64::INFINITY && mk < best_j[i]) {
+                    (best_d2[i], best_j[i]) = (md, mk);
+                }
             }
         }
-        (bd, bj)
+        // The last n mod 4 bodies against every body before them and each
+        // other, one pair at a time.
+        for t in blocks * L..n {
+            for j in 0..t {
+                let (dx, dy, dz) = (x[j] - x[t], y[j] - y[t], z[j] - z[t]);
+                let d2 = dx * dx + dy * dy + dz * dz;
+                for (a, b) in [(j, t), (t, j)] {
+                    // (An infinite distance² is never a neighbour, as in
+                    // the scalar pass's strict comparison with ∞.)
+                    let tie = d2 == best_d2[a] && d2 < f64::INFINITY && (b as u64) < best_j[a];
+                    if d2 < best_d2[a] || tie {
+                        (best_d2[a], best_j[a]) = (d2, b as u64);
+                    }
+                }
+            }
+        }
     }
 
     /// A row's lane minima reduced: the smallest distance², ties to the

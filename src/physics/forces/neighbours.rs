@@ -8,7 +8,7 @@
 //! exactly the same lists ([`find_pairs`] picks; `tests/neighbours.rs` holds
 //! them equal on random, clumped and lattice sets, ties everywhere):
 //! - a k-d tree (from [`tree_min_n`] bodies: at k = 1 3 500 with the AVX-512
-//!   pass and 2 000 without, 1 000 above k = 1): rebuilt every call by median
+//!   pass, 900 with AVX2, 500 scalar; 1 000 above k = 1): rebuilt every call by median
 //!   splits (O(N log N)), searched per body near side first, the far side
 //!   skipped when the gap to the split plane alone exceeds the k-th best
 //!   distance. A candidate's distance² is the brute force's own
@@ -145,20 +145,26 @@ fn closer(a: &(f64, u32), b: &(f64, u32)) -> std::cmp::Ordering {
     a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
 }
 
-/// Bodies from which [`find_pairs`] uses the tree at k = 1 with the AVX2 or
-/// scalar pass ([`super::nearest`]): below, the pass over all pairs is
+/// Bodies from which [`find_pairs`] uses the tree at k = 1 with the AVX2
+/// pass ([`super::nearest`], tiles of four by four): below, the pass is
 /// faster. Measured with `larson bench neighbours` (the paper's initial
-/// cloud, µs a search, 2-core Xeon with AVX-512, twice) with the whole-row
-/// pass that the AVX2 path still is: N = 1000, pass 315–322 against tree
-/// 429–440; N = 1500, 662–665 against 736–740; N = 2000, 1 099–1 101
-/// against 1 019–1 078; N = 3000, 3 074–3 079 against 1 680–1 816. The
-/// paper's N ≤ 150 never reaches it.
-pub const TREE_MIN_N: usize = 2000;
+/// cloud, µs a search, the AVX2 path on a 2-core Xeon with AVX-512, twice):
+/// N = 500, pass 120–122 against tree 179–181; N = 750, 279–280 against
+/// 304–305; N = 1000, 475–482 against 432–433; N = 1500, 1 038–1 050
+/// against 739–740. (The whole-row AVX2 scan before the tiles was slower
+/// than the scalar pass there, and the threshold was 2 000, measured with
+/// the AVX-512 scan.)
+pub const TREE_MIN_N: usize = 900;
 
-/// [`TREE_MIN_N`] with the AVX-512 pass (symmetric, in tiles): measured as
-/// above, N = 2000, pass 658–666 against tree 1 027–1 033; N = 3000,
-/// 1 469–2 146 against 1 702–2 325; N = 3500, 1 971–2 039 against
-/// 1 997–2 472; N = 4000, 2 637–2 728 against 2 300–2 350.
+/// [`TREE_MIN_N`] with the scalar pass (no AVX2): measured as above, N =
+/// 500, 186–187 against 179–181; N = 750, 418–422 against 304–305.
+pub const TREE_MIN_N_SCALAR: usize = 500;
+
+/// [`TREE_MIN_N`] with the AVX-512 pass (symmetric, in tiles of eight by
+/// eight): measured as above, N = 2000, pass 658–666 against tree
+/// 1 027–1 033; N = 3000, 1 469–2 146 against 1 702–2 325; N = 3500,
+/// 1 971–2 039 against 1 997–2 472; N = 4000, 2 637–2 728 against
+/// 2 300–2 350. The paper's N ≤ 150 never reaches any of them.
 pub const TREE_MIN_N_AVX512: usize = 3500;
 
 /// [`TREE_MIN_N`] for k ≥ 2, whose brute force is the scalar pass (each
@@ -173,10 +179,12 @@ pub const TREE_MIN_N_K: usize = 1000;
 pub fn tree_min_n(k: usize) -> usize {
     if k != 1 {
         TREE_MIN_N_K
-    } else if super::nearest::Path::best() == super::nearest::Path::Avx512 {
-        TREE_MIN_N_AVX512
     } else {
-        TREE_MIN_N
+        match super::nearest::Path::best() {
+            super::nearest::Path::Avx512 => TREE_MIN_N_AVX512,
+            super::nearest::Path::Avx2 => TREE_MIN_N,
+            super::nearest::Path::Scalar => TREE_MIN_N_SCALAR,
+        }
     }
 }
 
