@@ -774,10 +774,22 @@ fn bench_neighbours_times_both_searches_and_names_the_one_runs_use() {
         (rows[0]["used"].as_str(), rows[1]["used"].as_str()),
         (Some("brute force"), Some("tree"))
     );
+    use larson::physics::forces::nearest::Path;
+    let runs = [Path::Scalar, Path::Avx2, Path::Avx512].map(|p| p.available());
     for r in rows {
         for k in ["brute_force_us", "tree_us"] {
             assert!(r[k].as_f64().unwrap() > 0.0, "{k} in {r}");
         }
+        // The pass alone by every path this CPU runs, and only those.
+        let paths = r["paths"].as_array().unwrap();
+        let names: Vec<&str> = paths.iter().map(|p| p[0].as_str().unwrap()).collect();
+        let expected: Vec<&str> = ["scalar", "avx2", "avx512"]
+            .into_iter()
+            .zip(runs)
+            .filter_map(|(name, on)| on.then_some(name))
+            .collect();
+        assert_eq!(names, expected, "{r}");
+        assert!(paths.iter().all(|p| p[1].as_f64().unwrap() > 0.0), "{r}");
     }
     larson()
         .args(["bench", "neighbours", "--n", "1"])
