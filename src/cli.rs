@@ -593,7 +593,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub eta: Option<f64>,
     /// How gravity is summed: `direct` (every pair), `tree` (Barnes–Hut at
-    /// --theta) or `auto` [default: direct below 16 000 bodies, the tree from there].
+    /// --theta) or `auto` [default: direct below 5 000 bodies, the tree from there].
     #[arg(long, value_parser = choice::<larson::physics::params::GravitySolver>())]
     pub gravity_solver: Option<larson::physics::params::GravitySolver>,
     /// The tree's opening angle θ [default: 0.5; accepted (0, 1]].

@@ -9,15 +9,25 @@
 //!   bodies). Cells are built by partitioning an index array in place, so
 //!   the build is O(N log N) with no per-body allocation.
 //! - The opening criterion: a cell of side s whose centre of mass lies δ
-//!   from its geometric centre is taken whole by a body at distance d from
-//!   that centre of mass when d > s/θ + δ (the Barnes–Hut s/d < θ with the
+//!   from its geometric centre is taken whole when d > s/θ + δ, d the
+//!   distance from that centre of mass (the Barnes–Hut s/d < θ with the
 //!   offset of Salmon & Warren 1994, so a body inside or near a lopsided cell
-//!   always opens it). Leaves are summed body by body.
+//!   always opens it). Bodies of leaves that are opened are summed one by
+//!   one.
+//! - Group walks (Barnes 1990, J. Comput. Phys. 87, 161): the bodies of a
+//!   cell of at most [`GROUP`] bodies walk the tree once, together, with d
+//!   the distance from the cell's centre of mass to the group's bounding
+//!   box, so every body of the group meets the criterion above for every
+//!   cell it takes whole. The walk gives one interaction list (cells and
+//!   bodies, structure of arrays) that each body of the group sums in a
+//!   loop the compiler vectorises.
+//! - The list sum is plain IEEE arithmetic (exact sqrt and division, no
+//!   fused multiply-add) in eight partial sums combined in a fixed
+//!   order, so the scalar, AVX2 and AVX-512 paths ([`TreePath`], chosen at
+//!   run time) give the same bits, and so does any thread count.
 //! - Softening as in the direct sum: m/(r² + ε²)^{3/2}, so θ → 0 is the
 //!   direct sum (to rounding).
-//! - The potential W = ½ Σ m_i φ_i with φ_i from the same walk.
-//! - Bodies are walked in parallel (rayon), each from its own stack: a
-//!   body's force does not depend on the thread count, bit for bit.
+//! - The potential W = ½ Σ m_i φ_i with φ_i from the same lists.
 //!
 //! Known failure: the forces are not pairwise antisymmetric (a cell's pull
 //! on a body is not the body's pull on the cell's members), so momentum is
@@ -31,6 +41,14 @@ use crate::physics::bodies::Bodies;
 
 /// Most bodies in a leaf cell.
 pub const LEAF: usize = 8;
+
+/// Most bodies in a group: the bodies walked together, with one
+/// interaction list. Measured (`larson bench scaling`, fig2's cloud, 2-core
+/// Xeon with AVX-512, gravity s a step at N = 5 000 / 15 000 / 50 000): 8:
+/// 0.010 / 0.045; 16: 0.0084 / 0.033; 32: 0.0056 / 0.027; 64: 0.0055 /
+/// 0.026 / 0.085; 128: 0.0065 / 0.023 / 0.085; 256: 0.0062 / 0.027 / 0.107.
+/// Larger groups open more cells (a smaller force error) for a cheaper walk.
+pub const GROUP: usize = 64;
 
 /// Deepest cell (coincident bodies stop the split here).
 pub const MAX_DEPTH: usize = 48;
@@ -64,6 +82,8 @@ pub struct TreeScratch {
     order: Vec<u32>,
     pos: Vec<DVec3>,
     mass: Vec<f64>,
+    groups: Vec<u32>,
+    phi: Vec<f64>,
 }
 
 impl TreeScratch {
@@ -174,40 +194,220 @@ impl TreeScratch {
         cell.open2 = open * open;
     }
 
-    /// The acceleration and potential at body `i`.
-    fn walk(&self, i: usize, eps2: f64, stack: &mut Vec<u32>) -> (DVec3, f64) {
-        let xi = self.pos[i];
-        let (mut a, mut phi) = (DVec3::ZERO, 0.0);
-        stack.clear();
-        stack.push(0);
+    /// The groups: the cells walked as one, each the first cell from the
+    /// root down with at most [`GROUP`] bodies (or a leaf), in depth-first
+    /// order.
+    fn groups(&self, out: &mut Vec<u32>) {
+        out.clear();
+        if self.cells.is_empty() {
+            return;
+        }
+        let mut stack = vec![0u32];
         while let Some(c) = stack.pop() {
             let cell = &self.cells[c as usize];
-            let d = cell.com - xi;
-            let r2 = d.length_squared();
-            if cell.n_children == 0 {
-                for &j in &self.order[cell.first as usize..(cell.first + cell.count) as usize] {
-                    if j as usize == i {
-                        continue;
-                    }
-                    let d = self.pos[j as usize] - xi;
-                    let s2 = d.length_squared() + eps2;
-                    let inv = 1.0 / s2.sqrt();
-                    let m = self.mass[j as usize];
-                    a += m * inv * inv * inv * d;
-                    phi -= m * inv;
-                }
-            } else if r2 > cell.open2 {
-                let inv = 1.0 / (r2 + eps2).sqrt();
-                a += cell.mass * inv * inv * inv * d;
-                phi -= cell.mass * inv;
+            if cell.count as usize <= GROUP || cell.n_children == 0 {
+                out.push(c);
             } else {
-                for k in 0..cell.n_children as u32 {
+                // Reversed, so the children come off the stack in order.
+                for k in (0..cell.n_children as u32).rev() {
                     stack.push(cell.children + k);
                 }
             }
         }
-        (a, phi)
     }
+
+    /// What group `g`'s bodies interact with, into `list`: every cell far
+    /// enough from the whole group as its mass at its centre of mass, and
+    /// the bodies of every leaf that is not (the group's own bodies among
+    /// them, each marked with its index).
+    ///
+    /// A cell is far when the group's bounding box lies beyond its opening
+    /// distance s/θ + δ from its centre of mass. Every body of the group is
+    /// then at least that far, so each body's own Barnes–Hut criterion
+    /// holds: the group walk opens at least the cells a walk body by body
+    /// opens. A cell holding a group's body is never far (the body is
+    /// within √3 s/2 + δ of its centre of mass, less than s/θ + δ for any
+    /// θ ≤ 1).
+    fn interactions(&self, g: &Cell, stack: &mut Vec<u32>, list: &mut List) {
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for &i in &self.order[g.first as usize..(g.first + g.count) as usize] {
+            lo = lo.min(self.pos[i as usize]);
+            hi = hi.max(self.pos[i as usize]);
+        }
+        list.clear();
+        stack.clear();
+        stack.push(0);
+        while let Some(c) = stack.pop() {
+            let cell = &self.cells[c as usize];
+            let p = cell.com;
+            let gap = (lo - p).max(p - hi).max(DVec3::ZERO);
+            if gap.length_squared() > cell.open2 {
+                list.push(p, cell.mass, FAR | c);
+            } else if cell.n_children == 0 {
+                for &j in &self.order[cell.first as usize..(cell.first + cell.count) as usize] {
+                    list.push(self.pos[j as usize], self.mass[j as usize], j);
+                }
+            } else {
+                for k in (0..cell.n_children as u32).rev() {
+                    stack.push(cell.children + k);
+                }
+            }
+        }
+    }
+}
+
+/// Marks a cell's entry in a [`List`]: its id is `FAR | cell index`, a
+/// body's its index (bodies are fewer than 2³¹).
+const FAR: u32 = 1 << 31;
+
+/// A group's interaction list, structure of arrays: positions, masses and
+/// the id of each entry (a body's index, or [`FAR`] with a cell's).
+#[derive(Debug, Default, Clone)]
+struct List {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    m: Vec<f64>,
+    id: Vec<u32>,
+}
+
+impl List {
+    fn clear(&mut self) {
+        for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.m] {
+            v.clear();
+        }
+        self.id.clear();
+    }
+
+    fn push(&mut self, p: DVec3, m: f64, id: u32) {
+        self.x.push(p.x);
+        self.y.push(p.y);
+        self.z.push(p.z);
+        self.m.push(m);
+        self.id.push(id);
+    }
+}
+
+/// Lanes of the list sum: its partial sums are kept in this many
+/// accumulators, so the loop vectorises (8 doubles: one AVX-512 register,
+/// two AVX2 ones) and the result is the same on every path.
+const LANES: usize = 8;
+
+/// The acceleration and potential at body `i` (at `xi`) from `list`.
+///
+/// IEEE arithmetic only (no fused multiply-add, sqrt and division exactly
+/// rounded), each lane's terms in list order and the lanes combined in a
+/// fixed order: the scalar, AVX2 and AVX-512 builds of this loop give the
+/// same bits.
+#[inline(always)]
+fn sum_list(xi: DVec3, i: u32, eps2: f64, list: &List) -> (DVec3, f64) {
+    let n = list.x.len();
+    let full = n - n % LANES;
+    let (mut ax, mut ay, mut az, mut ph) = ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    let chunks = list.x[..full]
+        .chunks_exact(LANES)
+        .zip(list.y[..full].chunks_exact(LANES))
+        .zip(list.z[..full].chunks_exact(LANES))
+        .zip(list.m[..full].chunks_exact(LANES))
+        .zip(list.id[..full].chunks_exact(LANES));
+    for ((((x, y), z), m), id) in chunks {
+        for k in 0..LANES {
+            let (dx, dy, dz) = (x[k] - xi.x, y[k] - xi.y, z[k] - xi.z);
+            let s2 = dx * dx + dy * dy + dz * dz + eps2;
+            let inv = if id[k] == i { 0.0 } else { 1.0 / s2.sqrt() };
+            let mi = m[k] * inv;
+            let mi3 = mi * inv * inv;
+            ax[k] += mi3 * dx;
+            ay[k] += mi3 * dy;
+            az[k] += mi3 * dz;
+            ph[k] -= mi;
+        }
+    }
+    for j in full..n {
+        let k = j - full;
+        let (dx, dy, dz) = (list.x[j] - xi.x, list.y[j] - xi.y, list.z[j] - xi.z);
+        let s2 = dx * dx + dy * dy + dz * dz + eps2;
+        let inv = if list.id[j] == i {
+            0.0
+        } else {
+            1.0 / s2.sqrt()
+        };
+        let mi = list.m[j] * inv;
+        let mi3 = mi * inv * inv;
+        ax[k] += mi3 * dx;
+        ay[k] += mi3 * dy;
+        az[k] += mi3 * dz;
+        ph[k] -= mi;
+    }
+    let total = |v: [f64; LANES]| {
+        let v4 = [v[0] + v[4], v[1] + v[5], v[2] + v[6], v[3] + v[7]];
+        (v4[0] + v4[2]) + (v4[1] + v4[3])
+    };
+    (DVec3::new(total(ax), total(ay), total(az)), total(ph))
+}
+
+/// How the list sum runs: chosen once per evaluation from the CPU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TreePath {
+    /// Plain x86-64 (SSE2) or any other target.
+    Scalar,
+    /// AVX2 (4 doubles a register).
+    Avx2,
+    /// AVX-512F (8 doubles a register).
+    Avx512,
+}
+
+impl TreePath {
+    /// The widest path this CPU runs.
+    pub fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                return TreePath::Avx512;
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                return TreePath::Avx2;
+            }
+        }
+        TreePath::Scalar
+    }
+
+    /// Whether this CPU runs the path.
+    pub fn available(self) -> bool {
+        match self {
+            TreePath::Scalar => true,
+            #[cfg(target_arch = "x86_64")]
+            TreePath::Avx2 => std::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            TreePath::Avx512 => std::is_x86_feature_detected!("avx512f"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    fn sum(self, xi: DVec3, i: u32, eps2: f64, list: &List) -> (DVec3, f64) {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `available` checked the CPU has AVX2.
+            TreePath::Avx2 => unsafe { sum_avx2(xi, i, eps2, list) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `available` checked the CPU has AVX-512F.
+            TreePath::Avx512 => unsafe { sum_avx512(xi, i, eps2, list) },
+            _ => sum_list(xi, i, eps2, list),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn sum_avx2(xi: DVec3, i: u32, eps2: f64, list: &List) -> (DVec3, f64) {
+    sum_list(xi, i, eps2, list)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn sum_avx512(xi: DVec3, i: u32, eps2: f64, list: &List) -> (DVec3, f64) {
+    sum_list(xi, i, eps2, list)
 }
 
 /// Gravitational accelerations into `acc` by the tree at opening angle
@@ -219,24 +419,153 @@ pub fn accelerations(
     scratch: &mut TreeScratch,
     acc: &mut [DVec3],
 ) -> f64 {
+    accelerations_by(TreePath::detect(), bodies, softening, theta, scratch, acc)
+}
+
+/// [`accelerations`] by the given path (which this CPU must run: see
+/// [`TreePath::available`]; an unavailable one runs the scalar loop).
+pub fn accelerations_by(
+    path: TreePath,
+    bodies: &Bodies,
+    softening: f64,
+    theta: f64,
+    scratch: &mut TreeScratch,
+    acc: &mut [DVec3],
+) -> f64 {
+    let path = if path.available() {
+        path
+    } else {
+        TreePath::Scalar
+    };
     scratch.build(bodies, theta);
+    let mut groups = std::mem::take(&mut scratch.groups);
+    scratch.groups(&mut groups);
     let eps2 = softening * softening;
     let tree = &*scratch;
-    let per_body: Vec<(DVec3, f64)> = (0..bodies.len())
-        .into_par_iter()
-        .map_init(Vec::new, |stack, i| tree.walk(i, eps2, stack))
+    // Groups in parallel, each body from its group's list: a body's force
+    // does not depend on the thread count.
+    let per_group: Vec<Vec<(u32, DVec3, f64)>> = groups
+        .par_iter()
+        .map_init(
+            || (Vec::new(), List::default()),
+            |(stack, list), &g| {
+                let cell = &tree.cells[g as usize];
+                tree.interactions(cell, stack, list);
+                tree.order[cell.first as usize..(cell.first + cell.count) as usize]
+                    .iter()
+                    .map(|&i| {
+                        let (a, phi) = path.sum(tree.pos[i as usize], i, eps2, list);
+                        (i, a, phi)
+                    })
+                    .collect()
+            },
+        )
         .collect();
-    let mut w = 0.0;
-    for (i, (a, phi)) in per_body.into_iter().enumerate() {
-        acc[i] = a;
-        w += 0.5 * bodies.mass[i] * phi;
+    let mut phi = std::mem::take(&mut scratch.phi);
+    phi.clear();
+    phi.resize(bodies.len(), 0.0);
+    for (i, a, p) in per_group.into_iter().flatten() {
+        acc[i as usize] = a;
+        phi[i as usize] = p;
     }
+    let w = phi.iter().zip(&bodies.mass).map(|(p, m)| 0.5 * m * p).sum();
+    scratch.phi = phi;
+    scratch.groups = groups;
     w
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A clumped cloud: a sphere with a dense core and coincident pairs.
+    fn clumped(n: usize) -> Bodies {
+        let mut b = crate::physics::initial::rotating_sphere(n, 0.3, 7, 0.0);
+        for i in 0..n / 4 {
+            b.pos[i] *= 0.01;
+        }
+        for i in (n / 4..n / 4 + 10).step_by(2) {
+            b.pos[i + 1] = b.pos[i];
+        }
+        b
+    }
+
+    #[test]
+    fn every_group_sees_every_mass_once_and_takes_whole_only_cells_each_body_may() {
+        for (b, theta) in [
+            (crate::physics::initial::plummer(3000, 2), 0.5),
+            (clumped(2000), 0.7),
+            (clumped(2000), 1.0),
+        ] {
+            let mut s = TreeScratch::default();
+            s.build(&b, theta);
+            let mut groups = Vec::new();
+            s.groups(&mut groups);
+            // The groups partition the bodies.
+            let mut seen = vec![0u32; b.len()];
+            let (mut stack, mut list) = (Vec::new(), List::default());
+            let total: f64 = b.mass.iter().sum();
+            for &g in &groups {
+                let cell = s.cells[g as usize];
+                let members = &s.order[cell.first as usize..(cell.first + cell.count) as usize];
+                for &i in members {
+                    seen[i as usize] += 1;
+                }
+                s.interactions(&cell, &mut stack, &mut list);
+                let mass: f64 = list.m.iter().sum();
+                assert!((mass - total).abs() < 1e-12 * total, "{mass} vs {total}");
+                let mut bodies = 0;
+                for (k, &id) in list.id.iter().enumerate() {
+                    if id & FAR == 0 {
+                        bodies += 1;
+                        continue;
+                    }
+                    let c = s.cells[(id & !FAR) as usize];
+                    assert_eq!(list.m[k], c.mass);
+                    for &i in members {
+                        let d2 = (c.com - s.pos[i as usize]).length_squared();
+                        assert!(d2 > c.open2, "group {g}: body {i} may not take cell {id}");
+                    }
+                }
+                // Each of the group's own bodies is in its list.
+                for &i in members {
+                    assert_eq!(list.id.iter().filter(|&&id| id == i).count(), 1);
+                }
+                assert!(bodies >= members.len());
+            }
+            assert!(seen.iter().all(|&k| k == 1));
+        }
+    }
+
+    #[test]
+    fn every_path_gives_the_same_bits() {
+        let b = clumped(3000);
+        let mut scalar = vec![DVec3::ZERO; b.len()];
+        let ws = accelerations_by(
+            TreePath::Scalar,
+            &b,
+            1e-3,
+            0.5,
+            &mut TreeScratch::default(),
+            &mut scalar,
+        );
+        assert!(ws.is_finite() && scalar.iter().all(|a| a.is_finite()));
+        for path in [TreePath::Avx2, TreePath::Avx512] {
+            if !path.available() {
+                continue;
+            }
+            let mut a = vec![DVec3::ZERO; b.len()];
+            let w = accelerations_by(path, &b, 1e-3, 0.5, &mut TreeScratch::default(), &mut a);
+            assert_eq!(w.to_bits(), ws.to_bits(), "{path:?}");
+            for (x, y) in a.iter().zip(&scalar) {
+                assert_eq!(
+                    x.to_array().map(f64::to_bits),
+                    y.to_array().map(f64::to_bits),
+                    "{path:?}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn a_zero_angle_opens_every_cell_and_gives_the_direct_sum() {
