@@ -46,20 +46,22 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 out!("{}", serde_json::to_string_pretty(&timings)?);
             } else {
                 out!(
-                    "{:>7} {:>12} {:>12} {:>8} {:>8}",
+                    "{:>7} {:>12} {:>12} {:>14} {:>12} {:>8}",
                     "N",
                     "pairs",
                     "ns/pair",
+                    "forces only",
                     "kernel",
                     "threads"
                 );
                 for t in &timings {
                     let threads = if t.blocked { t.threads } else { 1 };
                     out!(
-                        "{:>7} {:>12} {:>12.3} {:>8} {:>8}",
+                        "{:>7} {:>12} {:>12.3} {:>14.3} {:>12} {:>8}",
                         t.n,
                         t.pairs,
                         t.ns_per_pair,
+                        t.ns_per_pair_forces,
                         t.kernel.name(),
                         threads
                     );

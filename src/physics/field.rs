@@ -91,6 +91,18 @@ impl ForceField {
     /// Recomputes everything from the bodies: neighbours → pressure and
     /// viscosity → gravity.
     pub fn evaluate(&mut self, bodies: &Bodies) {
+        self.evaluate_with(bodies, true);
+    }
+
+    /// [`ForceField::evaluate`] for a state whose potential energy nothing
+    /// reads (IAS15's nodes, RK4's inner stages): the same accelerations, bit
+    /// for bit; `potential` is left as it was, and the kernels that can
+    /// leave W out of the pair loop do.
+    pub fn evaluate_forces(&mut self, bodies: &Bodies) {
+        self.evaluate_with(bodies, false);
+    }
+
+    fn evaluate_with(&mut self, bodies: &Bodies, with_potential: bool) {
         let n = bodies.len();
         let c = self.constants;
         for a in [&mut self.gravity, &mut self.pressure, &mut self.viscosity] {
@@ -106,8 +118,17 @@ impl ForceField {
             self.nearest.resize(n, f64::INFINITY);
         }
         let t = self.timers.start();
-        self.potential = match (c.forces.gravity, c.tree_theta) {
+        let potential = match (c.forces.gravity, c.tree_theta) {
             (false, _) => 0.0,
+            (true, None) if !with_potential => {
+                gravity::forces(
+                    bodies,
+                    c.softening,
+                    &mut self.gravity_scratch,
+                    &mut self.gravity,
+                );
+                self.potential
+            }
             (true, None) => gravity::accelerations(
                 bodies,
                 c.softening,
@@ -122,6 +143,9 @@ impl ForceField {
                 &mut self.gravity,
             ),
         };
+        if with_potential {
+            self.potential = potential;
+        }
         self.timers.lap(Stage::Gravity, t);
     }
 

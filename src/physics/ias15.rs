@@ -362,7 +362,7 @@ impl Ias15 {
                     bodies.pos[i] = x0 - self.csx[i] + hdt * (v0 + hdt * x);
                     bodies.vel[i] = v0 - self.csv[i] + hdt * v;
                 }
-                field.evaluate(bodies);
+                field.evaluate_forces(bodies);
                 // The new divided difference g_{node−1} and the b's it moves.
                 let m = node - 1;
                 let gaps = &r.inv_gap[node];

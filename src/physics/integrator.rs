@@ -265,7 +265,7 @@ fn rk4(bodies: &mut Bodies, field: &mut ForceField, h: f64) -> StepWork {
             bodies.pos[i] = x0[i] + frac * h * kv[i];
             bodies.vel[i] = v0[i] + frac * h * total(ka, i);
         }
-        field.evaluate(bodies);
+        field.evaluate_forces(bodies);
         ks.push((bodies.vel.clone(), stage(field)));
     }
     let weights = [1.0, 2.0, 2.0, 1.0];

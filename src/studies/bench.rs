@@ -24,13 +24,20 @@ pub struct ForceTiming {
     pub pairs: u64,
     /// Evaluations timed.
     pub evaluations: u64,
-    /// Median wall time per pair interaction over the repeats, nanoseconds.
+    /// Median wall time per pair interaction over the repeats, nanoseconds:
+    /// the accelerations and the potential W, as a step needs them.
     pub ns_per_pair: f64,
+    /// The same for the accelerations alone (`gravity::forces`, what
+    /// IAS15's nodes and RK4's inner stages call, and the work of
+    /// `../shared/peer/nbk.c`'s loops, which compute no potential). The
+    /// kernels that always compute W read about as `ns_per_pair`.
+    pub ns_per_pair_forces: f64,
 }
 
 /// Times the direct-gravity evaluation at `n` bodies with `kernel`, in
-/// parallel blocks from `parallel_min_n` bodies: repeats of about
-/// `budget_secs / 5` each, median of five.
+/// parallel blocks from `parallel_min_n` bodies, with the potential and
+/// without: for each, repeats of about `budget_secs / 10` each, median of
+/// five.
 pub fn gravity_ns_per_pair(
     n: usize,
     budget_secs: f64,
@@ -41,39 +48,53 @@ pub fn gravity_ns_per_pair(
     let mut scratch = GravityScratch::new(kernel, parallel_min_n);
     let mut acc = vec![DVec3::ZERO; n];
     let pairs = (n as u64) * (n as u64 - 1) / 2;
-    // Warm up first (a quarter of a second: the first wide-vector work of a
-    // process runs slow while the core changes its clock and the pages
-    // fault in, which read as a slower kernel at the first N measured),
-    // then calibrate the number of evaluations per repeat.
-    let warm = Instant::now();
-    while warm.elapsed().as_secs_f64() < 0.25 {
-        std::hint::black_box(gravity::accelerations(&bodies, 0.0, &mut scratch, &mut acc));
-    }
-    let t = Instant::now();
-    let mut calls = 0u64;
-    while t.elapsed().as_secs_f64() < 0.05 || calls < 1 {
-        std::hint::black_box(gravity::accelerations(&bodies, 0.0, &mut scratch, &mut acc));
-        calls += 1;
-    }
-    let per_call = t.elapsed().as_secs_f64() / calls as f64;
-    let evaluations = ((budget_secs / 5.0 / per_call) as u64).max(1);
-    let mut samples = Vec::with_capacity(5);
-    for _ in 0..5 {
-        let t = Instant::now();
-        for _ in 0..evaluations {
-            std::hint::black_box(gravity::accelerations(&bodies, 0.0, &mut scratch, &mut acc));
+    let mut time = |potential: bool| {
+        let mut evaluate = || {
+            if potential {
+                std::hint::black_box(gravity::accelerations(&bodies, 0.0, &mut scratch, &mut acc));
+            } else {
+                gravity::forces(&bodies, 0.0, &mut scratch, &mut acc);
+                std::hint::black_box(&acc);
+            }
+        };
+        // Warm up first (a quarter of a second: the first wide-vector work
+        // of a process runs slow while the core changes its clock and the
+        // pages fault in, which read as a slower kernel at the first N
+        // measured), then calibrate the number of evaluations per repeat.
+        let warm = Instant::now();
+        while warm.elapsed().as_secs_f64() < 0.25 {
+            evaluate();
         }
-        samples.push(t.elapsed().as_secs_f64() * 1e9 / (evaluations * pairs) as f64);
-    }
-    samples.sort_by(f64::total_cmp);
+        let t = Instant::now();
+        let mut calls = 0u64;
+        while t.elapsed().as_secs_f64() < 0.05 || calls < 1 {
+            evaluate();
+            calls += 1;
+        }
+        let per_call = t.elapsed().as_secs_f64() / calls as f64;
+        let evaluations = ((budget_secs / 10.0 / per_call) as u64).max(1);
+        let mut samples = Vec::with_capacity(5);
+        for _ in 0..5 {
+            let t = Instant::now();
+            for _ in 0..evaluations {
+                evaluate();
+            }
+            samples.push(t.elapsed().as_secs_f64() * 1e9 / (evaluations * pairs) as f64);
+        }
+        samples.sort_by(f64::total_cmp);
+        (samples[2], evaluations * 5)
+    };
+    let (ns_per_pair, evaluations) = time(true);
+    let (ns_per_pair_forces, forces_evaluations) = time(false);
     ForceTiming {
         n,
         kernel: scratch.kernel(),
         threads: rayon::current_num_threads(),
         blocked: n >= parallel_min_n,
         pairs,
-        evaluations: evaluations * 5,
-        ns_per_pair: samples[2],
+        evaluations: evaluations + forces_evaluations,
+        ns_per_pair,
+        ns_per_pair_forces,
     }
 }
 

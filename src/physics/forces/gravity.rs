@@ -240,6 +240,23 @@ pub fn accelerations(
     scratch: &mut GravityScratch,
     acc: &mut [DVec3],
 ) -> f64 {
+    evaluate(bodies, softening, scratch, acc, true)
+}
+
+/// [`accelerations`] for an evaluation whose W nothing reads: the same
+/// accelerations, bit for bit; the kernels that can leave the potential out
+/// (`avx512-fast`) do.
+pub fn forces(bodies: &Bodies, softening: f64, scratch: &mut GravityScratch, acc: &mut [DVec3]) {
+    evaluate(bodies, softening, scratch, acc, false);
+}
+
+fn evaluate(
+    bodies: &Bodies,
+    softening: f64,
+    scratch: &mut GravityScratch,
+    acc: &mut [DVec3],
+    potential: bool,
+) -> f64 {
     let n = bodies.len();
     let s = scratch;
     for v in [&mut s.x, &mut s.y, &mut s.z, &mut s.m] {
@@ -267,21 +284,29 @@ pub fn accelerations(
         }
         k => k,
     };
-    let potential = if n >= s.parallel_min_n {
-        blocked_rows(kernel, src, &mut s.blocks, &mut s.sinks)
+    let w = if n >= s.parallel_min_n {
+        blocked_rows(kernel, potential, src, &mut s.blocks, &mut s.sinks)
     } else {
-        rows(kernel, src, 0..n, &mut s.sinks)
+        rows(kernel, potential, src, 0..n, &mut s.sinks)
     };
     for (i, a) in acc.iter_mut().enumerate().take(n) {
         *a = DVec3::new(s.sinks.ax[i], s.sinks.ay[i], s.sinks.az[i]);
     }
-    potential
+    w
 }
 
 /// Rows `range` of the pair loop (pairs i < j with i in `range`), added into
-/// `out`; returns their share of W.
-fn rows(kernel: Kernel, src: Sources, range: std::ops::Range<usize>, out: &mut Sinks) -> f64 {
+/// `out`; returns their share of W (0 from a kernel that leaves it out when
+/// `potential` is false).
+fn rows(
+    kernel: Kernel,
+    potential: bool,
+    src: Sources,
+    range: std::ops::Range<usize>,
+    out: &mut Sinks,
+) -> f64 {
     match kernel {
+        Kernel::Avx512Fast if !potential => super::gravity_avx512_fast::force_rows(src, range, out),
         Kernel::Scalar => scalar_rows(src, range, out),
         Kernel::Avx2 => super::gravity_avx2::rows(src, range, out),
         Kernel::Avx512 => super::gravity_avx512::rows(src, range, out),
@@ -290,7 +315,13 @@ fn rows(kernel: Kernel, src: Sources, range: std::ops::Range<usize>, out: &mut S
 }
 
 /// The rows cut into [`BLOCKS`] of equal pair count, run in parallel, summed in block order.
-fn blocked_rows(kernel: Kernel, src: Sources, blocks: &mut Vec<Sinks>, out: &mut Sinks) -> f64 {
+fn blocked_rows(
+    kernel: Kernel,
+    potential: bool,
+    src: Sources,
+    blocks: &mut Vec<Sinks>,
+    out: &mut Sinks,
+) -> f64 {
     let n = src.x.len();
     let cuts = block_cuts(n, BLOCKS);
     blocks.resize_with(BLOCKS, Sinks::default);
@@ -299,7 +330,7 @@ fn blocked_rows(kernel: Kernel, src: Sources, blocks: &mut Vec<Sinks>, out: &mut
         .zip(cuts.par_windows(2))
         .map(|(buf, w)| {
             buf.reset(n);
-            rows(kernel, src, w[0]..w[1], buf)
+            rows(kernel, potential, src, w[0]..w[1], buf)
         })
         .collect();
     for buf in blocks.iter() {
@@ -434,6 +465,38 @@ pub fn potential_energy(bodies: &Bodies, softening: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn forces_alone_are_the_accelerations_bit_for_bit_on_every_kernel() {
+        let b = crate::physics::initial::rotating_sphere(700, 0.3, 9, 0.0);
+        let mut checked = 0;
+        for kernel in [
+            Kernel::Scalar,
+            Kernel::Avx2,
+            Kernel::Avx512,
+            Kernel::Avx512Fast,
+        ] {
+            if !kernel.available() {
+                continue;
+            }
+            // Serial and in parallel blocks.
+            for parallel_min_n in [usize::MAX, 100] {
+                let mut scratch = GravityScratch::new(kernel, parallel_min_n);
+                let (mut with_w, mut alone) = (vec![DVec3::ZERO; 700], vec![DVec3::ZERO; 700]);
+                let w = accelerations(&b, 1e-3, &mut scratch, &mut with_w);
+                assert!(w < 0.0);
+                forces(&b, 1e-3, &mut scratch, &mut alone);
+                for (x, y) in with_w.iter().zip(&alone) {
+                    assert_eq!(
+                        x.to_array().map(f64::to_bits),
+                        y.to_array().map(f64::to_bits)
+                    );
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked >= 2);
+    }
 
     #[test]
     fn two_bodies_attract_by_inverse_square() {

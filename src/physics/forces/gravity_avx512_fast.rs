@@ -43,10 +43,25 @@ pub fn rows(src: Sources, range: std::ops::Range<usize>, out: &mut Sinks) -> f64
     {
         if available() {
             // SAFETY: the CPU supports avx512f and fma (checked above).
-            return unsafe { x86::rows(src, range, out) };
+            return unsafe { x86::rows::<true>(src, range, out) };
         }
     }
     scalar_rows(src, range, out)
+}
+
+/// [`rows`] without the potential (returns 0): the same accelerations, bit
+/// for bit, two operations a pair fewer. For evaluations whose W nothing
+/// reads (IAS15's nodes, RK4's inner stages).
+pub fn force_rows(src: Sources, range: std::ops::Range<usize>, out: &mut Sinks) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if available() {
+            // SAFETY: the CPU supports avx512f and fma (checked above).
+            return unsafe { x86::rows::<false>(src, range, out) };
+        }
+    }
+    scalar_rows(src, range, out);
+    0.0
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -71,7 +86,7 @@ mod x86 {
     /// of every source slice (masked lanes are never read or written).
     #[inline]
     #[target_feature(enable = "avx512f,fma")]
-    unsafe fn pairs(
+    unsafe fn pairs<const POT: bool>(
         src: &Sources,
         j: usize,
         k: __mmask8,
@@ -118,7 +133,11 @@ mod x86 {
             dz,
             fj: _mm512_maskz_mul_pd(k, mj, inv_r3),
             fi: _mm512_maskz_mul_pd(k, mi, inv_r3),
-            pot: _mm512_maskz_mul_pd(k, mj, y),
+            pot: if POT {
+                _mm512_maskz_mul_pd(k, mj, y)
+            } else {
+                _mm512_setzero_pd()
+            },
         }
     }
 
@@ -145,7 +164,7 @@ mod x86 {
     /// As [`sub`], for each of the three sinks.
     #[inline]
     #[target_feature(enable = "avx512f,fma")]
-    unsafe fn apply(
+    unsafe fn apply<const POT: bool>(
         p: &Pairs,
         j: usize,
         acc: &mut [__m512d; 4],
@@ -154,7 +173,9 @@ mod x86 {
         acc[0] = _mm512_fmadd_pd(p.fj, p.dx, acc[0]);
         acc[1] = _mm512_fmadd_pd(p.fj, p.dy, acc[1]);
         acc[2] = _mm512_fmadd_pd(p.fj, p.dz, acc[2]);
-        acc[3] = _mm512_add_pd(acc[3], p.pot);
+        if POT {
+            acc[3] = _mm512_add_pd(acc[3], p.pot);
+        }
         // SAFETY: the caller's contract.
         unsafe {
             sub(px, j, p.fi, p.dx);
@@ -183,7 +204,11 @@ mod x86 {
     /// # Safety
     /// The CPU must support AVX-512F and FMA.
     #[target_feature(enable = "avx512f,fma")]
-    pub unsafe fn rows(src: Sources, range: std::ops::Range<usize>, out: &mut Sinks) -> f64 {
+    pub unsafe fn rows<const POT: bool>(
+        src: Sources,
+        range: std::ops::Range<usize>,
+        out: &mut Sinks,
+    ) -> f64 {
         let n = src.x.len();
         assert!(src.y.len() == n && src.z.len() == n && src.m.len() == n);
         assert!(out.ax.len() == n && out.ay.len() == n && out.az.len() == n);
@@ -194,7 +219,7 @@ mod x86 {
             let both = i + 1 < range.end;
             // SAFETY: the CPU supports AVX-512F and FMA (the caller's
             // contract); i (and i + 1 when both) are rows below n.
-            unsafe { two_rows(&src, i, both, out, &mut potential) };
+            unsafe { two_rows::<POT>(&src, i, both, out, &mut potential) };
             i += if both { 2 } else { 1 };
         }
         potential
@@ -213,7 +238,7 @@ mod x86 {
     /// The CPU must support AVX-512F and FMA; i < n, and i + 1 < n if `both`.
     #[inline]
     #[target_feature(enable = "avx512f,fma")]
-    pub(super) unsafe fn two_rows(
+    pub(super) unsafe fn two_rows<const POT: bool>(
         src: &Sources,
         i: usize,
         both: bool,
@@ -249,12 +274,12 @@ mod x86 {
             // is a multiple of 8, so the sinks' line at j lies within their
             // padding.
             unsafe {
-                let a = pairs(src, j, ki, bi, eps2);
+                let a = pairs::<POT>(src, j, ki, bi, eps2);
                 if kk == 0 {
-                    apply(&a, j, &mut acc_i, sinks);
+                    apply::<POT>(&a, j, &mut acc_i, sinks);
                 } else {
-                    let b = pairs(src, j, kk, bk, eps2);
-                    apply2(&a, &b, j, (&mut acc_i, &mut acc_k), sinks);
+                    let b = pairs::<POT>(src, j, kk, bk, eps2);
+                    apply2::<POT>(&a, &b, j, (&mut acc_i, &mut acc_k), sinks);
                 }
             }
             j += 8;
@@ -266,7 +291,9 @@ mod x86 {
             out.ax[row] += _mm512_reduce_add_pd(acc[0]);
             out.ay[row] += _mm512_reduce_add_pd(acc[1]);
             out.az[row] += _mm512_reduce_add_pd(acc[2]);
-            *potential -= src.m[row] * _mm512_reduce_add_pd(acc[3]);
+            if POT {
+                *potential -= src.m[row] * _mm512_reduce_add_pd(acc[3]);
+            }
         }
     }
 
@@ -277,7 +304,7 @@ mod x86 {
     /// As [`sub`], for each of the three sinks.
     #[inline]
     #[target_feature(enable = "avx512f,fma")]
-    unsafe fn apply2(
+    unsafe fn apply2<const POT: bool>(
         a: &Pairs,
         b: &Pairs,
         j: usize,
@@ -288,7 +315,9 @@ mod x86 {
             acc[0] = _mm512_fmadd_pd(p.fj, p.dx, acc[0]);
             acc[1] = _mm512_fmadd_pd(p.fj, p.dy, acc[1]);
             acc[2] = _mm512_fmadd_pd(p.fj, p.dz, acc[2]);
-            acc[3] = _mm512_add_pd(acc[3], p.pot);
+            if POT {
+                acc[3] = _mm512_add_pd(acc[3], p.pot);
+            }
         }
         // SAFETY: the caller's contract.
         unsafe {
@@ -361,11 +390,13 @@ mod tests {
                 for range in [0..n, 1..n, 0..n / 2, n / 3..n, n / 2..n / 2 + 1] {
                     let (mut pairs, mut single) = (sinks(n), sinks(n));
                     // SAFETY: the CPU runs AVX-512F and FMA (checked above).
-                    let w_pairs = unsafe { x86::rows(src, range.clone(), &mut pairs) };
+                    let w_pairs = unsafe { x86::rows::<true>(src, range.clone(), &mut pairs) };
                     let mut w_single = 0.0;
                     for i in range.clone() {
                         // SAFETY: as above; i < n.
-                        unsafe { x86::two_rows(&src, i, false, &mut single, &mut w_single) };
+                        unsafe {
+                            x86::two_rows::<true>(&src, i, false, &mut single, &mut w_single)
+                        };
                     }
                     assert!(
                         w_pairs.to_bits() == w_single.to_bits()
