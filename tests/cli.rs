@@ -750,6 +750,42 @@ fn bench_record_reports_wall_and_cpu_time_of_both_runs() {
 }
 
 #[test]
+fn bench_forces_times_the_kernel_with_and_without_the_potential() {
+    let out = larson()
+        .args([
+            "bench", "forces", "--n", "64,300", "--secs", "0.02", "--kernel", "scalar", "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 2, "{v}");
+    for (r, n) in rows.iter().zip([64u64, 300]) {
+        assert_eq!(r["n"].as_u64(), Some(n));
+        assert_eq!(r["pairs"].as_u64(), Some(n * (n - 1) / 2));
+        assert_eq!(r["kernel"].as_str(), Some("scalar"), "{r}");
+        for k in ["ns_per_pair", "ns_per_pair_forces"] {
+            let t = r[k].as_f64().unwrap();
+            assert!(t > 0.0 && t.is_finite(), "{k} in {r}");
+        }
+    }
+    // A kernel the CPU lacks is refused by name.
+    if !larson::physics::forces::gravity::Kernel::Avx512Fast.available() {
+        let out = larson()
+            .args(["bench", "forces", "--kernel", "avx512-fast"])
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        assert!(String::from_utf8_lossy(&out.stderr).contains("avx512-fast"));
+    }
+}
+
+#[test]
 fn bench_neighbours_times_both_searches_and_names_the_one_runs_use() {
     use larson::physics::forces::neighbours::tree_min_n;
     let big = tree_min_n(1) + 10;
