@@ -462,6 +462,24 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// What individual (block, power-of-two) time steps would save: a scene,
+    /// or the paper's cloud at --n, run with the global step, and at every
+    /// step each body's own step from the same criteria; the body updates a
+    /// block scheme would make against the global step's.
+    Blocks {
+        /// The scene [default: fig2; with --n, fig2's parameters at N bodies].
+        #[arg(long, default_value = "fig2", value_parser = scene())]
+        scene: String,
+        /// Bodies (the scene's cloud at another N).
+        #[arg(long)]
+        n: Option<usize>,
+        /// End time in free-fall times [default: the scene's].
+        #[arg(long)]
+        t_end: Option<f64>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Work against precision: each integrator over a range of step sizes,
     /// median wall time against error from a tight reference run; CSV, chart
     /// (SVG, PNG) and the same curves as a Rerun recording.

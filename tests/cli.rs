@@ -750,6 +750,44 @@ fn bench_record_reports_wall_and_cpu_time_of_both_runs() {
 }
 
 #[test]
+fn bench_blocks_measures_what_individual_steps_would_save_and_refuses_bad_times() {
+    let out = larson()
+        .args(["bench", "blocks", "--n", "80", "--t-end", "2", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["n"].as_u64(), Some(80));
+    assert!(v["t_end_tff"].as_f64().unwrap() >= 2.0);
+    let steps = v["steps"].as_u64().unwrap();
+    assert!(steps > 10, "{v}");
+    let ratio = v["work_ratio"].as_f64().unwrap();
+    assert!(ratio > 0.0 && ratio <= 1.0, "{v}");
+    // The mean bodies over the levels: at most the bodies at the start
+    // (mergers only remove bodies), at least one.
+    let bodies: f64 = v["mean_counts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_f64().unwrap())
+        .sum();
+    assert!(bodies <= 80.0 + 1e-9 && bodies >= 1.0, "{bodies}");
+    for bad in ["0", "-1", "nan"] {
+        let out = larson()
+            .args(["bench", "blocks", &format!("--t-end={bad}")])
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "--t-end {bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--t-end"), "{err}");
+    }
+}
+
+#[test]
 fn bench_forces_times_the_kernel_with_and_without_the_potential() {
     let out = larson()
         .args([

@@ -177,6 +177,55 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 );
             }
         }
+        BenchCommand::Blocks {
+            scene,
+            n,
+            t_end,
+            json,
+        } => {
+            let (s, seed) = Scene::find(&scene)?;
+            let mut params = s.params(seed);
+            if let Some(n) = n {
+                anyhow::ensure!(n >= 2, "--n = {n} is not accepted: at least 2 bodies");
+                params.n = n;
+            }
+            if let Some(t) = t_end {
+                anyhow::ensure!(
+                    t.is_finite() && t > 0.0,
+                    "--t-end = {t} is not accepted: a positive number of free-fall times"
+                );
+                params.t_end_tff = t;
+            }
+            let study = larson::studies::bench::block_study(params)?;
+            if json {
+                out!("{}", serde_json::to_string_pretty(&study)?);
+            } else {
+                out!(
+                    "{scene} at N = {}: {} global steps to {:.2} t_ff ({:.1} s)",
+                    study.n,
+                    study.steps,
+                    study.t_end_tff,
+                    study.wall_secs
+                );
+                out!(
+                    "body updates of a block scheme against the global step's: {:.3} over the run, {:.3} before 1 t_ff, {:.3} after",
+                    study.work_ratio,
+                    study.work_ratio_before_1_tff,
+                    study.work_ratio_after_1_tff
+                );
+                let levels: Vec<String> = study
+                    .mean_counts
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| **c >= 0.05)
+                    .map(|(k, c)| format!("{k}: {c:.1}"))
+                    .collect();
+                out!(
+                    "mean bodies by level k (steps of h·2^k): {}",
+                    levels.join(", ")
+                );
+            }
+        }
         BenchCommand::Run {
             scene,
             repeats,

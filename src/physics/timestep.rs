@@ -71,6 +71,81 @@ pub fn adaptive(bodies: &Bodies, field: &ForceField, control: &StepControl) -> (
     best
 }
 
+/// Each body's own adaptive step: the smallest of the criteria above that
+/// involve it (its acceleration, and each neighbour pair it is in), at most
+/// dt_max. Their minimum is [`adaptive`]'s step, to the bit (the same
+/// expressions). What a scheme of individual steps would give each body.
+pub fn per_body(bodies: &Bodies, field: &ForceField, control: &StepControl) -> Vec<f64> {
+    let eta = control.eta;
+    let mut h = vec![control.dt_max; bodies.len()];
+    for (i, h) in h.iter_mut().enumerate() {
+        let a = (field.gravity[i] + field.pressure[i] + field.viscosity[i]).length();
+        if a > 0.0 && field.nearest[i].is_finite() {
+            *h = h.min(eta * (field.nearest[i] / a).sqrt());
+        }
+    }
+    let c = field.constants.c2.sqrt();
+    let q = field.constants.q;
+    let viscous_on = field.constants.forces.viscosity && q > 0.0 && control.viscous_limit;
+    for p in &field.pair_forces {
+        let (i, j) = (p.i as usize, p.j as usize);
+        let mut limit = f64::INFINITY;
+        let v = (bodies.vel[i] - bodies.vel[j]).length();
+        if v > 0.0 {
+            limit = limit.min(eta * p.r / v);
+        }
+        if c > 0.0 && field.constants.forces.pressure {
+            limit = limit.min(eta * p.r / c);
+        }
+        if viscous_on && p.u_r < 0.0 {
+            limit = limit.min(control.eta_viscous * p.r / (q * -p.u_r));
+        }
+        h[i] = h[i].min(limit);
+        h[j] = h[j].min(limit);
+    }
+    h
+}
+
+/// Bodies by level of a block (power-of-two) scheme of individual steps:
+/// level k steps by h·2^k, h the smallest step, 2^k the largest power of two
+/// with h·2^k at most the body's own step ([`per_body`]); levels above
+/// `max_level` are counted at it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BlockLevels {
+    /// The smallest step (the global step's).
+    pub h_min: f64,
+    /// Bodies at each level 0 ..= max_level.
+    pub counts: Vec<usize>,
+    /// The body updates a block scheme makes over those of the global step,
+    /// per unit time: Σ 2^(−k_i) / N, in (0, 1]. A lower bound on its cost:
+    /// it leaves out predicting the inactive bodies and the bookkeeping.
+    pub work_ratio: f64,
+}
+
+/// The block levels of bodies whose own steps are `steps`.
+pub fn block_levels(steps: &[f64], max_level: u32) -> BlockLevels {
+    let h_min = steps.iter().copied().fold(f64::INFINITY, f64::min);
+    let mut counts = vec![0; max_level as usize + 1];
+    let mut work = 0.0;
+    for &h in steps {
+        let mut k = 0;
+        while k < max_level && h_min * f64::from(1u32 << (k + 1)) <= h {
+            k += 1;
+        }
+        counts[k as usize] += 1;
+        work += 1.0 / f64::from(1u32 << k);
+    }
+    BlockLevels {
+        h_min,
+        counts,
+        work_ratio: if steps.is_empty() {
+            1.0
+        } else {
+            work / steps.len() as f64
+        },
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use glam::DVec3;
@@ -123,6 +198,33 @@ mod tests {
             dt_min: 1e-12,
             epsilon: 1e-9,
         }
+    }
+
+    #[test]
+    fn block_levels_take_the_largest_power_of_two_within_each_step() {
+        let b = block_levels(&[1.0, 1.9, 2.0, 4.1, 8.0, 100.0], 3);
+        assert_eq!(b.h_min, 1.0);
+        assert_eq!(b.counts, vec![2, 1, 1, 2]);
+        assert_eq!(b.work_ratio, (1.0 + 1.0 + 0.5 + 0.25 + 0.125 + 0.125) / 6.0);
+        // One step for all: no saving.
+        let same = block_levels(&[0.3; 5], 10);
+        assert_eq!(same.counts[0], 5);
+        assert_eq!(same.work_ratio, 1.0);
+    }
+
+    #[test]
+    fn each_pair_limits_both_its_bodies_and_the_smallest_is_the_global_step() {
+        let (b, f) = setup(
+            [DVec3::new(1.0, 0.0, 0.0), DVec3::ZERO],
+            DVec3::new(1.0, 0.0, 0.0),
+            0.0,
+            -1.0,
+        );
+        let c = control();
+        let h = per_body(&b, &f, &c);
+        let (global, _) = adaptive(&b, &f, &c);
+        assert_eq!(h[0], h[1], "one pair sets both");
+        assert_eq!(h.iter().copied().fold(f64::INFINITY, f64::min), global);
     }
 
     #[test]

@@ -287,3 +287,66 @@ pub fn neighbour_search_us(n: usize, budget_secs: f64) -> NeighbourTiming {
         },
     }
 }
+
+/// What a block scheme of individual steps would save along one run
+/// (`larson bench blocks`).
+#[derive(Debug, Clone, Serialize)]
+pub struct BlockStudy {
+    /// Bodies at the start.
+    pub n: usize,
+    /// Global steps taken.
+    pub steps: u64,
+    /// Simulated time, t_ff.
+    pub t_end_tff: f64,
+    /// The body updates of a block scheme over the global step's, over the
+    /// whole run: Σ_steps Σ_i 2^(−k_i) / Σ_steps N (the global step's
+    /// sequence kept; see [`crate::physics::timestep::BlockLevels`]).
+    pub work_ratio: f64,
+    /// The same before and after 1 t_ff.
+    pub work_ratio_before_1_tff: f64,
+    /// After 1 t_ff.
+    pub work_ratio_after_1_tff: f64,
+    /// Bodies at each level, averaged over the steps (levels 0 ..= 20).
+    pub mean_counts: Vec<f64>,
+    /// Wall time of the run, s.
+    pub wall_secs: f64,
+}
+
+/// Runs `params` to their end with the global step, measuring at every
+/// step each body's own step and its block level.
+pub fn block_study(params: crate::physics::params::Params) -> crate::error::Result<BlockStudy> {
+    use crate::physics::simulation::{InitialConditions, Simulation};
+    use crate::physics::timestep::{block_levels, per_body};
+    const MAX_LEVEL: u32 = 20;
+    let t_end = params.t_end_tff;
+    let mut sim = Simulation::new(params, InitialConditions::Sphere)?;
+    let n = sim.bodies().len();
+    let control = sim.params().step_control;
+    let mut counts = vec![0.0; MAX_LEVEL as usize + 1];
+    // (Σ Σ 2^−k, Σ N) before and after 1 t_ff.
+    let mut work = [(0.0, 0.0); 2];
+    let t = Instant::now();
+    while sim.time_tff() < t_end {
+        let h = per_body(sim.bodies(), sim.field(), &control);
+        let levels = block_levels(&h, MAX_LEVEL);
+        for (c, k) in counts.iter_mut().zip(&levels.counts) {
+            *c += *k as f64;
+        }
+        let w = &mut work[usize::from(sim.time_tff() >= 1.0)];
+        w.0 += levels.work_ratio * h.len() as f64;
+        w.1 += h.len() as f64;
+        sim.step(f64::INFINITY)?;
+    }
+    let steps = sim.step_count();
+    let ratio = |(a, b): (f64, f64)| if b > 0.0 { a / b } else { f64::NAN };
+    Ok(BlockStudy {
+        n,
+        steps,
+        t_end_tff: sim.time_tff(),
+        work_ratio: ratio((work[0].0 + work[1].0, work[0].1 + work[1].1)),
+        work_ratio_before_1_tff: ratio(work[0]),
+        work_ratio_after_1_tff: ratio(work[1]),
+        mean_counts: counts.iter().map(|c| c / steps.max(1) as f64).collect(),
+        wall_secs: t.elapsed().as_secs_f64(),
+    })
+}
