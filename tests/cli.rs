@@ -775,7 +775,7 @@ fn bench_blocks_measures_what_individual_steps_would_save_and_refuses_bad_times(
         .iter()
         .map(|c| c.as_f64().unwrap())
         .sum();
-    assert!(bodies <= 80.0 + 1e-9 && bodies >= 1.0, "{bodies}");
+    assert!((1.0..=80.0 + 1e-9).contains(&bodies), "{bodies}");
     for bad in ["0", "-1", "nan"] {
         let out = larson()
             .args(["bench", "blocks", &format!("--t-end={bad}")])
