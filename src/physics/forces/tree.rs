@@ -216,7 +216,8 @@ impl TreeScratch {
         }
     }
 
-    /// What group `g`'s bodies interact with, into `list`: every cell far
+    /// What group `g`'s bodies interact with, into `list` (padded, see
+    /// [`List::pad`]): every cell far
     /// enough from the whole group as its mass at its centre of mass, and
     /// the bodies of every leaf that is not (the group's own bodies among
     /// them, each marked with its index).
@@ -253,12 +254,21 @@ impl TreeScratch {
                 }
             }
         }
+        list.pad();
     }
 }
 
 /// Marks a cell's entry in a [`List`]: its id is `FAR | cell index`, a
 /// body's its index (bodies are fewer than 2³¹).
 const FAR: u32 = 1 << 31;
+
+/// The id of a padding entry (see [`List::pad`]).
+const PAD: u32 = u32::MAX;
+
+/// Where padding entries sit: far enough that 1/r of them is tiny and
+/// finite (so m/r and m/r³ are exactly 0 for m = 0, with no 0 · ∞), near
+/// enough that r² does not overflow from any body of the cloud.
+const PAD_AT: f64 = 1e150;
 
 /// A group's interaction list, structure of arrays: positions, masses and
 /// the id of each entry (a body's index, or [`FAR`] with a cell's).
@@ -279,6 +289,14 @@ impl List {
         self.id.clear();
     }
 
+    /// Pads the list to a whole number of [`LANES`] with massless entries
+    /// ([`PAD`]) so far away that they add exactly +0 to every sum.
+    fn pad(&mut self) {
+        while self.x.len() % LANES != 0 {
+            self.push(DVec3::splat(PAD_AT), 0.0, PAD);
+        }
+    }
+
     fn push(&mut self, p: DVec3, m: f64, id: u32) {
         self.x.push(p.x);
         self.y.push(p.y);
@@ -293,7 +311,8 @@ impl List {
 /// two AVX2 ones) and the result is the same on every path.
 const LANES: usize = 8;
 
-/// The acceleration and potential at body `i` (at `xi`) from `list`.
+/// The acceleration and potential at body `i` (at `xi`) from `list`
+/// (padded to whole chunks of [`LANES`]: [`List::pad`]).
 ///
 /// IEEE arithmetic only (no fused multiply-add, sqrt and division exactly
 /// rounded), each lane's terms in list order and the lanes combined in a
@@ -301,15 +320,15 @@ const LANES: usize = 8;
 /// same bits.
 #[inline(always)]
 fn sum_list(xi: DVec3, i: u32, eps2: f64, list: &List) -> (DVec3, f64) {
-    let n = list.x.len();
-    let full = n - n % LANES;
+    debug_assert_eq!(list.x.len() % LANES, 0, "a padded list");
     let (mut ax, mut ay, mut az, mut ph) = ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
-    let chunks = list.x[..full]
+    let chunks = list
+        .x
         .chunks_exact(LANES)
-        .zip(list.y[..full].chunks_exact(LANES))
-        .zip(list.z[..full].chunks_exact(LANES))
-        .zip(list.m[..full].chunks_exact(LANES))
-        .zip(list.id[..full].chunks_exact(LANES));
+        .zip(list.y.chunks_exact(LANES))
+        .zip(list.z.chunks_exact(LANES))
+        .zip(list.m.chunks_exact(LANES))
+        .zip(list.id.chunks_exact(LANES));
     for ((((x, y), z), m), id) in chunks {
         for k in 0..LANES {
             let (dx, dy, dz) = (x[k] - xi.x, y[k] - xi.y, z[k] - xi.z);
@@ -322,22 +341,6 @@ fn sum_list(xi: DVec3, i: u32, eps2: f64, list: &List) -> (DVec3, f64) {
             az[k] += mi3 * dz;
             ph[k] -= mi;
         }
-    }
-    for j in full..n {
-        let k = j - full;
-        let (dx, dy, dz) = (list.x[j] - xi.x, list.y[j] - xi.y, list.z[j] - xi.z);
-        let s2 = dx * dx + dy * dy + dz * dz + eps2;
-        let inv = if list.id[j] == i {
-            0.0
-        } else {
-            1.0 / s2.sqrt()
-        };
-        let mi = list.m[j] * inv;
-        let mi3 = mi * inv * inv;
-        ax[k] += mi3 * dx;
-        ay[k] += mi3 * dy;
-        az[k] += mi3 * dz;
-        ph[k] -= mi;
     }
     let total = |v: [f64; LANES]| {
         let v4 = [v[0] + v[4], v[1] + v[5], v[2] + v[6], v[3] + v[7]];
@@ -516,6 +519,10 @@ mod tests {
                 assert!((mass - total).abs() < 1e-12 * total, "{mass} vs {total}");
                 let mut bodies = 0;
                 for (k, &id) in list.id.iter().enumerate() {
+                    if id == PAD {
+                        assert_eq!(list.m[k], 0.0);
+                        continue;
+                    }
                     if id & FAR == 0 {
                         bodies += 1;
                         continue;
@@ -532,6 +539,8 @@ mod tests {
                     assert_eq!(list.id.iter().filter(|&&id| id == i).count(), 1);
                 }
                 assert!(bodies >= members.len());
+                assert_eq!(list.x.len() % LANES, 0);
+                assert!(list.id.iter().filter(|&&id| id == PAD).count() < LANES);
             }
             assert!(seen.iter().all(|&k| k == 1));
         }
