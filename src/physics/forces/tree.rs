@@ -292,7 +292,7 @@ impl List {
     /// Pads the list to a whole number of [`LANES`] with massless entries
     /// ([`PAD`]) so far away that they add exactly +0 to every sum.
     fn pad(&mut self) {
-        while self.x.len() % LANES != 0 {
+        while !self.x.len().is_multiple_of(LANES) {
             self.push(DVec3::splat(PAD_AT), 0.0, PAD);
         }
     }
