@@ -217,10 +217,9 @@ impl TreeScratch {
     }
 
     /// What group `g`'s bodies interact with, into `list` (padded, see
-    /// [`List::pad`]): every cell far
-    /// enough from the whole group as its mass at its centre of mass, and
-    /// the bodies of every leaf that is not (the group's own bodies among
-    /// them, each marked with its index).
+    /// [`List::pad`]): every cell far enough from the whole group as its
+    /// mass at its centre of mass, and the bodies of every leaf that is not
+    /// (the group's own bodies among them, each marked with its index).
     ///
     /// A cell is far when the group's bounding box lies beyond its opening
     /// distance s/θ + δ from its centre of mass. Every body of the group is
