@@ -265,11 +265,28 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     let mut last_look = (Duration::ZERO, 0.0);
     let mut next_look = ESTIMATE_AFTER;
     let fixed_step = matches!(plan.params.step_size, StepSize::Fixed(_));
+    // Without a terminal (a log file, nohup, a batch job) the bar does not
+    // draw: a line now and then instead.
+    let logging = !args.quiet && !std::io::stderr().is_terminal();
+    let mut next_log = FIRST_LOG;
     let mut on_step = |s: &Simulation| {
         if bar.is_hidden() && started.elapsed() > Duration::from_secs(1) && !args.quiet {
             bar.set_draw_target(ProgressDrawTarget::stderr());
         }
         let elapsed = started.elapsed();
+        if logging && elapsed >= next_log {
+            next_log = next_log_after(elapsed);
+            note!(
+                "{}",
+                progress_line(
+                    s.time_tff(),
+                    t_end,
+                    s.step_count(),
+                    s.diagnostics().object_count,
+                    elapsed
+                )
+            );
+        }
         if !estimated && elapsed > next_look {
             let pace = (elapsed - last_look.0, s.time_tff() - last_look.1);
             last_look = (elapsed, s.time_tff());
@@ -481,6 +498,35 @@ fn estimate(
     ))
 }
 
+/// The first progress line of a run whose stderr is not a terminal.
+const FIRST_LOG: Duration = Duration::from_secs(60);
+
+/// The longest time between two progress lines.
+const MOST_BETWEEN_LOGS: Duration = Duration::from_secs(600);
+
+/// When the next progress line is due after one at `now`: twice as long into
+/// the run, but at most [`MOST_BETWEEN_LOGS`] later (1, 2, 4, 8, 16, 26, 36
+/// … minutes).
+fn next_log_after(now: Duration) -> Duration {
+    now + now.clamp(FIRST_LOG, MOST_BETWEEN_LOGS)
+}
+
+/// A progress line for a log: where the run is and how fast it goes.
+fn progress_line(t_tff: f64, t_end: f64, steps: u64, objects: usize, elapsed: Duration) -> String {
+    let secs = elapsed.as_secs_f64();
+    let per_step = if steps > 0 {
+        format!(", {:.2} ms a step", 1e3 * secs / steps as f64)
+    } else {
+        String::new()
+    };
+    let whole = elapsed.as_secs();
+    format!(
+        "progress: t = {t_tff:.3} of {t_end} t_ff, step {steps}, {objects} objects, {} min {:02} s{per_step}",
+        whole / 60,
+        whole % 60
+    )
+}
+
 /// A file size for people: kB, MB or GB (decimal, as `ls -lh --si`).
 fn size(bytes: u64) -> String {
     let b = bytes as f64;
@@ -549,4 +595,34 @@ fn print_summary(label: &str, s: &Summary) -> anyhow::Result<()> {
         s.energy_budget_residual, s.max_energy_budget_residual, s.momentum_error, s.angular_momentum_error
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn progress_lines_come_at_doubling_times_then_every_ten_minutes() {
+        let mut t = FIRST_LOG;
+        let mut minutes = vec![t.as_secs() / 60];
+        for _ in 0..7 {
+            t = next_log_after(t);
+            minutes.push(t.as_secs() / 60);
+        }
+        assert_eq!(minutes, vec![1, 2, 4, 8, 16, 26, 36, 46]);
+    }
+
+    #[test]
+    fn a_progress_line_says_where_the_run_is_and_its_pace() {
+        let line = progress_line(1.25, 4.0, 5000, 3, Duration::from_secs(125));
+        assert_eq!(
+            line,
+            "progress: t = 1.250 of 4 t_ff, step 5000, 3 objects, 2 min 05 s, 25.00 ms a step"
+        );
+        assert!(!progress_line(0.0, 4.0, 0, 0, Duration::ZERO).contains("ms a step"));
+        // Whole seconds: 119.7 s is 1 min 59 s, never "60 s".
+        assert!(
+            progress_line(1.0, 4.0, 1, 0, Duration::from_millis(119_700)).contains("1 min 59 s")
+        );
+    }
 }
