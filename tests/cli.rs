@@ -751,16 +751,7 @@ fn bench_record_reports_wall_and_cpu_time_of_both_runs() {
 
 #[test]
 fn bench_blocks_measures_what_individual_steps_would_save_and_refuses_bad_times() {
-    let out = larson()
-        .args(["bench", "blocks", "--n", "80", "--t-end", "2", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = common::json_of(&["bench", "blocks", "--n", "80", "--t-end", "2", "--json"]);
     assert_eq!(v["n"].as_u64(), Some(80));
     assert!(v["t_end_tff"].as_f64().unwrap() >= 2.0);
     let steps = v["steps"].as_u64().unwrap();
@@ -789,18 +780,9 @@ fn bench_blocks_measures_what_individual_steps_would_save_and_refuses_bad_times(
 
 #[test]
 fn bench_forces_times_the_kernel_with_and_without_the_potential() {
-    let out = larson()
-        .args([
-            "bench", "forces", "--n", "64,300", "--secs", "0.02", "--kernel", "scalar", "--json",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = common::json_of(&[
+        "bench", "forces", "--n", "64,300", "--secs", "0.02", "--kernel", "scalar", "--json",
+    ]);
     let rows = v.as_array().unwrap();
     assert_eq!(rows.len(), 2, "{v}");
     for (r, n) in rows.iter().zip([64u64, 300]) {

@@ -34,3 +34,16 @@ pub fn larson() -> Command {
 pub fn larson_path() -> PathBuf {
     assert_cmd::cargo::cargo_bin("larson")
 }
+
+/// Runs `larson` with `args`, which must succeed (the test fails with its
+/// stderr otherwise), and parses its stdout as JSON.
+pub fn json_of(args: &[&str]) -> serde_json::Value {
+    let out = larson().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "larson {}: {}",
+        args.join(" "),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
