@@ -170,17 +170,25 @@ mod x86 {
         acc: &mut [__m512d; 4],
         (px, py, pz): (*mut f64, *mut f64, *mut f64),
     ) {
-        acc[0] = _mm512_fmadd_pd(p.fj, p.dx, acc[0]);
-        acc[1] = _mm512_fmadd_pd(p.fj, p.dy, acc[1]);
-        acc[2] = _mm512_fmadd_pd(p.fj, p.dz, acc[2]);
-        if POT {
-            acc[3] = _mm512_add_pd(acc[3], p.pot);
-        }
+        row_sums::<POT>(p, acc);
         // SAFETY: the caller's contract.
         unsafe {
             sub(px, j, p.fi, p.dx);
             sub(py, j, p.fi, p.dy);
             sub(pz, j, p.fi, p.dz);
+        }
+    }
+
+    /// Eight pairs into a row's own sums (`acc`: a_x, a_y, a_z and, with
+    /// `POT`, m_j / r).
+    #[inline]
+    #[target_feature(enable = "avx512f,fma")]
+    fn row_sums<const POT: bool>(p: &Pairs, acc: &mut [__m512d; 4]) {
+        acc[0] = _mm512_fmadd_pd(p.fj, p.dx, acc[0]);
+        acc[1] = _mm512_fmadd_pd(p.fj, p.dy, acc[1]);
+        acc[2] = _mm512_fmadd_pd(p.fj, p.dz, acc[2]);
+        if POT {
+            acc[3] = _mm512_add_pd(acc[3], p.pot);
         }
     }
 
@@ -311,14 +319,8 @@ mod x86 {
         (acc_a, acc_b): (&mut [__m512d; 4], &mut [__m512d; 4]),
         (px, py, pz): (*mut f64, *mut f64, *mut f64),
     ) {
-        for (p, acc) in [(a, &mut *acc_a), (b, &mut *acc_b)] {
-            acc[0] = _mm512_fmadd_pd(p.fj, p.dx, acc[0]);
-            acc[1] = _mm512_fmadd_pd(p.fj, p.dy, acc[1]);
-            acc[2] = _mm512_fmadd_pd(p.fj, p.dz, acc[2]);
-            if POT {
-                acc[3] = _mm512_add_pd(acc[3], p.pot);
-            }
-        }
+        row_sums::<POT>(a, acc_a);
+        row_sums::<POT>(b, acc_b);
         // SAFETY: the caller's contract.
         unsafe {
             for (s, da, db) in [(px, a.dx, b.dx), (py, a.dy, b.dy), (pz, a.dz, b.dz)] {
