@@ -747,6 +747,11 @@ fn bench_record_reports_wall_and_cpu_time_of_both_runs() {
     // The simulation thread's own share is part of the whole.
     let own = f("recorded_simulation_thread_cpu_secs");
     assert!(own > 0.0 && own < f("recorded_cpu_secs"), "{v}");
+    let plain_own = f("unrecorded_simulation_thread_cpu_secs");
+    assert!(
+        plain_own > 0.0 && plain_own <= f("unrecorded_cpu_secs"),
+        "{v}"
+    );
 }
 
 #[test]

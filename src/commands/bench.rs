@@ -125,13 +125,14 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             };
             let (mut plain, mut recorded, mut bytes) = (Vec::new(), Vec::new(), 0);
             let (mut plain_cpu, mut recorded_cpu) = (Vec::new(), Vec::new());
-            let mut sim_thread_cpu = Vec::new();
+            let (mut sim_thread_cpu, mut plain_thread_cpu) = (Vec::new(), Vec::new());
             for _ in 0..repeats {
                 let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
-                let (t, c) = (Instant::now(), cpu_secs());
+                let (t, c, own) = (Instant::now(), cpu_secs(), thread_cpu_secs());
                 run::run(&mut sim, &mut (), RunOptions::default())?;
                 plain.push(t.elapsed().as_secs_f64());
                 plain_cpu.push(cpu_secs() - c);
+                plain_thread_cpu.push(thread_cpu_secs() - own);
                 let mut sim = Simulation::new(s.params(seed), InitialConditions::Sphere)?;
                 let (t, c, own) = (Instant::now(), cpu_secs(), thread_cpu_secs());
                 let mut rec = record::create(&path, &scene, options)?;
@@ -149,6 +150,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             let (p, r) = (median(&mut plain), median(&mut recorded));
             let (pc, rc) = (median(&mut plain_cpu), median(&mut recorded_cpu));
             let own = median(&mut sim_thread_cpu);
+            let plain_own = median(&mut plain_thread_cpu);
             if json {
                 out!(
                     "{}",
@@ -157,6 +159,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                         "ratio": r / p, "file_bytes": bytes, "force_diagnostics": !no_force_diagnostics,
                         "format": format, "unrecorded_cpu_secs": pc, "recorded_cpu_secs": rc,
                         "cpu_ratio": rc / pc, "recorded_simulation_thread_cpu_secs": own,
+                        "unrecorded_simulation_thread_cpu_secs": plain_own,
                     }))?
                 );
             } else {
@@ -171,8 +174,9 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                     rc / pc
                 );
                 out!(
-                    "  of the recorded run's cpu time: simulation thread {own:.3} s ({:.2}x the unrecorded run), writer threads {:.3} s",
-                    own / pc,
+                    "  simulation thread's cpu time: unrecorded {plain_own:.3} s (other threads {:.3} s: the gravity's partner, working and spinning), recorded {own:.3} s ({:.2}x); the recorded run's other threads (writers) {:.3} s",
+                    pc - plain_own,
+                    own / plain_own,
                     rc - own
                 );
             }
@@ -266,8 +270,9 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The last run's time per stage, each second booked once, and their sum
-/// against the run's wall time (the rest is the run loop and observers).
+/// The last run's time per stage and their sum against the run's wall time:
+/// less by the run loop and observers, more by the gravity's seconds on the
+/// second core beside the neighbours and pair forces.
 fn print_stages(t: &larson::physics::timers::StageTimers, median: f64) -> anyhow::Result<()> {
     out!("stages (last run):");
     for (name, secs) in [

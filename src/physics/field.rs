@@ -3,11 +3,14 @@
 //! gravitational potential. Kept apart from the state ([`crate::physics::bodies`]); it
 //! is recomputed from the bodies by [`ForceField::evaluate`].
 
+use std::time::Instant;
+
 use glam::DVec3;
 
 use crate::physics::bodies::Bodies;
 use crate::physics::forces::{gravity, neighbours, pressure, tree, PairForce};
 use crate::physics::params::{ForceSwitches, PairRule};
+use crate::physics::partner;
 use crate::physics::timers::{Stage, StageTimers};
 
 /// The constants the forces need.
@@ -55,8 +58,16 @@ pub struct ForceField {
     pub viscosity: Vec<DVec3>,
     /// Gravitational potential energy W.
     pub potential: f64,
-    /// Time spent per stage.
+    /// Time spent per stage. Neighbours and pair forces run beside the
+    /// gravity where a second core takes one side, so these stages can add
+    /// up to more than [`ForceField::wall_secs`].
     pub timers: StageTimers,
+    /// Wall time spent in evaluations, seconds.
+    wall_secs: f64,
+    /// Whether an evaluation may hand its gravity to a second core
+    /// ([`crate::physics::partner`], or a thread pool's idle worker);
+    /// either way the same bits.
+    pub share_cores: bool,
     /// Whether [`ForceField::evaluate`] finds the neighbour pairs. Off only
     /// when nothing reads them (no pressure, no viscosity, no merging, a
     /// step not set from the nearest distances, nothing recorded): then
@@ -81,6 +92,8 @@ impl ForceField {
             viscosity: Vec::new(),
             potential: 0.0,
             timers: StageTimers::default(),
+            wall_secs: 0.0,
+            share_cores: true,
             neighbours_on: true,
             neighbour_scratch: Default::default(),
             gravity_scratch: gravity::GravityScratch::new(kernel, gravity::PARALLEL_MIN_N),
@@ -103,50 +116,97 @@ impl ForceField {
     }
 
     fn evaluate_with(&mut self, bodies: &Bodies, with_potential: bool) {
+        let start = Instant::now();
         let n = bodies.len();
         let c = self.constants;
         for a in [&mut self.gravity, &mut self.pressure, &mut self.viscosity] {
             a.clear();
             a.resize(n, DVec3::ZERO);
         }
-        if self.neighbours_on {
-            self.neighbours_and_pair_forces(bodies);
-        } else {
-            self.pairs.clear();
-            self.pair_forces.clear();
-            self.nearest.clear();
-            self.nearest.resize(n, f64::INFINITY);
-        }
-        let t = self.timers.start();
-        let potential = match (c.forces.gravity, c.tree_theta) {
-            (false, _) => 0.0,
-            (true, None) if !with_potential => {
-                gravity::forces(
+        let ForceField {
+            pairs,
+            nearest,
+            pair_forces,
+            gravity,
+            pressure,
+            viscosity,
+            potential,
+            timers,
+            wall_secs,
+            share_cores,
+            neighbours_on,
+            neighbour_scratch,
+            gravity_scratch,
+            tree_scratch,
+            ..
+        } = self;
+        let mut gas = PairOutputs {
+            pairs,
+            nearest,
+            pair_forces,
+            pressure,
+            viscosity,
+            scratch: neighbour_scratch,
+        };
+        let gas_part = |gas: &mut PairOutputs| {
+            if *neighbours_on {
+                gas.evaluate(bodies, &c)
+            } else {
+                gas.pairs.clear();
+                gas.pair_forces.clear();
+                gas.nearest.clear();
+                gas.nearest.resize(n, f64::INFINITY);
+                StageTimers::default()
+            }
+        };
+        let mut gravity_part = || {
+            let t = Instant::now();
+            let w = match (c.forces.gravity, c.tree_theta) {
+                (false, _) => None,
+                (true, None) if !with_potential => {
+                    gravity::forces(bodies, c.softening, gravity_scratch, gravity);
+                    None
+                }
+                (true, None) => Some(gravity::accelerations(
                     bodies,
                     c.softening,
-                    &mut self.gravity_scratch,
-                    &mut self.gravity,
-                );
-                self.potential
-            }
-            (true, None) => gravity::accelerations(
-                bodies,
-                c.softening,
-                &mut self.gravity_scratch,
-                &mut self.gravity,
-            ),
-            (true, Some(theta)) => tree::accelerations(
-                bodies,
-                c.softening,
-                theta,
-                &mut self.tree_scratch,
-                &mut self.gravity,
-            ),
+                    gravity_scratch,
+                    gravity,
+                )),
+                (true, Some(theta)) => Some(tree::accelerations(
+                    bodies,
+                    c.softening,
+                    theta,
+                    tree_scratch,
+                    gravity,
+                )),
+            };
+            (w, t.elapsed().as_secs_f64())
         };
+        // The two parts read the same bodies and write disjoint buffers, so
+        // running them side by side changes no bit. Inside a thread pool the
+        // gravity runs here while an idle worker may take the gas part; a
+        // busy pool (a sweep, one run per core) leaves it to this thread,
+        // which then runs it after the gravity at the cost of a queue push.
+        let (gas_times, (w, gravity_secs)) = if !c.forces.gravity || !*share_cores {
+            (gas_part(&mut gas), gravity_part())
+        } else if rayon::current_thread_index().is_some() {
+            rayon::join(|| gas_part(&mut gas), gravity_part)
+        } else {
+            partner::join(|| gas_part(&mut gas), gravity_part)
+        };
+        timers.add(&gas_times);
+        timers.add_secs(Stage::Gravity, gravity_secs);
         if with_potential {
-            self.potential = potential;
+            *potential = w.unwrap_or(0.0);
         }
-        self.timers.lap(Stage::Gravity, t);
+        *wall_secs += start.elapsed().as_secs_f64();
+    }
+
+    /// Wall time spent in evaluations so far, seconds (what a stage that
+    /// triggers evaluations leaves out of its own time).
+    pub fn wall_secs(&self) -> f64 {
+        self.wall_secs
     }
 
     /// Turns the neighbour search on (finding this state's pairs at once,
@@ -164,34 +224,59 @@ impl ForceField {
     /// The neighbour search and the pressure and viscosity it gives, each
     /// timed under its own stage.
     fn neighbours_and_pair_forces(&mut self, bodies: &Bodies) {
+        let start = Instant::now();
         let c = self.constants;
-        let t = self.timers.start();
-        let search = match c.pair_rule {
-            PairRule::Union => neighbours::find_pairs,
-            PairRule::OwnNeighbour => neighbours::find_own_pairs,
-        };
-        search(
-            bodies,
-            c.neighbours,
-            &mut self.neighbour_scratch,
-            &mut self.pairs,
-            &mut self.nearest,
-        );
-        let t = self.timers.lap(Stage::Neighbours, t);
-        pressure::accelerations(
-            bodies,
-            &self.pairs,
-            &c,
-            &mut self.pressure,
-            &mut self.viscosity,
-            &mut self.pair_forces,
-        );
-        self.timers.lap(Stage::PairForces, t);
+        let times = PairOutputs {
+            pairs: &mut self.pairs,
+            nearest: &mut self.nearest,
+            pair_forces: &mut self.pair_forces,
+            pressure: &mut self.pressure,
+            viscosity: &mut self.viscosity,
+            scratch: &mut self.neighbour_scratch,
+        }
+        .evaluate(bodies, &c);
+        self.timers.add(&times);
+        self.wall_secs += start.elapsed().as_secs_f64();
     }
 
     /// Mean interacting partners per body (distinct partners: a pair that
     /// pushes twice counts once).
     pub fn mean_neighbours(&self) -> f64 {
         neighbours::mean_partners(neighbours::distinct_pairs(&self.pairs), self.nearest.len())
+    }
+}
+
+/// What the neighbour search and the pair forces write, borrowed apart from
+/// the gravity's buffers so the two can run side by side.
+struct PairOutputs<'a> {
+    pairs: &'a mut Vec<(u32, u32)>,
+    nearest: &'a mut Vec<f64>,
+    pair_forces: &'a mut Vec<PairForce>,
+    pressure: &'a mut [DVec3],
+    viscosity: &'a mut [DVec3],
+    scratch: &'a mut neighbours::NeighbourScratch,
+}
+
+impl PairOutputs<'_> {
+    /// The neighbour pairs, then pressure and viscosity; the time of each.
+    fn evaluate(&mut self, bodies: &Bodies, c: &ForceConstants) -> StageTimers {
+        let mut timers = StageTimers::default();
+        let t = timers.start();
+        let search = match c.pair_rule {
+            PairRule::Union => neighbours::find_pairs,
+            PairRule::OwnNeighbour => neighbours::find_own_pairs,
+        };
+        search(bodies, c.neighbours, self.scratch, self.pairs, self.nearest);
+        let t = timers.lap(Stage::Neighbours, t);
+        pressure::accelerations(
+            bodies,
+            self.pairs,
+            c,
+            self.pressure,
+            self.viscosity,
+            self.pair_forces,
+        );
+        timers.lap(Stage::PairForces, t);
+        timers
     }
 }

@@ -115,7 +115,12 @@ pub fn run(
     mut options: RunOptions,
 ) -> Result<Summary> {
     let start = Instant::now();
+    let shared = sim.shares_cores();
+    if recorder.uses_cores() {
+        sim.share_cores(false);
+    }
     let result = drive(sim, recorder, &mut options);
+    sim.share_cores(shared);
     // The last step's energy, if its field was left at the half step.
     sim.synchronise();
     let finished = recorder.finish(sim);

@@ -1,7 +1,10 @@
-//! Wall time per stage of the step, reported by the benchmark. Each second is
-//! booked under exactly one stage: the step's own stages exclude the force
-//! evaluations they trigger, which the force field books under neighbours,
-//! pair forces and gravity.
+//! Wall time per stage of the step, reported by the benchmark. The step's own
+//! stages exclude the force evaluations they trigger, which the force field
+//! books under neighbours, pair forces and gravity. Each second is booked
+//! under one stage, except that the gravity runs beside the neighbours and
+//! pair forces when a second core takes one side
+//! ([`crate::physics::partner`]): then both sides' seconds are booked and the
+//! stages add up to more than the wall time.
 
 use std::time::{Duration, Instant};
 

@@ -196,6 +196,18 @@ impl Simulation {
         self.field.set_neighbours(true, &self.bodies);
     }
 
+    /// Whether force evaluations may run their gravity on a second core
+    /// beside the rest (on by default; the same bits either way). A run
+    /// turns it off while an observer keeps threads of its own busy.
+    pub fn share_cores(&mut self, on: bool) {
+        self.field.share_cores = on;
+    }
+
+    /// Whether force evaluations may use a second core ([`Simulation::share_cores`]).
+    pub fn shares_cores(&self) -> bool {
+        self.field.share_cores
+    }
+
     /// Evaluates the field at every step's end from now on, so every step's
     /// diagnostics hold its energy (an observer that records them, or an
     /// energy limit, asks for it). Only drift-kick-drift leapfrog skips that

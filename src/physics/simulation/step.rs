@@ -40,13 +40,14 @@ impl Simulation {
         Ok(&self.events)
     }
 
-    /// Runs one stage and books its wall time, less the time the force field
-    /// booked under its own stages meanwhile.
+    /// Runs one stage and books its wall time, less the wall time of the
+    /// force evaluations it triggered (which the field books under its own
+    /// stages).
     fn timed<T>(&mut self, stage: Stage, f: impl FnOnce(&mut Self) -> T) -> T {
         let start = Instant::now();
-        let in_field_before = self.field.timers.total_secs();
+        let in_field_before = self.field.wall_secs();
         let out = f(self);
-        let in_field = self.field.timers.total_secs() - in_field_before;
+        let in_field = self.field.wall_secs() - in_field_before;
         self.timers
             .add_secs(stage, start.elapsed().as_secs_f64() - in_field);
         out
