@@ -92,3 +92,42 @@ fn the_residual_converges_at_second_order_in_eta() {
         "residual {coarse:.3e} -> {fine:.3e}: ratio {ratio:.2}, expected about 4"
     );
 }
+
+#[test]
+fn the_residual_alone_is_the_diagnostics_residual_to_the_bit_at_every_step() {
+    // The run loop reads the residual alone each step and the diagnostics
+    // are measured only when asked for: both must give the same number,
+    // after mergers and at drift-kick-drift's half step (NaN) alike.
+    use larson::physics::integrator::Integrator;
+    let dkd = Params {
+        integrator: Integrator::LeapfrogDkd,
+        capture_radius: 0.0,
+        softening: 0.01,
+        ..Params::default()
+    }
+    .gravity_only();
+    for (params, t_end, merges) in [(Params::default(), 3.0, true), (dkd, 0.5, false)] {
+        let mut sim = Simulation::new(params, larson::InitialConditions::Sphere).unwrap();
+        let (mut steps, mut nan) = (0, 0);
+        while sim.time_tff() < t_end {
+            let alone = sim.energy_budget_residual();
+            let measured = sim.diagnostics().energy_budget_residual;
+            assert_eq!(
+                alone.to_bits(),
+                measured.to_bits(),
+                "step {}",
+                sim.step_count()
+            );
+            assert_eq!(sim.energy_budget_residual().to_bits(), measured.to_bits());
+            nan += usize::from(measured.is_nan());
+            sim.step(f64::INFINITY).unwrap();
+            steps += 1;
+        }
+        assert!(steps > 100, "{steps} steps");
+        if merges {
+            assert!(sim.bodies().len() < 150, "the comparison covers mergers");
+        } else {
+            assert!(nan > 100, "the comparison covers the half step: {nan} NaN");
+        }
+    }
+}

@@ -125,7 +125,7 @@ pub fn run(
     sim.synchronise();
     let finished = recorder.finish(sim);
     let (ending, mergers, max_residual) = result?;
-    let max_residual = max_residual.max(sim.diagnostics().energy_budget_residual.abs());
+    let max_residual = max_residual.max(sim.energy_budget_residual().abs());
     finished?;
     Ok(summarize(
         sim,
@@ -179,7 +179,7 @@ fn drive(
             }
             sim.step(stop)?;
             mergers += sim.events().iter().filter(|e| e.kind() == "merge").count();
-            let residual = sim.diagnostics().energy_budget_residual.abs();
+            let residual = sim.energy_budget_residual().abs();
             max_residual = max_residual.max(residual);
             recorder.record(sim)?;
             if let Some(on_step) = options.on_step.as_mut() {

@@ -47,11 +47,21 @@ pub fn adaptive(bodies: &Bodies, field: &ForceField, control: &StepControl) -> (
             best = (h, why);
         }
     };
+    // The acceleration criterion η √(d/a) is a rounded square root and a
+    // rounded product of d/a, both monotone, so its smallest value over the
+    // bodies is η √(min d/a) to the bit: one square root instead of N.
+    let mut ratio = f64::INFINITY;
     for i in 0..bodies.len() {
         let a = (field.gravity[i] + field.pressure[i] + field.viscosity[i]).length();
         if a > 0.0 && field.nearest[i].is_finite() {
-            consider(eta * (field.nearest[i] / a).sqrt(), Limiter::Acceleration);
+            let x = field.nearest[i] / a;
+            if x < ratio {
+                ratio = x;
+            }
         }
+    }
+    if ratio < f64::INFINITY {
+        consider(eta * ratio.sqrt(), Limiter::Acceleration);
     }
     let c = field.constants.c2.sqrt();
     let q = field.constants.q;

@@ -141,6 +141,15 @@ impl Aligned {
         self.len = 0;
     }
 
+    /// `len` elements, whatever they hold (finite values: what was there,
+    /// or zero), for a caller that overwrites them all.
+    pub fn set_len(&mut self, len: usize) {
+        if self.lines.len() < len.div_ceil(8) {
+            self.lines.resize(len.div_ceil(8), Line::default());
+        }
+        self.len = len;
+    }
+
     /// `len` elements, the new ones `value`.
     pub fn resize(&mut self, len: usize, value: f64) {
         let old = self.len;
@@ -260,14 +269,15 @@ fn evaluate(
     let n = bodies.len();
     let s = scratch;
     for v in [&mut s.x, &mut s.y, &mut s.z, &mut s.m] {
-        v.clear();
-        v.resize(n, 0.0);
+        v.set_len(n);
     }
-    for (i, (p, &m)) in bodies.pos.iter().zip(&bodies.mass).enumerate() {
-        s.x[i] = p.x;
-        s.y[i] = p.y;
-        s.z[i] = p.z;
-        s.m[i] = m;
+    // One pass: the arrays and the bounding box.
+    let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    let (x, y, z, m) = (&mut s.x[..], &mut s.y[..], &mut s.z[..], &mut s.m[..]);
+    for (i, (p, &mass)) in bodies.pos.iter().zip(&bodies.mass).enumerate().take(n) {
+        (x[i], y[i], z[i], m[i]) = (p.x, p.y, p.z, mass);
+        lo = lo.min(*p);
+        hi = hi.max(*p);
     }
     let src = Sources {
         x: &s.x,
@@ -278,8 +288,15 @@ fn evaluate(
     };
     s.sinks.reset(n);
     // The vector kernel's 1/r estimate has a range: checked once per evaluation.
+    let extents = if n == 0 {
+        [0.0; 3]
+    } else {
+        (hi - lo).to_array()
+    };
     let kernel = match s.kernel {
-        Kernel::Avx2 | Kernel::Avx512 if !super::gravity_avx2::in_estimate_range(&src) => {
+        Kernel::Avx2 | Kernel::Avx512
+            if !super::gravity_avx2::extents_in_estimate_range(extents, src.eps2) =>
+        {
             Kernel::Scalar
         }
         k => k,

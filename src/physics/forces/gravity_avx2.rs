@@ -62,8 +62,13 @@ pub fn in_estimate_range(src: &Sources) -> bool {
             hi - lo
         }
     };
-    let (ex, ey, ez) = (extent(src.x), extent(src.y), extent(src.z));
-    let d2 = ex * ex + ey * ey + ez * ez + src.eps2;
+    extents_in_estimate_range([extent(src.x), extent(src.y), extent(src.z)], src.eps2)
+}
+
+/// [`in_estimate_range`] from the bounding box's extents (max − min per axis).
+pub fn extents_in_estimate_range(extents: [f64; 3], eps2: f64) -> bool {
+    let [ex, ey, ez] = extents;
+    let d2 = ex * ex + ey * ey + ez * ez + eps2;
     d2.is_finite() && d2 < 1e38
 }
 

@@ -118,7 +118,7 @@ impl Simulation {
             p_scale: self.p_scale,
             l_scale: self.l_scale,
             e_scale: self.e_scale,
-            diagnostics: self.diagnostics.clone(),
+            diagnostics: self.diagnostics().clone(),
             field: FieldState {
                 pairs: self.field.pairs.clone(),
                 nearest: self.field.nearest.clone(),
@@ -199,7 +199,8 @@ impl Simulation {
             p_scale: cp.p_scale,
             l_scale: cp.l_scale,
             e_scale: cp.e_scale,
-            diagnostics: cp.diagnostics.clone(),
+            diagnostics: std::sync::OnceLock::from(cp.diagnostics.clone()),
+            last_step: (cp.diagnostics.dt, cp.diagnostics.limiter),
             events: Vec::new(),
             timers: Default::default(),
             ias15,

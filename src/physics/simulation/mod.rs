@@ -7,6 +7,8 @@ mod step;
 
 pub use calibration::Calibration;
 
+use std::sync::OnceLock;
+
 use glam::DVec3;
 
 use crate::error::{Error, Result};
@@ -87,7 +89,12 @@ pub struct Simulation {
     p_scale: f64,
     l_scale: f64,
     e_scale: f64,
-    diagnostics: Diagnostics,
+    /// The last step's diagnostics, measured when first asked for: a run
+    /// that reads only the energy budget ([`Simulation::energy_budget_residual`])
+    /// does not pay for the momenta, the objects and the pair sums each step.
+    diagnostics: OnceLock<Diagnostics>,
+    /// The last step's size and what limited it (for its diagnostics).
+    last_step: (f64, Limiter),
     events: Vec<Event>,
     timers: StageTimers,
     /// IAS15's polynomial and step between steps (`Some` when it integrates).
@@ -178,7 +185,8 @@ impl Simulation {
             energy_offset: 0.0,
             wall_impulse: 0.0,
             wall_bounces: 0,
-            diagnostics: Diagnostics::default(),
+            diagnostics: OnceLock::new(),
+            last_step: (0.0, Limiter::Maximum),
             events: Vec::new(),
             timers: StageTimers::default(),
             ias15: None,
@@ -186,13 +194,14 @@ impl Simulation {
             synchronised: false,
         };
         sim.ias15 = (sim.params.integrator == Integrator::Ias15).then(Ias15::default);
-        sim.diagnostics = sim.measure(0.0, Limiter::Maximum);
         Ok(sim)
     }
 
     /// Keeps the neighbour search on whatever the forces need (an observer
     /// that draws the pairs or colours gas by density asks for it).
     pub fn keep_neighbours(&mut self) {
+        // The last step's diagnostics are of the field it left.
+        let _ = self.diagnostics();
         self.field.set_neighbours(true, &self.bodies);
     }
 
@@ -224,8 +233,7 @@ impl Simulation {
         if !self.field_at_end {
             self.field.evaluate(&self.bodies);
             self.field_at_end = true;
-            let d = &self.diagnostics;
-            self.diagnostics = self.measure(d.dt, d.limiter);
+            self.diagnostics = OnceLock::new();
         }
     }
 
@@ -251,9 +259,20 @@ impl Simulation {
     pub fn calibration(&self) -> &Calibration {
         &self.calibration
     }
-    /// Diagnostics of the last step.
+    /// Diagnostics of the last step (measured on the first call after it).
     pub fn diagnostics(&self) -> &Diagnostics {
-        &self.diagnostics
+        self.diagnostics
+            .get_or_init(|| self.measure(self.last_step.0, self.last_step.1))
+    }
+
+    /// The last step's energy-budget residual, relative to |E0|: its
+    /// [`Diagnostics::energy_budget_residual`], to the bit, without the rest
+    /// of its diagnostics.
+    pub fn energy_budget_residual(&self) -> f64 {
+        match self.diagnostics.get() {
+            Some(d) => d.energy_budget_residual,
+            None => self.energy_budget(self.bodies.kinetic_energy()).1,
+        }
     }
     /// Events of the last step.
     pub fn events(&self) -> &[Event] {

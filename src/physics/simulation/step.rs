@@ -9,6 +9,7 @@
 //! Capture comes after the closing kick, so a captured pair has received all
 //! its kicks before its energy is booked (PHYSICS.md, "Merging").
 
+use std::sync::OnceLock;
 use std::time::Instant;
 
 use super::Simulation;
@@ -34,7 +35,8 @@ impl Simulation {
         self.timed(Stage::Merge, Self::capture);
         self.timed(Stage::Diagnostics, |s| {
             s.check_finite()?;
-            s.diagnostics = s.measure(dt, limiter);
+            s.diagnostics = OnceLock::new();
+            s.last_step = (dt, limiter);
             Ok::<_, Error>(())
         })?;
         Ok(&self.events)
@@ -227,6 +229,17 @@ impl Simulation {
     }
 
     fn check_finite(&self) -> Result<()> {
+        // One pass without early exit (vectorised), then the search for the
+        // body only if there is one.
+        let all_finite = self
+            .bodies
+            .pos
+            .iter()
+            .chain(&self.bodies.vel)
+            .fold(true, |ok, v| ok & v.is_finite());
+        if all_finite {
+            return Ok(());
+        }
         for i in 0..self.bodies.len() {
             let quantity = if !self.bodies.pos[i].is_finite() {
                 "position"
@@ -245,10 +258,9 @@ impl Simulation {
         Ok(())
     }
 
-    pub(super) fn measure(&self, dt: f64, limiter: Limiter) -> Diagnostics {
-        let b = &self.bodies;
-        let kinetic = b.kinetic_energy();
-        // Unknown (NaN) while the field is at the half step.
+    /// The potential energy (NaN while the field is at the half step) and
+    /// the energy-budget residual, given the kinetic energy.
+    pub(super) fn energy_budget(&self, kinetic: f64) -> (f64, f64) {
         let potential = if self.field_at_end {
             self.field.potential
         } else {
@@ -256,6 +268,13 @@ impl Simulation {
         };
         let budget =
             kinetic + potential + self.energy_offset - self.work.pressure - self.work.viscosity;
+        (potential, (budget - self.calibration.e0) / self.e_scale)
+    }
+
+    pub(super) fn measure(&self, dt: f64, limiter: Limiter) -> Diagnostics {
+        let b = &self.bodies;
+        let kinetic = b.kinetic_energy();
+        let (potential, energy_budget_residual) = self.energy_budget(kinetic);
         let p = b.momentum();
         let l = b.angular_momentum();
         let (object_count, largest_share) =
@@ -276,7 +295,7 @@ impl Simulation {
             energy_offset: self.energy_offset,
             work_pressure: self.work.pressure,
             work_viscosity: self.work.viscosity,
-            energy_budget_residual: (budget - self.calibration.e0) / self.e_scale,
+            energy_budget_residual,
             momentum: p.to_array(),
             angular_momentum: l.to_array(),
             momentum_error: (p - self.p0).length() / self.p_scale,
