@@ -184,10 +184,12 @@ impl ForceField {
             (w, t.elapsed().as_secs_f64())
         };
         // The two parts read the same bodies and write disjoint buffers, so
-        // running them side by side changes no bit. Inside a thread pool the
-        // gravity runs here while an idle worker may take the gas part; a
-        // busy pool (a sweep, one run per core) leaves it to this thread,
-        // which then runs it after the gravity at the cost of a queue push.
+        // running them side by side changes no bit. The gas part runs on this
+        // thread and the gravity is offered to another: inside a thread pool
+        // to an idle worker (a busy pool, a sweep with one run per core, leaves
+        // it to this thread after the gas part, at the cost of a queue push),
+        // outside one to the spinning partner (docs/speed-and-accuracy.md,
+        // "Two cores for one run").
         let (gas_times, (w, gravity_secs)) = if !c.forces.gravity || !*share_cores {
             (gas_part(&mut gas), gravity_part())
         } else if rayon::current_thread_index().is_some() {
