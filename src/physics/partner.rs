@@ -88,10 +88,12 @@ struct Partner {
     owner: Mutex<()>,
 }
 
-// SAFETY: `job` is written only by the owner while the state is IDLE and
-// read only by the thread that moved the state from POSTED (the partner to
-// RUNNING, or the owner back to IDLE); the state's Release/Acquire orders
-// those accesses.
+// SAFETY: `job` is written only by the owner while the state is IDLE (the
+// partner done with the last job: DONE seen, or the job taken back), and
+// read only by the partner after its move from POSTED to RUNNING, which the
+// owner's store of POSTED orders after the write (Release/Acquire); a new
+// owner follows the last one through the mutex. The owner that takes a job
+// back runs it from its own `Job`, not from the slot.
 unsafe impl Sync for Partner {}
 
 static PARTNER: OnceLock<Option<&'static Partner>> = OnceLock::new();
@@ -129,7 +131,7 @@ fn partner() -> Option<&'static Partner> {
 /// then sleep until woken.
 fn serve(p: &'static Partner) {
     loop {
-        let idle_since = Instant::now();
+        let mut idle_since = Instant::now();
         let mut pauses = 0u32;
         while p.state.load(Ordering::Acquire) != POSTED {
             std::hint::spin_loop();
@@ -142,6 +144,8 @@ fn serve(p: &'static Partner) {
                     // posted before seeing `sleeping` does not unpark.
                     if p.state.load(Ordering::SeqCst) != POSTED {
                         thread::park();
+                        // Awake: spin a full while again before sleeping.
+                        idle_since = Instant::now();
                     }
                     p.sleeping.store(false, Ordering::SeqCst);
                 }
