@@ -127,6 +127,19 @@ fn partner() -> Option<&'static Partner> {
     })
 }
 
+/// One round of a spin: the CPU's pause hint, and every
+/// [`PAUSES_PER_YIELD`]-th round a yield to whatever else wants the core;
+/// whether it yielded.
+fn pause(pauses: &mut u32) -> bool {
+    std::hint::spin_loop();
+    *pauses += 1;
+    let yields = pauses.is_multiple_of(PAUSES_PER_YIELD);
+    if yields {
+        thread::yield_now();
+    }
+    yields
+}
+
 /// The partner's loop: run what is posted; spin for [`SPIN`] after each job,
 /// then sleep until woken.
 fn serve(p: &'static Partner) {
@@ -134,21 +147,17 @@ fn serve(p: &'static Partner) {
         let mut idle_since = Instant::now();
         let mut pauses = 0u32;
         while p.state.load(Ordering::Acquire) != POSTED {
-            std::hint::spin_loop();
-            pauses += 1;
-            if pauses.is_multiple_of(PAUSES_PER_YIELD) {
-                thread::yield_now();
-                if idle_since.elapsed() > SPIN {
-                    p.sleeping.store(true, Ordering::SeqCst);
-                    // Re-checked after announcing the sleep: a caller that
-                    // posted before seeing `sleeping` does not unpark.
-                    if p.state.load(Ordering::SeqCst) != POSTED {
-                        thread::park();
-                        // Awake: spin a full while again before sleeping.
-                        idle_since = Instant::now();
-                    }
-                    p.sleeping.store(false, Ordering::SeqCst);
+            // The clock is read only when the round yielded.
+            if pause(&mut pauses) && idle_since.elapsed() > SPIN {
+                p.sleeping.store(true, Ordering::SeqCst);
+                // Re-checked after announcing the sleep: a caller that
+                // posted before seeing `sleeping` does not unpark.
+                if p.state.load(Ordering::SeqCst) != POSTED {
+                    thread::park();
+                    // Awake: spin a full while again before sleeping.
+                    idle_since = Instant::now();
                 }
+                p.sleeping.store(false, Ordering::SeqCst);
             }
         }
         if p.state
@@ -211,11 +220,7 @@ where
         Err(_) => {
             let mut pauses = 0u32;
             while p.state.load(Ordering::Acquire) != DONE {
-                std::hint::spin_loop();
-                pauses += 1;
-                if pauses.is_multiple_of(PAUSES_PER_YIELD) {
-                    thread::yield_now();
-                }
+                pause(&mut pauses);
             }
             p.state.store(IDLE, Ordering::Release);
         }
