@@ -342,14 +342,23 @@ fn blocked_rows(
     let n = src.x.len();
     let cuts = block_cuts(n, BLOCKS);
     blocks.resize_with(BLOCKS, Sinks::default);
-    let potentials: Vec<f64> = blocks
-        .par_iter_mut()
-        .zip(cuts.par_windows(2))
-        .map(|(buf, w)| {
-            buf.reset(n);
-            rows(kernel, potential, src, w[0]..w[1], buf)
-        })
-        .collect();
+    let block = |(buf, w): (&mut Sinks, &[usize])| {
+        buf.reset(n);
+        rows(kernel, potential, src, w[0]..w[1], buf)
+    };
+    // One thread in the pool: the blocks in turn here, without handing them
+    // to the pool and waiting on it (`RAYON_NUM_THREADS=1`: measured 9 % of
+    // N = 1 000's evaluation in the kernel's task switches). The same blocks,
+    // so the same bits.
+    let potentials: Vec<f64> = if rayon::current_num_threads() == 1 {
+        blocks.iter_mut().zip(cuts.windows(2)).map(block).collect()
+    } else {
+        blocks
+            .par_iter_mut()
+            .zip(cuts.par_windows(2))
+            .map(block)
+            .collect()
+    };
     for buf in blocks.iter() {
         for (o, b) in [
             (&mut out.ax, &buf.ax),
