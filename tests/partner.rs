@@ -95,3 +95,26 @@ fn the_parallel_gravity_blocks_beside_the_pair_forces_are_bitwise_the_same() {
         assert!(run(&params, threads, t).0 == one, "{threads:?}");
     }
 }
+
+#[test]
+fn a_run_without_its_stage_clocks_is_bitwise_the_same_and_times_nothing() {
+    let go = |timed: bool| {
+        let mut sim = Simulation::new(Params::default(), InitialConditions::Sphere).unwrap();
+        sim.time_stages(timed);
+        // (The first evaluation, in `new`, was timed.)
+        let before = sim.timers().total_secs();
+        while sim.time_tff() < 2.5 {
+            sim.step(f64::INFINITY).unwrap();
+        }
+        (state_bits(&sim), sim.timers(), before)
+    };
+    let (timed, clocks, before) = go(true);
+    let (untimed, none, none_before) = go(false);
+    assert!(timed == untimed);
+    assert!(clocks.total_secs() > before, "{clocks:?}");
+    assert!(
+        clocks.gravity_secs > 0.0 && clocks.timestep_secs > 0.0,
+        "{clocks:?}"
+    );
+    assert_eq!(none.total_secs(), none_before, "{none:?}");
+}

@@ -68,6 +68,9 @@ pub struct ForceField {
     /// ([`crate::physics::partner`], or a thread pool's idle worker);
     /// either way the same bits.
     pub share_cores: bool,
+    /// Whether evaluations read the clock for [`ForceField::timers`] and
+    /// [`ForceField::wall_secs`] (on by default).
+    pub time_stages: bool,
     /// Whether [`ForceField::evaluate`] finds the neighbour pairs. Off only
     /// when nothing reads them (no pressure, no viscosity, no merging, a
     /// step not set from the nearest distances, nothing recorded): then
@@ -94,6 +97,7 @@ impl ForceField {
             timers: StageTimers::default(),
             wall_secs: 0.0,
             share_cores: true,
+            time_stages: true,
             neighbours_on: true,
             neighbour_scratch: Default::default(),
             gravity_scratch: gravity::GravityScratch::new(kernel, gravity::PARALLEL_MIN_N),
@@ -116,7 +120,8 @@ impl ForceField {
     }
 
     fn evaluate_with(&mut self, bodies: &Bodies, with_potential: bool) {
-        let start = Instant::now();
+        let timing = self.time_stages;
+        let start = timing.then(Instant::now);
         let n = bodies.len();
         let c = self.constants;
         for a in [&mut self.gravity, &mut self.pressure, &mut self.viscosity] {
@@ -150,7 +155,7 @@ impl ForceField {
         };
         let gas_part = |gas: &mut PairOutputs| {
             if *neighbours_on {
-                gas.evaluate(bodies, &c)
+                gas.evaluate(bodies, &c, timing)
             } else {
                 gas.pairs.clear();
                 gas.pair_forces.clear();
@@ -160,7 +165,7 @@ impl ForceField {
             }
         };
         let mut gravity_part = || {
-            let t = Instant::now();
+            let t = timing.then(Instant::now);
             let w = match (c.forces.gravity, c.tree_theta) {
                 (false, _) => None,
                 (true, None) if !with_potential => {
@@ -181,7 +186,7 @@ impl ForceField {
                     gravity,
                 )),
             };
-            (w, t.elapsed().as_secs_f64())
+            (w, t.map_or(0.0, |t| t.elapsed().as_secs_f64()))
         };
         // The two parts read the same bodies and write disjoint buffers, so
         // running them side by side changes no bit. The gas part runs on this
@@ -202,7 +207,9 @@ impl ForceField {
         if with_potential {
             *potential = w.unwrap_or(0.0);
         }
-        *wall_secs += start.elapsed().as_secs_f64();
+        if let Some(start) = start {
+            *wall_secs += start.elapsed().as_secs_f64();
+        }
     }
 
     /// Wall time spent in evaluations so far, seconds (what a stage that
@@ -236,7 +243,7 @@ impl ForceField {
             viscosity: &mut self.viscosity,
             scratch: &mut self.neighbour_scratch,
         }
-        .evaluate(bodies, &c);
+        .evaluate(bodies, &c, true);
         self.timers.add(&times);
         self.wall_secs += start.elapsed().as_secs_f64();
     }
@@ -260,16 +267,17 @@ struct PairOutputs<'a> {
 }
 
 impl PairOutputs<'_> {
-    /// The neighbour pairs, then pressure and viscosity; the time of each.
-    fn evaluate(&mut self, bodies: &Bodies, c: &ForceConstants) -> StageTimers {
+    /// The neighbour pairs, then pressure and viscosity; the time of each
+    /// if `timing` (else zero).
+    fn evaluate(&mut self, bodies: &Bodies, c: &ForceConstants, timing: bool) -> StageTimers {
         let mut timers = StageTimers::default();
-        let t = timers.start();
+        let t = timing.then(Instant::now);
         let search = match c.pair_rule {
             PairRule::Union => neighbours::find_pairs,
             PairRule::OwnNeighbour => neighbours::find_own_pairs,
         };
         search(bodies, c.neighbours, self.scratch, self.pairs, self.nearest);
-        let t = timers.lap(Stage::Neighbours, t);
+        let t = t.map(|t| timers.lap(Stage::Neighbours, t));
         pressure::accelerations(
             bodies,
             self.pairs,
@@ -278,7 +286,9 @@ impl PairOutputs<'_> {
             self.viscosity,
             self.pair_forces,
         );
-        timers.lap(Stage::PairForces, t);
+        if let Some(t) = t {
+            timers.lap(Stage::PairForces, t);
+        }
         timers
     }
 }

@@ -212,6 +212,14 @@ impl Simulation {
         self.field.share_cores = on;
     }
 
+    /// Whether the steps time their stages ([`Simulation::timers`], a run's
+    /// `stage_secs`; on by default, and zero for the steps taken without).
+    /// The same bits either way; a sweep, which reads no stage times, turns
+    /// it off (the clock reads were about 3 % of a sweep's samples).
+    pub fn time_stages(&mut self, on: bool) {
+        self.field.time_stages = on;
+    }
+
     /// Whether force evaluations may use a second core ([`Simulation::share_cores`]).
     pub fn shares_cores(&self) -> bool {
         self.field.share_cores

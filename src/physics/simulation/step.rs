@@ -46,6 +46,9 @@ impl Simulation {
     /// force evaluations it triggered (which the field books under its own
     /// stages).
     fn timed<T>(&mut self, stage: Stage, f: impl FnOnce(&mut Self) -> T) -> T {
+        if !self.field.time_stages {
+            return f(self);
+        }
         let start = Instant::now();
         let in_field_before = self.field.wall_secs();
         let out = f(self);

@@ -463,6 +463,8 @@ impl SweepSpec {
 /// Runs one job.
 pub fn run_job(job: &Job, t_end_tff: f64) -> Result<Row> {
     let mut sim = Simulation::new(job.params(t_end_tff), InitialConditions::Sphere)?;
+    // A row holds no stage times.
+    sim.time_stages(false);
     let s = run::run(&mut sim, &mut (), RunOptions::default())?;
     let systems = crate::analysis::systems::bound_systems(sim.bodies(), job.min_particles);
     let binaries: Vec<_> = systems.iter().filter(|x| x.level == 1).collect();
