@@ -166,9 +166,12 @@ pub struct GridArgs {
     /// Comma-separated beta values in [0, 1) [default: 0.30,0.19,0.11].
     #[arg(long, value_name = "LIST", value_delimiter = ',', num_args = 1..)]
     pub beta: Vec<f64>,
-    /// Seeds per cell (1 ..= K).
+    /// Seeds per cell (1 ..= K, or from --first-seed).
     #[arg(long, value_name = "K", default_value_t = 8)]
     pub seeds: u64,
+    /// The first seed: seeds S ..= S + K − 1 (fresh seeds for a holdout).
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub first_seed: u64,
     /// Particles per run.
     #[arg(long, default_value_t = 150)]
     pub n: usize,
@@ -178,9 +181,14 @@ pub struct GridArgs {
     /// End time in free-fall times.
     #[arg(long, value_name = "T_FF", default_value_t = 4.0)]
     pub t_end: f64,
-    /// Particles a merged body needs to count as an object.
+    /// Particles a merged body needs to count as an object, at least.
     #[arg(long, default_value_t = larson::physics::params::DEFAULT_MIN_PARTICLES)]
     pub min_particles: u32,
+    /// A merged body counts as an object from this fraction of the initial
+    /// Jeans mass N (2 alpha)^1.5 particles (and --min-particles at least);
+    /// 0 counts by particles alone, as a calibration scan does; recorded per row.
+    #[arg(long, value_name = "F", default_value_t = larson::physics::params::DEFAULT_MIN_JEANS_FRACTION)]
+    pub min_jeans_fraction: f64,
     /// Which neighbour pairs push: `union` (every body's k nearest, each pair
     /// once) or `own-neighbour` (each body's own pairs, a mutual pair twice) [default: union]; recorded per row.
     #[arg(long, value_parser = choice::<PairRule>())]
@@ -237,6 +245,24 @@ pub enum SweepCommand {
     /// Fit the pressure factor f and the counting rule jointly to Tables 1
     /// and 2 from a calibration scan (docs/calibration.md).
     Calibrate(CalibrateArgs),
+    /// The same cells at several N, counted by one rule: the count and the
+    /// largest share against N, with a sign test across cells (docs/tables.md).
+    Resolution(ResolutionArgs),
+}
+
+/// `larson sweep resolution`.
+#[derive(Debug, Args)]
+pub struct ResolutionArgs {
+    /// Sweep CSVs of one setup at two or more N, or folders holding them.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// The counting rule: K particles, or a fraction of the initial Jeans
+    /// mass such as 0.1MJ [default: the tables' rule].
+    #[arg(long, value_name = "RULE")]
+    pub rule: Option<larson::studies::sweep::rule::CountingRule>,
+    /// Print JSON instead of markdown.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `larson sweep calibrate`.
@@ -246,12 +272,28 @@ pub struct CalibrateArgs {
     /// and --min-particles 2), or folders holding them.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
-    /// Counting rules to fit: objects of at least this many particles.
-    #[arg(long, value_name = "LIST", value_delimiter = ',', num_args = 1.., default_values_t = [2u32, 3])]
-    pub rules: Vec<u32>,
+    /// Counting rules to fit: K (objects of at least K particles) or F·MJ,
+    /// written like 0.1MJ (objects of at least max(2, F × the initial Jeans
+    /// mass N (2 alpha)^1.5) particles).
+    #[arg(long, value_name = "LIST", value_delimiter = ',', num_args = 1..,
+          default_value = "2,3,0.05MJ,0.1MJ,0.15MJ,0.2MJ")]
+    pub rules: Vec<larson::studies::sweep::rule::CountingRule>,
     /// Bootstrap resamples over seeds for the uncertainty of f.
-    #[arg(long, value_name = "B", default_value_t = 1000)]
-    pub resamples: usize,
+    #[arg(long, value_name = "B", default_value_t = 1000,
+          value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub resamples: u64,
+    /// Folds K of the out-of-sample score: each rule's f is fitted on the
+    /// other folds' seeds and scored on the held-out fold's.
+    #[arg(long, value_name = "K", default_value_t = 4)]
+    pub folds: usize,
+    /// Random partitions of the seeds into folds, averaged.
+    #[arg(long, value_name = "P", default_value_t = 50,
+          value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub partitions: u64,
+    /// A second sweep at one f on seeds the scan did not use: each rule
+    /// scored on it.
+    #[arg(long, value_name = "FILE.csv")]
+    pub holdout: Option<PathBuf>,
     /// Also run `larson validate`'s wall-pressure and critical-temperature
     /// checks at the fitted f (rounded to 0.01).
     #[arg(long)]
@@ -276,14 +318,16 @@ pub struct MergeArgs {
     /// Write the merged rows to this CSV.
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
-    /// Count objects of at least K particles instead of the runs' own rule:
-    /// recounted from each row's `object_particles`, not rerun (the rule
-    /// names objects and does not change the dynamics); K must be at least
-    /// every row's own --min-particles. The object count, largest share and
-    /// accreted share are recounted; the bound-systems columns are dropped
-    /// (found among the objects of the runs' own rule).
-    #[arg(long, value_name = "K")]
-    pub count_from: Option<u32>,
+    /// Count objects by another rule than the runs' own: K (at least K
+    /// particles) or F·MJ such as 0.1MJ (at least max(2, F × the initial
+    /// Jeans mass) particles), recounted from each row's `object_particles`,
+    /// not rerun (the rule names objects and does not change the dynamics);
+    /// the rule must count from at least every row's own threshold. The
+    /// object count, largest share and accreted share are recounted; the
+    /// bound-systems columns are dropped (found among the objects of the
+    /// runs' own rule).
+    #[arg(long, value_name = "RULE")]
+    pub count_from: Option<larson::studies::sweep::rule::CountingRule>,
     /// Where the charts and table files go.
     #[command(flatten)]
     pub charts: ChartArgs,
@@ -335,6 +379,9 @@ pub struct SpectrumArgs {
     /// The smallest object (particles) the power-law fit uses [default: 4, the paper's smallest bin].
     #[arg(long, value_name = "M", default_value_t = 4, value_parser = clap::value_parser!(u32).range(2..=1_000_000))]
     pub fit_from: u32,
+    /// The largest object (particles) the power law allows: its truncation [default: the cloud's particle count].
+    #[arg(long, value_name = "M", value_parser = clap::value_parser!(u32).range(3..=1_000_000))]
+    pub fit_to: Option<u32>,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -633,9 +680,14 @@ pub struct RunArgs {
     /// merged bodies out of the pressure (viscosity unchanged) [default: 1].
     #[arg(long, value_name = "S")]
     pub merged_pressure: Option<f64>,
-    /// Particles a merged body needs to count as an object [default: 2].
+    /// Particles a merged body needs to count as an object, at least [default: 2].
     #[arg(long)]
     pub min_particles: Option<u32>,
+    /// A merged body counts as an object from this fraction of the initial
+    /// Jeans mass N (2 alpha)^1.5 particles (and --min-particles at least);
+    /// 0 counts by particles alone [default: 0.1].
+    #[arg(long, value_name = "F")]
+    pub min_jeans_fraction: Option<f64>,
     /// Gravity only: no pressure, no viscosity and no merging (for comparison with N-body codes).
     #[arg(long, conflicts_with_all = ["capture_radius", "no_gravity"])]
     pub gravity_only: bool,

@@ -65,7 +65,8 @@ fn s(p: &Path) -> &str {
 }
 
 /// fig2 to 4 t_ff recorded (every 100th step, checkpoints at the default
-/// cadence), then continued from the checkpoint nearest 2.9 t_ff with no
+/// cadence), then continued from the last checkpoint at or before 2.9 t_ff
+/// (an event's, step 6499) with no
 /// override: the final state (every body's id, mass, particles, position and
 /// velocity, written in full) is the original's, byte for byte, from either
 /// format; the branch's recording names its parent.
@@ -102,7 +103,7 @@ fn a_branch_with_no_override_ends_bitwise_as_the_original_in_both_formats() {
             s(&branch_rrd),
         ]);
         assert!(
-            out.contains("branch of") && out.contains("at step 2000"),
+            out.contains("branch of") && out.contains("at step 6499"),
             "{out}"
         );
         assert_eq!(
@@ -114,15 +115,15 @@ fn a_branch_with_no_override_ends_bitwise_as_the_original_in_both_formats() {
         let rec = larson::Recording::open(&branch_rrd).unwrap();
         let label = rec.params.unwrap().label;
         assert!(
-            label.contains(s(file)) && label.contains("step 2000"),
+            label.contains(s(file)) && label.contains("step 6499"),
             "{label}"
         );
-        assert_eq!(rec.steps.first().unwrap().step, 2000);
+        assert_eq!(rec.steps.first().unwrap().step, 6499);
     }
 }
 
 /// A branch with a quarter of the step parameter η, from just before fig2's
-/// first merger (step 540, 2.536 t_ff; checkpoints every 100 steps put one
+/// first merger (step 541, 1.969 t_ff; checkpoints every 100 steps put one
 /// at step 500),
 /// runs its own trajectory to its own end state, and `compare` names the
 /// step where the two diverge and the events that differ.
@@ -151,7 +152,7 @@ fn a_branch_with_a_smaller_eta_reaches_its_own_end_and_compare_says_where() {
         "--from",
         s(&rrd),
         "--at",
-        "2.53",
+        "1.968",
         "--eta",
         "0.0125",
         "--final-state",
@@ -162,7 +163,7 @@ fn a_branch_with_a_smaller_eta_reaches_its_own_end_and_compare_says_where() {
         s(&branch_rrd),
     ]);
     assert!(out.contains("eta = 0.0125"), "{out}");
-    // The checkpoint just before the first merger (step 540).
+    // The checkpoint just before the first merger (step 541, 1.9689 t_ff).
     assert!(out.contains("at step 500 "), "{out}");
     assert_ne!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
     let o = common::larson()

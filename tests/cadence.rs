@@ -22,7 +22,7 @@ impl Observer for Steps {
         self.record(sim)
     }
     fn record(&mut self, sim: &Simulation) -> larson::Result<()> {
-        let systems = bound_systems(sim.bodies(), sim.params().min_particles);
+        let systems = bound_systems(sim.bodies(), sim.params().object_min_particles());
         let changed = !self
             .1
             .update(sim.bodies(), &systems, sim.step_count(), sim.time_tff())

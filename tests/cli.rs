@@ -1280,17 +1280,19 @@ fn an_event_printed_by_events_is_found_again_by_its_step_or_its_pasted_time() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
-    // Every 100th step is recorded, and the last (189 at f = 0.65).
+    // Every 100th step is recorded, and the last: the recorded steps either
+    // side of 150 are 100 and 200, or the last if the run ends before 200.
     let last = larson::Recording::open(&sparse)
         .unwrap()
         .steps
         .last()
         .unwrap()
         .step;
-    assert!((151..200).contains(&last), "last step {last}");
+    assert!(last > 150, "last step {last}");
+    let above = last.min(200);
     assert!(
         stderr.contains("--step = 150 is not accepted")
-            && stderr.contains(&format!("nearest recorded are 100 and {last}")),
+            && stderr.contains(&format!("nearest recorded are 100 and {above}")),
         "{stderr}"
     );
     // --at and --step together are a usage error.

@@ -425,6 +425,8 @@ fn an_older_sweep_csv_reads_at_its_defaults_but_is_not_appended_to() {
             "1",
             "--min-particles",
             "3",
+            "--min-jeans-fraction",
+            "0",
         ])
         .args(["--pressure-calibration", "0.6", "--no-charts", "--out"])
         .arg(&new)
@@ -447,12 +449,14 @@ fn calibrate_fits_a_scan_and_refuses_one_f() {
         seeds: 2,
         t_end_tff: 1.0,
         min_particles: 2,
+        min_jeans_fraction: 0.0,
         pressure_calibrations: vec![0.5, 0.6, 0.7],
         ..tiny()
     };
     run(&scan, &out, 2);
     let o = common::larson()
         .args(["sweep", "calibrate", "--json", "--resamples", "50"])
+        .args(["--rules", "2,3", "--folds", "2", "--partitions", "5"])
         .arg(&out)
         .output()
         .unwrap();
@@ -466,6 +470,17 @@ fn calibrate_fits_a_scan_and_refuses_one_f() {
     assert!(points.iter().all(|p| p["cells"] == 2));
     let f = v["calibration"]["chosen"]["f"].as_f64().unwrap();
     assert!((0.5..=0.7).contains(&f), "{f}");
+    // Each rule scored out of sample, and a rule above the scan's own accepted
+    // in units of the Jeans mass.
+    assert_eq!(v["calibration"]["rules"].as_array().unwrap().len(), 2);
+    let o = common::larson()
+        .args(["sweep", "calibrate", "--resamples", "10", "--folds", "2"])
+        .args(["--partitions", "2", "--rules", "2,0.1MJ"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("| 0.1MJ |"));
     // One f only is not a scan.
     let one = dir.path().join("one.csv");
     run(
@@ -556,12 +571,31 @@ fn merge_recounts_objects_from_a_higher_rule_and_refuses_a_lower_one() {
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
     assert!(
-        stderr.contains("--count-from = 1 is not accepted: an integer >= 2"),
+        stderr.contains("counting rule '1' is not accepted: a whole number of particles >= 2"),
         "{stderr}"
     );
     assert!(!refused.exists());
+    // A rule in units of the Jeans mass: at alpha = 0.25 and N = 1500,
+    // M_J = 1500 × 0.5^1.5 = 530 particles, so 0.05 M_J counts from 27.
+    let jeans = dir.path().join("jeans.csv");
+    let o = common::larson()
+        .args(["sweep", "merge"])
+        .arg(&csv)
+        .args(["--alpha", "0.25", "--beta", "0.3", "--seeds", "3", "--n", "1500"])
+        .args(["--count-from", "0.05MJ", "--no-charts", "--out"])
+        .arg(&jeans)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("objects of ≥ max(2, 0.05 M_J) particles"));
+    let got = sweep::merge(std::slice::from_ref(&jeans)).unwrap();
+    let counts: Vec<_> = got
+        .iter()
+        .map(|r| (r.object_count, r.object_particles.as_str(), r.min_jeans_fraction))
+        .collect();
+    assert_eq!(counts, [(2, "150;60", 0.05), (1, "30", 0.05), (0, "", 0.05)]);
 }
 
 /// `--capture-radius` is part of a row: its runs are the single runs at that

@@ -4,7 +4,9 @@
 //! and section 5's spectrum of Fig. 6(a) + (b). Each test states the range it
 //! measured; a change of scheme that moves a result out of it fails.
 
-use larson::analysis::spectrum::{per_two_runs, spectrum, PAPER_FIG6_BINS};
+use larson::analysis::spectrum::{
+    bootstrap_runs, fit_truncated, per_two_runs, spectrum, PAPER_FIG6_BINS,
+};
 use larson::analysis::systems::bound_systems;
 use larson::{InitialConditions, RunOptions, Scene, Simulation};
 use rayon::prelude::*;
@@ -32,7 +34,7 @@ fn most_runs_of_the_figure_2_to_5_clouds_end_with_a_binary_and_many_with_a_hiera
         .par_iter()
         .map(|&(scene, seed)| {
             let sim = final_state(scene, seed);
-            let systems = bound_systems(sim.bodies(), sim.params().min_particles);
+            let systems = bound_systems(sim.bodies(), sim.params().object_min_particles());
             (
                 systems.iter().any(|s| s.level == 1),
                 systems.iter().any(|s| s.members.len() >= 3),
@@ -52,13 +54,15 @@ fn most_runs_of_the_figure_2_to_5_clouds_end_with_a_binary_and_many_with_a_hiera
 
 /// Fig. 6's parameters, seeds 1–8: the mass in the paper's bins of 4–7, 8–15
 /// and 16–31 particles, per two runs (the paper pools 6(a) and (b)), with the
-/// spread a pair of runs has. Measured: 20.5 ± 10.8, 29.0 ± 12.4 and
-/// 69.8 ± 28.8 particles against Larson's 49, 85 and 62; x = 0.745 against his
-/// 0.79. The two small bins disagree with the paper by more than a pair's
-/// spread (ours put the mass in fewer, larger objects); the 16–31 bin and x
-/// agree. Each bin is held to its mean ± about two standard errors (the
-/// spread / √(runs / 2)), x to 0.55–0.95, and the two small bins below the
-/// paper's.
+/// spread a pair of runs has. Measured: 33.0 ± 13.3, 27.0 ± 23.3 and
+/// 98.2 ± 45.4 particles against Larson's 49, 85 and 62: ours put the mass
+/// in fewer, larger objects. Each bin is held to its mean ± about two
+/// standard errors (the spread / √(runs / 2)), and the two small bins below
+/// the paper's. The exponent, fitted as a power law truncated at the cloud's
+/// 150 particles (0.707 ± 0.090 here), agrees within two of its own
+/// bootstrap-over-runs errors with the 16-seed fit of docs/figures.md
+/// (x = 0.61), and the untruncated estimate of the same objects (0.878) is
+/// higher than the truncated one (its bias).
 #[test]
 fn the_fig6_spectrum_pooled_over_seeds_against_the_papers_bins() {
     let runs: Vec<Vec<u32>> = (1..=8u64)
@@ -68,15 +72,17 @@ fn the_fig6_spectrum_pooled_over_seeds_against_the_papers_bins() {
     let spans: Vec<(u32, u32)> = PAPER_FIG6_BINS.iter().map(|b| (b.0, b.1)).collect();
     let pairs = per_two_runs(&runs, &spans);
     let pooled: Vec<u32> = runs.iter().flatten().copied().collect();
-    let x = spectrum(&pooled, 4).exponent.unwrap();
+    let x = fit_truncated(&pooled, 4, 150).unwrap();
+    let boot = bootstrap_runs(&runs, 4, 150, 500, 1).unwrap();
+    let untruncated = spectrum(&pooled, 4).untruncated_exponent.unwrap();
     for (p, paper) in pairs.iter().zip(PAPER_FIG6_BINS) {
         eprintln!(
             "fig6, seeds 1-8: bin {}-{}: {:.1} ± {:.1} per two runs (Larson {})",
             p.from, p.to, p.mean, p.sd, paper.2
         );
     }
-    eprintln!("fitted x = {x:.3}");
-    for (p, (lo, hi)) in pairs.iter().zip([(10.0, 31.0), (16.0, 42.0), (41.0, 99.0)]) {
+    eprintln!("truncated x = {x:.3} ± {:.3}, untruncated {untruncated:.3}", boot.sd);
+    for (p, (lo, hi)) in pairs.iter().zip([(19.0, 47.0), (3.0, 51.0), (52.0, 144.0)]) {
         assert!(
             (lo..=hi).contains(&p.mean),
             "bin {}-{}: {} per two runs, outside the measured {lo}-{hi}",
@@ -86,14 +92,15 @@ fn the_fig6_spectrum_pooled_over_seeds_against_the_papers_bins() {
         );
     }
     assert!(pairs[0].mean < PAPER_FIG6_BINS[0].2 && pairs[1].mean < PAPER_FIG6_BINS[1].2);
-    assert!((0.55..=0.95).contains(&x), "x = {x}");
+    assert!((x - 0.61).abs() < 2.0 * boot.sd, "x = {x} ± {}", boot.sd);
+    assert!(untruncated > x, "untruncated {untruncated}, truncated {x}");
 }
 
 /// fig2 at seed 1 ends as a bound binary, and a recording says so by itself:
 /// the last recorded step's systems, read back from the `.rrd` and the
 /// `.mcap`, are the run's own (every field, bit for bit), with the binary's
-/// a, e and mass ratio as measured: 26 + 14 particles, a = 0.073 R0,
-/// e = 0.11, q = 0.54.
+/// a, e and mass ratio as measured: 36 + 14 particles, a = 0.199 R0,
+/// e = 0.24, q = 0.39.
 #[test]
 fn fig2_ends_as_a_binary_and_its_recordings_hold_its_orbit() {
     let dir = tempfile::tempdir().unwrap();
@@ -108,7 +115,7 @@ fn fig2_ends_as_a_binary_and_its_recordings_hold_its_orbit() {
         };
         let mut rec = larson::create_recorder(&path, "fig2", options).unwrap();
         larson::run(&mut sim, &mut rec, RunOptions::default()).unwrap();
-        let from_run = bound_systems(sim.bodies(), sim.params().min_particles);
+        let from_run = bound_systems(sim.bodies(), sim.params().object_min_particles());
         let recording = larson::Recording::open(&path).unwrap();
         let last = recording.steps.last().unwrap();
         assert_eq!(last.systems, from_run, "{file}");
@@ -118,17 +125,17 @@ fn fig2_ends_as_a_binary_and_its_recordings_hold_its_orbit() {
             .find(|s| s.level == 1)
             .expect("fig2 ends with a binary");
         assert!(
-            (binary.semi_major_axis - 0.073).abs() < 0.002,
+            (binary.semi_major_axis - 0.199).abs() < 0.002,
             "{file}: a = {}",
             binary.semi_major_axis
         );
         assert!(
-            (binary.eccentricity - 0.11).abs() < 0.01,
+            (binary.eccentricity - 0.24).abs() < 0.01,
             "{file}: e = {}",
             binary.eccentricity
         );
         assert!(
-            (binary.mass_ratio - 14.0 / 26.0).abs() < 1e-9,
+            (binary.mass_ratio - 14.0 / 36.0).abs() < 1e-9,
             "{file}: q = {}",
             binary.mass_ratio
         );
@@ -175,4 +182,39 @@ fn both_formats_log_the_same_system_events_and_each_binary_is_at_its_step() {
         logged.push(r.system_events);
     }
     assert_eq!(logged[0], logged[1]);
+}
+
+/// A hierarchical triple the published criterion calls stable and the old
+/// pericentre form with (1 − e_out)^(−6/5) called unstable (margin 0.48):
+/// Fig. 3's cloud at its end (4.3 t_ff, the scene's seed) under the former
+/// calibration (f = 0.65, objects of ≥ 2 particles) holds the triple 10 + 83
+/// with 26 outside (e_out 0.59). By Mardling & Aarseth (2001) eq. 90 its
+/// margin is about 1.16.
+#[test]
+fn a_hierarchical_triple_with_an_eccentric_outer_orbit_is_mardling_aarseth_stable() {
+    let (scene, seed) = Scene::find("fig3").unwrap();
+    let params = larson::Params {
+        pressure_calibration: 0.65,
+        min_jeans_fraction: 0.0,
+        ..scene.params(seed)
+    };
+    let mut sim = Simulation::new(params, InitialConditions::Sphere).unwrap();
+    larson::run(&mut sim, &mut (), RunOptions::default()).unwrap();
+    let systems = bound_systems(sim.bodies(), sim.params().object_min_particles());
+    let triple = systems
+        .iter()
+        .find(|s| {
+            let mut m = s.members.clone();
+            m.sort_unstable();
+            m == [10, 26, 83]
+        })
+        .unwrap_or_else(|| panic!("no triple 10 + 83 + 26 in {systems:?}"));
+    let margin = triple.stability.unwrap();
+    eprintln!("fig3's triple: e_out {:.2}, margin {margin:.3}", triple.eccentricity);
+    assert!((1.0..1.4).contains(&margin), "margin {margin}");
+    assert_eq!(
+        larson::analysis::systems::stable_throughout(&systems)
+            [systems.iter().position(|s| s == triple).unwrap()],
+        true
+    );
 }

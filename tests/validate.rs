@@ -1,11 +1,11 @@
 //! Each of the paper's section-2 checks (`larson validate`) at fast settings,
-//! with the same tolerances. Three checks do not pass at full settings with
-//! the default calibration f = 0.65 (fitted jointly with the counting rule to
-//! Tables 1 and 2; see docs/checks.md); their tests state what we measure
-//! instead, as relations where we have them: the wall pressure names the f
-//! that would pass (P ∝ f), the oscillation period scales as 1/√f and
-//! lengthens with N towards the acoustic one. The disc thickness is pinned to
-//! the range of its FAIL.
+//! with the same tolerances. Some checks do not pass at full settings with
+//! the default calibration f = 0.58 (fitted with the counting rule to Tables
+//! 1 and 2; see docs/checks.md); their tests state what we measure instead,
+//! as relations where we have them: the wall pressure names the f that would
+//! pass (P ∝ f), the critical temperature is ½ in the wall's temperature,
+//! the oscillation period scales as 1/√f and lengthens with N towards the
+//! acoustic one. The disc thickness is pinned to the range it measures.
 
 use larson::physics::params::DEFAULT_PRESSURE_CALIBRATION;
 use larson::studies::checks::{self, CheckResult, Fidelity, Settings};
@@ -45,9 +45,8 @@ fn assert_passes(r: &CheckResult) {
     );
 }
 
-/// Known FAIL at the default: the joint fit f = 0.65 makes the gas at α
-/// push on the wall with less than ρc² (0.895 at full settings, 0.875 at
-/// fast). The whole dynamics scales with C, so P ∝ f: rerun at the f the
+/// Known FAIL at the default: f = 0.58 makes the gas at α push on the wall
+/// with less than ρc² (0.79 at full settings, 0.77 at fast). The whole dynamics scales with C, so P ∝ f: rerun at the f the
 /// check names, the wall feels ρc² within the same 5 % (a test of that
 /// scaling, and of the name).
 #[test]
@@ -62,16 +61,22 @@ fn the_default_calibration_under_supports_the_wall_and_the_f_it_names_passes() {
     assert_passes(&check_with("wall-pressure", calibrated(f_wall)));
 }
 
-/// At the joint calibration f = 0.65 the critical α at β = 0 is within the
-/// accepted 0.4–0.6 (0.569 at full settings). Measured in the temperature the
-/// wall pressure implies (c_wall² = P_wall/ρ = 0.90 c² at full settings), it
-/// is ½ within the same 20 % too: two independent measurements, a bounded gas
-/// without gravity and a collapsing cloud, agree.
+/// Known FAIL at the default f = 0.58: the critical α at β = 0 is above the
+/// accepted 0.4–0.6 (0.625 at full settings, 0.617 at fast), because the
+/// gas pushes with less than ρc² (the wall check: 0.79 at full settings).
+/// Measured in the temperature the wall pressure implies (c_wall² =
+/// P_wall/ρ), it is ½ within the accepted 20 % (0.48 at fast settings): two
+/// independent measurements, a bounded gas without gravity and a collapsing
+/// cloud, agree on what the pressure does.
 #[test]
-fn the_critical_temperature_is_one_half_in_c_and_in_the_walls_temperature() {
+fn the_critical_temperature_is_high_in_c_and_one_half_in_the_walls_temperature() {
     let wall = check("wall-pressure");
     let critical = check("critical-temperature");
-    assert_passes(&critical);
+    assert!(
+        !critical.passed && critical.measured > critical.accepted.1,
+        "it passes now: update docs/checks.md and this test: {}",
+        critical.detail
+    );
     let in_wall_units = critical.measured * wall.measured;
     assert!(
         (critical.accepted.0..=critical.accepted.1).contains(&in_wall_units),

@@ -30,6 +30,7 @@ fn record_now(path: &Path) {
     // The calibration of the fixtures' time (the defaults before issue 17).
     params.pressure_calibration = 0.60;
     params.min_particles = 3;
+    params.min_jeans_fraction = 0.0;
     let mut sim = Simulation::new(params, InitialConditions::Sphere).unwrap();
     let options = RecordOptions {
         log_every: 50,

@@ -14,12 +14,17 @@
 //! **Stability of a hierarchy** (Mardling & Aarseth 2001, MNRAS 321, 398,
 //! eq. 90): an outer orbit about an inner binary of semi-major axis a_in is
 //! stable when its pericentre R_p = a_out (1 − e_out) satisfies
-//! R_p / a_in > 2.8 (1 + q_out)^(2/5) (1 + e_out)^(2/5) (1 − e_out)^(−6/5)
+//! R_p / a_in > 2.8 [(1 + q_out)(1 + e_out) / (1 − e_out)^(1/2)]^(2/5)
 //! (1 − 0.3 i / 180°), with q_out = m_out / m_in and i the mutual inclination
-//! of the two orbits in degrees. [`System::stability`] is the left side over
-//! the right: above 1, stable. For a pair of two bound systems the criterion
-//! is applied to each as the inner one and the smaller margin kept. A pair of
-//! objects has none.
+//! of the two orbits in degrees. Written for the semi-major axes instead,
+//! a_out / a_in > 2.8 (1 + q_out)^(2/5) (1 + e_out)^(2/5) (1 − e_out)^(−6/5)
+//! (1 − 0.3 i / 180°): the (1 − e_out)^(−6/5) belongs to that form only (the
+//! pericentre form has (1 − e_out)^(−1/5)). For q_out = 1, e_out = 0.5,
+//! coplanar, the critical a_out / a_in is 10.0. [`System::stability`] is
+//! R_p / a_in over its threshold: above 1, stable. For a pair of two bound
+//! systems the criterion is applied to each as the inner one and the smaller
+//! margin kept. A pair of objects has none. A hierarchy holds together only
+//! if every level of it is stable ([`stable_throughout`]).
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -109,12 +114,28 @@ pub fn mardling_aarseth(
     q_out: f64,
     inclination_deg: f64,
 ) -> f64 {
+    // Eq. 90 with the pericentre on the left: [(1 + q)(1 + e) / √(1 − e)]^(2/5).
     let threshold = 2.8
-        * (1.0 + q_out).powf(0.4)
-        * (1.0 + e_out).powf(0.4)
-        * (1.0 - e_out).powf(-1.2)
+        * ((1.0 + q_out) * (1.0 + e_out) / (1.0 - e_out).sqrt()).powf(0.4)
         * (1.0 - 0.3 * inclination_deg / 180.0);
     a_out * (1.0 - e_out) / a_in / threshold
+}
+
+/// For each of `systems` (as [`bound_systems`] returns them, inner levels
+/// before the systems that hold them), whether it and every system inside
+/// it are stable: a pair of objects always, a hierarchy when its own outer
+/// orbit and each inner level's are Mardling–Aarseth stable.
+pub fn stable_throughout(systems: &[System]) -> Vec<bool> {
+    let mut ok: Vec<bool> = Vec::with_capacity(systems.len());
+    for (k, s) in systems.iter().enumerate() {
+        let inner_ok = systems[..k]
+            .iter()
+            .zip(&ok)
+            .filter(|(inner, _)| inner.members.iter().all(|m| s.members.contains(m)))
+            .all(|(_, &good)| good);
+        ok.push(inner_ok && s.stable() != Some(false));
+    }
+    ok
 }
 
 #[derive(Debug, Clone)]
@@ -592,19 +613,68 @@ mod tests {
         assert!(step(&mut u, &merged, 1).is_empty());
     }
 
+    /// The critical a_out / a_in of Mardling & Aarseth (2001) eq. 90, written
+    /// from the paper's equation (pericentre form), not from the code.
+    fn ma01_critical_ratio(q_out: f64, e_out: f64, i_deg: f64) -> f64 {
+        let rp_over_ain =
+            2.8 * ((1.0 + q_out) * (1.0 + e_out) / (1.0 - e_out).sqrt()).powf(2.0 / 5.0)
+                * (1.0 - 0.3 * i_deg / 180.0);
+        rp_over_ain / (1.0 - e_out)
+    }
+
     #[test]
     fn the_mardling_aarseth_criterion_is_its_published_threshold() {
-        // Coplanar, circular, equal outer mass: R_p/a_in > 2.8 × 2^0.4 = 3.695.
-        let edge = 2.8 * 2f64.powf(0.4);
-        assert!((mardling_aarseth(1.0, edge, 0.0, 1.0, 0.0) - 1.0).abs() < 1e-12);
-        assert!(mardling_aarseth(1.0, 0.99 * edge, 0.0, 1.0, 0.0) < 1.0);
-        // An eccentric outer orbit needs a much wider one: e = 0.5 raises the
-        // threshold by 1.5^0.4 × 0.5^-1.2 and halves the pericentre.
-        let e = 0.5;
-        let need = edge * 1.5f64.powf(0.4) * 0.5f64.powf(-1.2) / (1.0 - e);
-        assert!((mardling_aarseth(1.0, need, e, 1.0, 0.0) - 1.0).abs() < 1e-12);
+        // The published check: q_out = 1, e_out = 0.5, coplanar needs
+        // a_out / a_in = 10.0 (2.8 × 2^0.4 × 1.5^0.4 × 0.5^-1.2).
+        let ten = ma01_critical_ratio(1.0, 0.5, 0.0);
+        assert!((ten - 9.98).abs() < 0.01, "{ten}");
+        assert!((mardling_aarseth(1.0, ten, 0.5, 1.0, 0.0) - 1.0).abs() < 1e-12);
+        // The semi-major-axis form agrees with the pericentre form.
+        for (q, e) in [(0.1f64, 0.0f64), (0.5, 0.3), (1.0, 0.5), (2.0, 0.7), (5.0, 0.9)] {
+            let a_form = 2.8
+                * (1.0 + q).powf(0.4)
+                * (1.0 + e).powf(0.4)
+                * (1.0 - e).powf(-1.2);
+            assert!((a_form / ma01_critical_ratio(q, e, 0.0) - 1.0).abs() < 1e-12);
+            // Just outside the threshold is stable, just inside is not.
+            let edge = ma01_critical_ratio(q, e, 0.0);
+            assert!(mardling_aarseth(1.0, 1.01 * edge, e, q, 0.0) > 1.0, "q {q} e {e}");
+            assert!(mardling_aarseth(1.0, 0.99 * edge, e, q, 0.0) < 1.0, "q {q} e {e}");
+        }
+        // Coplanar, circular, equal outer mass: a_out/a_in > 2.8 × 2^0.4 = 3.695.
+        assert!((ma01_critical_ratio(1.0, 0.0, 0.0) - 3.695).abs() < 1e-3);
         // Retrograde (180°) orbits are stable closer in: 0.7 of the threshold.
+        let edge = ma01_critical_ratio(1.0, 0.0, 0.0);
         assert!((mardling_aarseth(1.0, 0.7 * edge, 0.0, 1.0, 180.0) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_hierarchy_is_stable_throughout_only_if_every_inner_level_is() {
+        let sys = |members: Vec<u32>, level: u32, stability: Option<f64>| System {
+            members,
+            level,
+            semi_major_axis: 1.0,
+            eccentricity: 0.0,
+            period_tff: 1.0,
+            mass_ratio: 1.0,
+            energy: -1.0,
+            stability,
+            centre: [0.0; 3],
+            periapsis: [1.0, 0.0, 0.0],
+            normal: [0.0, 0.0, 1.0],
+            light_share: 0.5,
+        };
+        // A binary, an unstable triple about it, a stable quadruple about that.
+        let s = vec![
+            sys(vec![1, 2], 1, None),
+            sys(vec![1, 2, 3], 2, Some(0.8)),
+            sys(vec![1, 2, 3, 4], 3, Some(3.0)),
+            sys(vec![5, 6], 1, None),
+        ];
+        assert_eq!(stable_throughout(&s), [true, false, false, true]);
+        let mut fixed = s.clone();
+        fixed[1].stability = Some(1.2);
+        assert_eq!(stable_throughout(&fixed), [true, true, true, true]);
     }
 
     #[test]

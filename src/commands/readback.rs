@@ -160,7 +160,10 @@ pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
 }
 
 pub fn spectrum(args: SpectrumArgs) -> anyhow::Result<ExitCode> {
-    use larson::analysis::spectrum::{power_law_masses, spectrum};
+    use larson::analysis::spectrum::{
+        bins_beyond_paper, bootstrap_runs, fit_truncated, goodness_of_fit, per_two_runs,
+        power_law_masses, spectrum, PAPER_FIG6_BINS, SPECTRUM_RESAMPLES,
+    };
     // Every merged body's particle count, and each gas particle as a 1; one
     // list per run (recording or seed).
     let mut runs: Vec<Vec<u32>> = Vec::new();
@@ -209,11 +212,25 @@ pub fn spectrum(args: SpectrumArgs) -> anyhow::Result<ExitCode> {
     }
     let counts: Vec<u32> = runs.iter().flatten().copied().collect();
     let s = spectrum(&counts, args.fit_from);
-    let spans: Vec<(u32, u32)> = larson::analysis::spectrum::PAPER_FIG6_BINS
+    // The largest possible object: the cloud (each run's particles, summed).
+    let cloud = runs
         .iter()
-        .map(|b| (b.0, b.1))
-        .collect();
-    let pairs = larson::analysis::spectrum::per_two_runs(&runs, &spans);
+        .map(|r| r.iter().map(|&c| u64::from(c)).sum::<u64>())
+        .max()
+        .unwrap_or(0)
+        .min(u64::from(u32::MAX)) as u32;
+    let m_max = args.fit_to.unwrap_or(cloud);
+    anyhow::ensure!(
+        m_max > args.fit_from,
+        "--fit-to = {m_max} is not accepted: an upper mass above --fit-from = {} (the cloud holds {cloud} particles)",
+        args.fit_from
+    );
+    let truncated = fit_truncated(&counts, args.fit_from, m_max);
+    let boot = bootstrap_runs(&runs, args.fit_from, m_max, SPECTRUM_RESAMPLES, 1);
+    let gof = goodness_of_fit(&counts, args.fit_from, m_max, SPECTRUM_RESAMPLES, 2);
+    let mut spans: Vec<(u32, u32)> = PAPER_FIG6_BINS.iter().map(|b| (b.0, b.1)).collect();
+    spans.extend(bins_beyond_paper(cloud));
+    let pairs = per_two_runs(&runs, &spans);
     let fitted_bins: Vec<u64> = s
         .bins
         .iter()
@@ -225,13 +242,19 @@ pub fn spectrum(args: SpectrumArgs) -> anyhow::Result<ExitCode> {
     if args.json {
         let mut json = serde_json::to_value(&s)?;
         json["recordings"] = serde_json::Value::Array(steps);
-        if let Some(x) = s.exponent {
+        json["fit_to"] = serde_json::json!(m_max);
+        json["exponent"] = serde_json::json!(truncated);
+        json["exponent_bootstrap_runs"] = serde_json::to_value(&boot)?;
+        json["goodness_of_fit"] = serde_json::to_value(&gof)?;
+        if let Some(x) = truncated {
             json["power_law_masses"] = serde_json::to_value(at_x(x))?;
         }
         json["x1_masses"] = serde_json::to_value(at_x(1.0))?;
         json["per_two_runs"] = serde_json::to_value(&pairs)?;
         out!("{}", serde_json::to_string_pretty(&json)?);
-        chart(&args, &s, &runs)?;
+        if let Some(written) = chart(&args, &s, truncated, &runs)? {
+            note!("{written}");
+        }
         return Ok(ExitCode::SUCCESS);
     }
     out!(
@@ -254,12 +277,35 @@ pub fn spectrum(args: SpectrumArgs) -> anyhow::Result<ExitCode> {
             b.particles
         );
     }
-    match (s.exponent, s.exponent_error) {
-        (Some(x), Some(e)) => {
+    match truncated {
+        Some(x) => {
+            let error = match &boot {
+                Some(b) => format!(
+                    "± {:.2} (bootstrap over {} runs, {} resamples; 16–84 %: {:.2}–{:.2})",
+                    b.sd,
+                    runs.len(),
+                    b.resamples,
+                    b.interval.0,
+                    b.interval.1
+                ),
+                None => format!(
+                    "(fewer than {} runs: no error from resampling runs)",
+                    larson::analysis::spectrum::MIN_BOOTSTRAP_RUNS
+                ),
+            };
             out!(
-                "power law dN/dlog m ~ m^-x from {} particles: x = {x:.2} ± {e:.2} ({} objects, maximum likelihood)",
+                "power law dN/dlog m ~ m^-x on {}–{m_max} particles (discrete, truncated at the cloud's mass): x = {x:.2} {error}, {} objects, maximum likelihood",
                 s.fit_from, s.fitted
             );
+            if let Some(g) = &gof {
+                out!(
+                    "goodness of fit: KS distance {:.3}, p = {:.3} ({} synthetic samples; p < 0.1 rejects the power law)",
+                    g.ks_distance, g.p_value, g.samples
+                );
+            }
+            if let Some(u) = s.untruncated_exponent {
+                out!("untruncated estimate (Clauset et al. eq. 3.7, ignores the upper bound): x = {u:.2}, biased high");
+            }
             let show = |v: Vec<f64>| {
                 v.iter()
                     .map(|m| format!("{m:.0}"))
@@ -278,31 +324,31 @@ pub fn spectrum(args: SpectrumArgs) -> anyhow::Result<ExitCode> {
                 show(at_x(1.0))
             );
         }
-        _ => out!(
-            "power law: not fitted (fewer than two objects of {} or more particles)",
+        None => out!(
+            "power law: not fitted (fewer than two distinct masses of {}–{m_max} particles)",
             s.fit_from
         ),
     }
     if runs.len() >= 2 {
-        let paper: Vec<String> = pairs
+        let shown: Vec<String> = pairs
             .iter()
-            .zip(larson::analysis::spectrum::PAPER_FIG6_BINS)
-            .map(|(b, p)| {
-                format!(
-                    "{}–{}: {:.0} ± {:.0} (Larson {:.0})",
-                    b.from, b.to, b.mean, b.sd, p.2
-                )
+            .map(|b| {
+                let paper = PAPER_FIG6_BINS
+                    .iter()
+                    .find(|p| p.0 == b.from)
+                    .map_or("none in the paper".to_string(), |p| format!("Larson {:.0}", p.2));
+                format!("{}–{}: {:.0} ± {:.0} ({paper})", b.from, b.to, b.mean, b.sd)
             })
             .collect();
         out!(
             "per two runs (the paper pools Fig. 6(a) and (b)), mean ± spread of a pair: {}",
-            paper.join("; ")
+            shown.join("; ")
         );
-        if let Some(x) = s.exponent {
-            out!("fitted x = {x:.2} against the paper's 0.79 (its fit) and 1 (its accretion hierarchy)");
-        }
+        out!("the paper's x = 0.79 is log 3 / log 4 from its accretion-hierarchy argument, not a fit; x = 1 is that argument's inefficient-accretion limit");
     }
-    chart(&args, &s, &runs)?;
+    if let Some(written) = chart(&args, &s, truncated, &runs)? {
+        out!("{written}");
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -313,8 +359,9 @@ pub fn spectrum(args: SpectrumArgs) -> anyhow::Result<ExitCode> {
 fn chart(
     args: &SpectrumArgs,
     s: &larson::analysis::spectrum::Spectrum,
+    exponent: Option<f64>,
     runs: &[Vec<u32>],
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Option<String>> {
     use larson::analysis::spectrum::{per_two_runs, power_law_masses, PAPER_FIG6_BINS};
     use larson::render::chart::{spectrum_chart, SpectrumBin};
     let Some(prefix) = args.prefix.clone().or_else(|| {
@@ -322,7 +369,7 @@ fn chart(
             .as_ref()
             .map(|n| std::path::PathBuf::from(format!("recordings/spectrum-{n}")))
     }) else {
-        return Ok(());
+        return Ok(None);
     };
     let spans: Vec<(u32, u32)> = s
         .bins
@@ -354,7 +401,7 @@ fn chart(
         v
     };
     let mut laws = Vec::new();
-    if let Some(x) = s.exponent {
+    if let Some(x) = exponent {
         laws.push((format!("power law, fitted x = {x:.2}"), law(x)));
     }
     laws.push(("power law, x = 1".to_string(), law(1.0)));
@@ -364,12 +411,11 @@ fn chart(
     }
     let title = format!("Mass spectrum: {} run(s), per two runs", runs.len());
     spectrum_chart(&prefix, &title, &bins, &laws)?;
-    out!(
+    Ok(Some(format!(
         "chart: {}.svg and {}.png",
         prefix.display(),
         prefix.display()
-    );
-    Ok(())
+    )))
 }
 
 pub fn compare(args: crate::cli::CompareArgs) -> anyhow::Result<ExitCode> {

@@ -146,6 +146,9 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
     if let Some(v) = args.min_particles {
         p.min_particles = v;
     }
+    if let Some(v) = args.min_jeans_fraction {
+        p.min_jeans_fraction = v;
+    }
     if let Some(v) = args.pair_rule {
         p.pair_rule = v;
     }
@@ -335,7 +338,7 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
         initial::write_csv(path, sim.bodies())?;
     }
     // Bound systems among the final objects (the pair's own two-body energy).
-    let systems = systems::bound_systems(sim.bodies(), summary.params.min_particles);
+    let systems = systems::bound_systems(sim.bodies(), summary.params.object_min_particles());
     if args.json {
         let mut json = serde_json::to_value(&summary)?;
         json["systems"] = serde_json::to_value(&systems)?;
@@ -578,9 +581,14 @@ fn print_summary(label: &str, s: &Summary) -> anyhow::Result<()> {
         c.alpha, c.beta, c.c2, c.pressure_calibration, c.c2_virial, c.c_over_sound_speed, c.mean_neighbours
     );
     out!(
-        "objects: {} (at least {} particles); largest share {:.3}; gas particles {}; mergers {}",
+        "objects: {} (at least {} particles{}); largest share {:.3}; gas particles {}; mergers {}",
         s.object_count,
-        p.min_particles,
+        p.object_min_particles(),
+        if p.min_jeans_fraction > 0.0 {
+            format!(", {} of the initial Jeans mass", p.min_jeans_fraction)
+        } else {
+            String::new()
+        },
         s.largest_share,
         s.gas,
         s.mergers

@@ -7,7 +7,9 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use larson::studies::sweep::larson_tables::{TABLE_1, TABLE_2};
 use larson::studies::sweep::{self, tables, Row, SweepSpec};
 
-use crate::cli::{CalibrateArgs, ChartArgs, GridArgs, MergeArgs, SweepArgs, SweepCommand};
+use crate::cli::{
+    CalibrateArgs, ChartArgs, GridArgs, MergeArgs, ResolutionArgs, SweepArgs, SweepCommand,
+};
 
 fn spec(grid: &GridArgs, shard: Option<(u64, u64)>) -> anyhow::Result<SweepSpec> {
     let or_paper = |given: &[f64], paper: &[f64]| {
@@ -24,10 +26,12 @@ fn spec(grid: &GridArgs, shard: Option<(u64, u64)>) -> anyhow::Result<SweepSpec>
         alphas,
         betas,
         seeds: grid.seeds,
+        first_seed: grid.first_seed,
         n: grid.n,
         neighbours: grid.neighbours,
         t_end_tff: grid.t_end,
         min_particles: grid.min_particles,
+        min_jeans_fraction: grid.min_jeans_fraction,
         pressure_calibrations: grid.pressure_calibration.clone(),
         pair_rule: grid.pair_rule.unwrap_or_default(),
         merged_pressure: grid.merged_pressure.unwrap_or(1.0),
@@ -108,6 +112,7 @@ pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
     match args.command {
         Some(SweepCommand::Merge(m)) => return merge(*m),
         Some(SweepCommand::Calibrate(c)) => return calibrate(c),
+        Some(SweepCommand::Resolution(r)) => return resolution(r),
         None => {}
     }
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
@@ -199,6 +204,19 @@ fn csv_files(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+fn resolution(args: ResolutionArgs) -> anyhow::Result<ExitCode> {
+    use larson::studies::sweep::{resolution, rule};
+    let files = csv_files(&args.inputs)?;
+    let rows = sweep::merge(&files)?;
+    let r = resolution::resolution(&rows, args.rule.unwrap_or(rule::TABLES_RULE))?;
+    if args.json {
+        out!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        out!("{}", resolution::markdown(&r));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
     use larson::studies::checks::{self, Fidelity, Settings};
     use larson::studies::sweep::calibrate;
@@ -213,7 +231,17 @@ fn calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
             files.len() - 1
         ))
     };
-    let c = calibrate::calibrate(&rows, &source, &args.rules, args.resamples, 1)?;
+    let holdout = match &args.holdout {
+        Some(h) => Some(sweep::merge(std::slice::from_ref(h))?),
+        None => None,
+    };
+    let effort = calibrate::Effort {
+        resamples: args.resamples as usize,
+        folds: args.folds,
+        partitions: args.partitions as usize,
+        seed: 1,
+    };
+    let c = calibrate::calibrate(&rows, &source, &args.rules, effort, holdout.as_deref())?;
     let fewest = c.points.iter().map(|p| p.min_runs).min().unwrap_or(0);
     if fewest < 16 {
         note!("note: {fewest} runs in the thinnest cell; the procedure (docs/calibration.md) asks for at least 16 seeds per cell");
@@ -242,8 +270,8 @@ fn calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
     } else {
         out!("{}", calibrate::markdown(&c));
         out!(
-            "proposed default: f = {proposed} (f* rounded to 0.01), objects of >= {} particles",
-            c.chosen.rule
+            "proposed default: f = {proposed} (f* rounded to 0.01), {}",
+            c.chosen.rule.describe()
         );
         for r in &results {
             out!(

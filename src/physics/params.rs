@@ -11,16 +11,27 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::physics::integrator::{Integrator, StepSize};
 
-/// Global factor between the virial value of C² and the C² applied (PHYSICS.md:
-/// "expect one global calibration constant"). Default 0.65, fixed once by the
-/// procedure in `docs/calibration.md` (fitted with the counting rule, objects
-/// of at least [`DEFAULT_MIN_PARTICLES`] particles, to Tables 1 and 2
-/// jointly); never tuned per cell or per scene.
-pub const DEFAULT_PRESSURE_CALIBRATION: f64 = 0.65;
+/// Global factor between the virial value of C² and the C² applied (the
+/// scheme's one calibration constant). Default 0.58, fixed once by the
+/// procedure in `docs/calibration.md` (fitted with the counting rule to
+/// Tables 1 and 2 jointly on seeds 1–16, the rule chosen by its score on
+/// seeds the fit did not use); never tuned per cell or per scene.
+pub const DEFAULT_PRESSURE_CALIBRATION: f64 = 0.58;
 
-/// The counting rule chosen with f: a merged body of at least this many
-/// particles is an object (`docs/calibration.md`).
+/// The counting rule's floor: a merged body of fewer particles is never an
+/// object (`docs/calibration.md`).
 pub const DEFAULT_MIN_PARTICLES: u32 = 2;
+
+/// The counting rule chosen with f: a merged body is an object from this
+/// fraction of the cloud's initial Jeans mass (and at least
+/// [`DEFAULT_MIN_PARTICLES`] particles): [`Params::object_min_particles`].
+pub const DEFAULT_MIN_JEANS_FRACTION: f64 = 0.1;
+
+/// The initial Jeans mass of a cloud of `n` particles at `alpha`, in
+/// particles: N (2α)^(3/2), from M / M_J = (2α)^(−3/2).
+pub fn jeans_particles(alpha: f64, n: usize) -> f64 {
+    n as f64 * (2.0 * alpha).powf(1.5)
+}
 
 /// Which forces act. All on by default; `--gravity-only` switches pressure and
 /// viscosity off, for comparisons with pure N-body codes.
@@ -111,9 +122,17 @@ pub struct Params {
     /// Factor between the virial C² and the applied C². Default
     /// [`DEFAULT_PRESSURE_CALIBRATION`]; accepted (0, 10].
     pub pressure_calibration: f64,
-    /// A merged body counts as an object from this many particles. Default
-    /// [`DEFAULT_MIN_PARTICLES`] = 2, chosen with f (docs/calibration.md); accepted ≥ 2.
+    /// A merged body counts as an object from this many particles (the
+    /// rule's floor). Default [`DEFAULT_MIN_PARTICLES`] = 2; accepted ≥ 2.
     pub min_particles: u32,
+    /// A merged body counts as an object from this fraction of the initial
+    /// Jeans mass N (2α)^(3/2) particles, and from `min_particles` at least
+    /// ([`Params::object_min_particles`]). Default
+    /// [`DEFAULT_MIN_JEANS_FRACTION`] = 0.1, chosen with f
+    /// (docs/calibration.md); 0 counts by particles alone (and is what
+    /// parameters written before this field read as); accepted [0, 10].
+    #[serde(default)]
+    pub min_jeans_fraction: f64,
     /// Radius R of a rigid, reflecting spherical wall centred on the origin
     /// (the bounded gas sphere of the paper's §2 checks; see [`crate::physics::wall`]).
     /// Code units, default 0 = no wall; accepted 0 or (0, 100].
@@ -218,6 +237,14 @@ fn default_merged_pressure() -> f64 {
 }
 
 impl Params {
+    /// The fewest particles of an object: max(`min_particles`,
+    /// ⌈`min_jeans_fraction` × N (2α)^(3/2)⌉).
+    pub fn object_min_particles(&self) -> u32 {
+        let jeans = (self.min_jeans_fraction * jeans_particles(self.alpha, self.n)).ceil();
+        self.min_particles
+            .max(jeans.clamp(0.0, u32::MAX as f64) as u32)
+    }
+
     /// These parameters with `auto` resolved: the integrator, and when that
     /// is IAS15, its ε from the tolerance
     /// ([`crate::physics::integrator::ias15_epsilon_for`]; `--epsilon`
@@ -275,6 +302,7 @@ impl Default for Params {
             softening: 0.0,
             pressure_calibration: DEFAULT_PRESSURE_CALIBRATION,
             min_particles: DEFAULT_MIN_PARTICLES,
+            min_jeans_fraction: DEFAULT_MIN_JEANS_FRACTION,
             wall_radius: 0.0,
             forces: ForceSwitches::default(),
             pair_rule: PairRule::Union,
@@ -401,6 +429,12 @@ impl Params {
                 "an integer >= 2",
             ));
         }
+        check(
+            "--min-jeans-fraction",
+            self.min_jeans_fraction,
+            (0.0..=10.0).contains(&self.min_jeans_fraction),
+            "0 <= fraction <= 10 (of the initial Jeans mass; 0 counts by --min-particles alone)",
+        )?;
         if let StepSize::Fixed(dt) = self.step_size {
             check(
                 "--dt",

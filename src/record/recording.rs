@@ -239,9 +239,12 @@ impl Recording {
         Ok(rec)
     }
 
-    /// `min_particles` of the run (3 if the parameters are missing).
+    /// The fewest particles of an object in the run
+    /// ([`crate::Params::object_min_particles`]; 3 if the parameters are missing).
     pub fn min_particles(&self) -> u32 {
-        self.params.as_ref().map_or(3, |p| p.params.min_particles)
+        self.params
+            .as_ref()
+            .map_or(3, |p| p.params.object_min_particles())
     }
 
     /// The last step recorded at or before `t_tff` (with 1e-9 slack).

@@ -87,7 +87,7 @@ pub struct Arrows {
 impl Snapshot {
     /// Builds the snapshot; `force_diagnostics` adds pairs and arrows.
     pub fn of(sim: &Simulation, force_diagnostics: bool) -> Self {
-        let systems = bound_systems(sim.bodies(), sim.params().min_particles);
+        let systems = bound_systems(sim.bodies(), sim.params().object_min_particles());
         Self::with_systems(sim, force_diagnostics, systems)
     }
 

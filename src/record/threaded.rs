@@ -205,7 +205,7 @@ impl ThreadedRecorder {
 
     /// This step's bound systems, and its changes among them.
     fn system_events(&mut self, sim: &Simulation) -> (Vec<System>, Vec<SystemEvent>) {
-        let systems = bound_systems(sim.bodies(), sim.params().min_particles);
+        let systems = bound_systems(sim.bodies(), sim.params().object_min_particles());
         let events = self
             .tracker
             .update(sim.bodies(), &systems, sim.step_count(), sim.time_tff());
@@ -301,7 +301,7 @@ impl Observer for ThreadedRecorder {
             self.step(
                 sim,
                 (
-                    bound_systems(sim.bodies(), sim.params().min_particles),
+                    bound_systems(sim.bodies(), sim.params().object_min_particles()),
                     Vec::new(),
                 ),
             )

@@ -315,6 +315,6 @@ impl Simulation {
     }
     /// The objects now, most massive first.
     pub fn objects(&self) -> Vec<objects::Object> {
-        objects::objects(&self.bodies, self.params.min_particles)
+        objects::objects(&self.bodies, self.params.object_min_particles())
     }
 }

@@ -211,7 +211,7 @@ impl Simulation {
             self.events = capture::merge_captured(
                 &mut self.bodies,
                 rc,
-                self.params.min_particles,
+                self.params.object_min_particles(),
                 self.step,
                 units::code_to_tff(self.time),
             );
@@ -281,7 +281,7 @@ impl Simulation {
         let p = b.momentum();
         let l = b.angular_momentum();
         let (object_count, largest_share) =
-            objects::count_and_largest_share(b, self.params.min_particles);
+            objects::count_and_largest_share(b, self.params.object_min_particles());
         Diagnostics {
             step: self.step,
             time_tff: self.time_tff(),

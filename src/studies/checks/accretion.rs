@@ -20,17 +20,30 @@
 //! (v_φ > sqrt(v_R² + v_z²)); the axis is the members' angular momentum about
 //! the body, iterated from all the gas within 0.25 R0. (The full transverse
 //! speed |Δx × Δv|/r, the selection before, also passes polar and tilted
-//! orbits.) Each run with at least three members gives its thickness /
-//! diameter z_rms / R_rms; the measured value is the median over runs, and
-//! the detail gives the quartiles and range, the fraction of runs at or below
-//! Larson's "as small as ≈ 10 per cent" (a best case), the pooled value, and
-//! the members' orbital inclinations to the disc plane. At least
-//! [`MIN_DISC_MEMBERS`] members in all. Expected: PHYSICS.md's H/R ≈ 1.2 αβ,
-//! which is 0.080 at fig1's αβ = 0.0665 (the paper: ≈ 10 %); accepted
-//! 0.05 – 0.2. Measured (docs/checks.md): median 0.275 over 42 discs of 48
-//! runs, 2 of them at or below 0.10; members' inclinations median 20°. The
-//! detail gives the members' vertical velocity dispersion in the disc frame
-//! (σ_z ≈ 1.8 c): supersonic, so the thickness is kinematic.
+//! orbits.)
+//!
+//! **What is measured.** Larson's words are "a thickness as small as ≈ 10
+//! per cent of its diameter", and the expectation beside them is the
+//! self-gravitating isothermal sheet's, ρ ∝ sech²(z / H) with
+//! H = c² / (π G Σ), for which a disc of radius R_d built by a solid-body
+//! collapse has H / R_d ≈ 1.2 α β. So the thickness is 2H (the sheet's
+//! full scale thickness, between z = ±H) and the diameter 2R_d, and the
+//! measured ratio is H / R_d, with H from the members' z_rms by the sech²
+//! profile's own relation z_rms = (π / √12) H, and R_d the members' largest
+//! radius in the disc plane (the disc's edge, as the edge-on figure shows
+//! it; with a few members per run it is an underestimate, so the ratio
+//! leans high). Each run with at least three members gives H / R_d; the
+//! measured value is the median over runs. Beside it the detail gives the
+//! other readings of "thickness over diameter" (z_rms / R_rms, the ratio of
+//! the members' rms heights and radii, and z_rms / R_max), the quartiles
+//! and range, the fraction of runs at or below Larson's "as small as ≈ 10
+//! per cent" (a best case), the pooled value, and the members' orbital
+//! inclinations to the disc plane. At least [`MIN_DISC_MEMBERS`] members in
+//! all. Expected: H / R_d ≈ 1.2 αβ, which is 0.080 at fig1's αβ = 0.0665
+//! (the paper: ≈ 10 %); accepted 0.05 – 0.2. The measured median is in
+//! docs/checks.md. The detail gives the members' vertical velocity
+//! dispersion in the disc frame (σ_z ≈ 1.8 c): supersonic, so the thickness
+//! is kinematic.
 //!
 //! **Reynolds number.** With t_in ~ r²/ν the spiral-in time from radius r and
 //! R = v_φ r / ν, each particle gives R = Ω t_in, Ω = v_φ / r its angular
@@ -133,9 +146,15 @@ pub fn disc_thickness_over(
             format!("too few disc particles ({members} < {MIN_DISC_MEMBERS}): {sample}"),
         )
     } else {
-        let mut per_run: Vec<f64> = discs.iter().map(|d| d.thickness).collect();
-        per_run.sort_by(f64::total_cmp);
-        let q = |p: f64| per_run[((per_run.len() - 1) as f64 * p).round() as usize];
+        let sorted = |f: fn(&RunDisc) -> f64| {
+            let mut v: Vec<f64> = discs.iter().map(f).collect();
+            v.sort_by(f64::total_cmp);
+            v
+        };
+        let per_run = sorted(RunDisc::scale_height_over_radius);
+        let rms_ratio = sorted(|d| d.z_rms / d.r_rms);
+        let max_ratio = sorted(|d| d.z_rms / d.r_max);
+        let q = |v: &[f64], p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
         let mut inc: Vec<f64> = discs.iter().flat_map(|d| d.inclinations.clone()).collect();
         inc.sort_by(f64::total_cmp);
         let thin = per_run.iter().filter(|&&t| t <= 0.10).count();
@@ -147,15 +166,17 @@ pub fn disc_thickness_over(
             / discs.iter().map(|d| d.r2).sum::<f64>())
         .sqrt();
         (
-            q(0.5),
+            q(&per_run, 0.5),
             format!(
-                "{sample}; members: gas within {DISC_RADIUS} R0 of the largest merged body, in the slab |z'| <= {SLAB} R0 about the disc plane, rotating prograde about the disc axis faster than they move across it (v_phi > sqrt(v_R² + v_z²)), the axis their angular momentum (iterated); per-run z_rms / R_rms: median {:.3} (the measured value), quartiles {:.3}-{:.3}, range {:.3}-{:.3}; {thin} of {} runs at or below 0.10 (Larson's 'as small as 10 per cent'), {in_band} within 0.05-0.2; pooled over runs {pooled:.3}; members' orbital inclination to the disc plane: median {:.0}°, 84th percentile {:.0}°; vertical velocity dispersion sigma_z = {:.2} c; expected 1.2 alpha beta",
-                q(0.5),
-                q(0.25),
-                q(0.75),
+                "{sample}; members: gas within {DISC_RADIUS} R0 of the largest merged body, in the slab |z'| <= {SLAB} R0 about the disc plane, rotating prograde about the disc axis faster than they move across it (v_phi > sqrt(v_R² + v_z²)), the axis their angular momentum (iterated); measured: thickness 2H over diameter 2R_d = H / R_d, H = (sqrt 12 / pi) z_rms the sech² sheet's scale height, R_d the members' largest radius; per run: median {:.3} (the measured value), quartiles {:.3}-{:.3}, range {:.3}-{:.3}; {thin} of {} runs at or below 0.10 (Larson's 'as small as 10 per cent'), {in_band} within 0.05-0.2; other readings, medians over runs: z_rms / R_rms {:.3} (pooled over runs {pooled:.3}), z_rms / R_max {:.3}; members' orbital inclination to the disc plane: median {:.0}°, 84th percentile {:.0}°; vertical velocity dispersion sigma_z = {:.2} c; expected H / R_d = 1.2 alpha beta",
+                q(&per_run, 0.5),
+                q(&per_run, 0.25),
+                q(&per_run, 0.75),
                 per_run[0],
                 per_run[per_run.len() - 1],
                 per_run.len(),
+                q(&rms_ratio, 0.5),
+                q(&max_ratio, 0.5),
                 inc[inc.len() / 2],
                 inc[((inc.len() - 1) as f64 * 0.84).round() as usize],
                 (vz2 / c2).sqrt()
@@ -164,7 +185,7 @@ pub fn disc_thickness_over(
     };
     Ok(CheckResult::new(
         "disc-thickness",
-        "thickness / diameter",
+        "thickness / diameter (H / R_d)",
         measured,
         1.2 * FIG1_ALPHA_BETA,
         (0.05, 0.2),
@@ -177,14 +198,27 @@ pub fn disc_thickness_over(
 /// taken, code units: half of [`DISC_RADIUS`].
 pub const SLAB: f64 = 0.5 * DISC_RADIUS;
 
-/// One run's disc: z_rms / R_rms of its members, Σ z'², Σ R'², Σ v_z'², and
-/// each member's orbital inclination to the disc plane, degrees.
+/// One run's disc: its members' rms height z_rms and rms and largest radii
+/// in the disc plane, Σ z'², Σ R'², Σ v_z'², and each member's orbital
+/// inclination to the disc plane, degrees.
 struct RunDisc {
-    thickness: f64,
+    z_rms: f64,
+    r_rms: f64,
+    r_max: f64,
     z2: f64,
     r2: f64,
     vz2: f64,
     inclinations: Vec<f64>,
+}
+
+/// z_rms = (π / √12) H for ρ ∝ sech²(z / H): ⟨z²⟩ = (π² / 12) H².
+pub const SECH2_RMS_OVER_H: f64 = std::f64::consts::PI / 3.464_101_615_137_754_6;
+
+impl RunDisc {
+    /// The measured ratio (module docs): H / R_d, thickness 2H over diameter 2R_d.
+    fn scale_height_over_radius(&self) -> f64 {
+        self.z_rms / SECH2_RMS_OVER_H / self.r_max
+    }
 }
 
 /// The disc members of one state (module docs): gas within `DISC_RADIUS` of
@@ -233,19 +267,24 @@ fn rotating_disc(b: &crate::physics::bodies::Bodies) -> Option<RunDisc> {
     if members.len() < 3 {
         return None;
     }
-    let (mut z2, mut r2, mut vz2) = (0.0, 0.0, 0.0);
+    let (mut z2, mut r2, mut vz2, mut r_max) = (0.0, 0.0, 0.0, 0.0f64);
     let mut inclinations = Vec::with_capacity(members.len());
     for (dx, dv) in &members {
         let z = dx.dot(axis);
         z2 += z * z;
-        r2 += (*dx - z * axis).length_squared();
+        let radius2 = (*dx - z * axis).length_squared();
+        r2 += radius2;
+        r_max = r_max.max(radius2.sqrt());
         vz2 += dv.dot(axis).powi(2);
         let h = dx.cross(*dv);
         let cos_i = (h.dot(axis) / h.length()).clamp(-1.0, 1.0);
         inclinations.push(cos_i.acos().to_degrees());
     }
+    let n = members.len() as f64;
     (r2 > 0.0).then(|| RunDisc {
-        thickness: (z2 / r2).sqrt(),
+        z_rms: (z2 / n).sqrt(),
+        r_rms: (r2 / n).sqrt(),
+        r_max,
         z2,
         r2,
         vz2,
@@ -408,4 +447,47 @@ pub fn reynolds_number_over(
     // A lower bound is not a measurement.
     r.passed &= 2 * accreted > n;
     Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::bodies::Bodies;
+    use glam::DVec3;
+
+    /// A disc of radius `r_d` whose members' heights follow the isothermal
+    /// sheet ρ ∝ sech²(z / h) (drawn by the inverse of its cumulative
+    /// distribution, (1 + tanh(z / h)) / 2) and whose radii fill the disc
+    /// evenly (R = r_d √u), on circular prograde orbits about a central body.
+    fn sheet(h: f64, r_d: f64, n: usize) -> Bodies {
+        let mut b = Bodies::default();
+        b.push(0, 0.5, DVec3::ZERO, DVec3::ZERO, 40);
+        for k in 0..n {
+            // Two interleaved even grids of quantiles, so every radius has
+            // heights from the whole profile.
+            let u = (k as f64 + 0.5) / n as f64;
+            let w = ((k * 7919) % n) as f64 / n as f64 + 0.5 / n as f64;
+            let z = h * (2.0 * w - 1.0).atanh();
+            let r = r_d * u.sqrt();
+            let phi = k as f64 * 2.399_963;
+            let x = DVec3::new(r * phi.cos(), r * phi.sin(), z);
+            let v = (0.5 / r).sqrt() * DVec3::new(-phi.sin(), phi.cos(), 0.0);
+            b.push(k as u32 + 1, 0.001, x, v, 1);
+        }
+        b
+    }
+
+    #[test]
+    fn the_measured_ratio_is_the_sheets_scale_height_over_the_discs_radius() {
+        // H / R_d = 0.08 (fig1's expected 1.2 αβ) and 0.15.
+        for (h, r_d) in [(0.016, 0.2), (0.024, 0.16)] {
+            let d = rotating_disc(&sheet(h, r_d, 2000)).unwrap();
+            let got = d.scale_height_over_radius();
+            assert!((got / (h / r_d) - 1.0).abs() < 0.03, "H/R_d {}: {got}", h / r_d);
+            // The rms ratio of the same disc reads higher: z_rms / R_rms =
+            // (π/√12) H / (R_d/√2) ≈ 1.28 H / R_d.
+            let rms = d.z_rms / d.r_rms;
+            assert!((rms / (1.2825 * h / r_d) - 1.0).abs() < 0.03, "{rms}");
+        }
+    }
 }

@@ -31,6 +31,30 @@
 //! reproducible. The bootstrap sees the seeds' scatter only: each f's runs
 //! are fresh chaotic samples, so S also scatters from one f to the next;
 //! refitting with one scanned f left out at a time gives that spread.
+//!
+//! **Out of sample.** A fit scored on the seeds it was fitted to flatters
+//! itself, so each rule is also scored on seeds its fit never saw: the
+//! scan's seeds are split into K folds (K = `folds`); for each fold, f* is
+//! fitted on the other folds and the held-out fold's S is taken at the
+//! scanned f nearest that f*. The mean over the folds is one partition's
+//! out-of-sample S; it is averaged over `partitions` random partitions
+//! (seeded), and the spread over partitions reported. The whole procedure
+//! (choose the rule with the lowest training S(f*), then its f*) is scored
+//! the same way. **The chosen rule is the one with the lowest out-of-sample
+//! S**, its f* fitted on every seed. A second sweep on other seeds at one f
+//! (`holdout`) is scored on its own: S and the cells within target for each
+//! rule, with the cells that miss named.
+//!
+//! **T1-only and T2-only f*** are the fits with S over one table's cells
+//! alone: where they differ, no single f serves both tables.
+//!
+//! **The noise floor** is the S a perfect model would score against entries
+//! that are themselves means of a few runs: with our run-to-run variances
+//! σ² per cell (at the chosen rule and the scanned f nearest f*), our mean
+//! over n seeds and Larson's over k runs differ by chance alone with
+//! E[(ours − Larson's)²] = σ² (1/n + 1/k); averaged over the cells in units
+//! of tol², that is the floor for k = 2 … 5 (the paper says only that "most
+//! entries are averages of several calculations").
 
 use std::path::Path;
 
@@ -39,6 +63,7 @@ use rand::{Rng, SeedableRng};
 use serde::Serialize;
 
 use super::larson_tables::{lookup, TABLE_1, TABLE_2};
+use super::rule::CountingRule;
 use super::Row;
 use crate::error::{Error, Result};
 
@@ -52,8 +77,9 @@ struct Outcome {
 /// A row's object count and largest share (percent) under `rule`, from its
 /// `object_particles`; `None` if the row was counted with a higher rule
 /// (its smaller bodies are not in the row).
-pub fn recount(row: &Row, rule: u32) -> Option<(usize, f64)> {
-    if rule < row.min_particles {
+pub fn recount(row: &Row, rule: CountingRule) -> Option<(usize, f64)> {
+    let k = rule.min_particles(row.alpha, row.n);
+    if k < row.object_min_particles() {
         return None;
     }
     let particles: Vec<u32> = row
@@ -61,7 +87,7 @@ pub fn recount(row: &Row, rule: u32) -> Option<(usize, f64)> {
         .split(';')
         .filter(|s| !s.is_empty())
         .filter_map(|s| s.parse().ok())
-        .filter(|&p| p >= rule)
+        .filter(|&p| p >= k)
         .collect();
     let largest = particles.iter().copied().max().unwrap_or(0);
     Some((particles.len(), 100.0 * largest as f64 / row.n as f64))
@@ -72,8 +98,8 @@ pub fn recount(row: &Row, rule: u32) -> Option<(usize, f64)> {
 pub struct Point {
     /// Pressure calibration factor f.
     pub f: f64,
-    /// Counting rule: objects of at least this many particles.
-    pub rule: u32,
+    /// Counting rule.
+    pub rule: CountingRule,
     /// The joint score S (module docs).
     pub score: f64,
     /// Table 1 cells within target.
@@ -90,7 +116,7 @@ pub struct Point {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RuleFit {
     /// Counting rule.
-    pub rule: u32,
+    pub rule: CountingRule,
     /// Fitted f*.
     pub f: f64,
     /// S at f* (the fitted parabola's value there, or the lowest point's).
@@ -115,7 +141,7 @@ pub struct Calibration {
     /// 16th and 84th percentiles of f* (chosen rule).
     pub f_interval: (f64, f64),
     /// Fraction of resamples in which each rule gives the lower S(f*).
-    pub rule_wins: Vec<(u32, f64)>,
+    pub rule_wins: Vec<(CountingRule, f64)>,
     /// Lowest and highest f* (chosen rule) when one scanned f at a time is
     /// left out: the spread from the scan's own f-to-f scatter, which the
     /// bootstrap over seeds does not see (each f's runs are a fresh chaotic
@@ -124,6 +150,56 @@ pub struct Calibration {
     /// The scanned f nearest the chosen f*, and its point: the tables one
     /// would get from the scan's own rows.
     pub nearest: Point,
+    /// Per rule: the out-of-sample score and the one-table fits.
+    pub rules: Vec<RuleReport>,
+    /// The whole procedure (rule and f chosen on the training folds) scored
+    /// on the held-out folds: mean and standard deviation over partitions.
+    pub procedure_out_of_sample: (f64, f64),
+    /// Folds K and random partitions of the out-of-sample score.
+    pub folds: usize,
+    /// Random partitions averaged.
+    pub partitions: usize,
+    /// The noise floor (module docs) for Larson's entries averaging k runs:
+    /// (k, S).
+    pub noise_floor: Vec<(usize, f64)>,
+    /// Each rule scored on a second sweep's seeds, if given.
+    pub holdout: Vec<Holdout>,
+}
+
+/// One rule's out-of-sample score and one-table fits.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RuleReport {
+    /// Counting rule.
+    pub rule: CountingRule,
+    /// Mean out-of-sample S over the partitions.
+    pub out_of_sample: f64,
+    /// Its standard deviation over the partitions.
+    pub out_of_sample_sd: f64,
+    /// f* fitted to Table 1 alone.
+    pub f_table1: f64,
+    /// f* fitted to Table 2 alone.
+    pub f_table2: f64,
+}
+
+/// A rule scored on a second sweep at one f (seeds the fit never used).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Holdout {
+    /// Counting rule.
+    pub rule: CountingRule,
+    /// The second sweep's f.
+    pub f: f64,
+    /// Its seeds.
+    pub seeds: Vec<u64>,
+    /// S on them.
+    pub score: f64,
+    /// Table 1 cells within target.
+    pub table1_within: usize,
+    /// Table 2 cells within target.
+    pub table2_within: usize,
+    /// Cells scored.
+    pub cells: usize,
+    /// The cells outside target: (α, β, table, ours, Larson's).
+    pub misses: Vec<(f64, f64, u8, f64, f64)>,
 }
 
 /// The cells both tables have (Larson's values), in the paper's order.
@@ -141,6 +217,42 @@ struct Scan {
     cells: Vec<(f64, f64, Vec<u64>)>,
     /// rows[fi][c][si]: the row of f fs[fi], cell c, seed cells[c].2[si].
     rows: Vec<Vec<Vec<Row>>>,
+}
+
+/// A rule's outcomes on a scan: outcomes[fi][c][si] as [`Scan::rows`].
+type Outcomes = Vec<Vec<Vec<Outcome>>>;
+
+impl Scan {
+    fn outcomes(&self, rule: CountingRule) -> Outcomes {
+        self.rows
+            .iter()
+            .map(|by_cell| {
+                by_cell
+                    .iter()
+                    .map(|runs| {
+                        runs.iter()
+                            .map(|r| {
+                                let (objects, largest_pct) =
+                                    recount(r, rule).expect("rules checked");
+                                Outcome {
+                                    objects: objects as f64,
+                                    largest_pct,
+                                }
+                            })
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+/// Which tables a score sums over.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Tables {
+    Both,
+    One,
+    Two,
 }
 
 fn scan(rows: &[Row], source: &Path) -> Result<Scan> {
@@ -224,33 +336,41 @@ fn scan(rows: &[Row], source: &Path) -> Result<Scan> {
     })
 }
 
-/// S and the cells within target, for f index `fi`, `rule`, with the seeds
-/// of cell c taken at indices `pick[c]`.
-fn score(scan: &Scan, fi: usize, rule: u32, pick: &[Vec<usize>]) -> (f64, usize, usize) {
+/// S and the cells within target, for f index `fi` of a rule's outcomes,
+/// with the seeds of cell c taken at indices `pick[c]`, over `tables`.
+fn score(
+    scan: &Scan,
+    out: &Outcomes,
+    fi: usize,
+    pick: &[Vec<usize>],
+    tables: Tables,
+) -> (f64, usize, usize) {
     let (mut s, mut t1, mut t2) = (0.0, 0, 0);
     for (c, (l1, l2, _)) in scan.cells.iter().enumerate() {
-        let runs: Vec<Outcome> = pick[c]
-            .iter()
-            .map(|&i| {
-                let (objects, largest_pct) =
-                    recount(&scan.rows[fi][c][i], rule).expect("rules checked");
-                Outcome {
-                    objects: objects as f64,
-                    largest_pct,
-                }
-            })
-            .collect();
-        let n = runs.len() as f64;
-        let objects = runs.iter().map(|o| o.objects).sum::<f64>() / n;
-        let largest = runs.iter().map(|o| o.largest_pct).sum::<f64>() / n;
-        let d1 = (objects - l1) / (0.25 * l1).max(1.0);
-        let d2 = (largest - l2) / 7.0;
-        s += d1 * d1 + d2 * d2;
+        let n = pick[c].len() as f64;
+        let objects = pick[c].iter().map(|&i| out[fi][c][i].objects).sum::<f64>() / n;
+        let largest = pick[c].iter().map(|&i| out[fi][c][i].largest_pct).sum::<f64>() / n;
+        let d1 = (objects - l1) / tol1(*l1);
+        let d2 = (largest - l2) / TOL2;
+        s += match tables {
+            Tables::Both => d1 * d1 + d2 * d2,
+            Tables::One => d1 * d1,
+            Tables::Two => d2 * d2,
+        };
         t1 += usize::from(d1.abs() <= 1.0);
         t2 += usize::from(d2.abs() <= 1.0);
     }
-    (s / (2 * scan.cells.len()) as f64, t1, t2)
+    let terms = if tables == Tables::Both { 2 } else { 1 };
+    (s / (terms * scan.cells.len()) as f64, t1, t2)
 }
+
+/// Table 1's reproduction target: max(1, 25 %) of Larson's count.
+fn tol1(larson: f64) -> f64 {
+    (0.25 * larson).max(1.0)
+}
+
+/// Table 2's: 7 percentage points.
+const TOL2: f64 = 7.0;
 
 /// The vertex of the least-squares parabola through all (xs, ys): (x*, y*,
 /// at_edge). At the scan's edge (x* outside the scanned range, or no
@@ -309,17 +429,24 @@ fn vertex(xs: &[f64], ys: &[f64]) -> (f64, f64, bool) {
     (x, a + b * u + c * u * u, false)
 }
 
-fn fit_rule(scan: &Scan, rule: u32, pick: &[Vec<usize>]) -> RuleFit {
-    fit_rule_without(scan, rule, pick, None)
+fn fit_rule(scan: &Scan, out: &Outcomes, rule: CountingRule, pick: &[Vec<usize>]) -> RuleFit {
+    fit_rule_without(scan, out, rule, pick, None, Tables::Both)
 }
 
-/// [`fit_rule`] with the scanned f of index `skip` left out.
-fn fit_rule_without(scan: &Scan, rule: u32, pick: &[Vec<usize>], skip: Option<usize>) -> RuleFit {
+/// [`fit_rule`] with the scanned f of index `skip` left out, over `tables`.
+fn fit_rule_without(
+    scan: &Scan,
+    out: &Outcomes,
+    rule: CountingRule,
+    pick: &[Vec<usize>],
+    skip: Option<usize>,
+    tables: Tables,
+) -> RuleFit {
     let kept: Vec<usize> = (0..scan.fs.len()).filter(|&i| Some(i) != skip).collect();
     let xs: Vec<f64> = kept.iter().map(|&fi| scan.fs[fi]).collect();
     let ys: Vec<f64> = kept
         .iter()
-        .map(|&fi| score(scan, fi, rule, pick).0)
+        .map(|&fi| score(scan, out, fi, pick, tables).0)
         .collect();
     let (f, score, at_edge) = vertex(&xs, &ys);
     RuleFit {
@@ -328,6 +455,13 @@ fn fit_rule_without(scan: &Scan, rule: u32, pick: &[Vec<usize>], skip: Option<us
         score,
         at_edge,
     }
+}
+
+/// The index of the scanned f nearest `f`.
+fn nearest_index(fs: &[f64], f: f64) -> usize {
+    (0..fs.len())
+        .min_by(|&a, &b| (fs[a] - f).abs().total_cmp(&(fs[b] - f).abs()))
+        .unwrap_or(0)
 }
 
 fn chosen(fits: &[RuleFit]) -> RuleFit {
@@ -342,45 +476,87 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[k]
 }
 
+/// How hard [`calibrate`] works.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Effort {
+    /// Bootstrap resamples over seeds.
+    pub resamples: usize,
+    /// Folds K of the out-of-sample score (2 ≤ K ≤ the thinnest cell's seeds).
+    pub folds: usize,
+    /// Random partitions into folds averaged.
+    pub partitions: usize,
+    /// Generator seed.
+    pub seed: u64,
+}
+
+impl Default for Effort {
+    fn default() -> Self {
+        Effort {
+            resamples: 1000,
+            folds: 4,
+            partitions: 50,
+            seed: 1,
+        }
+    }
+}
+
+/// The largest number of bootstrap resamples or partitions accepted.
+pub const MAX_RESAMPLES: usize = 1_000_000;
+
 /// Fits f and the rule jointly (module docs) from a scan's rows, for the
-/// rules given (each ≥ every row's min-particles), with `resamples`
-/// bootstrap resamples (generator seed `seed`).
-/// `source` names the rows in errors.
+/// rules given (each at or above every row's min-particles), scores each
+/// out of sample, and scores them on the `holdout` rows (a sweep at one f
+/// on other seeds) if given. `source` names the rows in errors.
 pub fn calibrate(
     rows: &[Row],
     source: &Path,
-    rules: &[u32],
-    resamples: usize,
-    seed: u64,
+    rules: &[CountingRule],
+    effort: Effort,
+    holdout: Option<&[Row]>,
 ) -> Result<Calibration> {
     if rules.is_empty() {
         return Err(Error::invalid(
             "--rules",
             "(empty)",
-            "a comma-separated list of min-particles values >= 2",
+            "a comma-separated list of counting rules (e.g. 2,3,0.1MJ)",
         ));
     }
-    let lowest = rows.iter().map(|r| r.min_particles).max().unwrap_or(2);
-    if let Some(&r) = rules.iter().find(|&&r| r < lowest.max(2)) {
-        return Err(Error::invalid(
-            "--rules",
-            r,
-            format!("rules of at least {} (the scan counted objects from {lowest} particles, so smaller bodies are not in its rows; rescan with --min-particles {r})", lowest.max(2)),
-        ));
+    for &rule in rules {
+        if let Some(r) = rows
+            .iter()
+            .find(|r| rule.min_particles(r.alpha, r.n) < r.object_min_particles())
+        {
+            return Err(Error::invalid(
+                "--rules",
+                rule,
+                format!("rules counting from at least as many particles as the scan's rows in every cell (at alpha = {} the rule counts from {}, but the scan counted objects from {} particles, so smaller bodies are not in its rows; rescan with --min-particles 2 --min-jeans-fraction 0)", r.alpha, rule.min_particles(r.alpha, r.n), r.object_min_particles()),
+            ));
+        }
     }
-    if resamples == 0 {
-        return Err(Error::invalid("--resamples", 0, "1 or more"));
+    for (flag, v) in [("--resamples", effort.resamples), ("--partitions", effort.partitions)] {
+        if v == 0 || v > MAX_RESAMPLES {
+            return Err(Error::invalid(flag, v, format!("1 to {MAX_RESAMPLES}")));
+        }
     }
     let scan = scan(rows, source)?;
+    let thinnest = scan.cells.iter().map(|c| c.2.len()).min().unwrap_or(0);
+    if effort.folds < 2 || effort.folds > thinnest {
+        return Err(Error::invalid(
+            "--folds",
+            effort.folds,
+            format!("2 to {thinnest} (the seeds of the scan's thinnest cell)"),
+        ));
+    }
+    let outcomes: Vec<Outcomes> = rules.iter().map(|&r| scan.outcomes(r)).collect();
     let all: Vec<Vec<usize>> = scan
         .cells
         .iter()
         .map(|c| (0..c.2.len()).collect())
         .collect();
     let mut points = Vec::new();
-    for &rule in rules {
+    for (&rule, out) in rules.iter().zip(&outcomes) {
         for fi in 0..scan.fs.len() {
-            let (score, t1, t2) = score(&scan, fi, rule, &all);
+            let (score, t1, t2) = score(&scan, out, fi, &all, Tables::Both);
             points.push(Point {
                 f: scan.fs[fi],
                 rule,
@@ -388,16 +564,105 @@ pub fn calibrate(
                 table1_within: t1,
                 table2_within: t2,
                 cells: scan.cells.len(),
-                min_runs: scan.cells.iter().map(|c| c.2.len()).min().unwrap_or(0),
+                min_runs: thinnest,
             });
         }
     }
-    let fits: Vec<RuleFit> = rules.iter().map(|&r| fit_rule(&scan, r, &all)).collect();
-    let best = chosen(&fits);
-    let mut rng = StdRng::seed_from_u64(seed);
-    let mut fstars = Vec::with_capacity(resamples);
+    let fits: Vec<RuleFit> = rules
+        .iter()
+        .zip(&outcomes)
+        .map(|(&r, out)| fit_rule(&scan, out, r, &all))
+        .collect();
+    let mut rng = StdRng::seed_from_u64(effort.seed);
+    // Out of sample: K folds over each cell's seeds, `partitions` times.
+    let mut oos = vec![Vec::with_capacity(effort.partitions); rules.len()];
+    let mut procedure = Vec::with_capacity(effort.partitions);
+    for _ in 0..effort.partitions {
+        // One random order of each cell's seeds; fold k takes every K-th.
+        let orders: Vec<Vec<usize>> = scan
+            .cells
+            .iter()
+            .map(|c| {
+                let mut o: Vec<usize> = (0..c.2.len()).collect();
+                for i in (1..o.len()).rev() {
+                    o.swap(i, rng.random_range(0..=i));
+                }
+                o
+            })
+            .collect();
+        let mut sums = vec![0.0; rules.len()];
+        let mut proc_sum = 0.0;
+        for k in 0..effort.folds {
+            let split = |test: bool| -> Vec<Vec<usize>> {
+                orders
+                    .iter()
+                    .map(|o| {
+                        o.iter()
+                            .enumerate()
+                            .filter(|(i, _)| (i % effort.folds == k) == test)
+                            .map(|(_, &s)| s)
+                            .collect()
+                    })
+                    .collect()
+            };
+            let (train, test) = (split(false), split(true));
+            let trained: Vec<RuleFit> = rules
+                .iter()
+                .zip(&outcomes)
+                .map(|(&r, out)| fit_rule(&scan, out, r, &train))
+                .collect();
+            let held: Vec<f64> = trained
+                .iter()
+                .zip(&outcomes)
+                .map(|(fit, out)| score(&scan, out, nearest_index(&scan.fs, fit.f), &test, Tables::Both).0)
+                .collect();
+            for (sum, h) in sums.iter_mut().zip(&held) {
+                *sum += h;
+            }
+            let pick = (0..rules.len())
+                .min_by(|&a, &b| trained[a].score.total_cmp(&trained[b].score))
+                .unwrap_or(0);
+            proc_sum += held[pick];
+        }
+        for (o, sum) in oos.iter_mut().zip(sums) {
+            o.push(sum / effort.folds as f64);
+        }
+        procedure.push(proc_sum / effort.folds as f64);
+    }
+    let mean_sd = |v: &[f64]| {
+        let n = v.len() as f64;
+        let m = v.iter().sum::<f64>() / n;
+        let var = if v.len() > 1 {
+            v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)
+        } else {
+            0.0
+        };
+        (m, var.sqrt())
+    };
+    let reports: Vec<RuleReport> = rules
+        .iter()
+        .zip(&outcomes)
+        .zip(&oos)
+        .map(|((&rule, out), o)| {
+            let (m, sd) = mean_sd(o);
+            RuleReport {
+                rule,
+                out_of_sample: m,
+                out_of_sample_sd: sd,
+                f_table1: fit_rule_without(&scan, out, rule, &all, None, Tables::One).f,
+                f_table2: fit_rule_without(&scan, out, rule, &all, None, Tables::Two).f,
+            }
+        })
+        .collect();
+    let best_k = (0..rules.len())
+        .min_by(|&a, &b| reports[a].out_of_sample.total_cmp(&reports[b].out_of_sample))
+        .unwrap_or(0);
+    let best = fits[best_k].clone();
+    let best_out = &outcomes[best_k];
+    // The bootstrap over seeds, for the chosen rule's f* and the rules' wins.
+    let mut fstars = Vec::with_capacity(effort.resamples);
     let mut wins = vec![0usize; rules.len()];
-    for _ in 0..resamples {
+    for _ in 0..effort.resamples {
         let pick: Vec<Vec<usize>> = scan
             .cells
             .iter()
@@ -407,55 +672,167 @@ pub fn calibrate(
                     .collect()
             })
             .collect();
-        let fits_b: Vec<RuleFit> = rules.iter().map(|&r| fit_rule(&scan, r, &pick)).collect();
+        let fits_b: Vec<RuleFit> = rules
+            .iter()
+            .zip(&outcomes)
+            .map(|(&r, out)| fit_rule(&scan, out, r, &pick))
+            .collect();
         let win = chosen(&fits_b);
         if let Some(k) = rules.iter().position(|&r| r == win.rule) {
             wins[k] += 1;
         }
-        if let Some(f) = fits_b.iter().find(|x| x.rule == best.rule) {
-            fstars.push(f.f);
-        }
+        fstars.push(fits_b[best_k].f);
     }
     fstars.sort_by(f64::total_cmp);
     let f_leave_one_out = (scan.fs.len() >= 4).then(|| {
         let loo: Vec<f64> = (0..scan.fs.len())
-            .map(|skip| fit_rule_without(&scan, best.rule, &all, Some(skip)).f)
+            .map(|skip| fit_rule_without(&scan, best_out, best.rule, &all, Some(skip), Tables::Both).f)
             .collect();
         (
             loo.iter().copied().fold(f64::INFINITY, f64::min),
             loo.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         )
     });
-    let nearest_f = scan
-        .fs
-        .iter()
-        .copied()
-        .min_by(|a, b| (a - best.f).abs().total_cmp(&(b - best.f).abs()))
-        .unwrap_or(best.f);
+    let nearest_fi = nearest_index(&scan.fs, best.f);
     let nearest = points
         .iter()
-        .find(|p| p.rule == best.rule && p.f == nearest_f)
+        .find(|p| p.rule == best.rule && p.f == scan.fs[nearest_fi])
         .cloned()
         .expect("a scanned point");
+    let noise_floor = noise_floor(&scan, &best_out[nearest_fi]);
+    if let Some(h) = holdout {
+        let used: std::collections::BTreeSet<u64> =
+            scan.cells.iter().flat_map(|c| c.2.iter().copied()).collect();
+        if let Some(r) = h.iter().find(|r| used.contains(&r.seed)) {
+            return Err(Error::invalid(
+                "--holdout",
+                format!("seed {}", r.seed),
+                "a sweep on seeds the scan did not use (e.g. --first-seed 17 after a 16-seed scan)",
+            ));
+        }
+    }
+    let holdout = match holdout {
+        Some(h) => rules
+            .iter()
+            .map(|&r| score_holdout(h, r, source))
+            .collect::<Result<Vec<_>>>()?,
+        None => Vec::new(),
+    };
     Ok(Calibration {
         points,
         fits,
-        resamples,
+        resamples: effort.resamples,
         f_median: percentile(&fstars, 0.5),
         f_interval: (percentile(&fstars, 0.16), percentile(&fstars, 0.84)),
         rule_wins: rules
             .iter()
             .zip(&wins)
-            .map(|(&r, &w)| (r, w as f64 / resamples as f64))
+            .map(|(&r, &w)| (r, w as f64 / effort.resamples as f64))
             .collect(),
         f_leave_one_out,
         chosen: best,
         nearest,
+        rules: reports,
+        procedure_out_of_sample: mean_sd(&procedure),
+        folds: effort.folds,
+        partitions: effort.partitions,
+        noise_floor,
+        holdout,
+    })
+}
+
+/// The noise floor (module docs) from one f's outcomes, cells by seeds.
+fn noise_floor(scan: &Scan, at_f: &[Vec<Outcome>]) -> Vec<(usize, f64)> {
+    let var = |v: &[f64]| {
+        let n = v.len() as f64;
+        let m = v.iter().sum::<f64>() / n;
+        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)
+    };
+    (2..=5)
+        .map(|k| {
+            let total: f64 = scan
+                .cells
+                .iter()
+                .zip(at_f)
+                .map(|((l1, _, seeds), runs)| {
+                    let n = seeds.len() as f64;
+                    let o: Vec<f64> = runs.iter().map(|r| r.objects).collect();
+                    let l: Vec<f64> = runs.iter().map(|r| r.largest_pct).collect();
+                    let spread = 1.0 / n + 1.0 / k as f64;
+                    var(&o) * spread / tol1(*l1).powi(2) + var(&l) * spread / TOL2.powi(2)
+                })
+                .sum();
+            (k, total / (2 * scan.cells.len()) as f64)
+        })
+        .collect()
+}
+
+/// A rule scored on a second sweep's rows (one f, any seeds).
+fn score_holdout(rows: &[Row], rule: CountingRule, source: &Path) -> Result<Holdout> {
+    let bad = |message: String| Error::SweepCsv {
+        path: source.to_path_buf(),
+        message: format!("not a holdout sweep: {message} (a holdout is the rows of one f on seeds the scan did not use)"),
+    };
+    let f = rows.first().ok_or_else(|| bad("no rows".into()))?.pressure_calibration;
+    if rows.iter().any(|r| r.pressure_calibration != f) {
+        return Err(bad("rows of more than one f".into()));
+    }
+    let mut seeds: Vec<u64> = rows.iter().map(|r| r.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let (mut s, mut t1, mut t2, mut cells) = (0.0, 0, 0, 0);
+    let mut misses = Vec::new();
+    for (a, b, l1, l2) in paper_cells() {
+        let runs: Vec<(usize, f64)> = rows
+            .iter()
+            .filter(|r| r.alpha == a && r.beta == b)
+            .map(|r| {
+                recount(r, rule).ok_or_else(|| {
+                    bad(format!(
+                        "rule {rule} counts from fewer particles than the rows ({})",
+                        r.min_particles
+                    ))
+                })
+            })
+            .collect::<Result<_>>()?;
+        if runs.is_empty() {
+            continue;
+        }
+        let n = runs.len() as f64;
+        let objects = runs.iter().map(|r| r.0 as f64).sum::<f64>() / n;
+        let largest = runs.iter().map(|r| r.1).sum::<f64>() / n;
+        let (d1, d2) = ((objects - l1) / tol1(l1), (largest - l2) / TOL2);
+        s += d1 * d1 + d2 * d2;
+        cells += 1;
+        if d1.abs() <= 1.0 {
+            t1 += 1;
+        } else {
+            misses.push((a, b, 1, objects, l1));
+        }
+        if d2.abs() <= 1.0 {
+            t2 += 1;
+        } else {
+            misses.push((a, b, 2, largest, l2));
+        }
+    }
+    if cells == 0 {
+        return Err(bad("no cell of Larson's tables".into()));
+    }
+    Ok(Holdout {
+        rule,
+        f,
+        seeds,
+        score: s / (2 * cells) as f64,
+        table1_within: t1,
+        table2_within: t2,
+        cells,
+        misses,
     })
 }
 
 /// The calibration as markdown: the scan's points, the fit per rule, the
-/// chosen pair with its bootstrap interval.
+/// out-of-sample scores, the chosen pair with its bootstrap interval, the
+/// noise floor and the holdout.
 pub fn markdown(c: &Calibration) -> String {
     let mut out = String::from(
         "| rule (objects of ≥) | f | S | Table 1 within target | Table 2 within target |\n|---|---|---|---|---|\n",
@@ -466,28 +843,35 @@ pub fn markdown(c: &Calibration) -> String {
             p.rule, p.f, p.score, p.table1_within, p.cells, p.table2_within, p.cells
         ));
     }
-    out.push('\n');
-    for f in &c.fits {
+    out.push_str(&format!(
+        "\n| rule | f* (both tables) | S(f*) in sample | S out of sample ({}-fold, {} partitions; mean ± sd) | f* Table 1 alone | f* Table 2 alone |\n|---|---|---|---|---|---|\n",
+        c.folds, c.partitions
+    ));
+    for (f, r) in c.fits.iter().zip(&c.rules) {
         out.push_str(&format!(
-            "rule ≥ {}: f* = {:.3}, S(f*) = {:.3}{}\n",
+            "| {} | {:.3}{} | {:.3} | {:.3} ± {:.3} | {:.3} | {:.3} |\n",
             f.rule,
             f.f,
+            if f.at_edge { " (scan's edge: a bound)" } else { "" },
             f.score,
-            if f.at_edge {
-                " (the lowest S is at the scan's edge: f* is a bound; extend the scan)"
-            } else {
-                ""
-            }
+            r.out_of_sample,
+            r.out_of_sample_sd,
+            r.f_table1,
+            r.f_table2
         ));
     }
+    out.push_str(&format!(
+        "\nthe whole procedure (rule and f chosen on the training folds) out of sample: S = {:.3} ± {:.3}\n",
+        c.procedure_out_of_sample.0, c.procedure_out_of_sample.1
+    ));
     let wins: Vec<String> = c
         .rule_wins
         .iter()
-        .map(|(r, w)| format!("≥ {r} in {:.0} %", 100.0 * w))
+        .map(|(r, w)| format!("{r} in {:.0} %", 100.0 * w))
         .collect();
     out.push_str(&format!(
-        "\nchosen: objects of ≥ {} particles, f = {:.3}; bootstrap over seeds ({} resamples): median f* {:.3}, 16–84 % {:.3}–{:.3}; the rule wins: {}\n",
-        c.chosen.rule,
+        "\nchosen by the out-of-sample score: {}, f = {:.3}; bootstrap over seeds ({} resamples): median f* {:.3}, 16–84 % {:.3}–{:.3}; lowest in-sample S(f*): {}\n",
+        c.chosen.rule.describe(),
         c.chosen.f,
         c.resamples,
         c.f_median,
@@ -510,6 +894,42 @@ pub fn markdown(c: &Calibration) -> String {
         c.nearest.score,
         c.nearest.min_runs
     ));
+    let floor: Vec<String> = c
+        .noise_floor
+        .iter()
+        .map(|(k, s)| format!("{s:.3} (k = {k})"))
+        .collect();
+    out.push_str(&format!(
+        "noise floor, the S of a perfect model if each of Larson's entries averages k runs: {}\n",
+        floor.join(", ")
+    ));
+    for h in &c.holdout {
+        let misses: Vec<String> = h
+            .misses
+            .iter()
+            .map(|(a, b, t, ours, l)| {
+                format!("T{t} alpha {a}, beta {b}: {ours:.1} against {l}")
+            })
+            .collect();
+        out.push_str(&format!(
+            "holdout, rule {} at f = {} on seeds {}–{} ({} seeds): S = {:.3}, Table 1 within target {}/{}, Table 2 {}/{}{}\n",
+            h.rule,
+            h.f,
+            h.seeds.first().copied().unwrap_or(0),
+            h.seeds.last().copied().unwrap_or(0),
+            h.seeds.len(),
+            h.score,
+            h.table1_within,
+            h.cells,
+            h.table2_within,
+            h.cells,
+            if misses.is_empty() {
+                String::new()
+            } else {
+                format!("; outside: {}", misses.join("; "))
+            }
+        ));
+    }
     out
 }
 
@@ -529,6 +949,7 @@ mod tests {
             pair_rule: crate::physics::params::PairRule::Union,
             merged_pressure: 1.0,
             capture_radius: crate::studies::sweep::LEGACY_CAPTURE_RADIUS,
+            min_jeans_fraction: 0.0,
             t_end_tff: 4.0,
             object_count: 0,
             largest_share: 0.0,
@@ -544,15 +965,22 @@ mod tests {
 
     #[test]
     fn a_recount_under_a_higher_rule_drops_the_small_bodies() {
+        use CountingRule::{Jeans, Particles};
         let r = row(0.6, 0.1, 0.3, 1, "30;12;3;2;2");
-        assert_eq!(recount(&r, 2), Some((5, 20.0)));
-        assert_eq!(recount(&r, 3), Some((3, 20.0)));
-        assert_eq!(recount(&r, 31), Some((0, 0.0)));
+        assert_eq!(recount(&r, Particles(2)), Some((5, 20.0)));
+        assert_eq!(recount(&r, Particles(3)), Some((3, 20.0)));
+        assert_eq!(recount(&r, Particles(31)), Some((0, 0.0)));
+        // M_J at α = 0.1, N = 150 is 150 × 0.2^1.5 = 13.4 particles: a fifth
+        // of it is 2.7, so objects of 3 or more; a half is 6.7.
+        assert_eq!(recount(&r, Jeans(0.2)), Some((3, 20.0)));
+        assert_eq!(recount(&r, Jeans(0.5)), Some((2, 20.0)));
         let three = Row {
             min_particles: 3,
             ..r
         };
-        assert_eq!(recount(&three, 2), None);
+        assert_eq!(recount(&three, Particles(2)), None);
+        assert_eq!(recount(&three, Jeans(0.01)), None);
+        assert_eq!(recount(&three, Jeans(0.2)), Some((3, 20.0)));
     }
 
     #[test]
@@ -598,8 +1026,8 @@ mod tests {
 
     #[test]
     fn the_fit_finds_the_f_and_rule_a_synthetic_scan_was_made_with() {
-        let c = calibrate(&synthetic(), Path::new("scan.csv"), &[2, 3], 200, 1).unwrap();
-        assert_eq!(c.chosen.rule, 2);
+        let c = calibrate(&synthetic(), Path::new("scan.csv"), &RULES, effort(), None).unwrap();
+        assert_eq!(c.chosen.rule, CountingRule::Particles(2));
         assert!((c.chosen.f - 0.65).abs() < 0.02, "{}", markdown(&c));
         assert!(!c.chosen.at_edge);
         assert!(c.f_interval.0 <= c.f_median && c.f_median <= c.f_interval.1);
@@ -618,8 +1046,67 @@ mod tests {
         // Reproducible: the same seed gives the same report.
         assert_eq!(
             c,
-            calibrate(&synthetic(), Path::new("scan.csv"), &[2, 3], 200, 1).unwrap()
+            calibrate(&synthetic(), Path::new("scan.csv"), &RULES, effort(), None).unwrap()
         );
+        // Out of sample the rule the scan was made with scores better.
+        assert!(c.rules[0].out_of_sample < c.rules[1].out_of_sample, "{}", markdown(&c));
+        // Both tables want the same f here: Table 2 does not move with f.
+        assert!((c.rules[0].f_table1 - 0.65).abs() < 0.02, "{:?}", c.rules[0]);
+    }
+
+    const RULES: [CountingRule; 2] = [CountingRule::Particles(2), CountingRule::Particles(3)];
+
+    fn effort() -> Effort {
+        Effort {
+            resamples: 200,
+            folds: 3,
+            partitions: 10,
+            seed: 1,
+        }
+    }
+
+    #[test]
+    fn the_rule_chosen_out_of_sample_is_the_one_whose_counts_carry_no_seed_noise() {
+        // Each seed's runs carry a 2-particle body or not, alternately by
+        // seed and cell: under rule 2 the mean hits Larson's count only on
+        // average, under rule 3 the count is exact. Then the out-of-sample
+        // score orders the rules as the data do.
+        let mut rows = Vec::new();
+        for f in [0.55, 0.60, 0.65, 0.70, 0.75] {
+            for (a, b, l1, l2) in paper_cells() {
+                for seed in 1..=8u64 {
+                    let count = (l1 * (1.0 - 4.0 * (f - 0.65))).round().max(1.0) as usize;
+                    let largest = ((l2 / 100.0 * 150.0).round() as u32).max(3);
+                    let mut parts = vec![largest.to_string()];
+                    parts.extend((1..count).map(|_| "3".to_string()));
+                    // Noise only rule 2 sees: 0, 2 or 4 extra small bodies.
+                    parts.extend((0..(seed % 3) * 2).map(|_| "2".to_string()));
+                    rows.push(row(f, a, b, seed, &parts.join(";")));
+                }
+            }
+        }
+        let c = calibrate(&rows, Path::new("scan.csv"), &RULES, effort(), None).unwrap();
+        assert_eq!(c.chosen.rule, CountingRule::Particles(3), "{}", markdown(&c));
+        assert!(c.rules[1].out_of_sample < c.rules[0].out_of_sample);
+        // The noise floor of exact counts is Table 2's alone: zero here.
+        assert!(c.noise_floor.iter().all(|(_, s)| *s < 1e-12), "{:?}", c.noise_floor);
+        // A holdout sweep at one f: scored per rule, with its misses named.
+        let held: Vec<Row> = rows
+            .iter()
+            .filter(|r| r.pressure_calibration == 0.65)
+            .cloned()
+            .map(|r| Row { seed: r.seed + 100, ..r })
+            .collect();
+        let c = calibrate(&rows, Path::new("scan.csv"), &RULES, effort(), Some(&held)).unwrap();
+        assert_eq!(c.holdout.len(), 2);
+        // Seeds the fit used are no holdout.
+        let e = calibrate(&rows, Path::new("scan.csv"), &RULES, effort(), Some(&rows[..40]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--holdout") && e.contains("seed 1"), "{e}");
+        assert_eq!(c.holdout[1].table1_within, c.holdout[1].cells);
+        assert!(c.holdout[0].score > c.holdout[1].score);
+        assert_eq!(c.holdout[0].seeds.first(), Some(&101));
     }
 
     #[test]
@@ -631,20 +1118,30 @@ mod tests {
                 ..r
             })
             .collect();
-        let e = calibrate(&rows, Path::new("scan.csv"), &[2, 3], 10, 1)
+        let e = calibrate(&rows, Path::new("scan.csv"), &RULES, effort(), None)
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("--rules") && e.contains("--min-particles 2"),
+            e.contains("--rules") && e.contains("--min-particles 2 --min-jeans-fraction 0"),
             "{e}"
         );
         let one: Vec<Row> = synthetic()
             .into_iter()
             .filter(|r| r.pressure_calibration == 0.6)
             .collect();
-        let e = calibrate(&one, Path::new("scan.csv"), &[2], 10, 1)
+        let e = calibrate(&one, Path::new("scan.csv"), &RULES[..1], effort(), None)
             .unwrap_err()
             .to_string();
         assert!(e.contains("one f only"), "{e}");
+        let e = calibrate(
+            &synthetic(),
+            Path::new("scan.csv"),
+            &RULES,
+            Effort { folds: 7, ..effort() },
+            None,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("--folds") && e.contains("2 to 6"), "{e}");
     }
 }

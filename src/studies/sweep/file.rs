@@ -155,15 +155,16 @@ impl SweepFile {
 /// The columns an older sweep CSV's header lacks, if it is one: the header
 /// is today's with only columns that have a legacy default left out
 /// (`min_particles`, `pressure_calibration`, `pair_rule`, `merged_pressure`,
-/// `capture_radius`;
+/// `capture_radius`, `min_jeans_fraction`;
 /// the bound-system columns, empty when missing).
 fn legacy_columns(first: &str) -> Option<Vec<&'static str>> {
-    const DEFAULTED: [&str; 8] = [
+    const DEFAULTED: [&str; 9] = [
         "min_particles",
         "pressure_calibration",
         "pair_rule",
         "merged_pressure",
         "capture_radius",
+        "min_jeans_fraction",
         "binaries",
         "multiplicity",
         "binary_fraction",

@@ -10,6 +10,8 @@
 pub mod calibrate;
 pub mod file;
 pub mod larson_tables;
+pub mod resolution;
+pub mod rule;
 pub mod tables;
 
 use std::collections::BTreeSet;
@@ -37,6 +39,10 @@ pub const MAX_RUNS: usize = 1_000_000;
 /// The most worker threads a sweep starts (each runs one simulation).
 pub const MAX_THREADS: usize = 1024;
 
+fn one() -> u64 {
+    1
+}
+
 /// What to sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepSpec {
@@ -44,8 +50,12 @@ pub struct SweepSpec {
     pub alphas: Vec<f64>,
     /// β values, each in [0, 1).
     pub betas: Vec<f64>,
-    /// Seeds per cell: 1 ..= seeds.
+    /// Seeds per cell: first_seed ..= first_seed + seeds − 1.
     pub seeds: u64,
+    /// The first seed (1 unless a sweep continues on fresh seeds, such as a
+    /// holdout for `sweep calibrate`).
+    #[serde(default = "one")]
+    pub first_seed: u64,
     /// Particles per run.
     pub n: usize,
     /// k of the neighbour rule.
@@ -54,6 +64,9 @@ pub struct SweepSpec {
     pub t_end_tff: f64,
     /// Particles a body needs to count as an object.
     pub min_particles: u32,
+    /// Fraction of the initial Jeans mass a body needs to count as an object.
+    #[serde(default)]
+    pub min_jeans_fraction: f64,
     /// Pressure calibration factors f (C² = f × C²_virial), each a run of
     /// every cell and seed: one value for a table, several for a calibration scan.
     pub pressure_calibrations: Vec<f64>,
@@ -75,10 +88,12 @@ impl Default for SweepSpec {
             alphas: PAPER_ALPHAS.to_vec(),
             betas: PAPER_BETAS.to_vec(),
             seeds: 8,
+            first_seed: 1,
             n: 150,
             neighbours: 1,
             t_end_tff: 4.0,
             min_particles: crate::physics::params::DEFAULT_MIN_PARTICLES,
+            min_jeans_fraction: crate::physics::params::DEFAULT_MIN_JEANS_FRACTION,
             pressure_calibrations: vec![DEFAULT_PRESSURE_CALIBRATION],
             pair_rule: PairRule::Union,
             merged_pressure: 1.0,
@@ -112,6 +127,8 @@ pub struct Job {
     pub merged_pressure: f64,
     /// Capture radius r_c, R0.
     pub capture_radius: f64,
+    /// Fraction of the initial Jeans mass a body needs to count as an object.
+    pub min_jeans_fraction: f64,
 }
 
 fn default_min_particles() -> u32 {
@@ -172,6 +189,10 @@ pub struct Row {
     /// Capture radius r_c, R0 (R0/200 in files without the column).
     #[serde(default = "legacy_capture_radius", serialize_with = "shortest")]
     pub capture_radius: f64,
+    /// Fraction of the initial Jeans mass a body needs to count as an object
+    /// (0, particles alone, in files without the column).
+    #[serde(default, serialize_with = "shortest")]
+    pub min_jeans_fraction: f64,
     /// End time reached, t_ff.
     #[serde(serialize_with = "shortest")]
     pub t_end_tff: f64,
@@ -205,42 +226,51 @@ pub struct Row {
     pub binary_fraction: Option<f64>,
 }
 
-/// The rows counted under another rule: objects of at least `rule`
-/// particles, from each row's `object_particles` (as [`calibrate::recount`] counts),
-/// with the rule as the rows' `min_particles`; the object count, largest
-/// share and accreted share follow. The bound-systems columns are dropped
-/// (they were found among the objects of the run's own rule).
-/// Refused, naming the value, when a row was counted from more particles than
-/// `rule` (its smaller bodies are not in the row) or `rule` is 0.
-pub fn recounted(mut rows: Vec<Row>, rule: u32) -> Result<Vec<Row>> {
-    let lowest = rows.iter().map(|r| r.min_particles).max().unwrap_or(1);
-    if rule == 0 || rule < lowest {
+/// The rows counted under another rule (objects of at least K particles,
+/// or of max(2, F·M_J)), from each row's `object_particles` (as
+/// [`calibrate::recount`] counts), with the rule as the rows' own
+/// (`min_particles`, `min_jeans_fraction`); the object count, largest share
+/// and accreted share follow. The bound-systems columns are dropped (they
+/// were found among the objects of the run's own rule). Refused, naming the
+/// value, when a row was counted from more particles than the rule asks
+/// for somewhere (its smaller bodies are not in the row).
+pub fn recounted(mut rows: Vec<Row>, rule: rule::CountingRule) -> Result<Vec<Row>> {
+    if let Some(r) = rows
+        .iter()
+        .find(|r| rule.min_particles(r.alpha, r.n) < r.object_min_particles())
+    {
         return Err(crate::Error::invalid(
             "--count-from",
             rule,
             format!(
-                "an integer >= {} (the rows were counted from {lowest} particles, so smaller bodies are not in them)",
-                lowest.max(1)
+                "a rule counting from at least {} particles at alpha = {} (those rows were counted from {} particles, so smaller bodies are not in them)",
+                r.object_min_particles(),
+                r.alpha,
+                r.object_min_particles()
             ),
         ));
     }
     for row in &mut rows {
+        let k = rule.min_particles(row.alpha, row.n);
         let particles: Vec<u32> = row
             .object_particles
             .split(';')
             .filter_map(|s| s.parse().ok())
-            .filter(|&p| p >= rule)
+            .filter(|&p| p >= k)
             .collect();
         let n = row.n as f64;
         row.object_count = particles.len();
         row.largest_share = particles.iter().copied().max().unwrap_or(0) as f64 / n;
-        row.accreted_share = particles.iter().map(|&p| p as f64).sum::<f64>() / n;
+        row.accreted_share = particles.iter().map(|&p| p as f64).sum::<f64>() / n + 0.0;
         row.object_particles = particles
             .iter()
             .map(u32::to_string)
             .collect::<Vec<_>>()
             .join(";");
-        row.min_particles = rule;
+        (row.min_particles, row.min_jeans_fraction) = match rule {
+            rule::CountingRule::Particles(k) => (k, 0.0),
+            rule::CountingRule::Jeans(f) => (rule::JEANS_RULE_FLOOR, f),
+        };
         (row.binaries, row.multiplicity, row.binary_fraction) = (None, None, None);
     }
     Ok(rows)
@@ -249,7 +279,7 @@ pub fn recounted(mut rows: Vec<Row>, rule: u32) -> Result<Vec<Row>> {
 /// The key a row is known by (for resume, shards and merge): α and β (bits),
 /// seed, N, k, min-particles, f (bits), pair rule (its index), merged-pressure factor (bits),
 /// capture radius (bits).
-pub type Key = (u64, u64, u64, usize, usize, u32, u64, u8, u64, u64);
+pub type Key = (u64, u64, u64, usize, usize, u32, u64, u8, u64, u64, u64);
 
 impl Job {
     /// The key, with α and β as their bit patterns.
@@ -265,6 +295,7 @@ impl Job {
             self.pair_rule as u8,
             self.merged_pressure.to_bits(),
             self.capture_radius.to_bits(),
+            self.min_jeans_fraction.to_bits(),
         )
     }
 
@@ -288,6 +319,9 @@ impl Job {
         if self.capture_radius != LEGACY_CAPTURE_RADIUS {
             text.push_str(&format!("|r{}", self.capture_radius));
         }
+        if self.min_jeans_fraction != 0.0 {
+            text.push_str(&format!("|j{}", self.min_jeans_fraction));
+        }
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
         for b in text.bytes() {
             h ^= b as u64;
@@ -309,6 +343,7 @@ impl Job {
             pair_rule: self.pair_rule,
             merged_pressure: self.merged_pressure,
             capture_radius: self.capture_radius,
+            min_jeans_fraction: self.min_jeans_fraction,
             t_end_tff,
             ..Params::default()
         }
@@ -316,6 +351,19 @@ impl Job {
 }
 
 impl Row {
+    /// The fewest particles of an object in the row's run: max(min_particles,
+    /// ⌈min_jeans_fraction × N (2α)^(3/2)⌉), as [`Params::object_min_particles`].
+    pub fn object_min_particles(&self) -> u32 {
+        Params {
+            n: self.n,
+            alpha: self.alpha,
+            min_particles: self.min_particles,
+            min_jeans_fraction: self.min_jeans_fraction,
+            ..Params::default()
+        }
+        .object_min_particles()
+    }
+
     /// The row's key.
     pub fn key(&self) -> Key {
         Job {
@@ -329,6 +377,7 @@ impl Row {
             pair_rule: self.pair_rule,
             merged_pressure: self.merged_pressure,
             capture_radius: self.capture_radius,
+            min_jeans_fraction: self.min_jeans_fraction,
         }
         .key()
     }
@@ -364,6 +413,13 @@ impl SweepSpec {
                 format!("an integer from 1 to {MAX_SEEDS}"),
             ));
         }
+        if !(1..=u64::MAX / 2).contains(&self.first_seed) {
+            return Err(Error::invalid(
+                "--first-seed",
+                self.first_seed,
+                format!("an integer from 1 to {}", u64::MAX / 2),
+            ));
+        }
         let runs = self.alphas.len()
             * self.betas.len()
             * self.pressure_calibrations.len()
@@ -380,6 +436,13 @@ impl SweepSpec {
                 "--min-particles",
                 self.min_particles,
                 format!("at most N = {} (no object could form)", self.n),
+            ));
+        }
+        if !(0.0..=10.0).contains(&self.min_jeans_fraction) {
+            return Err(Error::invalid(
+                "--min-jeans-fraction",
+                self.min_jeans_fraction,
+                "0 <= fraction <= 10 (of the initial Jeans mass; 0 counts by --min-particles alone)",
             ));
         }
         if self.pressure_calibrations.is_empty() {
@@ -430,7 +493,7 @@ impl SweepSpec {
                     if self.skip_paper_gap && alpha == 0.07 && beta == 0.11 {
                         continue;
                     }
-                    for seed in 1..=self.seeds {
+                    for seed in self.first_seed..self.first_seed + self.seeds {
                         jobs.push(Job {
                             alpha,
                             beta,
@@ -442,6 +505,7 @@ impl SweepSpec {
                             pair_rule: self.pair_rule,
                             merged_pressure: self.merged_pressure,
                             capture_radius: self.capture_radius,
+                            min_jeans_fraction: self.min_jeans_fraction,
                         });
                     }
                 }
@@ -466,16 +530,19 @@ pub fn run_job(job: &Job, t_end_tff: f64) -> Result<Row> {
     // A row holds no stage times.
     sim.time_stages(false);
     let s = run::run(&mut sim, &mut (), RunOptions::default())?;
-    let systems = crate::analysis::systems::bound_systems(sim.bodies(), job.min_particles);
+    let systems =
+        crate::analysis::systems::bound_systems(sim.bodies(), sim.params().object_min_particles());
     let binaries: Vec<_> = systems.iter().filter(|x| x.level == 1).collect();
     let in_binaries: usize = binaries.iter().map(|x| x.members.len()).sum();
-    // The largest system that holds together: a binary, or a hierarchy whose
-    // outer orbit is Mardling–Aarseth stable about its inner binary (the
+    // The largest system that holds together: a binary, or a hierarchy each
+    // of whose levels is Mardling–Aarseth stable about the one inside it (the
     // pairwise energies alone bind nearly every object in a cloud's centre).
+    let stable = crate::analysis::systems::stable_throughout(&systems);
     let multiplicity = systems
         .iter()
-        .filter(|x| x.stable() != Some(false))
-        .map(|x| x.members.len())
+        .zip(&stable)
+        .filter(|(_, &ok)| ok)
+        .map(|(x, _)| x.members.len())
         .max()
         .unwrap_or(usize::from(s.object_count > 0));
     Ok(Row {
@@ -489,6 +556,7 @@ pub fn run_job(job: &Job, t_end_tff: f64) -> Result<Row> {
         pair_rule: job.pair_rule,
         merged_pressure: job.merged_pressure,
         capture_radius: job.capture_radius,
+        min_jeans_fraction: job.min_jeans_fraction,
         t_end_tff: s.time_tff,
         object_count: s.object_count,
         largest_share: s.largest_share,
@@ -684,6 +752,7 @@ pub fn header() -> String {
         pair_rule: PairRule::Union,
         merged_pressure: 0.0,
         capture_radius: LEGACY_CAPTURE_RADIUS,
+        min_jeans_fraction: 0.0,
         t_end_tff: 0.0,
         object_count: 0,
         largest_share: 0.0,
@@ -760,6 +829,7 @@ mod tests {
             pair_rule: PairRule::Union,
             merged_pressure: 1.0,
             capture_radius: LEGACY_CAPTURE_RADIUS,
+            min_jeans_fraction: 0.0,
             t_end_tff: 4.0,
             object_count: 3,
             largest_share: 0.17333333333333298,
@@ -777,13 +847,13 @@ mod tests {
     fn the_columns_are_the_row_fields_and_floats_are_shortest_decimals() {
         assert_eq!(
             header(),
-            "alpha,beta,seed,n,neighbours,min_particles,pressure_calibration,pair_rule,merged_pressure,capture_radius,t_end_tff,object_count,\
+            "alpha,beta,seed,n,neighbours,min_particles,pressure_calibration,pair_rule,merged_pressure,capture_radius,min_jeans_fraction,t_end_tff,object_count,\
              largest_share,accreted_share,object_particles,steps,energy_budget_residual,\
              binaries,multiplicity,binary_fraction"
         );
         assert_eq!(
             row_line(&row(0.25, 1)).unwrap(),
-            "0.25,0.3,1,150,1,3,0.6,union,1,0.005,4,3,0.17333333333333298,0.346666666666666,26;14;12,12970,-0.00000012,1,3,0.6666666666666666"
+            "0.25,0.3,1,150,1,3,0.6,union,1,0.005,0,4,3,0.17333333333333298,0.346666666666666,26;14;12,12970,-0.00000012,1,3,0.6666666666666666"
         );
     }
 

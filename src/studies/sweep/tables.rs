@@ -118,6 +118,8 @@ pub struct Setup {
     pub pressure_calibration: f64,
     /// Particles a body needs to count as an object.
     pub min_particles: u32,
+    /// Fraction of the initial Jeans mass a body needs to count as an object.
+    pub min_jeans_fraction: f64,
     /// Particles per run.
     pub n: usize,
     /// Neighbour rule k.
@@ -136,6 +138,7 @@ impl Setup {
         Self {
             pressure_calibration: r.pressure_calibration,
             min_particles: r.min_particles,
+            min_jeans_fraction: r.min_jeans_fraction,
             n: r.n,
             neighbours: r.neighbours,
             pair_rule: r.pair_rule,
@@ -147,9 +150,17 @@ impl Setup {
     /// `f = 0.6, objects of ≥ 3 particles, N = 150, k = 1`, and the pair
     /// rule and merged-pressure factor where they are not the defaults.
     pub fn describe(&self) -> String {
+        let rule = if self.min_jeans_fraction > 0.0 {
+            format!(
+                "objects of ≥ max({}, {} M_J) particles",
+                self.min_particles, self.min_jeans_fraction
+            )
+        } else {
+            format!("objects of ≥ {} particles", self.min_particles)
+        };
         let mut text = format!(
-            "f = {}, objects of ≥ {} particles, N = {}, k = {}",
-            self.pressure_calibration, self.min_particles, self.n, self.neighbours
+            "f = {}, {rule}, N = {}, k = {}",
+            self.pressure_calibration, self.n, self.neighbours
         );
         if self.pair_rule != crate::physics::params::PairRule::Union {
             text.push_str(&format!(", pair rule {}", self.pair_rule));
@@ -173,6 +184,9 @@ impl Setup {
         }
         if differs(|s| s.min_particles.to_string()) {
             parts.push(format!("min{}", self.min_particles));
+        }
+        if differs(|s| s.min_jeans_fraction.to_string()) {
+            parts.push(format!("mj{}", self.min_jeans_fraction));
         }
         if differs(|s| s.n.to_string()) {
             parts.push(format!("n{}", self.n));
@@ -200,6 +214,7 @@ pub fn groups(rows: &[Row]) -> Vec<(Setup, Vec<Row>)> {
         a.pressure_calibration
             .total_cmp(&b.pressure_calibration)
             .then(a.min_particles.cmp(&b.min_particles))
+            .then(a.min_jeans_fraction.total_cmp(&b.min_jeans_fraction))
             .then(a.n.cmp(&b.n))
             .then(a.neighbours.cmp(&b.neighbours))
             .then((a.pair_rule as u8).cmp(&(b.pair_rule as u8)))
@@ -404,6 +419,7 @@ mod tests {
             pair_rule: crate::physics::params::PairRule::Union,
             merged_pressure: 1.0,
             capture_radius: crate::studies::sweep::LEGACY_CAPTURE_RADIUS,
+            min_jeans_fraction: 0.0,
             t_end_tff: 4.0,
             object_count: objects,
             largest_share: largest,

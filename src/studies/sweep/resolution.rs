@@ -1,0 +1,400 @@
+//! The resolution study (`larson sweep resolution`): the same cells of the
+//! tables at several N, counted by one rule, and whether the object count
+//! and the largest share change with N.
+//!
+//! Per cell and N: the runs, the mean count and the mean largest share with
+//! their standard errors. For each pair of consecutive N, over the cells
+//! both hold:
+//! - per cell, the difference of the means and its z = difference /
+//!   √(SE₁² + SE₂²) (a cell with one run at either N has no SE and no z);
+//! - across cells, the **sign test**: under "N makes no difference" each
+//!   cell's difference is as likely up as down, so the number that went up
+//!   is binomial(cells without a tie, ½); the two-sided exact p-value is
+//!   reported. It needs no assumption on the spread of a cell's runs, and
+//!   few cells make it weak: with 5 cells, all moving one way gives
+//!   p = 0.0625, so it cannot reach 0.05.
+//!
+//! "Converges" is not claimed from a p-value above 0.05: that says only that
+//! these runs do not show a change.
+
+use serde::Serialize;
+
+use super::rule::CountingRule;
+use super::Row;
+use crate::error::{Error, Result};
+
+/// One cell at one N.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CellAtN {
+    /// α.
+    pub alpha: f64,
+    /// β.
+    pub beta: f64,
+    /// Particles.
+    pub n: usize,
+    /// Runs.
+    pub runs: usize,
+    /// Mean object count.
+    pub objects: f64,
+    /// Its standard error (0 with one run).
+    pub objects_se: f64,
+    /// Mean largest share, percent.
+    pub largest_pct: f64,
+    /// Its standard error.
+    pub largest_pct_se: f64,
+}
+
+/// One cell's change from one N to the next.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CellChange {
+    /// α.
+    pub alpha: f64,
+    /// β.
+    pub beta: f64,
+    /// Change of the mean count (higher N minus lower).
+    pub objects: f64,
+    /// Its z, if both N have two or more runs.
+    pub objects_z: Option<f64>,
+    /// Change of the mean largest share, percentage points.
+    pub largest_pct: f64,
+    /// Its z.
+    pub largest_pct_z: Option<f64>,
+}
+
+/// A sign test across cells.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SignTest {
+    /// Cells whose mean rose with N.
+    pub up: usize,
+    /// Cells whose mean fell.
+    pub down: usize,
+    /// Cells with no change (left out of the test).
+    pub ties: usize,
+    /// Mean change over the cells.
+    pub mean_change: f64,
+    /// Two-sided exact p-value.
+    pub p_value: f64,
+}
+
+/// Two N compared over the cells both hold.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Comparison {
+    /// The lower N.
+    pub n_low: usize,
+    /// The higher N.
+    pub n_high: usize,
+    /// Each common cell's change.
+    pub cells: Vec<CellChange>,
+    /// The sign test on the object counts.
+    pub objects: SignTest,
+    /// The sign test on the largest shares.
+    pub largest: SignTest,
+}
+
+/// The study: every cell at every N, and each consecutive pair of N compared.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Resolution {
+    /// The counting rule.
+    pub rule: CountingRule,
+    /// Cells at each N, N ascending, then α and β descending.
+    pub cells: Vec<CellAtN>,
+    /// Consecutive N compared.
+    pub comparisons: Vec<Comparison>,
+}
+
+/// The two-sided exact sign test of `up` against `down` (ties left out):
+/// 2 × P(X ≤ min(up, down)) for X ~ binomial(up + down, ½), at most 1.
+pub fn sign_test_p(up: usize, down: usize) -> f64 {
+    let n = up + down;
+    if n == 0 {
+        return 1.0;
+    }
+    let k = up.min(down);
+    // Σ_{i ≤ k} C(n, i) / 2^n, in logs so large n neither overflows nor underflows.
+    let ln_choose = |i: usize| -> f64 {
+        (1..=i)
+            .map(|j| ((n - i + j) as f64).ln() - (j as f64).ln())
+            .sum()
+    };
+    let tail: f64 = (0..=k)
+        .map(|i| (ln_choose(i) - n as f64 * std::f64::consts::LN_2).exp())
+        .sum();
+    (2.0 * tail).min(1.0)
+}
+
+fn mean_se(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    if v.len() < 2 {
+        return (mean, 0.0);
+    }
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
+
+fn sign_test(changes: &[f64]) -> SignTest {
+    let up = changes.iter().filter(|&&d| d > 0.0).count();
+    let down = changes.iter().filter(|&&d| d < 0.0).count();
+    SignTest {
+        up,
+        down,
+        ties: changes.len() - up - down,
+        mean_change: changes.iter().sum::<f64>() / changes.len().max(1) as f64,
+        p_value: sign_test_p(up, down),
+    }
+}
+
+/// The study of `rows` (one setup but N) counted by `rule`. Refused,
+/// naming the value, for rows of one N and another setup, rows the rule
+/// cannot recount, or fewer than two N.
+pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
+    let mut ns: Vec<usize> = rows.iter().map(|r| r.n).collect();
+    ns.sort_unstable();
+    ns.dedup();
+    if ns.len() < 2 {
+        return Err(Error::invalid(
+            "rows",
+            format!("N = {ns:?}"),
+            "rows of at least two N (for example the Tables sweep and an N = 1500 sweep)",
+        ));
+    }
+    let first = &rows[0];
+    if let Some(r) = rows.iter().find(|r| {
+        r.neighbours != first.neighbours
+            || r.pressure_calibration != first.pressure_calibration
+            || r.pair_rule != first.pair_rule
+            || r.merged_pressure != first.merged_pressure
+            || r.capture_radius != first.capture_radius
+            || (r.t_end_tff - first.t_end_tff).abs() > 1e-6
+    }) {
+        return Err(Error::invalid(
+            "rows",
+            format!(
+                "N = {} with k = {}, f = {}, r_c = {}, t_end {}",
+                r.n, r.neighbours, r.pressure_calibration, r.capture_radius, r.t_end_tff
+            ),
+            format!(
+                "rows of one setup but N (the first: k = {}, f = {}, r_c = {}, t_end {})",
+                first.neighbours, first.pressure_calibration, first.capture_radius, first.t_end_tff
+            ),
+        ));
+    }
+    let mut cells = Vec::new();
+    for &n in &ns {
+        let mut keys: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r.n == n)
+            .map(|r| (r.alpha, r.beta))
+            .collect();
+        keys.sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.total_cmp(&a.1)));
+        keys.dedup();
+        for (alpha, beta) in keys {
+            let mut objects = Vec::new();
+            let mut largest = Vec::new();
+            for r in rows
+                .iter()
+                .filter(|r| r.n == n && r.alpha == alpha && r.beta == beta)
+            {
+                let (count, pct) = super::calibrate::recount(r, rule).ok_or_else(|| {
+                    Error::invalid(
+                        "--rule",
+                        rule,
+                        format!(
+                            "a rule counting from at least {} particles at N = {n} (those rows hold bodies of {} or more only)",
+                            r.min_particles, r.min_particles
+                        ),
+                    )
+                })?;
+                objects.push(count as f64);
+                largest.push(pct);
+            }
+            let (o, o_se) = mean_se(&objects);
+            let (l, l_se) = mean_se(&largest);
+            cells.push(CellAtN {
+                alpha,
+                beta,
+                n,
+                runs: objects.len(),
+                objects: o,
+                objects_se: o_se,
+                largest_pct: l,
+                largest_pct_se: l_se,
+            });
+        }
+    }
+    let z = |d: f64, a: &CellAtN, b: &CellAtN, se: fn(&CellAtN) -> f64| {
+        (a.runs > 1 && b.runs > 1).then(|| {
+            let s = (se(a).powi(2) + se(b).powi(2)).sqrt();
+            if s > 0.0 {
+                d / s
+            } else {
+                0.0
+            }
+        })
+    };
+    let comparisons = ns
+        .windows(2)
+        .map(|w| {
+            let changes: Vec<CellChange> = cells
+                .iter()
+                .filter(|c| c.n == w[0])
+                .filter_map(|lo| {
+                    let hi = cells
+                        .iter()
+                        .find(|c| c.n == w[1] && c.alpha == lo.alpha && c.beta == lo.beta)?;
+                    let (d_o, d_l) = (hi.objects - lo.objects, hi.largest_pct - lo.largest_pct);
+                    Some(CellChange {
+                        alpha: lo.alpha,
+                        beta: lo.beta,
+                        objects: d_o,
+                        objects_z: z(d_o, lo, hi, |c| c.objects_se),
+                        largest_pct: d_l,
+                        largest_pct_z: z(d_l, lo, hi, |c| c.largest_pct_se),
+                    })
+                })
+                .collect();
+            let o: Vec<f64> = changes.iter().map(|c| c.objects).collect();
+            let l: Vec<f64> = changes.iter().map(|c| c.largest_pct).collect();
+            Comparison {
+                n_low: w[0],
+                n_high: w[1],
+                objects: sign_test(&o),
+                largest: sign_test(&l),
+                cells: changes,
+            }
+        })
+        .collect();
+    Ok(Resolution {
+        rule,
+        cells,
+        comparisons,
+    })
+}
+
+/// The study as markdown: a table of the cells against N, then each
+/// comparison's sign tests and per-cell changes.
+pub fn markdown(r: &Resolution) -> String {
+    let mut out = format!(
+        "Counted as {}.\n\n| α | β | N | runs | objects | largest share (%) |\n|---|---|---|---|---|---|\n",
+        r.rule.describe()
+    );
+    for c in &r.cells {
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {:.2} ± {:.2} | {:.1} ± {:.1} |\n",
+            c.alpha, c.beta, c.n, c.runs, c.objects, c.objects_se, c.largest_pct, c.largest_pct_se
+        ));
+    }
+    for cmp in &r.comparisons {
+        let line = |name: &str, t: &SignTest, unit: &str| {
+            format!(
+                "N = {} → {}, {name}: up in {}, down in {}, unchanged in {} of {} cells; mean change {:+.2}{unit}; sign test (two-sided, exact) p = {:.3}\n",
+                cmp.n_low,
+                cmp.n_high,
+                t.up,
+                t.down,
+                t.ties,
+                cmp.cells.len(),
+                t.mean_change,
+                t.p_value
+            )
+        };
+        out.push('\n');
+        out.push_str(&line("object count", &cmp.objects, ""));
+        out.push_str(&line("largest share", &cmp.largest, " points"));
+        let zs = |v: Option<f64>| v.map_or("-".to_string(), |z| format!("{z:+.1}"));
+        out.push_str("\n| α | β | Δ objects | z | Δ largest (points) | z |\n|---|---|---|---|---|---|\n");
+        for c in &cmp.cells {
+            out.push_str(&format!(
+                "| {} | {} | {:+.2} | {} | {:+.1} | {} |\n",
+                c.alpha,
+                c.beta,
+                c.objects,
+                zs(c.objects_z),
+                c.largest_pct,
+                zs(c.largest_pct_z)
+            ));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sign_test_is_the_exact_two_sided_binomial_tail() {
+        // 16 of 20 one way: 2 × (1 + 20 + 190 + 1140 + 4845) / 2^20 = 0.0118.
+        assert!((sign_test_p(4, 16) - 2.0 * 6196.0 / 1_048_576.0).abs() < 1e-12);
+        // 5 of 5: 2 / 32 = 0.0625, the least five cells can give.
+        assert!((sign_test_p(5, 0) - 0.0625).abs() < 1e-12);
+        // Even: 1.
+        assert_eq!(sign_test_p(3, 3), 1.0);
+        assert_eq!(sign_test_p(0, 0), 1.0);
+        // Large n does not overflow: 600 of 1000 is far in the tail.
+        let p = sign_test_p(600, 400);
+        assert!(p > 0.0 && p < 1e-9, "{p}");
+    }
+
+    fn row(n: usize, alpha: f64, seed: u64, particles: &str) -> Row {
+        Row {
+            alpha,
+            beta: 0.3,
+            seed,
+            n,
+            neighbours: 1,
+            min_particles: 2,
+            pressure_calibration: 0.65,
+            pair_rule: crate::physics::params::PairRule::Union,
+            merged_pressure: 1.0,
+            capture_radius: crate::studies::sweep::LEGACY_CAPTURE_RADIUS,
+            min_jeans_fraction: 0.0,
+            t_end_tff: 4.0,
+            object_count: 0,
+            largest_share: 0.0,
+            accreted_share: 0.0,
+            object_particles: particles.into(),
+            steps: 1,
+            energy_budget_residual: 0.0,
+            binaries: None,
+            multiplicity: None,
+            binary_fraction: None,
+        }
+    }
+
+    #[test]
+    fn a_jeans_rule_counts_the_same_clouds_alike_at_ten_times_n() {
+        // The same objects in units of the cloud, at N and 10 N: a rule of
+        // 0.1 M_J (at α = 0.25: 5.3 and 53 particles) counts them alike,
+        // while 2 particles counts the high-N run's small bodies too.
+        let rows = vec![
+            row(150, 0.25, 1, "40;20;6;2"),
+            row(150, 0.25, 2, "40;20;6;2"),
+            row(1500, 0.25, 1, "400;200;60;20;2;2"),
+            row(1500, 0.25, 2, "400;200;60;20;2;2"),
+        ];
+        let jeans = resolution(&rows, CountingRule::Jeans(0.1)).unwrap();
+        let c = &jeans.comparisons[0];
+        assert_eq!((c.n_low, c.n_high), (150, 1500));
+        assert_eq!(c.cells[0].objects, 0.0);
+        assert_eq!(c.objects.ties, 1);
+        let two = resolution(&rows, CountingRule::Particles(2)).unwrap();
+        assert_eq!(two.comparisons[0].cells[0].objects, 2.0);
+        assert_eq!(two.comparisons[0].objects.up, 1);
+        assert!(markdown(&two).contains("| 0.25 | 0.3 | 1500 | 2 | 6.00 ± 0.00 |"));
+    }
+
+    #[test]
+    fn one_n_or_mixed_setups_are_refused() {
+        let e = resolution(&[row(150, 0.25, 1, "4")], CountingRule::Particles(2))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("two N"), "{e}");
+        let mut other = row(1500, 0.25, 1, "4");
+        other.pressure_calibration = 0.6;
+        let e = resolution(&[row(150, 0.25, 1, "4"), other], CountingRule::Particles(2))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("f = 0.6"), "{e}");
+    }
+}
