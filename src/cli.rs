@@ -275,8 +275,12 @@ pub struct CalibrateArgs {
     /// Counting rules to fit: K (objects of at least K particles) or F·MJ,
     /// written like 0.1MJ (objects of at least max(2, F × the initial Jeans
     /// mass N (2 alpha)^1.5) particles).
-    #[arg(long, value_name = "LIST", value_delimiter = ',', num_args = 1..,
-          default_value = "2,3,0.05MJ,0.1MJ,0.15MJ,0.2MJ")]
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        default_value = "2,3,0.05MJ,0.1MJ,0.15MJ,0.2MJ"
+    )]
     pub rules: Vec<larson::studies::sweep::rule::CountingRule>,
     /// Bootstrap resamples over seeds for the uncertainty of f.
     #[arg(long, value_name = "B", default_value_t = 1000,

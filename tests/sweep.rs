@@ -474,9 +474,10 @@ fn calibrate_fits_a_scan_and_refuses_one_f() {
     // in units of the Jeans mass.
     assert_eq!(v["calibration"]["rules"].as_array().unwrap().len(), 2);
     let o = common::larson()
-        .args(["sweep", "calibrate", "--resamples", "10", "--folds", "2"])
-        .args(["--partitions", "2", "--rules", "2,0.1MJ"])
+        .args(["sweep", "calibrate"])
         .arg(&out)
+        .args(["--resamples", "10", "--folds", "2"])
+        .args(["--partitions", "2", "--rules", "2,0.1MJ"])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -525,6 +526,12 @@ fn merge_recounts_objects_from_a_higher_rule_and_refuses_a_lower_one() {
         .arg(&csv)
         .args([
             "--alpha", "0.25", "--beta", "0.3", "--seeds", "3", "--n", "1500",
+        ])
+        .args([
+            "--min-jeans-fraction",
+            "0",
+            "--pressure-calibration",
+            "0.65",
         ])
         .args(["--count-from", "20", "--no-charts", "--out"])
         .arg(&out)
@@ -583,19 +590,41 @@ fn merge_recounts_objects_from_a_higher_rule_and_refuses_a_lower_one() {
     let o = common::larson()
         .args(["sweep", "merge"])
         .arg(&csv)
-        .args(["--alpha", "0.25", "--beta", "0.3", "--seeds", "3", "--n", "1500"])
+        .args([
+            "--alpha", "0.25", "--beta", "0.3", "--seeds", "3", "--n", "1500",
+        ])
+        .args([
+            "--min-jeans-fraction",
+            "0",
+            "--pressure-calibration",
+            "0.65",
+        ])
         .args(["--count-from", "0.05MJ", "--no-charts", "--out"])
         .arg(&jeans)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(String::from_utf8_lossy(&o.stdout).contains("objects of ≥ max(2, 0.05 M_J) particles"));
     let got = sweep::merge(std::slice::from_ref(&jeans)).unwrap();
     let counts: Vec<_> = got
         .iter()
-        .map(|r| (r.object_count, r.object_particles.as_str(), r.min_jeans_fraction))
+        .map(|r| {
+            (
+                r.object_count,
+                r.object_particles.as_str(),
+                r.min_jeans_fraction,
+            )
+        })
         .collect();
-    assert_eq!(counts, [(2, "150;60", 0.05), (1, "30", 0.05), (0, "", 0.05)]);
+    assert_eq!(
+        counts,
+        [(2, "150;60", 0.05), (1, "30", 0.05), (0, "", 0.05)]
+    );
 }
 
 /// `--capture-radius` is part of a row: its runs are the single runs at that

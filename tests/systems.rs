@@ -21,7 +21,7 @@ fn final_state(scene: &str, seed: u64) -> Simulation {
 
 /// Figs. 2–5's parameters, seeds 1–4 (16 runs): the share of runs that end
 /// with at least one bound pair of objects, and with a hierarchy (a bound
-/// system of three or more). Measured: 16 of 16 end with a binary, 15 of 16
+/// system of three or more). Measured: 16 of 16 end with a binary, 13 of 16
 /// with a hierarchy ("frequently obtained": yes). Held to at least 3/4 and
 /// 5/8.
 #[test]
@@ -81,7 +81,10 @@ fn the_fig6_spectrum_pooled_over_seeds_against_the_papers_bins() {
             p.from, p.to, p.mean, p.sd, paper.2
         );
     }
-    eprintln!("truncated x = {x:.3} ± {:.3}, untruncated {untruncated:.3}", boot.sd);
+    eprintln!(
+        "truncated x = {x:.3} ± {:.3}, untruncated {untruncated:.3}",
+        boot.sd
+    );
     for (p, (lo, hi)) in pairs.iter().zip([(19.0, 47.0), (3.0, 51.0), (52.0, 144.0)]) {
         assert!(
             (lo..=hi).contains(&p.mean),
@@ -210,11 +213,11 @@ fn a_hierarchical_triple_with_an_eccentric_outer_orbit_is_mardling_aarseth_stabl
         })
         .unwrap_or_else(|| panic!("no triple 10 + 83 + 26 in {systems:?}"));
     let margin = triple.stability.unwrap();
-    eprintln!("fig3's triple: e_out {:.2}, margin {margin:.3}", triple.eccentricity);
-    assert!((1.0..1.4).contains(&margin), "margin {margin}");
-    assert_eq!(
-        larson::analysis::systems::stable_throughout(&systems)
-            [systems.iter().position(|s| s == triple).unwrap()],
-        true
+    eprintln!(
+        "fig3's triple: e_out {:.2}, margin {margin:.3}",
+        triple.eccentricity
     );
+    assert!((1.0..1.4).contains(&margin), "margin {margin}");
+    let at = systems.iter().position(|s| s == triple).unwrap();
+    assert!(larson::analysis::systems::stable_throughout(&systems)[at]);
 }

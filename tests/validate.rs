@@ -144,11 +144,12 @@ fn isothermal_collapse_develops_rho_proportional_to_r_to_the_minus_two() {
     assert_passes(&check("density-slope"));
 }
 
-/// Known FAIL: the median over runs of fig1's parameters of each disc's
-/// z_rms / R_rms, its members rotating about the disc axis within a slab, is
-/// 0.28 at seeds 1-8 (8 discs, 50 members) and 0.275 at `larson validate`'s
-/// 48 seeds (quartiles 0.21-0.32; 2 of 42 discs at or below Larson's 0.10):
-/// above 1.2 alpha beta = 0.08 and the 0.2 limit.
+/// Known FAIL at the default: the median over runs of fig1's parameters of
+/// each disc's H / R_d (the sech² sheet's scale height from the members'
+/// z_rms over their largest radius; the members rotate about the disc axis
+/// within a slab) is 0.22 at seeds 1-8 (5 discs, 31 members) and 0.201 at
+/// `larson validate`'s 48 seeds: above 1.2 alpha beta = 0.08 and, just, the
+/// 0.2 limit.
 #[test]
 fn fig1_disc_is_thicker_than_a_tenth_of_its_diameter() {
     let r = check("disc-thickness");
@@ -164,11 +165,25 @@ fn fig1_disc_is_thicker_than_a_tenth_of_its_diameter() {
     );
 }
 
-/// Pooled median over seeds 1-8 (50 disc particles, 33 absorbed): 66; seeds
-/// 9-16 give 30 and seeds 1-16 47, all within 25-100.
+/// Known FAIL at the default f = 0.58: more than half of the disc sample is
+/// never absorbed by 10 t_ff (17 of 40 absorbed at seeds 1-8, 39 of 90 at
+/// `larson validate`'s 16 seeds), so the median Omega t_in is only bounded
+/// below (45.8 and 41.5): consistent with the paper's ≈ 50, not measured.
+/// The check says so rather than give a number.
 #[test]
-fn disc_particles_spiral_in_with_a_reynolds_number_of_about_fifty() {
-    assert_passes(&check("reynolds-number"));
+fn disc_particles_spiral_in_too_slowly_for_the_median_to_be_measured() {
+    let r = check("reynolds-number");
+    assert!(
+        !r.passed && r.detail.contains("only bounded below"),
+        "it is measured now: update docs/checks.md and this test: {}",
+        r.detail
+    );
+    assert!(
+        r.measured >= r.accepted.0,
+        "bound {}: {}",
+        r.measured,
+        r.detail
+    );
 }
 
 #[test]

@@ -83,7 +83,7 @@ def test_the_rrd_holds_the_object_count_larson_inspect_reports(recordings):
     rrd, _ = recordings
     step, t, objects = at(summary_rrd(rrd), T)
     expected = inspect(rrd, T)
-    assert objects >= 1, "fig2 holds objects by 3.0 t_ff (its first forms at 2.54)"
+    assert objects >= 1, "fig2 holds an object by 3.0 t_ff (its first forms at 2.03)"
     assert (step, objects) == (expected["step"], expected["object_count"])
     assert t == expected["time_tff"]
 

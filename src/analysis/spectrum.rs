@@ -467,7 +467,9 @@ mod tests {
     /// m_min..=m_max, by inverting its cumulative distribution (written
     /// here from the definition, not from the module's sampler).
     fn draw_truncated(x: f64, m_min: u32, m_max: u32, n: usize, seed: u64) -> Vec<u32> {
-        let w: Vec<f64> = (m_min..=m_max).map(|k| (k as f64).powf(-(1.0 + x))).collect();
+        let w: Vec<f64> = (m_min..=m_max)
+            .map(|k| (k as f64).powf(-(1.0 + x)))
+            .collect();
         let z: f64 = w.iter().sum();
         let mut cdf = Vec::new();
         let mut acc = 0.0;
@@ -505,7 +507,10 @@ mod tests {
             let untruncated = spectrum(&counts, 4).untruncated_exponent.unwrap();
             let truncated = fit_truncated(&counts, 4, 150).unwrap();
             let se = untruncated / (counts.len() as f64).sqrt();
-            assert!(untruncated - x > 5.0 * se, "x = {x}: untruncated {untruncated}");
+            assert!(
+                untruncated - x > 5.0 * se,
+                "x = {x}: untruncated {untruncated}"
+            );
             assert!((truncated - x).abs() < untruncated - x, "x = {x}");
         }
     }
@@ -550,7 +555,10 @@ mod tests {
         let a = bootstrap_runs(&alike, 4, 150, 200, 1).unwrap();
         let b = bootstrap_runs(&apart, 4, 150, 200, 1).unwrap();
         assert!(a.sd < 1e-9, "{a:?}");
-        assert_eq!(bootstrap_runs(&apart[..MIN_BOOTSTRAP_RUNS - 1], 4, 150, 200, 1), None);
+        assert_eq!(
+            bootstrap_runs(&apart[..MIN_BOOTSTRAP_RUNS - 1], 4, 150, 200, 1),
+            None
+        );
         assert!(b.sd > 0.05 && b.interval.0 < b.interval.1, "{b:?}");
     }
 

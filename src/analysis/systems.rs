@@ -616,9 +616,9 @@ mod tests {
     /// The critical a_out / a_in of Mardling & Aarseth (2001) eq. 90, written
     /// from the paper's equation (pericentre form), not from the code.
     fn ma01_critical_ratio(q_out: f64, e_out: f64, i_deg: f64) -> f64 {
-        let rp_over_ain =
-            2.8 * ((1.0 + q_out) * (1.0 + e_out) / (1.0 - e_out).sqrt()).powf(2.0 / 5.0)
-                * (1.0 - 0.3 * i_deg / 180.0);
+        let rp_over_ain = 2.8
+            * ((1.0 + q_out) * (1.0 + e_out) / (1.0 - e_out).sqrt()).powf(2.0 / 5.0)
+            * (1.0 - 0.3 * i_deg / 180.0);
         rp_over_ain / (1.0 - e_out)
     }
 
@@ -630,16 +630,25 @@ mod tests {
         assert!((ten - 9.98).abs() < 0.01, "{ten}");
         assert!((mardling_aarseth(1.0, ten, 0.5, 1.0, 0.0) - 1.0).abs() < 1e-12);
         // The semi-major-axis form agrees with the pericentre form.
-        for (q, e) in [(0.1f64, 0.0f64), (0.5, 0.3), (1.0, 0.5), (2.0, 0.7), (5.0, 0.9)] {
-            let a_form = 2.8
-                * (1.0 + q).powf(0.4)
-                * (1.0 + e).powf(0.4)
-                * (1.0 - e).powf(-1.2);
+        for (q, e) in [
+            (0.1f64, 0.0f64),
+            (0.5, 0.3),
+            (1.0, 0.5),
+            (2.0, 0.7),
+            (5.0, 0.9),
+        ] {
+            let a_form = 2.8 * (1.0 + q).powf(0.4) * (1.0 + e).powf(0.4) * (1.0 - e).powf(-1.2);
             assert!((a_form / ma01_critical_ratio(q, e, 0.0) - 1.0).abs() < 1e-12);
             // Just outside the threshold is stable, just inside is not.
             let edge = ma01_critical_ratio(q, e, 0.0);
-            assert!(mardling_aarseth(1.0, 1.01 * edge, e, q, 0.0) > 1.0, "q {q} e {e}");
-            assert!(mardling_aarseth(1.0, 0.99 * edge, e, q, 0.0) < 1.0, "q {q} e {e}");
+            assert!(
+                mardling_aarseth(1.0, 1.01 * edge, e, q, 0.0) > 1.0,
+                "q {q} e {e}"
+            );
+            assert!(
+                mardling_aarseth(1.0, 0.99 * edge, e, q, 0.0) < 1.0,
+                "q {q} e {e}"
+            );
         }
         // Coplanar, circular, equal outer mass: a_out/a_in > 2.8 × 2^0.4 = 3.695.
         assert!((ma01_critical_ratio(1.0, 0.0, 0.0) - 3.695).abs() < 1e-3);

@@ -336,7 +336,9 @@ pub fn spectrum(args: SpectrumArgs) -> anyhow::Result<ExitCode> {
                 let paper = PAPER_FIG6_BINS
                     .iter()
                     .find(|p| p.0 == b.from)
-                    .map_or("none in the paper".to_string(), |p| format!("Larson {:.0}", p.2));
+                    .map_or("none in the paper".to_string(), |p| {
+                        format!("Larson {:.0}", p.2)
+                    });
                 format!("{}–{}: {:.0} ± {:.0} ({paper})", b.from, b.to, b.mean, b.sd)
             })
             .collect();

@@ -483,7 +483,11 @@ mod tests {
         for (h, r_d) in [(0.016, 0.2), (0.024, 0.16)] {
             let d = rotating_disc(&sheet(h, r_d, 2000)).unwrap();
             let got = d.scale_height_over_radius();
-            assert!((got / (h / r_d) - 1.0).abs() < 0.03, "H/R_d {}: {got}", h / r_d);
+            assert!(
+                (got / (h / r_d) - 1.0).abs() < 0.03,
+                "H/R_d {}: {got}",
+                h / r_d
+            );
             // The rms ratio of the same disc reads higher: z_rms / R_rms =
             // (π/√12) H / (R_d/√2) ≈ 1.28 H / R_d.
             let rms = d.z_rms / d.r_rms;

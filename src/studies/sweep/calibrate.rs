@@ -349,7 +349,11 @@ fn score(
     for (c, (l1, l2, _)) in scan.cells.iter().enumerate() {
         let n = pick[c].len() as f64;
         let objects = pick[c].iter().map(|&i| out[fi][c][i].objects).sum::<f64>() / n;
-        let largest = pick[c].iter().map(|&i| out[fi][c][i].largest_pct).sum::<f64>() / n;
+        let largest = pick[c]
+            .iter()
+            .map(|&i| out[fi][c][i].largest_pct)
+            .sum::<f64>()
+            / n;
         let d1 = (objects - l1) / tol1(*l1);
         let d2 = (largest - l2) / TOL2;
         s += match tables {
@@ -533,7 +537,10 @@ pub fn calibrate(
             ));
         }
     }
-    for (flag, v) in [("--resamples", effort.resamples), ("--partitions", effort.partitions)] {
+    for (flag, v) in [
+        ("--resamples", effort.resamples),
+        ("--partitions", effort.partitions),
+    ] {
         if v == 0 || v > MAX_RESAMPLES {
             return Err(Error::invalid(flag, v, format!("1 to {MAX_RESAMPLES}")));
         }
@@ -614,7 +621,16 @@ pub fn calibrate(
             let held: Vec<f64> = trained
                 .iter()
                 .zip(&outcomes)
-                .map(|(fit, out)| score(&scan, out, nearest_index(&scan.fs, fit.f), &test, Tables::Both).0)
+                .map(|(fit, out)| {
+                    score(
+                        &scan,
+                        out,
+                        nearest_index(&scan.fs, fit.f),
+                        &test,
+                        Tables::Both,
+                    )
+                    .0
+                })
                 .collect();
             for (sum, h) in sums.iter_mut().zip(&held) {
                 *sum += h;
@@ -655,7 +671,11 @@ pub fn calibrate(
         })
         .collect();
     let best_k = (0..rules.len())
-        .min_by(|&a, &b| reports[a].out_of_sample.total_cmp(&reports[b].out_of_sample))
+        .min_by(|&a, &b| {
+            reports[a]
+                .out_of_sample
+                .total_cmp(&reports[b].out_of_sample)
+        })
         .unwrap_or(0);
     let best = fits[best_k].clone();
     let best_out = &outcomes[best_k];
@@ -686,7 +706,9 @@ pub fn calibrate(
     fstars.sort_by(f64::total_cmp);
     let f_leave_one_out = (scan.fs.len() >= 4).then(|| {
         let loo: Vec<f64> = (0..scan.fs.len())
-            .map(|skip| fit_rule_without(&scan, best_out, best.rule, &all, Some(skip), Tables::Both).f)
+            .map(|skip| {
+                fit_rule_without(&scan, best_out, best.rule, &all, Some(skip), Tables::Both).f
+            })
             .collect();
         (
             loo.iter().copied().fold(f64::INFINITY, f64::min),
@@ -701,8 +723,11 @@ pub fn calibrate(
         .expect("a scanned point");
     let noise_floor = noise_floor(&scan, &best_out[nearest_fi]);
     if let Some(h) = holdout {
-        let used: std::collections::BTreeSet<u64> =
-            scan.cells.iter().flat_map(|c| c.2.iter().copied()).collect();
+        let used: std::collections::BTreeSet<u64> = scan
+            .cells
+            .iter()
+            .flat_map(|c| c.2.iter().copied())
+            .collect();
         if let Some(r) = h.iter().find(|r| used.contains(&r.seed)) {
             return Err(Error::invalid(
                 "--holdout",
@@ -769,11 +794,16 @@ fn noise_floor(scan: &Scan, at_f: &[Vec<Outcome>]) -> Vec<(usize, f64)> {
 
 /// A rule scored on a second sweep's rows (one f, any seeds).
 fn score_holdout(rows: &[Row], rule: CountingRule, source: &Path) -> Result<Holdout> {
-    let bad = |message: String| Error::SweepCsv {
+    let bad = |message: String| {
+        Error::SweepCsv {
         path: source.to_path_buf(),
         message: format!("not a holdout sweep: {message} (a holdout is the rows of one f on seeds the scan did not use)"),
+    }
     };
-    let f = rows.first().ok_or_else(|| bad("no rows".into()))?.pressure_calibration;
+    let f = rows
+        .first()
+        .ok_or_else(|| bad("no rows".into()))?
+        .pressure_calibration;
     if rows.iter().any(|r| r.pressure_calibration != f) {
         return Err(bad("rows of more than one f".into()));
     }
@@ -852,7 +882,11 @@ pub fn markdown(c: &Calibration) -> String {
             "| {} | {:.3}{} | {:.3} | {:.3} ± {:.3} | {:.3} | {:.3} |\n",
             f.rule,
             f.f,
-            if f.at_edge { " (scan's edge: a bound)" } else { "" },
+            if f.at_edge {
+                " (scan's edge: a bound)"
+            } else {
+                ""
+            },
             f.score,
             r.out_of_sample,
             r.out_of_sample_sd,
@@ -907,9 +941,7 @@ pub fn markdown(c: &Calibration) -> String {
         let misses: Vec<String> = h
             .misses
             .iter()
-            .map(|(a, b, t, ours, l)| {
-                format!("T{t} alpha {a}, beta {b}: {ours:.1} against {l}")
-            })
+            .map(|(a, b, t, ours, l)| format!("T{t} alpha {a}, beta {b}: {ours:.1} against {l}"))
             .collect();
         out.push_str(&format!(
             "holdout, rule {} at f = {} on seeds {}–{} ({} seeds): S = {:.3}, Table 1 within target {}/{}, Table 2 {}/{}{}\n",
@@ -1049,9 +1081,17 @@ mod tests {
             calibrate(&synthetic(), Path::new("scan.csv"), &RULES, effort(), None).unwrap()
         );
         // Out of sample the rule the scan was made with scores better.
-        assert!(c.rules[0].out_of_sample < c.rules[1].out_of_sample, "{}", markdown(&c));
+        assert!(
+            c.rules[0].out_of_sample < c.rules[1].out_of_sample,
+            "{}",
+            markdown(&c)
+        );
         // Both tables want the same f here: Table 2 does not move with f.
-        assert!((c.rules[0].f_table1 - 0.65).abs() < 0.02, "{:?}", c.rules[0]);
+        assert!(
+            (c.rules[0].f_table1 - 0.65).abs() < 0.02,
+            "{:?}",
+            c.rules[0]
+        );
     }
 
     const RULES: [CountingRule; 2] = [CountingRule::Particles(2), CountingRule::Particles(3)];
@@ -1086,23 +1126,41 @@ mod tests {
             }
         }
         let c = calibrate(&rows, Path::new("scan.csv"), &RULES, effort(), None).unwrap();
-        assert_eq!(c.chosen.rule, CountingRule::Particles(3), "{}", markdown(&c));
+        assert_eq!(
+            c.chosen.rule,
+            CountingRule::Particles(3),
+            "{}",
+            markdown(&c)
+        );
         assert!(c.rules[1].out_of_sample < c.rules[0].out_of_sample);
         // The noise floor of exact counts is Table 2's alone: zero here.
-        assert!(c.noise_floor.iter().all(|(_, s)| *s < 1e-12), "{:?}", c.noise_floor);
+        assert!(
+            c.noise_floor.iter().all(|(_, s)| *s < 1e-12),
+            "{:?}",
+            c.noise_floor
+        );
         // A holdout sweep at one f: scored per rule, with its misses named.
         let held: Vec<Row> = rows
             .iter()
             .filter(|r| r.pressure_calibration == 0.65)
             .cloned()
-            .map(|r| Row { seed: r.seed + 100, ..r })
+            .map(|r| Row {
+                seed: r.seed + 100,
+                ..r
+            })
             .collect();
         let c = calibrate(&rows, Path::new("scan.csv"), &RULES, effort(), Some(&held)).unwrap();
         assert_eq!(c.holdout.len(), 2);
         // Seeds the fit used are no holdout.
-        let e = calibrate(&rows, Path::new("scan.csv"), &RULES, effort(), Some(&rows[..40]))
-            .unwrap_err()
-            .to_string();
+        let e = calibrate(
+            &rows,
+            Path::new("scan.csv"),
+            &RULES,
+            effort(),
+            Some(&rows[..40]),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("--holdout") && e.contains("seed 1"), "{e}");
         assert_eq!(c.holdout[1].table1_within, c.holdout[1].cells);
         assert!(c.holdout[0].score > c.holdout[1].score);
@@ -1137,7 +1195,10 @@ mod tests {
             &synthetic(),
             Path::new("scan.csv"),
             &RULES,
-            Effort { folds: 7, ..effort() },
+            Effort {
+                folds: 7,
+                ..effort()
+            },
             None,
         )
         .unwrap_err()

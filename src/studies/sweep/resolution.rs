@@ -302,7 +302,9 @@ pub fn markdown(r: &Resolution) -> String {
         out.push_str(&line("object count", &cmp.objects, ""));
         out.push_str(&line("largest share", &cmp.largest, " points"));
         let zs = |v: Option<f64>| v.map_or("-".to_string(), |z| format!("{z:+.1}"));
-        out.push_str("\n| α | β | Δ objects | z | Δ largest (points) | z |\n|---|---|---|---|---|---|\n");
+        out.push_str(
+            "\n| α | β | Δ objects | z | Δ largest (points) | z |\n|---|---|---|---|---|---|\n",
+        );
         for c in &cmp.cells {
             out.push_str(&format!(
                 "| {} | {} | {:+.2} | {} | {:+.1} | {} |\n",

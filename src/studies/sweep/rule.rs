@@ -138,7 +138,18 @@ mod tests {
         assert_eq!("3".parse(), Ok(CountingRule::Particles(3)));
         assert_eq!("0.1MJ".parse(), Ok(CountingRule::Jeans(0.1)));
         assert_eq!("0.25mj".parse(), Ok(CountingRule::Jeans(0.25)));
-        for bad in ["0", "1", "-2", "x", "0MJ", "-0.1MJ", "NaNMJ", "infMJ", "11MJ", "4294967296"] {
+        for bad in [
+            "0",
+            "1",
+            "-2",
+            "x",
+            "0MJ",
+            "-0.1MJ",
+            "NaNMJ",
+            "infMJ",
+            "11MJ",
+            "4294967296",
+        ] {
             let e = bad.parse::<CountingRule>().unwrap_err();
             assert!(e.contains(bad) && e.contains("0.1MJ"), "{e}");
         }
