@@ -1435,6 +1435,41 @@ fn spectrum_pools_recordings_into_bins_that_hold_every_particle() {
     assert_eq!(mass, 300, "two runs of 150 particles, every one in a bin");
     assert_eq!(bins[0]["from"], 1);
     assert_eq!(json["recordings"].as_array().unwrap().len(), 2);
+    // The truncated fit's upper mass is the cloud's; two runs are too few to
+    // resample, so there is no bootstrap error.
+    assert_eq!(json["fit_to"], 150);
+    assert!(json["exponent_bootstrap_runs"].is_null());
+    // With a chart, --json still prints JSON alone: the chart's path goes to stderr.
+    let prefix = dir.path().join("chart");
+    let charted = larson()
+        .arg("spectrum")
+        .args(&files)
+        .arg("--json")
+        .arg("--prefix")
+        .arg(&prefix)
+        .output()
+        .unwrap();
+    assert!(charted.status.success());
+    let text = String::from_utf8_lossy(&charted.stdout);
+    assert!(
+        serde_json::from_str::<serde_json::Value>(&text).is_ok(),
+        "{text}"
+    );
+    assert!(String::from_utf8_lossy(&charted.stderr).contains("chart: "));
+    assert!(prefix.with_extension("svg").exists());
+    // An upper mass at or below the lower is refused, naming both.
+    let bad = larson()
+        .arg("spectrum")
+        .args(&files)
+        .args(["--fit-from", "8", "--fit-to", "8"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        stderr.contains("--fit-to = 8 is not accepted") && stderr.contains("--fit-from = 8"),
+        "{stderr}"
+    );
     // A file that is not there is named.
     let missing = larson()
         .arg("spectrum")
