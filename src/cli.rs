@@ -88,7 +88,7 @@ pub struct ValidateArgs {
     /// Deprecated spelling of --n.
     #[arg(long, value_name = "N", hide = true)]
     pub particles: Option<usize>,
-    /// The pressure calibration factor f in every check's runs, 0 < F <= 5 [default: 0.65, as `larson run`].
+    /// The pressure calibration factor f in every check's runs, 0 < F <= 5 [default: 0.58, as `larson run`].
     #[arg(long, value_name = "F")]
     pub pressure_calibration: Option<f64>,
     /// In every check's runs: which neighbour pairs push: `union` (every body's k nearest, each pair
@@ -673,7 +673,7 @@ pub struct RunArgs {
     /// accepted (0, 1]].
     #[arg(long)]
     pub epsilon: Option<f64>,
-    /// Factor between the virial C² and the applied C² [default: 0.65].
+    /// Factor between the virial C² and the applied C² [default: 0.58].
     #[arg(long)]
     pub pressure_calibration: Option<f64>,
     /// Which neighbour pairs push: `union` (every body's k nearest, each pair

@@ -33,8 +33,9 @@
 //! and its p-value by parametric bootstrap: synthetic samples of the same
 //! size drawn from the fitted model, each refitted and its own D measured;
 //! p is the fraction with D at least the data's. p < 0.1 rejects the power
-//! law (Clauset et al.'s threshold). The draws are independent objects, so
-//! p is optimistic where objects cluster by run.
+//! law (Clauset et al.'s threshold). The draws are independent objects: if
+//! the objects of one run were correlated, the real spread of D would be
+//! wider than these draws', and p would come out too small.
 //!
 //! **The untruncated estimate** ([`spectrum`]'s `untruncated_exponent`),
 //! Clauset et al.'s eq. 3.7 in its continuous approximation,
@@ -165,7 +166,8 @@ pub const EXPONENT_RANGE: (f64, f64) = (-10.0, 20.0);
 
 /// The maximum-likelihood exponent (module docs) of the counts in
 /// `m_min..=m_max` (counts outside are left out), or `None` with fewer than
-/// two such objects, all of one mass, or a root outside [`EXPONENT_RANGE`].
+/// two such objects, all of them at m_min or all at m_max (the estimate
+/// diverges), or a root outside [`EXPONENT_RANGE`].
 pub fn fit_truncated(counts: &[u32], m_min: u32, m_max: u32) -> Option<f64> {
     if m_min == 0 || m_max <= m_min {
         return None;
@@ -179,7 +181,9 @@ pub fn fit_truncated(counts: &[u32], m_min: u32, m_max: u32) -> Option<f64> {
 }
 
 fn fit_support(support: &Support, inside: &[u32]) -> Option<f64> {
-    if inside.len() < 2 || inside.iter().all(|&c| c == inside[0]) {
+    // (All of one interior mass has a finite estimate; all at m_min or all
+    // at m_max has none, and the bracket below refuses it.)
+    if inside.len() < 2 {
         return None;
     }
     let target = inside.iter().map(|&c| (c as f64).ln()).sum::<f64>() / inside.len() as f64;
@@ -268,8 +272,9 @@ pub fn goodness_of_fit(
                 support.m_min + k as u32
             })
             .collect();
-        // A sample that cannot be fitted (all one mass) is as far from a
-        // power law as can be: it counts as at least the data's distance.
+        // A sample that cannot be fitted (all at one end of the range) is as
+        // far from a power law as can be: it counts as at least the data's
+        // distance.
         let far = match fit_support(&support, &draw) {
             Some(xs) => ks_distance(&support, &draw, xs) >= observed,
             None => true,
@@ -563,8 +568,11 @@ mod tests {
     }
 
     #[test]
-    fn a_fit_needs_two_distinct_masses_inside_its_range() {
-        assert_eq!(fit_truncated(&[5, 5, 5], 4, 150), None);
+    fn a_fit_needs_two_masses_inside_its_range_not_all_at_one_end() {
+        assert_eq!(fit_truncated(&[4, 4, 4], 4, 150), None);
+        assert_eq!(fit_truncated(&[150, 150], 4, 150), None);
+        // All of one interior mass: the law whose mean ln k is ln 5.
+        assert!(fit_truncated(&[5, 5, 5], 4, 150).is_some_and(|x| x > 1.0));
         assert_eq!(fit_truncated(&[2, 3, 200], 4, 150), None);
         assert!(fit_truncated(&[4, 9], 4, 150).is_some());
         assert_eq!(fit_truncated(&[4, 9], 4, 4), None);

@@ -42,7 +42,7 @@
 //! all. Expected: H / R_d ≈ 1.2 αβ, which is 0.080 at fig1's αβ = 0.0665
 //! (the paper: ≈ 10 %); accepted 0.05 – 0.2. The measured median is in
 //! docs/checks.md. The detail gives the members' vertical velocity
-//! dispersion in the disc frame (σ_z ≈ 1.8 c): supersonic, so the thickness
+//! dispersion in the disc frame (σ_z ≈ 2 c): supersonic, so the thickness
 //! is kinematic.
 //!
 //! **Reynolds number.** With t_in ~ r²/ν the spiral-in time from radius r and

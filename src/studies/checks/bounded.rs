@@ -8,7 +8,7 @@
 //! ([`crate::physics::wall`]), at rest, with pressure and viscosity on and gravity off
 //! (a gas in a box), no merging. C² is calibrated exactly as in every run:
 //! C² = f × α|W0| / Σ μ_ij on the initial neighbour pairs (f = the global
-//! 0.65 unless `--pressure-calibration` says otherwise, α = 0.25; W0 is the
+//! 0.58 unless `--pressure-calibration` says otherwise, α = 0.25; W0 is the
 //! configuration's gravitational energy, used only to set the scale of C²).
 //!
 //! **The sound speed c.** The one every run uses: α|W0| = (3/2) M c², the

@@ -21,7 +21,6 @@
 //! parabola through three neighbours would follow the noise). If the vertex
 //! falls outside the scan, or S has no minimum, f* is the lowest point,
 //! reported as at the scan's edge: extend the scan.
-//! The chosen pair is the rule with the lower S(f*).
 //!
 //! **The uncertainty of f** by the bootstrap over seeds: each resample draws,
 //! per cell, as many seeds as the cell has, with replacement, the same seeds
@@ -38,10 +37,13 @@
 //! fitted on the other folds and the held-out fold's S is taken at the
 //! scanned f nearest that f*. The mean over the folds is one partition's
 //! out-of-sample S; it is averaged over `partitions` random partitions
-//! (seeded), and the spread over partitions reported. The whole procedure
-//! (choose the rule with the lowest training S(f*), then its f*) is scored
-//! the same way. **The chosen rule is the one with the lowest out-of-sample
-//! S**, its f* fitted on every seed. A second sweep on other seeds at one f
+//! (seeded), and the spread over partitions reported (a spread over ways of
+//! splitting the same seeds, not a sampling error). **The chosen rule is the
+//! one with the lowest out-of-sample S**, its f* fitted on every seed. That
+//! minimum over rules is itself optimistic, so the whole procedure is also
+//! scored nested: in each outer fold the rule is chosen by an inner
+//! out-of-sample score on the training seeds alone, its f fitted on them,
+//! and the pair scored on the held-out fold. A second sweep on other seeds at one f
 //! (`holdout`) is scored on its own: S and the cells within target for each
 //! rule, with the cells that miss named.
 //!
@@ -54,7 +56,9 @@
 //! over n seeds and Larson's over k runs differ by chance alone with
 //! E[(ours − Larson's)²] = σ² (1/n + 1/k); averaged over the cells in units
 //! of tol², that is the floor for k = 2 … 5 (the paper says only that "most
-//! entries are averages of several calculations").
+//! entries are averages of several calculations"). It is given for n = every
+//! seed of a cell (what a holdout of as many seeds is compared with) and for
+//! n = one fold's seeds (what the out-of-sample S is compared with).
 
 use std::path::Path;
 
@@ -132,7 +136,8 @@ pub struct Calibration {
     pub points: Vec<Point>,
     /// The fit per rule.
     pub fits: Vec<RuleFit>,
-    /// The chosen pair: the rule with the lowest S(f*).
+    /// The chosen pair: the rule with the lowest out-of-sample S, its f*
+    /// on every seed.
     pub chosen: RuleFit,
     /// Bootstrap resamples.
     pub resamples: usize,
@@ -159,9 +164,13 @@ pub struct Calibration {
     pub folds: usize,
     /// Random partitions averaged.
     pub partitions: usize,
-    /// The noise floor (module docs) for Larson's entries averaging k runs:
-    /// (k, S).
+    /// The noise floor (module docs) of a mean over each cell's seeds, for
+    /// Larson's entries averaging k runs: (k, S). The floor a holdout of as
+    /// many seeds is compared with.
     pub noise_floor: Vec<(usize, f64)>,
+    /// The same for a mean over one fold's seeds (a K-th of them): the floor
+    /// the out-of-sample S is compared with.
+    pub noise_floor_fold: Vec<(usize, f64)>,
     /// Each rule scored on a second sweep's seeds, if given.
     pub holdout: Vec<Holdout>,
 }
@@ -177,8 +186,12 @@ pub struct RuleReport {
     pub out_of_sample_sd: f64,
     /// f* fitted to Table 1 alone.
     pub f_table1: f64,
+    /// It is the scan's edge (a bound, not a fit).
+    pub f_table1_at_edge: bool,
     /// f* fitted to Table 2 alone.
     pub f_table2: f64,
+    /// It is the scan's edge.
+    pub f_table2_at_edge: bool,
 }
 
 /// A rule scored on a second sweep at one f (seeds the fit never used).
@@ -446,13 +459,7 @@ fn fit_rule_without(
     skip: Option<usize>,
     tables: Tables,
 ) -> RuleFit {
-    let kept: Vec<usize> = (0..scan.fs.len()).filter(|&i| Some(i) != skip).collect();
-    let xs: Vec<f64> = kept.iter().map(|&fi| scan.fs[fi]).collect();
-    let ys: Vec<f64> = kept
-        .iter()
-        .map(|&fi| score(scan, out, fi, pick, tables).0)
-        .collect();
-    let (f, score, at_edge) = vertex(&xs, &ys);
+    let (f, score, at_edge) = fit_vertex(scan, out, pick, skip, tables);
     RuleFit {
         rule,
         f,
@@ -461,11 +468,97 @@ fn fit_rule_without(
     }
 }
 
+/// The parabola's vertex (f*, S(f*), at the scan's edge) of one rule's
+/// outcomes, seeds `pick`, with the scanned f of index `skip` left out.
+fn fit_vertex(
+    scan: &Scan,
+    out: &Outcomes,
+    pick: &[Vec<usize>],
+    skip: Option<usize>,
+    tables: Tables,
+) -> (f64, f64, bool) {
+    let kept: Vec<usize> = (0..scan.fs.len()).filter(|&i| Some(i) != skip).collect();
+    let xs: Vec<f64> = kept.iter().map(|&fi| scan.fs[fi]).collect();
+    let ys: Vec<f64> = kept
+        .iter()
+        .map(|&fi| score(scan, out, fi, pick, tables).0)
+        .collect();
+    vertex(&xs, &ys)
+}
+
 /// The index of the scanned f nearest `f`.
 fn nearest_index(fs: &[f64], f: f64) -> usize {
     (0..fs.len())
         .min_by(|&a, &b| (fs[a] - f).abs().total_cmp(&(fs[b] - f).abs()))
         .unwrap_or(0)
+}
+
+/// Inner partitions of the nested score of the whole procedure.
+const INNER_PARTITIONS: usize = 5;
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// Each cell's seed indices of `pool`, in a random order.
+fn shuffled(pool: &[Vec<usize>], rng: &mut StdRng) -> Vec<Vec<usize>> {
+    pool.iter()
+        .map(|c| {
+            let mut o = c.clone();
+            for i in (1..o.len()).rev() {
+                o.swap(i, rng.random_range(0..=i));
+            }
+            o
+        })
+        .collect()
+}
+
+/// Fold k of K of each cell's ordered seeds (every K-th from the k-th), or
+/// the rest.
+fn fold(orders: &[Vec<usize>], folds: usize, k: usize, test: bool) -> Vec<Vec<usize>> {
+    orders
+        .iter()
+        .map(|o| {
+            o.iter()
+                .enumerate()
+                .filter(|(i, _)| (i % folds == k) == test)
+                .map(|(_, &s)| s)
+                .collect()
+        })
+        .collect()
+}
+
+/// Each rule's out-of-sample S on the seeds `pool` (per cell): for each of
+/// `partitions` random partitions into `folds` folds, f* fitted on the other
+/// folds and the held-out fold's S taken at the scanned f nearest it,
+/// averaged over the folds. One value per partition, per rule.
+fn out_of_sample(
+    scan: &Scan,
+    outcomes: &[Outcomes],
+    pool: &[Vec<usize>],
+    folds: usize,
+    partitions: usize,
+    rng: &mut StdRng,
+) -> Vec<Vec<f64>> {
+    let mut oos = vec![Vec::with_capacity(partitions); outcomes.len()];
+    for _ in 0..partitions {
+        let orders = shuffled(pool, rng);
+        let mut sums = vec![0.0; outcomes.len()];
+        for k in 0..folds {
+            let (train, test) = (
+                fold(&orders, folds, k, false),
+                fold(&orders, folds, k, true),
+            );
+            for (sum, out) in sums.iter_mut().zip(outcomes) {
+                let (f, _, _) = fit_vertex(scan, out, &train, None, Tables::Both);
+                *sum += score(scan, out, nearest_index(&scan.fs, f), &test, Tables::Both).0;
+            }
+        }
+        for (o, sum) in oos.iter_mut().zip(sums) {
+            o.push(sum / folds as f64);
+        }
+    }
+    oos
 }
 
 fn chosen(fits: &[RuleFit]) -> RuleFit {
@@ -582,68 +675,49 @@ pub fn calibrate(
         .collect();
     let mut rng = StdRng::seed_from_u64(effort.seed);
     // Out of sample: K folds over each cell's seeds, `partitions` times.
-    let mut oos = vec![Vec::with_capacity(effort.partitions); rules.len()];
+    let oos = out_of_sample(
+        &scan,
+        &outcomes,
+        &all,
+        effort.folds,
+        effort.partitions,
+        &mut rng,
+    );
+    // The whole procedure, nested: in each outer fold the rule is chosen by
+    // an inner out-of-sample score on the training seeds alone, its f fitted
+    // on them, and the pair scored on the held-out fold.
+    let inner_folds = (effort.folds - 1).max(2);
     let mut procedure = Vec::with_capacity(effort.partitions);
     for _ in 0..effort.partitions {
-        // One random order of each cell's seeds; fold k takes every K-th.
-        let orders: Vec<Vec<usize>> = scan
-            .cells
-            .iter()
-            .map(|c| {
-                let mut o: Vec<usize> = (0..c.2.len()).collect();
-                for i in (1..o.len()).rev() {
-                    o.swap(i, rng.random_range(0..=i));
-                }
-                o
-            })
-            .collect();
-        let mut sums = vec![0.0; rules.len()];
-        let mut proc_sum = 0.0;
+        let orders = shuffled(&all, &mut rng);
+        let mut sum = 0.0;
         for k in 0..effort.folds {
-            let split = |test: bool| -> Vec<Vec<usize>> {
-                orders
-                    .iter()
-                    .map(|o| {
-                        o.iter()
-                            .enumerate()
-                            .filter(|(i, _)| (i % effort.folds == k) == test)
-                            .map(|(_, &s)| s)
-                            .collect()
-                    })
-                    .collect()
-            };
-            let (train, test) = (split(false), split(true));
-            let trained: Vec<RuleFit> = rules
-                .iter()
-                .zip(&outcomes)
-                .map(|(&r, out)| fit_rule(&scan, out, r, &train))
-                .collect();
-            let held: Vec<f64> = trained
-                .iter()
-                .zip(&outcomes)
-                .map(|(fit, out)| {
-                    score(
-                        &scan,
-                        out,
-                        nearest_index(&scan.fs, fit.f),
-                        &test,
-                        Tables::Both,
-                    )
-                    .0
-                })
-                .collect();
-            for (sum, h) in sums.iter_mut().zip(&held) {
-                *sum += h;
-            }
+            let (train, test) = (
+                fold(&orders, effort.folds, k, false),
+                fold(&orders, effort.folds, k, true),
+            );
+            let inner = out_of_sample(
+                &scan,
+                &outcomes,
+                &train,
+                inner_folds,
+                INNER_PARTITIONS,
+                &mut rng,
+            );
             let pick = (0..rules.len())
-                .min_by(|&a, &b| trained[a].score.total_cmp(&trained[b].score))
+                .min_by(|&a, &b| mean(&inner[a]).total_cmp(&mean(&inner[b])))
                 .unwrap_or(0);
-            proc_sum += held[pick];
+            let fit = fit_rule(&scan, &outcomes[pick], rules[pick], &train);
+            sum += score(
+                &scan,
+                &outcomes[pick],
+                nearest_index(&scan.fs, fit.f),
+                &test,
+                Tables::Both,
+            )
+            .0;
         }
-        for (o, sum) in oos.iter_mut().zip(sums) {
-            o.push(sum / effort.folds as f64);
-        }
-        procedure.push(proc_sum / effort.folds as f64);
+        procedure.push(sum / effort.folds as f64);
     }
     let mean_sd = |v: &[f64]| {
         let n = v.len() as f64;
@@ -661,12 +735,16 @@ pub fn calibrate(
         .zip(&oos)
         .map(|((&rule, out), o)| {
             let (m, sd) = mean_sd(o);
+            let (f1, _, e1) = fit_vertex(&scan, out, &all, None, Tables::One);
+            let (f2, _, e2) = fit_vertex(&scan, out, &all, None, Tables::Two);
             RuleReport {
                 rule,
                 out_of_sample: m,
                 out_of_sample_sd: sd,
-                f_table1: fit_rule_without(&scan, out, rule, &all, None, Tables::One).f,
-                f_table2: fit_rule_without(&scan, out, rule, &all, None, Tables::Two).f,
+                f_table1: f1,
+                f_table1_at_edge: e1,
+                f_table2: f2,
+                f_table2_at_edge: e2,
             }
         })
         .collect();
@@ -721,8 +799,24 @@ pub fn calibrate(
         .find(|p| p.rule == best.rule && p.f == scan.fs[nearest_fi])
         .cloned()
         .expect("a scanned point");
-    let noise_floor = noise_floor(&scan, &best_out[nearest_fi]);
+    let noise_floor_fold = noise_floor(&scan, &best_out[nearest_fi], effort.folds);
+    let noise_floor = noise_floor(&scan, &best_out[nearest_fi], 1);
     if let Some(h) = holdout {
+        let first = &scan.rows[0][0][0];
+        if let Some(r) = h.iter().find(|r| {
+            r.n != first.n
+                || r.neighbours != first.neighbours
+                || r.pair_rule != first.pair_rule
+                || r.merged_pressure != first.merged_pressure
+                || r.capture_radius != first.capture_radius
+                || (r.t_end_tff - first.t_end_tff).abs() > 1e-6
+        }) {
+            return Err(Error::invalid(
+                "--holdout",
+                format!("a row of N = {}, k = {}, t_end {}", r.n, r.neighbours, r.t_end_tff),
+                format!("a sweep of the scan's setup (N = {}, k = {}, t_end {}, the same pair rule, merged pressure and r_c)", first.n, first.neighbours, first.t_end_tff),
+            ));
+        }
         let used: std::collections::BTreeSet<u64> = scan
             .cells
             .iter()
@@ -762,12 +856,14 @@ pub fn calibrate(
         folds: effort.folds,
         partitions: effort.partitions,
         noise_floor,
+        noise_floor_fold,
         holdout,
     })
 }
 
-/// The noise floor (module docs) from one f's outcomes, cells by seeds.
-fn noise_floor(scan: &Scan, at_f: &[Vec<Outcome>]) -> Vec<(usize, f64)> {
+/// The noise floor (module docs) from one f's outcomes, cells by seeds, for
+/// our mean over a `split`-th of each cell's seeds.
+fn noise_floor(scan: &Scan, at_f: &[Vec<Outcome>], split: usize) -> Vec<(usize, f64)> {
     let var = |v: &[f64]| {
         let n = v.len() as f64;
         let m = v.iter().sum::<f64>() / n;
@@ -780,7 +876,7 @@ fn noise_floor(scan: &Scan, at_f: &[Vec<Outcome>]) -> Vec<(usize, f64)> {
                 .iter()
                 .zip(at_f)
                 .map(|((l1, _, seeds), runs)| {
-                    let n = seeds.len() as f64;
+                    let n = (seeds.len() / split).max(1) as f64;
                     let o: Vec<f64> = runs.iter().map(|r| r.objects).collect();
                     let l: Vec<f64> = runs.iter().map(|r| r.largest_pct).collect();
                     let spread = 1.0 / n + 1.0 / k as f64;
@@ -877,25 +973,24 @@ pub fn markdown(c: &Calibration) -> String {
         "\n| rule | f* (both tables) | S(f*) in sample | S out of sample ({}-fold, {} partitions; mean ± sd) | f* Table 1 alone | f* Table 2 alone |\n|---|---|---|---|---|---|\n",
         c.folds, c.partitions
     ));
+    let edge = |e: bool| if e { " (scan's edge: a bound)" } else { "" };
     for (f, r) in c.fits.iter().zip(&c.rules) {
         out.push_str(&format!(
-            "| {} | {:.3}{} | {:.3} | {:.3} ± {:.3} | {:.3} | {:.3} |\n",
+            "| {} | {:.3}{} | {:.3} | {:.3} ± {:.3} | {:.3}{} | {:.3}{} |\n",
             f.rule,
             f.f,
-            if f.at_edge {
-                " (scan's edge: a bound)"
-            } else {
-                ""
-            },
+            edge(f.at_edge),
             f.score,
             r.out_of_sample,
             r.out_of_sample_sd,
             r.f_table1,
-            r.f_table2
+            edge(r.f_table1_at_edge),
+            r.f_table2,
+            edge(r.f_table2_at_edge)
         ));
     }
     out.push_str(&format!(
-        "\nthe whole procedure (rule and f chosen on the training folds) out of sample: S = {:.3} ± {:.3}\n",
+        "\nthe whole procedure out of sample, nested (the rule chosen by an inner score on the training folds, its f fitted on them): S = {:.3} ± {:.3}\n",
         c.procedure_out_of_sample.0, c.procedure_out_of_sample.1
     ));
     let wins: Vec<String> = c
@@ -933,9 +1028,15 @@ pub fn markdown(c: &Calibration) -> String {
         .iter()
         .map(|(k, s)| format!("{s:.3} (k = {k})"))
         .collect();
+    let floor_fold: Vec<String> = c
+        .noise_floor_fold
+        .iter()
+        .map(|(k, s)| format!("{s:.3} (k = {k})"))
+        .collect();
     out.push_str(&format!(
-        "noise floor, the S of a perfect model if each of Larson's entries averages k runs: {}\n",
-        floor.join(", ")
+        "noise floor, the S of a perfect model if each of Larson's entries averages k runs: for a mean over every seed of a cell (a holdout of as many seeds) {}; for one fold's seeds (the out-of-sample S) {}\n",
+        floor.join(", "),
+        floor_fold.join(", ")
     ));
     for h in &c.holdout {
         let misses: Vec<String> = h

@@ -201,7 +201,8 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
                         rule,
                         format!(
                             "a rule counting from at least {} particles at N = {n} (those rows hold bodies of {} or more only)",
-                            r.min_particles, r.min_particles
+                            r.object_min_particles(),
+                            r.object_min_particles()
                         ),
                     )
                 })?;
