@@ -359,3 +359,61 @@ fn compare_finds_no_divergence_in_a_bitwise_branch_and_names_where_another_diver
         !c["only_a"].as_array().unwrap().is_empty() || !c["only_b"].as_array().unwrap().is_empty()
     );
 }
+
+/// A branch never overwrites the recording it branches from, however the
+/// output is spelled: the same name, `./` before it, a symbolic link to it,
+/// or a hard link. Each is refused naming both files, exit 1, and the source
+/// is byte for byte what it was.
+#[test]
+fn a_branch_refuses_an_output_that_is_its_own_source() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rrd, mcap) = (dir.path().join("x.rrd"), dir.path().join("x.mcap"));
+    run_ok(&[
+        "run",
+        "--n",
+        "40",
+        "--t-end",
+        "0.5",
+        "--checkpoint-every",
+        "50",
+        "--no-force-diagnostics",
+        "--out",
+        s(&rrd),
+        "--out",
+        s(&mcap),
+    ]);
+    let link = dir.path().join("link.rrd");
+    std::os::unix::fs::symlink(&rrd, &link).unwrap();
+    let hard = dir.path().join("hard.mcap");
+    std::fs::hard_link(&mcap, &hard).unwrap();
+    let dotted = format!("{}/./x.mcap", dir.path().display());
+    let cases: Vec<(&Path, &str, String)> = vec![
+        (&rrd, "--final-state", s(&rrd).to_string()),
+        (&mcap, "--out", dotted),
+        (&rrd, "--out", s(&link).to_string()),
+        (&mcap, "--out", s(&hard).to_string()),
+    ];
+    for (source, flag, output) in cases {
+        let before = std::fs::read(source).unwrap();
+        let o = common::larson()
+            .args([
+                "run",
+                "--from",
+                s(source),
+                "--at",
+                "0.4",
+                flag,
+                &output,
+                "--quiet",
+            ])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{flag} {output}: {stderr}");
+        assert!(
+            stderr.contains("an output may not overwrite an input") && stderr.contains("--from"),
+            "{stderr}"
+        );
+        assert_eq!(std::fs::read(source).unwrap(), before, "{flag} {output}");
+    }
+}

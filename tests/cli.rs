@@ -1527,3 +1527,56 @@ fn a_full_disk_is_named_with_what_the_recording_still_holds() {
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
 }
+
+/// Two outputs that resolve to one file through a link not yet pointing at
+/// anything are refused, and a second run naming a file the first is
+/// writing is refused while the first holds its lock; the first run's
+/// recording is whole.
+#[test]
+fn outputs_that_are_one_file_by_a_link_or_by_another_run_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (t1, t2) = (dir.path().join("t1.rrd"), dir.path().join("t2.rrd"));
+    std::os::unix::fs::symlink("t1.rrd", &t2).unwrap();
+    let o = larson()
+        .args(["run", "--n", "20", "--t-end", "0.1", "--quiet", "--out"])
+        .arg(&t1)
+        .arg("--out")
+        .arg(&t2)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("are the same file"), "{stderr}");
+    assert!(!t1.exists());
+    // A long first run; the second starts once the first has its file.
+    let same = dir.path().join("same.rrd");
+    let mut first = std::process::Command::new(common::larson_path())
+        .args(["run", "--scene", "fig2", "--quiet", "--out"])
+        .arg(&same)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while std::fs::metadata(&same).map_or(true, |m| m.len() == 0) {
+        assert!(
+            started.elapsed().as_secs() < 60,
+            "the first run never wrote"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let second = larson()
+        .args(["run", "--n", "20", "--t-end", "0.1", "--quiet", "--out"])
+        .arg(&same)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("another larson process is writing this file"),
+        "{stderr}"
+    );
+    assert!(first.wait().unwrap().success());
+    let rec = larson::Recording::open(&same).unwrap();
+    assert!((rec.steps.last().unwrap().time_tff - 4.0).abs() < 1e-9);
+}

@@ -665,3 +665,64 @@ fn a_sweep_at_another_capture_radius_runs_it_and_says_so() {
         default.iter().map(|r| r.steps).collect::<Vec<_>>()
     );
 }
+
+/// `sweep merge --out F` while a `larson sweep --out F` runs is refused
+/// under the sweep's lock, and the sweep's rows are all there when it ends.
+#[test]
+fn merge_into_the_file_a_running_sweep_writes_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let other = dir.path().join("other.csv");
+    run(&SweepSpec { seeds: 1, ..tiny() }, &other, 1);
+    let target = dir.path().join("target.csv");
+    let mut sweep = std::process::Command::new(common::larson_path())
+        .args([
+            "sweep", "--alpha", "0.25,0.1", "--beta", "0.3", "--seeds", "3",
+        ])
+        .args([
+            "--t-end",
+            "1.5",
+            "--threads",
+            "1",
+            "--quiet",
+            "--no-charts",
+            "--out",
+        ])
+        .arg(&target)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while std::fs::metadata(&target).map_or(true, |m| m.len() == 0) {
+        assert!(
+            started.elapsed().as_secs() < 60,
+            "the sweep never opened its file"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let o = common::larson()
+        .args(["sweep", "merge"])
+        .arg(&other)
+        .args([
+            "--alpha",
+            "0.25,0.1",
+            "--beta",
+            "0.3",
+            "--seeds",
+            "1",
+            "--no-charts",
+            "--out",
+        ])
+        .arg(&target)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let finished = sweep.wait().unwrap();
+    assert!(finished.success());
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("a larson sweep is writing this file"),
+        "{stderr}"
+    );
+    assert_eq!(sweep::read_rows(&target).unwrap().len(), 8);
+}

@@ -66,9 +66,15 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
 }
 
 /// The file a path names, spelled one way: absolute, `.` and `..` resolved,
-/// links followed as far as the path exists (so `a.rrd`, `./a.rrd` and
-/// `dir/../a.rrd` compare equal before any of them is written).
+/// links followed as far as the path exists, and a link that points at a
+/// file not yet written followed too (so `a.rrd`, `./a.rrd`, `dir/../a.rrd`
+/// and a dangling link to `a.rrd` compare equal before any is written).
 pub(crate) fn canonical(path: &std::path::Path) -> std::path::PathBuf {
+    canonical_within(path, 0)
+}
+
+/// [`canonical`], at most 40 links deep (the kernel's own limit).
+fn canonical_within(path: &std::path::Path, depth: usize) -> std::path::PathBuf {
     if let Ok(p) = std::fs::canonicalize(path) {
         return p;
     }
@@ -83,6 +89,14 @@ pub(crate) fn canonical(path: &std::path::Path) -> std::path::PathBuf {
                 out.pop();
             }
             other => out.push(other),
+        }
+    }
+    // A dangling link: where it points, resolved in turn.
+    if depth < 40 {
+        let is_link = std::fs::symlink_metadata(&out).is_ok_and(|m| m.file_type().is_symlink());
+        if let (true, Ok(target)) = (is_link, std::fs::read_link(&out)) {
+            let base = out.parent().map(|d| d.join(&target)).unwrap_or(target);
+            return canonical_within(&base, depth + 1);
         }
     }
     // The longest existing ancestor, with its links resolved.
@@ -104,12 +118,27 @@ pub(crate) fn canonical(path: &std::path::Path) -> std::path::PathBuf {
     resolved
 }
 
-/// Refuses two outputs that name one file (by [`canonical`] path), before
-/// anything is written: `outputs` are (flag, path).
-pub(crate) fn distinct_outputs(outputs: &[(&str, &std::path::Path)]) -> anyhow::Result<()> {
+/// Whether two paths name one file: the same device and inode when both
+/// exist (so a hard link or a link through a folder is caught), the same
+/// [`canonical`] path otherwise.
+pub(crate) fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => canonical(a) == canonical(b),
+    }
+}
+
+/// Refuses two outputs that name one file ([`same_file`]), and an output
+/// that is one of the inputs, before anything is written: `outputs` and
+/// `inputs` are (flag, path).
+pub(crate) fn distinct_outputs(
+    outputs: &[(&str, &std::path::Path)],
+    inputs: &[(&str, &std::path::Path)],
+) -> anyhow::Result<()> {
     for (i, (flag_a, a)) in outputs.iter().enumerate() {
         for (flag_b, b) in &outputs[i + 1..] {
-            if canonical(a) == canonical(b) {
+            if same_file(a, b) {
                 anyhow::bail!(
                     "{flag_a} {} and {flag_b} {} are the same file: give each output its own path",
                     a.display(),
@@ -117,6 +146,53 @@ pub(crate) fn distinct_outputs(outputs: &[(&str, &std::path::Path)]) -> anyhow::
                 );
             }
         }
+        for (flag_in, input) in inputs {
+            if same_file(a, input) {
+                anyhow::bail!(
+                    "{flag_a} {} is the file {flag_in} {} reads: an output may not overwrite an input; give it another path",
+                    a.display(),
+                    input.display()
+                );
+            }
+        }
     }
     Ok(())
+}
+
+/// Exclusive advisory locks on a run's output files, held while they are
+/// written, so a second `larson run` (or a merge) naming the same file is
+/// refused instead of both writing it. A path that exists and is not a
+/// regular file (a FIFO, a device) is not locked: opening a FIFO would wait
+/// for its reader.
+pub(crate) struct OutputLocks {
+    _files: Vec<std::fs::File>,
+}
+
+/// Takes [`OutputLocks`] on `outputs` (flag, path), creating each file empty
+/// if it is missing (it would be created next anyway) and leaving an
+/// existing one's bytes alone.
+pub(crate) fn lock_outputs(outputs: &[(&str, &std::path::Path)]) -> anyhow::Result<OutputLocks> {
+    let mut files = Vec::new();
+    for (flag, path) in outputs {
+        if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+            continue;
+        }
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path)
+            .map_err(|e| anyhow::anyhow!("{flag} {}: cannot open: {e}", path.display()))?;
+        match file.try_lock() {
+            Ok(()) => files.push(file),
+            Err(std::fs::TryLockError::WouldBlock) => anyhow::bail!(
+                "{flag} {}: another larson process is writing this file (it holds its lock): wait for it to finish, or give this output another path",
+                path.display()
+            ),
+            Err(std::fs::TryLockError::Error(e)) => {
+                anyhow::bail!("{flag} {}: cannot lock: {e}", path.display())
+            }
+        }
+    }
+    Ok(OutputLocks { _files: files })
 }

@@ -213,7 +213,16 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     if let Some(path) = &args.final_state {
         outputs.push(("--final-state", path.as_path()));
     }
-    crate::commands::distinct_outputs(&outputs)?;
+    // No output may be a file this run reads: the recording it branches
+    // from, or its initial conditions.
+    let mut inputs: Vec<(&str, &std::path::Path)> = Vec::new();
+    if let Some(path) = &args.from {
+        inputs.push(("--from", path.as_path()));
+    }
+    if let Some(path) = &args.ic {
+        inputs.push(("--ic", path.as_path()));
+    }
+    crate::commands::distinct_outputs(&outputs, &inputs)?;
     let options = RecordOptions {
         log_every: args.log_every,
         log_dt_tff: args.log_dt,
@@ -245,6 +254,11 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
         Some(cp) => Simulation::from_checkpoint(cp, plan.params.clone())?,
         None => Simulation::new(plan.params.clone(), plan.ic)?,
     };
+    // Held until the run ends: a second run naming one of these files is
+    // refused rather than writing it too.
+    let locked: Vec<(&str, &std::path::Path)> =
+        args.out.iter().map(|p| ("--out", p.as_path())).collect();
+    let _locks = crate::commands::lock_outputs(&locked)?;
     let mut recorders: Vec<Box<dyn Observer>> = Vec::new();
     for path in &args.out {
         match record::create(path, &plan.label, options) {

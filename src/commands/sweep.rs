@@ -204,6 +204,31 @@ fn csv_files(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// Writes `text` to `out` under the sweep CSV's own lock, so a merge never
+/// replaces a file a running `larson sweep` is appending to (that sweep's
+/// rows would be lost).
+fn write_locked(out: &Path, text: &str) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let fail = |e: std::io::Error| anyhow::anyhow!("--out {}: {e}", out.display());
+    let mut file = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(out)
+        .map_err(fail)?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => anyhow::bail!(
+            "--out {}: a larson sweep is writing this file (it holds its lock): wait for it to finish, or merge into another --out",
+            out.display()
+        ),
+        Err(std::fs::TryLockError::Error(e)) => return Err(fail(e)),
+    }
+    file.set_len(0).map_err(fail)?;
+    file.write_all(text.as_bytes()).map_err(fail)?;
+    file.sync_all().map_err(fail)
+}
+
 fn resolution(args: ResolutionArgs) -> anyhow::Result<ExitCode> {
     use larson::studies::sweep::{resolution, rule};
     let files = csv_files(&args.inputs)?;
@@ -341,7 +366,7 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
     };
     if let Some(out) = &args.out {
         let text = sweep::csv_text(&rows, true)?;
-        std::fs::write(out, text).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
+        write_locked(out, &text)?;
     }
     report(&rows, prefix.as_deref())?;
     Ok(code)
