@@ -676,11 +676,11 @@ fn merge_into_the_file_a_running_sweep_writes_is_refused() {
     let target = dir.path().join("target.csv");
     let mut sweep = std::process::Command::new(common::larson_path())
         .args([
-            "sweep", "--alpha", "0.25,0.1", "--beta", "0.3", "--seeds", "3",
+            "sweep", "--alpha", "0.25,0.1", "--beta", "0.3", "--seeds", "4",
         ])
         .args([
             "--t-end",
-            "1.5",
+            "3",
             "--threads",
             "1",
             "--quiet",
