@@ -17,6 +17,8 @@
 //! only on some runs, because a `.rrd` holds random chunk ids, so the same
 //! flip lands on other content.)
 
+mod common;
+
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
@@ -238,4 +240,75 @@ fn a_damaged_ic_file_never_panics() {
         let result = catch_unwind(|| initial::read_csv(&path));
         assert!(result.is_ok(), "read_csv panicked on case {k}");
     }
+}
+
+/// Every byte of a `.rrd`'s last 64 flipped in turn, each read by `larson
+/// events` in its own process: an allocation sized by a damaged footer would
+/// abort the process (exit 134), which no panic guard can catch. Each read
+/// exits 0 with the whole recording's steps, the footer's tail being left
+/// out of the decoding.
+#[test]
+fn a_flipped_byte_in_the_rrd_footer_never_aborts_a_reader() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.rrd");
+    small_recording(&good);
+    let whole = Recording::open(&good).unwrap().steps.len();
+    let bytes = std::fs::read(&good).unwrap();
+    let case = dir.path().join("case.rrd");
+    for back in 1..=64usize {
+        let mut b = bytes.clone();
+        let i = b.len() - back;
+        b[i] ^= 0xff;
+        std::fs::write(&case, &b).unwrap();
+        let o = common::larson().arg("events").arg(&case).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "byte {back} from the end: {stderr}"
+        );
+        assert_eq!(
+            Recording::open(&case).unwrap().steps.len(),
+            whole,
+            "byte {back} from the end"
+        );
+    }
+}
+
+/// Two recordings concatenated into one file (`cat a.rrd b.rrd`) read as the
+/// first alone, never as a mix (the first's parameters with its own steps),
+/// and the reading says there is a second stream.
+#[test]
+fn concatenated_rrd_recordings_read_as_the_first_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.rrd"), dir.path().join("b.rrd"));
+    small_recording(&a);
+    let o = common::larson()
+        .args([
+            "run", "--n", "30", "--t-end", "0.5", "--seed", "7", "--quiet", "--out",
+        ])
+        .arg(&b)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let joined = dir.path().join("joined.rrd");
+    let mut bytes = std::fs::read(&a).unwrap();
+    bytes.extend(std::fs::read(&b).unwrap());
+    std::fs::write(&joined, &bytes).unwrap();
+    let (first, both) = (
+        Recording::open(&a).unwrap(),
+        Recording::open(&joined).unwrap(),
+    );
+    assert_eq!(both.steps, first.steps);
+    assert_eq!(
+        both.params.as_ref().unwrap().params,
+        first.params.as_ref().unwrap().params
+    );
+    assert_eq!(both.events.len(), first.events.len());
+    assert!(!both.complete);
+    assert!(both
+        .problem
+        .as_deref()
+        .unwrap()
+        .contains("more than one recording"));
 }

@@ -75,8 +75,8 @@ const STREAM_HEADER: usize = 12;
 /// How far the `.rrd` framing holds together: the offset of the first frame
 /// whose header is not a known kind, whose length runs past the file, or (an
 /// Arrow message) whose declared uncompressed size no compression could give
-/// (more than 256 × its payload and 64 MiB); the whole file if none. After
-/// the end-of-stream frame the footer is left as it is. A file that does not
+/// (more than 256 × its payload and 64 MiB); the whole file if none. The
+/// bytes after the end-of-stream frame are left out. A file that does not
 /// start like a stream is passed whole, for the decoder to refuse. The flag
 /// says whether the cut is damage (a bad kind or size) rather than an end.
 fn sane_prefix(bytes: &[u8]) -> (usize, bool) {
@@ -104,7 +104,11 @@ fn sane_prefix(bytes: &[u8]) -> (usize, bool) {
         }
         at += 16 + len as usize;
         if kind == 0 {
-            return (bytes.len(), false); // the end frame: the footer follows
+            // The end frame. What follows is the footer's fixed-size tail
+            // (where the manifest is, and a magic), which the sequential
+            // decoder does not need and which, damaged, it would trust: a
+            // flipped byte there is an allocation of 100 GB. Left out.
+            return (at, false);
         }
     }
     // A tail shorter than a frame header: the decoder reports the break.
@@ -468,8 +472,18 @@ fn read_inner(path: &Path) -> Result<Recording> {
         .rrd_manifests()
         .map(|m| !m.is_empty())
         .unwrap_or(false);
+    // Another stream after this one's end (files concatenated with `cat`):
+    // a second recording, never mixed into the first.
+    let tail = &bytes[sane..];
+    let another = (0..tail.len().saturating_sub(3))
+        .find(|&i| tail[i..].starts_with(b"RRF2") && !tail[i..].starts_with(b"RRF2FOOT"));
     let mut problem = if broken {
         Some("a message could not be decoded (corrupted): read up to there".to_string())
+    } else if let Some(i) = another {
+        Some(format!(
+            "holds more than one recording (another stream starts at byte {}, as when files are concatenated): read the first only",
+            sane + i
+        ))
     } else if !footer {
         Some("truncated (no footer): read up to the break".to_string())
     } else {
