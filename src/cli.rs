@@ -476,9 +476,9 @@ pub enum BenchCommand {
         /// The tree's opening angle.
         #[arg(long, default_value_t = 0.5)]
         theta: f64,
-        /// Steps timed per N and solver (after one untimed).
-        #[arg(long, default_value_t = 3)]
-        steps: usize,
+        /// Steps timed per N and solver (after one untimed), 1 to 10 000.
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+        steps: u64,
         /// Output prefix: PREFIX.csv, PREFIX.svg, PREFIX.png.
         #[arg(long, default_value = "recordings/scaling")]
         prefix: PathBuf,
@@ -488,9 +488,9 @@ pub enum BenchCommand {
         /// The scene.
         #[arg(long, default_value = "fig2", value_parser = scene())]
         scene: String,
-        /// Repeats (medians are compared).
-        #[arg(long, default_value_t = 3)]
-        repeats: usize,
+        /// Repeats (medians are compared), 1 to 1 000.
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=1_000))]
+        repeats: u64,
         /// Record without neighbour pairs and acceleration arrows.
         #[arg(long)]
         no_force_diagnostics: bool,
@@ -506,9 +506,9 @@ pub enum BenchCommand {
         /// The scene.
         #[arg(long, default_value = "fig2", value_parser = scene())]
         scene: String,
-        /// Repeats.
-        #[arg(long, default_value_t = 3)]
-        repeats: usize,
+        /// Repeats, 1 to 1 000.
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=1_000))]
+        repeats: u64,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -578,9 +578,9 @@ pub struct PrecisionArgs {
     /// `scripts/rebound_precision.py`), drawn as dashed curves beside ours.
     #[arg(long, value_name = "FILE.csv")]
     pub peer: Option<PathBuf>,
-    /// Runs per point; the median wall time is kept.
-    #[arg(long, default_value_t = 3)]
-    pub repeats: usize,
+    /// Runs per point, 1 to 1 000; the median wall time is kept.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=1_000))]
+    pub repeats: u64,
     /// Output prefix: PREFIX.csv, PREFIX.svg, PREFIX.png, PREFIX.rrd.
     #[arg(
         long,

@@ -19,6 +19,24 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
         libc::signal(libc::SIGINT, libc::SIG_DFL);
     }
+    // Rayon sizes its pool from RAYON_NUM_THREADS unchecked: a huge value
+    // spawns threads until the machine gives out. Bounded as --threads is.
+    if let Some(v) = std::env::var_os("RAYON_NUM_THREADS") {
+        let text = v.to_string_lossy();
+        let ok = text
+            .trim()
+            .parse::<usize>()
+            .is_ok_and(|n| n <= larson::studies::sweep::MAX_THREADS);
+        if !ok {
+            use std::io::Write as _;
+            let _ = writeln!(
+                std::io::stderr().lock(),
+                "error: RAYON_NUM_THREADS = {text} is not accepted: an integer from 0 (all cores) to {}",
+                larson::studies::sweep::MAX_THREADS
+            );
+            return ExitCode::FAILURE;
+        }
+    }
     let cli = cli::Cli::parse();
     match commands::dispatch(cli) {
         Ok(code) => code,

@@ -1580,3 +1580,56 @@ fn outputs_that_are_one_file_by_a_link_or_by_another_run_are_refused() {
     let rec = larson::Recording::open(&same).unwrap();
     assert!((rec.steps.last().unwrap().time_tff - 4.0).abs() < 1e-9);
 }
+
+/// Counts and sizes a user can mistype are bounded and refused by name,
+/// never a panic, a hang or a machine's worth of threads: particle counts
+/// that cannot add up in a merger, repeats and steps at u64::MAX, and a
+/// RAYON_NUM_THREADS that would spawn 100 000 threads.
+#[test]
+fn unbounded_counts_are_refused_by_name_without_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let ic = dir.path().join("huge.csv");
+    std::fs::write(
+        &ic,
+        "id,mass,x,y,z,vx,vy,vz,particles\n0,0.5,0,0,0,0,0,0,4294967295\n1,0.5,0.001,0,0,0,0,0,4294967295\n",
+    )
+    .unwrap();
+    let o = larson()
+        .args(["run", "--t-end", "0.1", "--quiet", "--ic"])
+        .arg(&ic)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("column 'particles' sums to 8589934590"),
+        "{stderr}"
+    );
+    let max = u64::MAX.to_string();
+    for args in [
+        vec!["bench", "scaling", "--steps", max.as_str()],
+        vec!["bench", "run", "--repeats", max.as_str()],
+        vec!["bench", "record", "--repeats", max.as_str()],
+        vec!["bench", "precision", "--repeats", max.as_str()],
+        vec!["sweep", "calibrate", "x.csv", "--resamples", max.as_str()],
+    ] {
+        let o = larson().args(&args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains(max.as_str()) && !stderr.contains("panicked"),
+            "{stderr}"
+        );
+    }
+    let o = larson()
+        .env("RAYON_NUM_THREADS", "100000")
+        .args(["run", "--n", "20", "--t-end", "0.1", "--quiet"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("RAYON_NUM_THREADS = 100000 is not accepted"),
+        "{stderr}"
+    );
+}

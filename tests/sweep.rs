@@ -726,3 +726,80 @@ fn merge_into_the_file_a_running_sweep_writes_is_refused() {
     );
     assert_eq!(sweep::read_rows(&target).unwrap().len(), 8);
 }
+
+/// Rows no run could have written are refused by line and value, by every
+/// reader (merge, calibrate): a negative f, more objects than particles, an
+/// `object_particles` item that is not a particle count, a count at
+/// u64::MAX. And the same run twice with two results is a conflict, named,
+/// not settled by the order of the arguments.
+#[test]
+fn impossible_rows_and_conflicting_duplicates_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.csv");
+    run(&SweepSpec { seeds: 1, ..tiny() }, &good, 1);
+    let text = std::fs::read_to_string(&good).unwrap();
+    let (header, first) = {
+        let mut lines = text.lines();
+        (
+            lines.next().unwrap().to_string(),
+            lines.next().unwrap().to_string(),
+        )
+    };
+    let cols: Vec<&str> = header.split(',').collect();
+    let at = |name: &str| cols.iter().position(|c| *c == name).unwrap();
+    let with = |name: &str, value: &str| {
+        let mut f: Vec<String> = first.split(',').map(str::to_string).collect();
+        f[at(name)] = value.to_string();
+        format!("{header}\n{}\n", f.join(","))
+    };
+    let cases = [
+        (
+            with("pressure_calibration", "-0.52"),
+            "pressure_calibration = -0.52 is not accepted",
+        ),
+        (with("object_count", "18446744073709551615"), "object_count"),
+        (
+            with("object_particles", "40;x;3"),
+            "object_particles item 'x' is not accepted",
+        ),
+        (
+            with("object_particles", "4294967296"),
+            "object_particles item '4294967296'",
+        ),
+        (
+            with("largest_share", "NaN"),
+            "largest_share = NaN is not accepted",
+        ),
+    ];
+    for (k, (csv, want)) in cases.iter().enumerate() {
+        let bad = dir.path().join(format!("bad{k}.csv"));
+        std::fs::write(&bad, csv).unwrap();
+        for sub in [
+            vec!["sweep", "merge", "--no-charts"],
+            vec!["sweep", "calibrate"],
+        ] {
+            let o = common::larson().args(&sub).arg(&bad).output().unwrap();
+            let stderr = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(1), "{sub:?} {want}: {stderr}");
+            assert!(
+                stderr.contains(want) && stderr.contains("line 2"),
+                "{sub:?}: {stderr}"
+            );
+        }
+    }
+    // The same key, another result.
+    let twin = dir.path().join("twin.csv");
+    let mut f: Vec<String> = first.split(',').map(str::to_string).collect();
+    f[at("steps")] = "1".into();
+    std::fs::write(&twin, format!("{header}\n{}\n", f.join(","))).unwrap();
+    let o = common::larson()
+        .args(["sweep", "merge"])
+        .arg(&good)
+        .arg(&twin)
+        .arg("--no-charts")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("twice with different results"), "{stderr}");
+}

@@ -73,7 +73,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             theta,
             steps,
             prefix,
-        } => scaling(&n, theta, steps, &prefix)?,
+        } => scaling(&n, theta, steps as usize, &prefix)?,
         BenchCommand::Neighbours { n, secs, json } => {
             check_timing_args(&n, secs)?;
             let rows: Vec<_> = n

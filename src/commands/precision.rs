@@ -216,7 +216,8 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
             _ => etas.clone(),
         };
         for value in values {
-            let row = precision::measure(&problem, method, value, args.repeats, &reference);
+            let row =
+                precision::measure(&problem, method, value, args.repeats as usize, &reference);
             out!(
                 "{:<15} {:>5} {:>10.3e} {:>9.3} {:>10.3e} {:>9.2e} {:>7} {:>7}  {}",
                 row.method,

@@ -19,6 +19,10 @@ use crate::error::{Error, Result};
 use crate::physics::bodies::Bodies;
 use crate::physics::forces::gravity;
 
+/// The most particles an initial-conditions file may hold in all: merged
+/// bodies add their counts, which must fit a `u32`.
+pub const MAX_TOTAL_PARTICLES: u32 = u32::MAX;
+
 /// Uniform, solid-body rotating sphere of `n` particles with E_rot = β|W|.
 pub fn rotating_sphere(n: usize, beta: f64, seed: u64, softening: f64) -> Bodies {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -178,6 +182,13 @@ pub fn read_csv(path: &Path) -> Result<Bodies> {
         return Err(fail(format!(
             "{} bodies: at least 2 are needed",
             bodies.len()
+        )));
+    }
+    // Mergers add particle counts: their sum must fit the counter.
+    let total: u64 = bodies.particles.iter().map(|&p| u64::from(p)).sum();
+    if total > u64::from(MAX_TOTAL_PARTICLES) {
+        return Err(fail(format!(
+            "column 'particles' sums to {total}: at most {MAX_TOTAL_PARTICLES} particles in all (merged bodies add their counts)"
         )));
     }
     let mut ids = bodies.id.clone();

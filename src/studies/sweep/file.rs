@@ -235,5 +235,6 @@ fn parse_row(line: &[u8], columns: &csv::StringRecord) -> Option<Row> {
         .has_headers(false)
         .from_reader(line);
     let record = reader.records().next()?.ok()?;
-    record.deserialize(Some(columns)).ok()
+    let row: Row = record.deserialize(Some(columns)).ok()?;
+    row.check().ok().map(|_| row)
 }

@@ -351,6 +351,78 @@ impl Job {
 }
 
 impl Row {
+    /// Whether the row could be a run's: the message says what is not.
+    /// A row is refused when its numbers cannot come from a run (a negative
+    /// or non-finite f, more objects than particles, a share outside 0–1, an
+    /// `object_particles` item that is not a particle count, a count that
+    /// disagrees with `object_count`).
+    pub fn check(&self) -> std::result::Result<(), String> {
+        let finite_in = |name: &str, v: f64, lo: f64, hi: f64| {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(format!("{name} = {v} is not accepted: {lo} to {hi}"))
+            }
+        };
+        if !(self.alpha > 0.0 && self.alpha < 1.0) {
+            return Err(format!(
+                "alpha = {} is not accepted: 0 < alpha < 1",
+                self.alpha
+            ));
+        }
+        if !(self.beta >= 0.0 && self.beta < 1.0) {
+            return Err(format!(
+                "beta = {} is not accepted: 0 <= beta < 1",
+                self.beta
+            ));
+        }
+        if self.n < 2 || self.n > crate::physics::simulation::MAX_BODIES {
+            return Err(format!(
+                "n = {} is not accepted: 2 to {}",
+                self.n,
+                crate::physics::simulation::MAX_BODIES
+            ));
+        }
+        if !(self.pressure_calibration > 0.0 && self.pressure_calibration <= 10.0) {
+            return Err(format!(
+                "pressure_calibration = {} is not accepted: 0 < f <= 10",
+                self.pressure_calibration
+            ));
+        }
+        finite_in("largest_share", self.largest_share, 0.0, 1.0)?;
+        finite_in("accreted_share", self.accreted_share, 0.0, 1.0 + 1e-9)?;
+        finite_in("t_end_tff", self.t_end_tff, 0.0, 1e6)?;
+        let mut total = 0u64;
+        let mut count = 0usize;
+        for item in self.object_particles.split(';').filter(|s| !s.is_empty()) {
+            let p: u32 = item
+                .parse()
+                .ok()
+                .filter(|&p| p >= 2 && p as usize <= self.n)
+                .ok_or_else(|| {
+                    format!(
+                        "object_particles item '{item}' is not accepted: a particle count from 2 to n = {}",
+                        self.n
+                    )
+                })?;
+            total += u64::from(p);
+            count += 1;
+        }
+        if total > self.n as u64 {
+            return Err(format!(
+                "object_particles sum to {total}, more than the run's n = {}",
+                self.n
+            ));
+        }
+        if count != self.object_count {
+            return Err(format!(
+                "object_count = {} is not accepted: object_particles lists {count} objects",
+                self.object_count
+            ));
+        }
+        Ok(())
+    }
+
     /// The fewest particles of an object in the row's run: max(min_particles,
     /// ⌈min_jeans_fraction × N (2α)^(3/2)⌉), as [`Params::object_min_particles`].
     pub fn object_min_particles(&self) -> u32 {
@@ -592,7 +664,11 @@ pub fn read_rows(path: &Path) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
     for (k, r) in reader.deserialize::<Row>().enumerate() {
         match r {
-            Ok(row) => rows.push(row),
+            Ok(row) => {
+                row.check()
+                    .map_err(|e| fail(format!("line {}: {e}", k + 2)))?;
+                rows.push(row)
+            }
             // A crash mid-write may leave a partial last line: ignore only that.
             Err(_) if k + 2 >= count_lines(path) => break,
             Err(e) => return Err(fail(format!("line {}: {e}", k + 2))),
@@ -806,6 +882,21 @@ pub fn merge(paths: &[std::path::PathBuf]) -> Result<Vec<Row>> {
         for r in read_rows(p)? {
             if seen.insert(r.key()) {
                 rows.push(r);
+            } else if let Some(first) = rows.iter().find(|x| x.key() == r.key()) {
+                // The same run twice: the same result is a duplicate, another
+                // result a conflict that no order of arguments should settle.
+                if first.object_particles != r.object_particles
+                    || first.steps != r.steps
+                    || first.largest_share.to_bits() != r.largest_share.to_bits()
+                {
+                    return Err(Error::SweepCsv {
+                        path: p.clone(),
+                        message: format!(
+                            "alpha = {}, beta = {}, seed {} is in the inputs twice with different results ({} steps, objects {} against {} steps, objects {}): remove one",
+                            r.alpha, r.beta, r.seed, first.steps, first.object_particles, r.steps, r.object_particles
+                        ),
+                    });
+                }
             }
         }
     }
