@@ -417,3 +417,47 @@ fn a_branch_refuses_an_output_that_is_its_own_source() {
         assert_eq!(std::fs::read(source).unwrap(), before, "{flag} {output}");
     }
 }
+
+/// A checkpoint edited into a state no run leaves (its checksum would be
+/// recomputed by whoever edited it) is refused by name, never a panic: a
+/// short array, no bodies, a negative mass, a body of 0 particles, two
+/// bodies at one place, a repeated id, C² < 0, a non-finite time, more
+/// bodies than the run's N.
+#[test]
+fn an_edited_checkpoint_is_refused_by_name_not_a_panic() {
+    let mut a = fig2();
+    let t_end = larson::physics::units::tff_to_code(a.params().t_end_tff);
+    for _ in 0..50 {
+        a.step(t_end).unwrap();
+    }
+    let good = a.checkpoint();
+    type Edit = fn(&mut Checkpoint);
+    let edits: [(&str, Edit); 10] = [
+        ("mass one short", |c| {
+            c.bodies.mass.pop();
+        }),
+        ("id one short", |c| {
+            c.bodies.id.pop();
+        }),
+        ("no bodies", |c| c.bodies = Default::default()),
+        ("negative mass", |c| c.bodies.mass[3] = -0.1),
+        ("no particles", |c| c.bodies.particles[3] = 0),
+        ("coincident", |c| c.bodies.pos[4] = c.bodies.pos[5]),
+        ("repeated id", |c| c.bodies.id[4] = c.bodies.id[5]),
+        ("negative C²", |c| c.calibration.c2 = -1.0),
+        ("time NaN", |c| c.time = f64::NAN),
+        ("N smaller than the bodies", |c| c.params.n = 10),
+    ];
+    for (name, edit) in edits {
+        let mut cp = good.clone();
+        edit(&mut cp);
+        let r = std::panic::catch_unwind(|| Simulation::from_checkpoint(&cp, cp.params.clone()));
+        let r = r.unwrap_or_else(|_| panic!("{name}: panicked"));
+        let e = r
+            .err()
+            .unwrap_or_else(|| panic!("{name}: accepted"))
+            .to_string();
+        assert!(e.contains("checkpoint") || e.contains("--n"), "{name}: {e}");
+    }
+    assert!(Simulation::from_checkpoint(&good, good.params.clone()).is_ok());
+}

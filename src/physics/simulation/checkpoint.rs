@@ -69,6 +69,86 @@ pub struct Checkpoint {
     pub ias15: Option<crate::physics::ias15::Ias15>,
 }
 
+impl Checkpoint {
+    /// Refuses a checkpoint whose content no run could have left, naming
+    /// what is wrong: a checksum finds damage, not an edit, so the content
+    /// is held to what `--ic` holds a file to (arrays of one length, at
+    /// least two bodies, positive finite masses, finite positions and
+    /// velocities, particle counts of 1 or more that fit the counter, unique
+    /// ids, no two bodies at one place) and to the run's own bounds (C² ≥ 0,
+    /// a time and step that are not absurd, no more bodies than the run's
+    /// N).
+    pub fn check_content(&self) -> Result<()> {
+        let bad = |what: String| Err(Error::invalid("checkpoint", what, "the state a run leaves"));
+        let b = &self.bodies;
+        let n = b.id.len();
+        let lengths = [
+            b.mass.len(),
+            b.pos.len(),
+            b.vel.len(),
+            b.spin.len(),
+            b.particles.len(),
+        ];
+        if lengths.iter().any(|&l| l != n) {
+            return bad(format!(
+                "bodies with arrays of lengths {n} (ids) and {lengths:?}"
+            ));
+        }
+        if n < 2 || n > super::MAX_BODIES {
+            return bad(format!(
+                "{n} bodies (2 to {} are accepted)",
+                super::MAX_BODIES
+            ));
+        }
+        if let Some(i) = (0..n).find(|&i| !(b.mass[i] > 0.0 && b.mass[i].is_finite())) {
+            return bad(format!("body {} with mass {}", b.id[i], b.mass[i]));
+        }
+        if let Some(i) = (0..n)
+            .find(|&i| !(b.pos[i].is_finite() && b.vel[i].is_finite() && b.spin[i].is_finite()))
+        {
+            return bad(format!(
+                "body {} with a non-finite position, velocity or spin",
+                b.id[i]
+            ));
+        }
+        let total: u64 = b.particles.iter().map(|&p| u64::from(p)).sum();
+        if b.particles.contains(&0) || total > u64::from(u32::MAX) {
+            return bad(format!(
+                "particle counts summing to {total}, or a body of 0"
+            ));
+        }
+        // Bodies only merge: never more of them than the run began with.
+        if n > self.params.n {
+            return bad(format!("{n} bodies in a run of N = {}", self.params.n));
+        }
+        let mut ids = b.id.clone();
+        ids.sort_unstable();
+        if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
+            return bad(format!("id {} twice", w[0]));
+        }
+        let mut at: Vec<[u64; 3]> = b
+            .pos
+            .iter()
+            .map(|p| p.to_array().map(|c| (c + 0.0).to_bits()))
+            .collect();
+        at.sort_unstable();
+        if at.windows(2).any(|w| w[0] == w[1]) {
+            return bad("two bodies at one position".to_string());
+        }
+        let c2 = self.calibration.c2;
+        if !(c2 >= 0.0 && c2.is_finite()) {
+            return bad(format!("C² = {c2}"));
+        }
+        if !(self.time >= 0.0 && self.time <= 1e9) {
+            return bad(format!("time {}", self.time));
+        }
+        if self.step > 1 << 53 {
+            return bad(format!("step {}", self.step));
+        }
+        Ok(())
+    }
+}
+
 /// The force field's state at a checkpoint (what the next step reads).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FieldState {
@@ -143,6 +223,7 @@ impl Simulation {
             ));
         }
         params.validate()?;
+        cp.check_content()?;
         let mut field = ForceField::new(super::force_constants(&params, cp.calibration.c2));
         // Evaluated (to size the buffers and check the checkpoint holds the
         // bodies' own positions), then the stored state put back.
