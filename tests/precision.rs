@@ -255,3 +255,50 @@ fn bench_precision_draws_another_codes_rows_and_compares_per_level() {
         .stderr(predicate::str::contains("bad.csv"));
     assert!(!fresh.with_extension("csv").exists());
 }
+
+/// A peer CSV with numbers no run measured (an error of 1e308 or 1e-320, a
+/// time of 1e308 or inf) is refused by row at once; the chart's log-axis
+/// ticks between such ends never finished.
+#[test]
+fn a_peer_csv_with_unmeasurable_numbers_is_refused_by_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("docs/precision/plummer-150-rebound.csv"),
+    )
+    .unwrap();
+    let mut lines = good.lines();
+    let (header, row) = (lines.next().unwrap(), lines.next().unwrap());
+    let cols: Vec<&str> = header.split(',').collect();
+    let col = |name: &str| cols.iter().position(|c| *c == name).unwrap();
+    for (name, value) in [
+        ("error", "1e308"),
+        ("error", "1e-320"),
+        ("wall_secs", "1e308"),
+        ("wall_secs", "inf"),
+    ] {
+        let mut f: Vec<&str> = row.split(',').collect();
+        f[col(name)] = value;
+        let peer = dir.path().join("peer.csv");
+        std::fs::write(&peer, format!("{header}\n{}\n", f.join(","))).unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_larson"))
+            .args(["bench", "precision", "--ic"])
+            .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/ic/plummer-150.csv"))
+            .args([
+                "--gravity-only",
+                "--t-end-code",
+                "0.01",
+                "--dt",
+                "1e-2",
+                "--peer",
+            ])
+            .arg(&peer)
+            .arg("--prefix")
+            .arg(dir.path().join("chart"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{name} = {value}: {stderr}");
+        assert!(stderr.contains("row 2"), "{stderr}");
+    }
+}

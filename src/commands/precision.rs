@@ -301,6 +301,22 @@ fn read_peer(path: &std::path::Path) -> anyhow::Result<Vec<Row>> {
     if rows.is_empty() {
         return Err(bad("it has no rows".into()).into());
     }
+    // A log-log chart can place only measurable numbers: an error of 0 is
+    // left out of it, but 1e308, a subnormal or an infinite time is a row no
+    // run measured, and the axis ticks between such ends never finish.
+    for (k, r) in rows.iter().enumerate() {
+        let error_ok = r.error.is_nan() || r.error == 0.0 || (1e-100..=1e3).contains(&r.error);
+        let wall_ok = r.wall_secs.is_nan() || (r.wall_secs > 0.0 && r.wall_secs <= 1e6);
+        if !error_ok || !wall_ok {
+            return Err(bad(format!(
+                "row {}: error {:e} and wall_secs {:e}; accepted are an error of 0 or 1e-100 to 1e3 and a time of 0 to 1e6 s",
+                k + 2,
+                r.error,
+                r.wall_secs
+            ))
+            .into());
+        }
+    }
     Ok(rows)
 }
 
