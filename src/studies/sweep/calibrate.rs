@@ -298,16 +298,29 @@ fn scan(rows: &[Row], source: &Path) -> Result<Scan> {
     }
     let mut cells = Vec::new();
     let mut by_f: Vec<Vec<Vec<Row>>> = vec![Vec::new(); fs.len()];
+    // Each row once, by (f, α, β) and seed: the scan is read in one pass,
+    // not searched once per seed (which made a million rows quadratic).
+    let mut index: std::collections::BTreeMap<
+        (u64, u64, u64),
+        std::collections::BTreeMap<u64, &Row>,
+    > = Default::default();
+    for r in rows {
+        index
+            .entry((
+                r.pressure_calibration.to_bits(),
+                r.alpha.to_bits(),
+                r.beta.to_bits(),
+            ))
+            .or_default()
+            .entry(r.seed)
+            .or_insert(r);
+    }
     for (a, b, l1, l2) in paper_cells() {
-        let seeds_at = |f: f64| {
-            let mut s: Vec<u64> = rows
-                .iter()
-                .filter(|r| r.pressure_calibration == f && r.alpha == a && r.beta == b)
-                .map(|r| r.seed)
-                .collect();
-            s.sort_unstable();
-            s.dedup();
-            s
+        let cell_at = |f: f64| index.get(&(f.to_bits(), a.to_bits(), b.to_bits()));
+        let seeds_at = |f: f64| -> Vec<u64> {
+            cell_at(f)
+                .map(|m| m.keys().copied().collect())
+                .unwrap_or_default()
         };
         let seeds = seeds_at(fs[0]);
         if seeds.is_empty() {
@@ -320,22 +333,8 @@ fn scan(rows: &[Row], source: &Path) -> Result<Scan> {
             )));
         }
         for (fi, &f) in fs.iter().enumerate() {
-            by_f[fi].push(
-                seeds
-                    .iter()
-                    .map(|&s| {
-                        rows.iter()
-                            .find(|r| {
-                                r.pressure_calibration == f
-                                    && r.alpha == a
-                                    && r.beta == b
-                                    && r.seed == s
-                            })
-                            .cloned()
-                            .expect("the seed is in the cell")
-                    })
-                    .collect(),
-            );
+            let cell = cell_at(f).expect("the cell has these seeds");
+            by_f[fi].push(seeds.iter().map(|s| cell[s].clone()).collect());
         }
         cells.push((l1, l2, seeds));
     }
