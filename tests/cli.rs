@@ -1633,3 +1633,30 @@ fn unbounded_counts_are_refused_by_name_without_a_panic() {
         "{stderr}"
     );
 }
+
+/// SIGTERM during the set-up (N = 40 000: seconds of O(N²) potential before
+/// the first step) ends the run at once, by the signal's own action, with no
+/// output file left behind: nothing had been written.
+#[test]
+fn sigterm_during_the_set_up_ends_the_run_at_once_and_leaves_nothing() {
+    use std::os::unix::process::ExitStatusExt;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("big.rrd");
+    let mut child = std::process::Command::new(common::larson_path())
+        .args(["run", "--n", "40000", "--t-end", "0.01", "--quiet", "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    // SAFETY: kill(2) on our own child's pid.
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGTERM);
+    }
+    // Ended by the signal itself (a handler would have let the set-up
+    // finish and exited 143 after the first step).
+    let status = child.wait().unwrap();
+    assert_eq!(status.signal(), Some(libc::SIGTERM), "{status:?}");
+    assert!(!out.exists());
+}

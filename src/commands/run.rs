@@ -247,13 +247,16 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     for (flag, path) in &outputs {
         check_writable(flag, path)?;
     }
-    // Ctrl-C, SIGTERM, SIGHUP: finish the current step, close every output, exit 128 + signal.
-    on_stop_signals();
-
+    // The set-up (the cloud, its potential, the calibration) writes nothing,
+    // so until it is done a signal keeps its default action and ends the
+    // process at once; the set-up's potential is O(N²), seconds at large N.
     let mut sim = match &plan.from {
         Some(cp) => Simulation::from_checkpoint(cp, plan.params.clone())?,
         None => Simulation::new(plan.params.clone(), plan.ic)?,
     };
+    // From here on Ctrl-C, SIGTERM, SIGHUP finish the current step, close
+    // every output and exit 128 + signal.
+    on_stop_signals();
     // Held until the run ends: a second run naming one of these files is
     // refused rather than writing it too.
     let locked: Vec<(&str, &std::path::Path)> =
