@@ -94,7 +94,7 @@ impl Checkpoint {
                 "bodies with arrays of lengths {n} (ids) and {lengths:?}"
             ));
         }
-        if n < 2 || n > super::MAX_BODIES {
+        if !(2..=super::MAX_BODIES).contains(&n) {
             return bad(format!(
                 "{n} bodies (2 to {} are accepted)",
                 super::MAX_BODIES
