@@ -272,3 +272,54 @@ fn drawn_geometry_is_on_the_grid_and_the_gas_is_exact() {
     assert_eq!(snap.gas, gas);
     assert!(gas.iter().flatten().any(|&x| !on_grid(x)));
 }
+
+/// A `.rrd` cut anywhere holds the checkpoints of the steps it holds: each
+/// checkpoint reaches the file with its step, not when Rerun's batcher next
+/// sends its chunks. For cuts from 30 % to 90 % of the file, every
+/// checkpoint of the whole recording at or before the cut's last step but
+/// one checkpoint interval is in the cut (and before, a cut at 70 % held
+/// none).
+#[test]
+fn a_cut_rrd_keeps_the_checkpoints_of_the_steps_it_holds() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("r.rrd");
+    let o = common::larson()
+        .args([
+            "run",
+            "--n",
+            "40",
+            "--t-end",
+            "2",
+            "--checkpoint-every",
+            "200",
+        ])
+        .args([
+            "--log-every",
+            "20",
+            "--no-force-diagnostics",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&whole)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let all = Recording::open(&whole).unwrap();
+    assert!(all.checkpoints.len() > 10);
+    let bytes = std::fs::read(&whole).unwrap();
+    for percent in [30, 50, 70, 90] {
+        let cut = dir.path().join(format!("cut{percent}.rrd"));
+        std::fs::write(&cut, &bytes[..bytes.len() * percent / 100]).unwrap();
+        let rec = Recording::open(&cut).unwrap();
+        let last = rec.steps.last().unwrap().step;
+        let held: Vec<u64> = rec.checkpoints.iter().map(|c| c.step).collect();
+        for c in all.checkpoints.iter().filter(|c| c.step + 200 <= last) {
+            assert!(
+                held.contains(&c.step),
+                "{percent} %: checkpoint {} missing (last step {last})",
+                c.step
+            );
+        }
+        assert!(!held.is_empty(), "{percent} %: no checkpoint");
+    }
+}

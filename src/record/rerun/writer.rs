@@ -547,7 +547,8 @@ impl Writer {
     }
 
     /// A checkpoint on the `checkpoints` entity (not drawn): its JSON and
-    /// checksum (as text, a u64 in decimal) at the step.
+    /// checksum (as text, a u64 in decimal) at the step, flushed to the file
+    /// with every step before it.
     pub fn log_checkpoint(
         &mut self,
         step: u64,
@@ -570,7 +571,12 @@ impl Writer {
             );
         self.rec
             .log(names::CHECKPOINTS, &data)
-            .map_err(|e| self.err(e))
+            .map_err(|e| self.err(e))?;
+        // A checkpoint reaches the file with its step, not when the batcher
+        // next sends its chunks (in a short run: at the close): a cut or
+        // killed recording keeps every checkpoint of the steps it holds.
+        self.flush()?;
+        self.rec.flush_blocking().map_err(|e| self.err(e))
     }
 
     /// A warning about the run in the event log, at its last step: a text
