@@ -803,3 +803,47 @@ fn impossible_rows_and_conflicting_duplicates_are_refused_by_name() {
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("twice with different results"), "{stderr}");
 }
+
+/// Rows of runs outside the grid `merge` is given are named on stderr and
+/// left out of its tables and its --out, as `larson sweep` leaves another
+/// grid's rows out: a beta of 0.999 heads no "beta = 1.00" column.
+#[test]
+fn merge_names_rows_outside_its_grid_and_leaves_them_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.csv");
+    run(&SweepSpec { seeds: 1, ..tiny() }, &good, 1);
+    let odd = dir.path().join("odd.csv");
+    run(
+        &SweepSpec {
+            seeds: 1,
+            betas: vec![0.999],
+            alphas: vec![0.25],
+            ..tiny()
+        },
+        &odd,
+        1,
+    );
+    let out = dir.path().join("merged.csv");
+    let o = common::larson()
+        .args(["sweep", "merge"])
+        .arg(&good)
+        .arg(&odd)
+        .args([
+            "--alpha", "0.25,0.1", "--beta", "0.3", "--seeds", "1", "--t-end", "1.5",
+        ])
+        .args(["--no-charts", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("outside the grid (alpha = 0.25, beta = 0.999)"),
+        "{stderr}"
+    );
+    assert!(!stdout.contains("1.00"), "{stdout}");
+    assert_eq!(sweep::read_rows(&out).unwrap().len(), 2);
+}

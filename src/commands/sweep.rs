@@ -360,6 +360,32 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
         }
         code = ExitCode::from(3);
     }
+    // Rows of runs the grid does not hold are named and left out of the
+    // tables, as `larson sweep` does with another grid's rows (a β of 0.999
+    // would otherwise head a "β = 1.00" column of its own). If no row is in
+    // the grid at all, the grid was not given: the rows are taken as they are.
+    let grid: std::collections::BTreeSet<_> = spec.jobs_all().iter().map(|j| j.key()).collect();
+    let (inside, outside): (Vec<Row>, Vec<Row>) =
+        rows.into_iter().partition(|r| grid.contains(&r.key()));
+    let rows = if inside.is_empty() {
+        outside
+    } else {
+        if !outside.is_empty() {
+            let mut cells: Vec<String> = outside
+                .iter()
+                .map(|r| format!("alpha = {}, beta = {}", r.alpha, r.beta))
+                .collect();
+            cells.dedup();
+            cells.truncate(10);
+            note!(
+                "note: {} rows are of runs outside the grid ({}{}): left out of the tables and of --out",
+                outside.len(),
+                cells.join("; "),
+                if outside.len() > 10 { "; …" } else { "" }
+            );
+        }
+        inside
+    };
     let rows = match args.count_from {
         Some(k) => sweep::recounted(rows, k)?,
         None => rows,
