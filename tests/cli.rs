@@ -1660,3 +1660,90 @@ fn sigterm_during_the_set_up_ends_the_run_at_once_and_leaves_nothing() {
     assert_eq!(status.signal(), Some(libc::SIGTERM), "{status:?}");
     assert!(!out.exists());
 }
+
+/// The messages of issue 31, each named by what went wrong: a FIFO given
+/// as a recording is refused at once instead of blocking; a recording given
+/// to `sweep merge` is not a sweep CSV; a spectrum prefix that is a folder;
+/// --out three times; --min-particles above N; a tolerance of 1e300 printed
+/// as 1e300.
+#[test]
+fn misused_inputs_get_a_message_that_names_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe.rrd");
+    let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: a valid C string; mkfifo(3) only creates the node.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    let expect = |args: &[&str], code: i32, want: &str| {
+        let o = larson().args(args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{args:?}: {stderr}");
+        assert!(stderr.contains(want), "{args:?}: {stderr}");
+    };
+    let p = |name: &str| dir.path().join(name).display().to_string();
+    expect(&["events", &p("pipe.rrd")], 1, "not a regular file");
+    expect(
+        &["run", "--from", &p("pipe.rrd"), "--at", "1"],
+        1,
+        "not a regular file",
+    );
+    let rrd = p("r.rrd");
+    expect(
+        &[
+            "run", "--n", "20", "--t-end", "0.2", "--quiet", "--out", &rrd,
+        ],
+        0,
+        "",
+    );
+    expect(
+        &["sweep", "merge", &rrd, "--no-charts"],
+        1,
+        "not a sweep CSV",
+    );
+    std::fs::create_dir(dir.path().join("w")).unwrap();
+    expect(
+        &["spectrum", &rrd, "--prefix", &format!("{}/", p("w"))],
+        1,
+        "--prefix",
+    );
+    expect(
+        &[
+            "run",
+            "--n",
+            "20",
+            "--t-end",
+            "0.1",
+            "--quiet",
+            "--out",
+            &p("a.rrd"),
+            "--out",
+            &p("b.mcap"),
+            "--out",
+            &p("c.rrd"),
+        ],
+        1,
+        "--out is accepted at most twice",
+    );
+    expect(
+        &[
+            "run",
+            "--n",
+            "20",
+            "--t-end",
+            "0.1",
+            "--quiet",
+            "--min-particles",
+            "21",
+        ],
+        1,
+        "--min-particles = 21 is not accepted: an integer from 2 to N = 20",
+    );
+    let o = larson()
+        .args(["compare", &rrd, &rrd, "--tolerance", "1e300"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("1e300") && !stdout.contains("1000000000000"),
+        "{stdout}"
+    );
+}

@@ -366,6 +366,15 @@ fn chart(
 ) -> anyhow::Result<Option<String>> {
     use larson::analysis::spectrum::{per_two_runs, power_law_masses, PAPER_FIG6_BINS};
     use larson::render::chart::{spectrum_chart, SpectrumBin};
+    if let Some(p) = &args.prefix {
+        // A prefix names files (PREFIX.svg): a folder would give "w/.svg".
+        anyhow::ensure!(
+            !p.as_os_str().to_string_lossy().ends_with('/') && !p.is_dir(),
+            "--prefix {} is not accepted: a file-name prefix such as {}/spectrum (it names PREFIX.svg and PREFIX.png), not a folder",
+            p.display(),
+            p.display().to_string().trim_end_matches('/')
+        );
+    }
     let Some(prefix) = args.prefix.clone().or_else(|| {
         args.scene
             .as_ref()
@@ -465,11 +474,11 @@ pub fn compare(args: crate::cli::CompareArgs) -> anyhow::Result<ExitCode> {
             d.objects.0,
             d.objects.1,
             d.rms.map_or("-".to_string(), |r| format!("{r:.3e}")),
-            c.tolerance
+            larson::error::compact(c.tolerance.to_string())
         ),
         None => out!(
             "no divergence beyond {} R0: the same objects at every aligned step",
-            c.tolerance
+            larson::error::compact(c.tolerance.to_string())
         ),
     }
     out!(

@@ -207,6 +207,11 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
 }
 
 pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
+    anyhow::ensure!(
+        args.out.len() <= 2,
+        "--out is accepted at most twice (a .rrd and a .mcap); it was given {} times",
+        args.out.len()
+    );
     let plan = plan(&args)?;
     let mut outputs: Vec<(&str, &std::path::Path)> =
         args.out.iter().map(|p| ("--out", p.as_path())).collect();

@@ -422,11 +422,11 @@ impl Params {
             (0.0..=100.0).contains(&self.wall_radius),
             "0 (no wall) or 0 < wall_radius <= 100 (R0)",
         )?;
-        if self.min_particles < 2 {
+        if self.min_particles < 2 || self.min_particles as usize > self.n {
             return Err(Error::invalid(
                 "--min-particles",
                 self.min_particles,
-                "an integer >= 2",
+                format!("an integer from 2 to N = {} (no object could form)", self.n),
             ));
         }
         check(

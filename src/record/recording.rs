@@ -206,6 +206,14 @@ impl Recording {
             path: path.to_path_buf(),
             message,
         };
+        // A FIFO or a device would block the open, or never end: a recording
+        // is a regular file.
+        if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+            return Err(fail(
+                "not a regular file (a recording is a .rrd or .mcap file, not a FIFO, device or folder)"
+                    .into(),
+            ));
+        }
         let mut head = [0u8; 8];
         {
             use std::io::Read;

@@ -660,6 +660,21 @@ pub fn read_rows(path: &Path) -> Result<Vec<Row>> {
         path: path.to_path_buf(),
         message,
     };
+    // A file that does not begin like a sweep CSV is named as not one (its
+    // rows would otherwise read as a torn last line: none, so all "missing").
+    let head = {
+        use std::io::Read as _;
+        let mut head = Vec::with_capacity(16);
+        std::fs::File::open(path)
+            .and_then(|f| f.take(16).read_to_end(&mut head))
+            .map_err(|e| fail(format!("cannot read: {e}")))?;
+        head
+    };
+    if !head.is_empty() && !head.starts_with(b"alpha,beta,seed,") {
+        return Err(fail(
+            "not a sweep CSV: its first line is not a sweep header (alpha,beta,seed,…)".into(),
+        ));
+    }
     let mut reader = csv::Reader::from_path(path).map_err(|e| fail(format!("cannot read: {e}")))?;
     let mut rows = Vec::new();
     for (k, r) in reader.deserialize::<Row>().enumerate() {
