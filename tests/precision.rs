@@ -159,7 +159,10 @@ fn bench_precision_refuses_bad_input_before_writing() {
         ),
         (vec!["--eta", "0"], "--eta = 0 is not accepted"),
         (vec!["--scene", "fig9"], "fig9"),
-        (vec!["--repeats", "0"], "invalid value '0' for '--repeats <REPEATS>'"),
+        (
+            vec!["--repeats", "0"],
+            "invalid value '0' for '--repeats <REPEATS>'",
+        ),
     ] {
         larson()
             .args(["bench", "precision"])
