@@ -68,7 +68,7 @@ use serde::Serialize;
 
 use super::larson_tables::{lookup, TABLE_1, TABLE_2};
 use super::rule::CountingRule;
-use super::Row;
+use super::{MayDiffer, Row};
 use crate::error::{Error, Result};
 
 /// One run's outcome under a counting rule.
@@ -276,14 +276,10 @@ fn scan(rows: &[Row], source: &Path) -> Result<Scan> {
     }
     };
     let first = rows.first().ok_or_else(|| bad("no rows".into()))?.clone();
-    if let Some(r) = rows.iter().find(|r| {
-        r.n != first.n
-            || r.neighbours != first.neighbours
-            || r.pair_rule != first.pair_rule
-            || r.merged_pressure != first.merged_pressure
-            || r.capture_radius != first.capture_radius
-            || (r.t_end_tff - first.t_end_tff).abs() > 1e-6
-    }) {
+    if let Some(r) = rows
+        .iter()
+        .find(|r| !r.same_setup(&first, MayDiffer::PressureCalibration))
+    {
         return Err(bad(format!(
             "rows of two setups (N = {}, k = {}, {} pairs, merged pressure × {}, r_c = {}, t_end {:.2} and N = {}, k = {}, {} pairs, merged pressure × {}, r_c = {}, t_end {:.2})",
             first.n, first.neighbours, first.pair_rule, first.merged_pressure, first.capture_radius, first.t_end_tff,
@@ -802,14 +798,10 @@ pub fn calibrate(
     let noise_floor = noise_floor(&scan, &best_out[nearest_fi], 1);
     if let Some(h) = holdout {
         let first = &scan.rows[0][0][0];
-        if let Some(r) = h.iter().find(|r| {
-            r.n != first.n
-                || r.neighbours != first.neighbours
-                || r.pair_rule != first.pair_rule
-                || r.merged_pressure != first.merged_pressure
-                || r.capture_radius != first.capture_radius
-                || (r.t_end_tff - first.t_end_tff).abs() > 1e-6
-        }) {
+        if let Some(r) = h
+            .iter()
+            .find(|r| !r.same_setup(first, MayDiffer::PressureCalibration))
+        {
             return Err(Error::invalid(
                 "--holdout",
                 format!("a row of N = {}, k = {}, t_end {}", r.n, r.neighbours, r.t_end_tff),
@@ -1071,27 +1063,8 @@ mod tests {
 
     fn row(f: f64, alpha: f64, beta: f64, seed: u64, particles: &str) -> Row {
         Row {
-            alpha,
-            beta,
-            seed,
-            n: 150,
-            neighbours: 1,
-            min_particles: 2,
             pressure_calibration: f,
-            pair_rule: crate::physics::params::PairRule::Union,
-            merged_pressure: 1.0,
-            capture_radius: crate::studies::sweep::LEGACY_CAPTURE_RADIUS,
-            min_jeans_fraction: 0.0,
-            t_end_tff: 4.0,
-            object_count: 0,
-            largest_share: 0.0,
-            accreted_share: 0.0,
-            object_particles: particles.into(),
-            steps: 1,
-            energy_budget_residual: 0.0,
-            binaries: None,
-            multiplicity: None,
-            binary_fraction: None,
+            ..crate::studies::sweep::test_row(alpha, beta, seed, particles)
         }
     }
 

@@ -350,7 +350,62 @@ impl Job {
     }
 }
 
+/// A row of a run at N = 150, f = 0.65, k = 1, r_c = R0/200 to 4 t_ff with
+/// these objects (counted from 2 particles): the fixture of the unit tests.
+#[cfg(test)]
+pub(crate) fn test_row(alpha: f64, beta: f64, seed: u64, particles: &str) -> Row {
+    Row {
+        alpha,
+        beta,
+        seed,
+        n: 150,
+        neighbours: 1,
+        min_particles: 2,
+        pressure_calibration: 0.65,
+        pair_rule: PairRule::Union,
+        merged_pressure: 1.0,
+        capture_radius: LEGACY_CAPTURE_RADIUS,
+        min_jeans_fraction: 0.0,
+        t_end_tff: 4.0,
+        object_count: 0,
+        largest_share: 0.0,
+        accreted_share: 0.0,
+        object_particles: particles.into(),
+        steps: 1,
+        energy_budget_residual: 0.0,
+        binaries: None,
+        multiplicity: None,
+        binary_fraction: None,
+    }
+}
+
+/// What two rows compared by [`Row::same_setup`] may differ in, beside the
+/// cell, the seed and the counting rule (which names objects and changes no
+/// run).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MayDiffer {
+    /// The pressure factor f (a calibration scan).
+    PressureCalibration,
+    /// N (a resolution study).
+    N,
+}
+
 impl Row {
+    /// Whether `other` ran the same setup as this row ([`tables::Setup`]
+    /// and the end time) but for `differ`.
+    pub fn same_setup(&self, other: &Row, differ: MayDiffer) -> bool {
+        let norm = |r: &Row| {
+            let mut s = tables::Setup::of(r);
+            (s.min_particles, s.min_jeans_fraction) = (0, 0.0);
+            match differ {
+                MayDiffer::PressureCalibration => s.pressure_calibration = 0.0,
+                MayDiffer::N => s.n = 0,
+            }
+            s
+        };
+        norm(self) == norm(other) && (self.t_end_tff - other.t_end_tff).abs() <= 1e-6
+    }
+
     /// Whether the row could be a run's: the message says what is not.
     /// A row is refused when its numbers cannot come from a run (a negative
     /// or non-finite f, more objects than particles, a share outside 0–1, an

@@ -20,7 +20,7 @@
 use serde::Serialize;
 
 use super::rule::CountingRule;
-use super::Row;
+use super::{MayDiffer, Row};
 use crate::error::{Error, Result};
 
 /// One cell at one N.
@@ -159,14 +159,7 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
         ));
     }
     let first = &rows[0];
-    if let Some(r) = rows.iter().find(|r| {
-        r.neighbours != first.neighbours
-            || r.pressure_calibration != first.pressure_calibration
-            || r.pair_rule != first.pair_rule
-            || r.merged_pressure != first.merged_pressure
-            || r.capture_radius != first.capture_radius
-            || (r.t_end_tff - first.t_end_tff).abs() > 1e-6
-    }) {
+    if let Some(r) = rows.iter().find(|r| !r.same_setup(first, MayDiffer::N)) {
         return Err(Error::invalid(
             "rows",
             format!(
@@ -341,27 +334,8 @@ mod tests {
 
     fn row(n: usize, alpha: f64, seed: u64, particles: &str) -> Row {
         Row {
-            alpha,
-            beta: 0.3,
-            seed,
             n,
-            neighbours: 1,
-            min_particles: 2,
-            pressure_calibration: 0.65,
-            pair_rule: crate::physics::params::PairRule::Union,
-            merged_pressure: 1.0,
-            capture_radius: crate::studies::sweep::LEGACY_CAPTURE_RADIUS,
-            min_jeans_fraction: 0.0,
-            t_end_tff: 4.0,
-            object_count: 0,
-            largest_share: 0.0,
-            accreted_share: 0.0,
-            object_particles: particles.into(),
-            steps: 1,
-            energy_budget_residual: 0.0,
-            binaries: None,
-            multiplicity: None,
-            binary_fraction: None,
+            ..crate::studies::sweep::test_row(alpha, 0.3, seed, particles)
         }
     }
 
