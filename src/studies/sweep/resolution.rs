@@ -20,6 +20,7 @@
 use serde::Serialize;
 
 use super::rule::CountingRule;
+use super::tables::mean_se;
 use super::{MayDiffer, Row};
 use crate::error::{Error, Result};
 
@@ -120,16 +121,6 @@ pub fn sign_test_p(up: usize, down: usize) -> f64 {
         .map(|i| (ln_choose(i) - n as f64 * std::f64::consts::LN_2).exp())
         .sum();
     (2.0 * tail).min(1.0)
-}
-
-fn mean_se(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    if v.len() < 2 {
-        return (mean, 0.0);
-    }
-    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    (mean, (var / n).sqrt())
 }
 
 fn sign_test(changes: &[f64]) -> SignTest {

@@ -231,7 +231,8 @@ pub fn groups(rows: &[Row]) -> Vec<(Setup, Vec<Row>)> {
         .collect()
 }
 
-fn mean_se(v: &[f64]) -> (f64, f64) {
+/// The mean of `v` and its standard error (0 with fewer than two values).
+pub(crate) fn mean_se(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n;
     if v.len() < 2 {
