@@ -115,10 +115,10 @@ pub struct FigureArgs {
     #[arg(conflicts_with = "scene", required_unless_present = "scene")]
     pub file: Option<PathBuf>,
     /// With FILE: the time in t_ff (the last recorded step at or before it) [default: the end].
-    #[arg(long, value_name = "T_FF", requires = "file", conflicts_with = "step")]
+    #[arg(long, value_name = "T_FF", requires = "file", conflicts_with_all = ["step", "scene"])]
     pub at: Option<f64>,
     /// With FILE: a step by number, as `larson events` prints it (it must be recorded).
-    #[arg(long, value_name = "S", requires = "file")]
+    #[arg(long, value_name = "S", requires = "file", conflicts_with = "scene")]
     pub step: Option<u64>,
     /// Run a scene and draw it at each of its caption's times.
     #[arg(long, value_parser = scene())]

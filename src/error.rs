@@ -129,6 +129,11 @@ impl Error {
 /// A number as the user would write it: `1e300`, not its 301 digits (Rust's
 /// `Display` for floats never uses an exponent). Anything else is unchanged.
 pub fn compact(text: String) -> String {
+    // An integer is printed as it is, every digit (a count of u64::MAX is
+    // 18446744073709551615, not 1.8e19).
+    if text.parse::<u128>().is_ok() || text.parse::<i128>().is_ok() {
+        return text;
+    }
     match text.parse::<f64>() {
         Ok(x) if text.len() > 16 && x.is_finite() => format!("{x:e}"),
         _ => text,
@@ -138,6 +143,16 @@ pub fn compact(text: String) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn integers_print_every_digit() {
+        let e = Error::invalid("--n", u64::MAX, "2 to 100000");
+        assert!(
+            e.to_string()
+                .contains("--n = 18446744073709551615 is not accepted"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn huge_and_tiny_values_print_with_an_exponent() {

@@ -1747,3 +1747,64 @@ fn misused_inputs_get_a_message_that_names_them() {
         "{stdout}"
     );
 }
+
+/// More of issue 31's messages: a branch from a run's own end with no later
+/// --t-end says so (not "--t-end = 2", which was never given); a
+/// --gravity-only branch names the forces, not the capture radius it also
+/// changes; a huge integer is printed with every digit; and a figure of a
+/// scene refuses --at and --step, which only a FILE takes, instead of
+/// ignoring them.
+#[test]
+fn branch_and_figure_misuse_is_named_as_the_user_gave_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("r.rrd");
+    let o = larson()
+        .args(["run", "--n", "30", "--t-end", "1", "--quiet", "--out"])
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let expect = |args: &[&str], code: i32, want: &str| {
+        let o = larson().args(args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{args:?}: {stderr}");
+        assert!(stderr.contains(want), "{args:?}: {stderr}");
+    };
+    let r = rrd.to_str().unwrap();
+    expect(
+        &["run", "--from", r, "--at", "1", "--quiet"],
+        1,
+        "is the run's end, so nothing is left to run",
+    );
+    expect(
+        &[
+            "run",
+            "--from",
+            r,
+            "--at",
+            "0.5",
+            "--gravity-only",
+            "--quiet",
+        ],
+        1,
+        "--gravity-only",
+    );
+    expect(
+        &["run", "--n", "18446744073709551615", "--quiet"],
+        1,
+        "--n = 18446744073709551615 is not accepted",
+    );
+    let figs = dir.path().join("figs");
+    let f = figs.to_str().unwrap();
+    expect(
+        &["figure", "--scene", "fig2", "--at", "0.1", "--out-dir", f],
+        2,
+        "cannot be used with",
+    );
+    expect(
+        &["figure", "--scene", "fig2", "--step", "3", "--out-dir", f],
+        2,
+        "cannot be used with",
+    );
+    assert!(!figs.exists());
+}

@@ -193,6 +193,16 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
         Some(path) => path.display().to_string(),
         None => label,
     };
+    // A branch from the run's own end, with no later --t-end: nothing to run.
+    if let (Some(cp), None) = (&from, args.t_end) {
+        let t_now = larson::physics::units::code_to_tff(cp.time);
+        anyhow::ensure!(
+            params.t_end_tff > t_now,
+            "--at = {} is not accepted here: its checkpoint (step {}, t = {t_now} t_ff) is the run's end, so nothing is left to run; give --t-end beyond it to continue the run",
+            args.at.map_or("(none)".to_string(), |a| a.to_string()),
+            cp.step
+        );
+    }
     // A branch may change only what can change mid-run.
     let params = match &from {
         Some(cp) => cp.branch_params(&params)?,

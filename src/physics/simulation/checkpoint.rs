@@ -342,14 +342,14 @@ impl Checkpoint {
                 "softening changes the energy the budget is kept against",
             ),
             (
-                "--capture-radius",
-                wanted.capture_radius != p.capture_radius,
-                "merging bookkeeping (the energy offset) assumes one capture radius",
-            ),
-            (
                 "--gravity-only / --no-pressure / --no-viscosity",
                 wanted.forces != p.forces,
                 "the forces define the run's energy budget",
+            ),
+            (
+                "--capture-radius",
+                wanted.capture_radius != p.capture_radius,
+                "merging bookkeeping (the energy offset) assumes one capture radius",
             ),
         ];
         if let Some((flag, _, why)) = fixed.iter().find(|f| f.1) {
