@@ -14,10 +14,14 @@ fn main() -> ExitCode {
     // A non-interactive shell starts background jobs with SIGINT ignored
     // (`larson sweep … &` in a script): Ctrl-C and `kill -INT` must still stop
     // them, so SIGINT gets its default back (`run` then installs its own).
-    // SAFETY: called before any thread starts; SIG_DFL is a valid disposition.
+    // SAFETY: called before any thread starts; SIG_DFL and SIG_IGN are valid dispositions.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
         libc::signal(libc::SIGINT, libc::SIG_DFL);
+        // Past a file-size limit (`ulimit -f`) a write fails with EFBIG and
+        // the error names the file, instead of SIGXFSZ ending the process
+        // with no word.
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
     }
     // Rayon sizes its pool from RAYON_NUM_THREADS unchecked: a huge value
     // spawns threads until the machine gives out. Bounded as --threads is.

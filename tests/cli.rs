@@ -1808,3 +1808,59 @@ fn branch_and_figure_misuse_is_named_as_the_user_gave_it() {
     );
     assert!(!figs.exists());
 }
+
+/// Past a file-size limit (`ulimit -f`), a recorded run ends with an error
+/// that names its output and where the run stopped, exit 1, instead of
+/// SIGXFSZ ending the process with no word; and a FIFO output is said to
+/// be one rather than "(0.0 kB)".
+#[test]
+fn a_file_size_limit_is_an_error_that_names_the_output() {
+    use std::os::unix::process::CommandExt;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("limited.mcap");
+    let mut cmd = std::process::Command::new(common::larson_path());
+    cmd.args(["run", "--scene", "fig2", "--quiet", "--out"])
+        .arg(&out);
+    // SAFETY: setrlimit(2) in the child between fork and exec, no allocation.
+    unsafe {
+        cmd.pre_exec(|| {
+            let limit = libc::rlimit {
+                rlim_cur: 200 * 1024,
+                rlim_max: 200 * 1024,
+            };
+            if libc::setrlimit(libc::RLIMIT_FSIZE, &limit) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let o = cmd.output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{:?}: {stderr}", o.status);
+    assert!(
+        stderr.contains("limited.mcap") && stderr.contains("the run stopped at step"),
+        "{stderr}"
+    );
+    // A FIFO output, drained by a reader.
+    let fifo = dir.path().join("pipe.rrd");
+    let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: a valid C string; mkfifo(3) only creates the node.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    let mut reader = std::process::Command::new("cat")
+        .arg(&fifo)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let o = larson()
+        .args(["run", "--n", "20", "--t-end", "0.2", "--out"])
+        .arg(&fifo)
+        .output()
+        .unwrap();
+    assert!(reader.wait().unwrap().success());
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        stdout.contains("(not a regular file)") && !stdout.contains("0.0 kB"),
+        "{stdout}"
+    );
+}

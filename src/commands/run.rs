@@ -386,6 +386,10 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
         }
         for path in &args.out {
             match std::fs::metadata(path) {
+                // A FIFO or device has no size of its own to report.
+                Ok(m) if !m.is_file() => {
+                    out!("recorded to {} (not a regular file)", path.display())
+                }
                 Ok(m) => out!("recorded to {} ({})", path.display(), size(m.len())),
                 Err(_) => out!("recorded to {}", path.display()),
             }
