@@ -10,8 +10,8 @@ energy at the end, the quantity `larson bench precision --gravity-only`
 reports. `larson bench precision --peer OUT.csv` draws these rows as dashed
 curves beside ours.
 
-Adapted from ../shared/peer/rebound_run.py (the same build, timing and
-softened energy).
+Adapted from the REBOUND runner of the peer kit the comparison was made
+with (the same build, timing and softened energy).
 
   python scripts/rebound_precision.py docs/ic/plummer-150.csv --eps 0.01 \\
       --t-end 1 --out docs/precision/plummer-150-rebound.csv

@@ -1,6 +1,6 @@
 //! The sweep as a Slurm job array on a real cluster (`scripts/slurm/sweep.sbatch`).
 //!
-//! CI brings up a one-node Slurm cluster (`../shared/tools/slurm-local.sh up`)
+//! CI brings up a one-node Slurm cluster (with the CI machine's local Slurm tool)
 //! before the tests; where Slurm is not installed these tests say how to run
 //! them and pass without running, except in CI (`CI=true`), where they must run.
 
@@ -30,7 +30,7 @@ fn slurm_ready() -> bool {
             "Slurm is not running in CI: .ci/run must start it with slurm-local.sh up"
         );
         eprintln!(
-            "skipped: no Slurm here. To run: bash ../shared/tools/slurm-local.sh up && cargo test --test slurm; then slurm-local.sh down"
+            "skipped: no Slurm here. To run: bring up a one-node Slurm cluster, then cargo test --test slurm"
         );
     }
     ready

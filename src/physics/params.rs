@@ -3,7 +3,7 @@
 //! naming the CLI flag and the accepted range.
 //!
 //! Units throughout: G = 1, total mass M = 1, initial cloud radius R0 = 1
-//! (`../shared/PHYSICS.md`). Times on the command line are in free-fall times
+//! (docs/physics.md). Times on the command line are in free-fall times
 //! t_ff = π / (2√2) code units; [`crate::physics::units`] converts.
 
 use serde::{Deserialize, Serialize};

@@ -29,7 +29,7 @@ pub struct ForceTiming {
     pub ns_per_pair: f64,
     /// The same for the accelerations alone (`gravity::forces`, what
     /// IAS15's nodes and RK4's inner stages call, and the work of
-    /// `../shared/peer/nbk.c`'s loops, which compute no potential). The
+    /// a hand-written C pair loop's, which computes no potential). The
     /// kernels that always compute W read about as `ns_per_pair`.
     pub ns_per_pair_forces: f64,
 }

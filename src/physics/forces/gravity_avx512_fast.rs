@@ -1,6 +1,6 @@
 //! The fast AVX-512 pair kernel: eight sources a 512-bit vector with its
 //! own rounding, at the limit of this loop on the CPU (within a few per cent
-//! of `../shared/peer/nbk.c`'s best symmetric f64 variant, measured by
+//! of the best symmetric f64 variant of a hand-written C pair loop, measured by
 //! `larson bench forces`; docs/speed-and-accuracy.md).
 //!
 //! What makes it faster than [`super::gravity_avx512`], which reproduces the
@@ -14,9 +14,8 @@
 //!   scalar lanes;
 //! - two rows a pass over aligned lines, so each line of the sinks is loaded
 //!   and stored once for both (the same sums in the same order as one row a
-//!   pass, tested to the bit): 0.852–0.887 against 0.862–1.33 ns a pair at
-//!   N = 1000 on one thread, alternately in one sitting (`larson bench
-//!   forces`), where nbk.c's best read 0.69–1.09.
+//!   pass, tested to the bit); `larson bench forces` measures it, and the
+//!   figures are in docs/speed-and-accuracy.md.
 //!
 //! So its results differ from the AVX2 kernel's in the last bits (tested to
 //! 1e-12 against the scalar reference), and a chaotic run with it diverges

@@ -51,12 +51,11 @@ pub(super) struct Channels {
     checkpoints: Arc<RawChannel>,
 }
 
-/// Uncompressed bytes a chunk holds before it is compressed and written.
-/// Measured on fig2 every step (`larson bench record --format mcap`, 2-core
-/// Xeon with AVX-512, one sitting, two runs each): 256 KiB 80.9 MB and
-/// 2.14–2.29 s; 1 MiB 68.0 MB, 1.87–2.13 s; 4 MiB 64.7 MB, 1.46–1.67 s;
-/// 16 MiB 63.8 MB, 1.25 s. Zstandard finds more of a step's bytes in the
-/// steps before within one chunk.
+/// Uncompressed bytes a chunk holds before it is compressed and written:
+/// Zstandard finds more of a step's bytes in the steps before within one
+/// chunk, so larger chunks are smaller and faster to write, up to a few MiB
+/// (`larson bench record --format mcap` measures it; the chunk sizes tried
+/// are in CHANGELOG.md).
 const CHUNK_BYTES: u64 = 4 << 20;
 
 /// Recorded steps after which the chunk is finished and the file flushed

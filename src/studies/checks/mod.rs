@@ -1,5 +1,5 @@
-//! The paper's own checks of its scheme (Larson 1978, §2; the derivations are
-//! in `../shared/PHYSICS.md`, "Analytic expectations"). Each check runs the
+//! The paper's own checks of its scheme (Larson 1978, §2; each expected value
+//! is derived in its module's docs, and docs/checks.md). Each check runs the
 //! scheme, measures one number and holds it against the analytic expectation
 //! with a stated tolerance; each module documents its boundary and measurement.
 //!
