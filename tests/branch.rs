@@ -461,3 +461,114 @@ fn an_edited_checkpoint_is_refused_by_name_not_a_panic() {
     }
     assert!(Simulation::from_checkpoint(&good, good.params.clone()).is_ok());
 }
+
+/// Checkpoints around every event, and the bound-system tracker in them.
+/// fig2 to 3.16 t_ff (its mergers, its first object and its first binary,
+/// formed at 3.05 t_ff), every 50th step recorded, checkpoints at the
+/// default cadence:
+/// - every event step (a merger, an object formed, a binary formed or
+///   disrupted) has a checkpoint at it and one at the step before it;
+/// - a branch from the step before the first merger starts there and
+///   replays that merger at its step, with the same bodies;
+/// - a plain continuation from inside the binary's life (the checkpoint at
+///   or before 3.15 t_ff) announces no system at its first step, and every
+///   system event it logs is one the original logged at that step;
+/// - a branch whose checkpoint is many steps before `--at` says so, with
+///   the count, even with `--quiet`.
+#[test]
+fn checkpoints_bracket_every_event_and_carry_the_system_tracker() {
+    let dir = tempfile::tempdir().unwrap();
+    let orig = dir.path().join("o.rrd");
+    run_ok(&[
+        "run",
+        "--scene",
+        "fig2",
+        "--t-end",
+        "3.16",
+        "--log-every",
+        "50",
+        "--out",
+        s(&orig),
+    ]);
+    let rec = larson::Recording::open(&orig).unwrap();
+    let checkpointed: std::collections::BTreeSet<u64> =
+        rec.checkpoints.iter().map(|c| c.step).collect();
+    let mut event_steps: Vec<u64> = rec.events.iter().map(|e| e.step()).collect();
+    event_steps.extend(rec.system_events.iter().map(|e| e.step));
+    assert!(
+        rec.system_events.iter().any(|e| e.kind == "binary formed"),
+        "fig2 forms a binary by 3.16 t_ff: {:?}",
+        rec.system_events
+    );
+    for step in &event_steps {
+        assert!(
+            checkpointed.contains(step) && checkpointed.contains(&(step - 1)),
+            "event step {step}: checkpoints {checkpointed:?}"
+        );
+    }
+    // Replaying the first merger from the step before it.
+    let first = &rec.events[0];
+    let before = rec
+        .checkpoints
+        .iter()
+        .find(|c| c.step + 1 == first.step())
+        .unwrap();
+    let replay = dir.path().join("replay.rrd");
+    let out = run_ok(&[
+        "run",
+        "--from",
+        s(&orig),
+        "--at",
+        &before.time_tff.to_string(),
+        "--t-end",
+        &(first.time_tff() + 1e-3).to_string(),
+        "--out",
+        s(&replay),
+    ]);
+    assert!(
+        out.contains(&format!("at step {} ", first.step() - 1)),
+        "{out}"
+    );
+    let replayed = larson::Recording::open(&replay).unwrap();
+    assert_eq!(replayed.events.first(), Some(first), "the merger replayed");
+    // A continuation from inside the binary's life.
+    let inside = dir.path().join("inside.rrd");
+    run_ok(&[
+        "run",
+        "--from",
+        s(&orig),
+        "--at",
+        "3.15",
+        "--out",
+        s(&inside),
+    ]);
+    let cont = larson::Recording::open(&inside).unwrap();
+    let start = cont.steps.first().unwrap().step;
+    assert!(
+        rec.system_events
+            .iter()
+            .any(|e| e.kind == "binary formed" && e.step < start),
+        "the binary formed before the continuation's start, step {start}"
+    );
+    for e in &cont.system_events {
+        assert!(
+            rec.system_events
+                .iter()
+                .any(|o| o.step == e.step && o.kind == e.kind && o.members == e.members),
+            "the continuation logged {e:?}, which the original did not"
+        );
+    }
+    assert!(cont.system_events.iter().all(|e| e.step != start));
+    // A checkpoint far before --at: said, with the steps it re-runs.
+    let o = common::larson()
+        .args(["run", "--from", s(&orig), "--at", "1.5", "--t-end", "1.6"])
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning: --at 1.5") && err.contains("step 0") && err.contains("steps before"),
+        "{err}"
+    );
+}

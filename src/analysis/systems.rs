@@ -317,7 +317,11 @@ impl SystemEvent {
 /// disruption); a triple forms when a three-object system of the second
 /// level first appears around a binary that has formed, bound by the same
 /// margin.
-#[derive(Debug, Clone, Default)]
+///
+/// Its state is kept in a recording's checkpoints
+/// (`record::checkpoint::RecordedCheckpoint`), so a continuation announces
+/// only what changes after its start.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct SystemTracker {
     /// Binaries that have formed and not yet ended: ids (lower first), with
     /// their last a and e.

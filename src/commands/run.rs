@@ -60,7 +60,10 @@ struct Plan {
     params: Params,
     ic: InitialConditions,
     /// With --from: the checkpoint to continue from.
-    from: Option<larson::physics::simulation::checkpoint::Checkpoint>,
+    from: Option<larson::record::checkpoint::RecordedCheckpoint>,
+    /// With --from: how far before --at its checkpoint is, and whether that
+    /// is worth a warning (more than one step).
+    branch_note: Option<(bool, String)>,
 }
 
 fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
@@ -68,10 +71,12 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
     // (that would change the trajectory), so `--scene fig2` and fig2's
     // parameters given one by one run the same steps.
     let mut from = None;
+    let mut branch_note = None;
     let (label, mut params) = match (&args.scene, &args.from, args.at) {
         (_, Some(file), Some(at)) => {
             let rec = larson::Recording::open(file)?;
             let (step, cp) = rec.checkpoint_at(at)?;
+            branch_note = Some(branch_distance(&rec, at, step, cp.time));
             let label = format!(
                 "branch of {} at step {step} (t = {} t_ff)",
                 file.display(),
@@ -213,7 +218,33 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
         params,
         ic,
         from,
+        branch_note,
     })
+}
+
+/// How far before `at` the checkpoint a branch starts from is (at step
+/// `step`, time `time` in code units): in t_ff, and in steps to the last
+/// recorded step at or before `at`. A warning when the branch re-runs more
+/// than one step before reaching `at`.
+fn branch_distance(rec: &larson::Recording, at: f64, step: u64, time: f64) -> (bool, String) {
+    let t = larson::physics::units::code_to_tff(time);
+    let reached = rec.steps.iter().rev().find(|s| s.time_tff <= at);
+    match reached {
+        Some(r) if r.step > step + 1 => (
+            true,
+            format!(
+                "warning: --at {at}: the nearest checkpoint before it is at step {step} (t = {t} t_ff), {} t_ff and {} steps before the recorded step {} (t = {} t_ff): the branch re-runs those steps first (checkpoints are kept every --checkpoint-every steps, and before and after each event)",
+                larson::error::compact(format!("{:.4}", r.time_tff - t)),
+                r.step - step,
+                r.step,
+                r.time_tff,
+            ),
+        ),
+        _ => (
+            false,
+            format!("branching from the checkpoint at step {step} (t = {t} t_ff), the last at or before --at {at}"),
+        ),
+    }
 }
 
 pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
@@ -223,6 +254,11 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
         args.out.len()
     );
     let plan = plan(&args)?;
+    match &plan.branch_note {
+        Some((true, text)) => note!("{text}"),
+        Some((false, text)) if !args.quiet => note!("{text}"),
+        _ => {}
+    }
     let mut outputs: Vec<(&str, &std::path::Path)> =
         args.out.iter().map(|p| ("--out", p.as_path())).collect();
     if let Some(path) = &args.final_state {
@@ -266,7 +302,7 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     // so until it is done a signal keeps its default action and ends the
     // process at once; the set-up's potential is O(N²), seconds at large N.
     let mut sim = match &plan.from {
-        Some(cp) => Simulation::from_checkpoint(cp, plan.params.clone())?,
+        Some(cp) => Simulation::from_checkpoint(&cp.state, plan.params.clone())?,
         None => Simulation::new(plan.params.clone(), plan.ic)?,
     };
     // From here on Ctrl-C, SIGTERM, SIGHUP finish the current step, close
@@ -280,7 +316,12 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     let mut recorders: Vec<Box<dyn Observer>> = Vec::new();
     for path in &args.out {
         match record::create(path, &plan.label, options) {
-            Ok(r) => recorders.push(Box::new(r)),
+            Ok(mut r) => {
+                if let Some(tracker) = plan.from.as_ref().and_then(|cp| cp.systems.clone()) {
+                    r.resume_systems(tracker);
+                }
+                recorders.push(Box::new(r))
+            }
             Err(e) => {
                 // Nothing was recorded yet: leave no file behind.
                 let _ = recorders.finish(&sim);

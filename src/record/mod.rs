@@ -10,6 +10,7 @@
 //! - [`recording`]: a recording read back, for `events`, `inspect` and tests;
 //! - [`create`]: the one place that picks a writer from a file's extension.
 
+pub mod checkpoint;
 pub mod mcap;
 pub mod names;
 pub mod recording;

@@ -150,7 +150,7 @@ impl Recording {
     pub fn checkpoint_at(
         &self,
         t_tff: f64,
-    ) -> Result<(u64, crate::physics::simulation::checkpoint::Checkpoint)> {
+    ) -> Result<(u64, super::checkpoint::RecordedCheckpoint)> {
         use crate::physics::simulation::checkpoint::checksum;
         let fail = |message: String| Error::Recording {
             path: self.path.clone(),

@@ -14,6 +14,7 @@ use super::snapshot::{Cadence, Decision, RecordOptions, RecordedParams, Snapshot
 use crate::analysis::systems::{bound_systems, System, SystemEvent, SystemTracker};
 use crate::error::{Error, Result};
 use crate::physics::observer::Observer;
+use crate::physics::simulation::checkpoint::Checkpoint;
 use crate::physics::simulation::Simulation;
 
 /// A format's writer, living on the worker thread.
@@ -71,6 +72,10 @@ pub struct ThreadedRecorder {
     tracker: SystemTracker,
     /// The step of the last checkpoint written.
     last_checkpoint: Option<u64>,
+    /// The state after the previous step and the tracker's then, kept while
+    /// checkpoints are written: an event's step is known only once it is
+    /// taken, and the checkpoint before it lets a branch replay the event.
+    previous: Option<(Checkpoint, SystemTracker)>,
 }
 
 impl ThreadedRecorder {
@@ -119,6 +124,7 @@ impl ThreadedRecorder {
             max_residual: 0.0,
             tracker: SystemTracker::default(),
             last_checkpoint: None,
+            previous: None,
         })
     }
 
@@ -189,18 +195,52 @@ impl ThreadedRecorder {
         }
     }
 
-    /// Sends a checkpoint of this step.
-    fn checkpoint(&mut self, sim: &Simulation) -> Result<()> {
-        let json = serde_json::to_string(&sim.checkpoint())
-            .map_err(|e| Error::Recorder(format!("{}: checkpoint: {e}", self.path.display())))?;
-        self.last_checkpoint = Some(sim.step_count());
-        self.send(Message::Checkpoint(sim.step_count(), sim.time_tff(), json))
+    /// Continues the bound-system tracker of the checkpoint a branch starts
+    /// from, so the branch announces only what changes after its start.
+    pub fn resume_systems(&mut self, tracker: SystemTracker) {
+        self.tracker = tracker;
     }
 
-    /// A checkpoint is due: an event step, every K-th step.
-    fn checkpoint_due(&self, sim: &Simulation) -> bool {
+    /// Sends a checkpoint of a state (with the tracker as it stood then).
+    fn send_checkpoint(
+        &mut self,
+        state: &Checkpoint,
+        tracker: &SystemTracker,
+        time_tff: f64,
+    ) -> Result<()> {
+        let json = super::checkpoint::to_json(state, tracker)
+            .map_err(|e| Error::Recorder(format!("{}: checkpoint: {e}", self.path.display())))?;
+        self.last_checkpoint = Some(state.step);
+        self.send(Message::Checkpoint(state.step, time_tff, json))
+    }
+
+    /// The checkpoints of this step, and the state kept for the next.
+    ///
+    /// Written: at an event step (a merger, a binary or triple that forms or
+    /// ends) the state after the step before it, so a branch can replay the
+    /// event, and the state after it; every `checkpoint_every`-th step. The
+    /// first and last states are written by `start` and `finish`.
+    fn checkpoints(&mut self, sim: &Simulation, event: bool) -> Result<()> {
         let k = self.options.checkpoint_every;
-        k > 0 && (!sim.events().is_empty() || sim.step_count().is_multiple_of(k))
+        if k == 0 {
+            return Ok(());
+        }
+        let step = sim.step_count();
+        if event {
+            if let Some((state, tracker)) = self.previous.take() {
+                if state.step + 1 == step && self.last_checkpoint != Some(state.step) {
+                    let t = crate::physics::units::code_to_tff(state.time);
+                    self.send_checkpoint(&state, &tracker, t)?;
+                }
+            }
+        }
+        let state = sim.checkpoint();
+        if event || step.is_multiple_of(k) {
+            let tracker = self.tracker.clone();
+            self.send_checkpoint(&state, &tracker, sim.time_tff())?;
+        }
+        self.previous = Some((state, self.tracker.clone()));
+        Ok(())
     }
 
     /// This step's bound systems, and its changes among them.
@@ -239,7 +279,9 @@ impl Observer for ThreadedRecorder {
         );
         self.step(sim, system_events)?;
         if self.options.checkpoint_every > 0 {
-            self.checkpoint(sim)?;
+            let (state, tracker) = (sim.checkpoint(), self.tracker.clone());
+            self.send_checkpoint(&state, &tracker, sim.time_tff())?;
+            self.previous = Some((state, tracker));
         }
         Ok(())
     }
@@ -249,15 +291,10 @@ impl Observer for ThreadedRecorder {
         if residual.is_finite() {
             self.max_residual = self.max_residual.max(residual);
         }
-        if self.checkpoint_due(sim) {
-            self.checkpoint(sim)?;
-        }
         let system_events = self.system_events(sim);
-        let decision = self.cadence.decide(
-            sim.step_count(),
-            sim.time_tff(),
-            !sim.events().is_empty() || !system_events.1.is_empty(),
-        );
+        let event = !sim.events().is_empty() || !system_events.1.is_empty();
+        self.checkpoints(sim, event)?;
+        let decision = self.cadence.decide(sim.step_count(), sim.time_tff(), event);
         match decision {
             Decision::Record => self.step(sim, system_events),
             Decision::RecordWithHeld => {
@@ -316,7 +353,8 @@ impl Observer for ThreadedRecorder {
                     && self.last_checkpoint != Some(sim.step_count())
                     && sim.is_finite() =>
             {
-                self.checkpoint(sim)
+                let (state, tracker) = (sim.checkpoint(), self.tracker.clone());
+                self.send_checkpoint(&state, &tracker, sim.time_tff())
             }
             other => other,
         };
