@@ -2,6 +2,13 @@
 
 mod cli;
 mod commands;
+#[cfg(unix)]
+mod oom;
+
+/// Out of memory is an error that says so, not an abort (`oom.rs`).
+#[cfg(unix)]
+#[global_allocator]
+static ALLOCATOR: oom::Reporting = oom::Reporting;
 
 use std::process::ExitCode;
 

@@ -1636,17 +1636,18 @@ fn unbounded_counts_are_refused_by_name_without_a_panic() {
 
 /// SIGTERM during the set-up (N = 40 000: seconds of O(N²) potential before
 /// the first step) ends the run at once, by the signal's own action, with no
-/// output file left behind: nothing had been written.
+/// output file left behind (nothing had been written), and says which signal
+/// it was.
 #[test]
 fn sigterm_during_the_set_up_ends_the_run_at_once_and_leaves_nothing() {
     use std::os::unix::process::ExitStatusExt;
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("big.rrd");
-    let mut child = std::process::Command::new(common::larson_path())
+    let child = std::process::Command::new(common::larson_path())
         .args(["run", "--n", "40000", "--t-end", "0.01", "--quiet", "--out"])
         .arg(&out)
         .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(300));
@@ -1656,9 +1657,53 @@ fn sigterm_during_the_set_up_ends_the_run_at_once_and_leaves_nothing() {
     }
     // Ended by the signal itself (a handler would have let the set-up
     // finish and exited 143 after the first step).
-    let status = child.wait().unwrap();
-    assert_eq!(status.signal(), Some(libc::SIGTERM), "{status:?}");
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.signal(), Some(libc::SIGTERM), "{:?}", o.status);
     assert!(!out.exists());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("larson: stopped by SIGTERM before it finished"),
+        "{stderr}"
+    );
+}
+
+/// SIGTERM to a running sweep ends it by the signal, naming it, and says
+/// that the finished rows are kept and the same command resumes.
+#[test]
+fn sigterm_during_a_sweep_names_the_signal_and_how_to_resume() {
+    use std::os::unix::process::ExitStatusExt;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    let child = std::process::Command::new(common::larson_path())
+        .args([
+            "sweep",
+            "--n",
+            "150",
+            "--t-end",
+            "3",
+            "--seeds",
+            "40",
+            "--threads",
+            "1",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(800));
+    // SAFETY: kill(2) on our own child's pid.
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGTERM);
+    }
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.signal(), Some(libc::SIGTERM), "{:?}", o.status);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("larson: stopped by SIGTERM: the rows of the runs that finished are in the output; the same command resumes"),
+        "{stderr}"
+    );
 }
 
 /// The messages of issue 31, each named by what went wrong: a FIFO given
@@ -1810,7 +1855,7 @@ fn branch_and_figure_misuse_is_named_as_the_user_gave_it() {
 }
 
 /// Past a file-size limit (`ulimit -f`), a recorded run ends with an error
-/// that names its output and where the run stopped, exit 1, instead of
+/// that names its output, where the run stopped and the limit, exit 1, instead of
 /// SIGXFSZ ending the process with no word; and a FIFO output is said to
 /// be one rather than "(0.0 kB)".
 #[test]
@@ -1838,7 +1883,9 @@ fn a_file_size_limit_is_an_error_that_names_the_output() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{:?}: {stderr}", o.status);
     assert!(
-        stderr.contains("limited.mcap") && stderr.contains("the run stopped at step"),
+        stderr.contains("limited.mcap")
+            && stderr.contains("the run stopped at step")
+            && stderr.contains("file-size limit of 204800 bytes"),
         "{stderr}"
     );
     // A FIFO output, drained by a reader.
@@ -1863,4 +1910,73 @@ fn a_file_size_limit_is_an_error_that_names_the_output() {
         stdout.contains("(not a regular file)") && !stdout.contains("0.0 kB"),
         "{stdout}"
     );
+}
+
+/// Under an address-space limit (`ulimit -v`) too small to read a
+/// recording, every reader ends with an error that says it ran out of
+/// memory reading that file, exit 1: never Rust's abort (exit 134, "memory
+/// allocation of N bytes failed"). The limits are scanned from below the
+/// file's size to past what reading it needs, so every place the read can
+/// fail is met.
+#[test]
+fn out_of_memory_while_reading_is_an_error_that_names_the_file() {
+    use std::os::unix::process::{CommandExt, ExitStatusExt};
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("every.rrd");
+    let mcap = dir.path().join("every.mcap");
+    let o = larson()
+        .args([
+            "run", "--scene", "fig2", "--t-end", "2.6", "--quiet", "--out",
+        ])
+        .arg(&rrd)
+        .arg("--out")
+        .arg(&mcap)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let (mut failed, mut read) = (0, 0);
+    for file in [&rrd, &mcap] {
+        let size = std::fs::metadata(file).unwrap().len();
+        for mb in (0..24).map(|k| 60 + 10 * k) {
+            let limit = mb * 1_000_000u64;
+            let mut cmd = std::process::Command::new(common::larson_path());
+            cmd.arg("inspect").arg(file);
+            // SAFETY: setrlimit(2) in the child between fork and exec, no allocation.
+            unsafe {
+                cmd.pre_exec(move || {
+                    let l = libc::rlimit {
+                        rlim_cur: limit,
+                        rlim_max: limit,
+                    };
+                    if libc::setrlimit(libc::RLIMIT_AS, &l) != 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                    Ok(())
+                });
+            }
+            let Ok(o) = cmd.output() else {
+                continue; // too little even to start the binary
+            };
+            let stderr = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(
+                o.status.signal(),
+                None,
+                "{} ({size} bytes) at {mb} MB: {stderr}",
+                file.display()
+            );
+            match o.status.code() {
+                Some(0) => read += 1,
+                Some(1) => {
+                    failed += 1;
+                    assert!(
+                        stderr.contains("out of memory while reading")
+                            && stderr.contains(file.to_str().unwrap()),
+                        "{mb} MB: {stderr}"
+                    );
+                }
+                other => panic!("{mb} MB: exit {other:?}: {stderr}"),
+            }
+        }
+    }
+    assert!(failed > 0 && read > 0, "failed {failed}, read {read}");
 }

@@ -9,7 +9,6 @@ use larson::physics::bodies::Bodies;
 use larson::physics::observer::SnapshotsAt;
 use larson::physics::run::{self, RunOptions};
 use larson::physics::scenes::Scene;
-use larson::record::Recording;
 use larson::render::figure::{self, Figure, FigureBody, View};
 use larson::{Error, InitialConditions, Simulation};
 
@@ -53,7 +52,7 @@ fn from_bodies(b: &Bodies) -> Vec<FigureBody> {
 
 /// (file stem, figure) for each picture of a recording at `--at`.
 fn from_recording(path: &Path, args: &FigureArgs) -> anyhow::Result<Vec<(String, Figure)>> {
-    let rec = Recording::open(path)?;
+    let rec = crate::commands::open_recording(path)?;
     let step = match args.step {
         Some(step) => rec.step(step)?,
         None => rec.at(args

@@ -51,6 +51,8 @@ use crate::cli::{Cli, Command};
 
 /// Runs the chosen subcommand.
 pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
+    #[cfg(unix)]
+    announce_stop_signals(matches!(cli.command, Command::Sweep(_)));
     match cli.command {
         Command::Run(args) => run::run(args),
         Command::Scenes(args) => scenes::scenes(args),
@@ -62,6 +64,64 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Sweep(args) => sweep::sweep(args),
         Command::Validate(args) => validate::validate(args),
         Command::Figure(args) => figure::figure(args),
+    }
+}
+
+/// Opens a recording, named as what the process does should it run out of
+/// memory reading it.
+pub(crate) fn open_recording(path: &std::path::Path) -> larson::error::Result<larson::Recording> {
+    #[cfg(unix)]
+    crate::oom::doing(format!("reading {}", path.display()));
+    larson::Recording::open(path)
+}
+
+/// Whether a stop signal's message adds the sweep's resume hint.
+#[cfg(unix)]
+static SWEEP_HINT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Ctrl-C, SIGTERM and SIGHUP keep their action (the process ends at once,
+/// by the signal, exit status 128 + its number) but say so first, naming the
+/// signal: without a word a batch log shows only a silent 143. `larson run`
+/// replaces these once its set-up is done (it then finishes the step and
+/// closes its outputs); a hang-up ignored on purpose (`nohup`) stays
+/// ignored.
+#[cfg(unix)]
+fn announce_stop_signals(sweep: bool) {
+    extern "C" fn announce(signal: libc::c_int) {
+        let name: &[u8] = match signal {
+            libc::SIGTERM => b"SIGTERM",
+            libc::SIGHUP => b"SIGHUP",
+            _ => b"SIGINT",
+        };
+        let tail: &[u8] = if SWEEP_HINT.load(std::sync::atomic::Ordering::Relaxed) {
+            b": the rows of the runs that finished are in the output; the same command resumes from them\n"
+        } else {
+            b" before it finished\n"
+        };
+        // SAFETY: write(2), signal(2) and raise(3) are async-signal-safe; the
+        // buffers are static.
+        unsafe {
+            let head = b"\nlarson: stopped by ";
+            libc::write(2, head.as_ptr().cast(), head.len());
+            libc::write(2, name.as_ptr().cast(), name.len());
+            libc::write(2, tail.as_ptr().cast(), tail.len());
+            libc::signal(signal, libc::SIG_DFL);
+            libc::raise(signal);
+        }
+    }
+    SWEEP_HINT.store(sweep, std::sync::atomic::Ordering::Relaxed);
+    for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+        // SAFETY: a query (null new action) into a zeroed, owned sigaction,
+        // then a handler that only writes static bytes and re-raises.
+        unsafe {
+            let mut old: libc::sigaction = std::mem::zeroed();
+            if libc::sigaction(signal, std::ptr::null(), &mut old) == 0
+                && old.sa_sigaction == libc::SIG_IGN
+            {
+                continue;
+            }
+            libc::signal(signal, announce as *const () as libc::sighandler_t);
+        }
     }
 }
 

@@ -20,7 +20,7 @@ fn warn_if_truncated(rec: &Recording) {
 }
 
 pub fn events(args: EventsArgs) -> anyhow::Result<ExitCode> {
-    let rec = Recording::open(&args.file)?;
+    let rec = crate::commands::open_recording(&args.file)?;
     warn_if_truncated(&rec);
     let chosen: Vec<&Event> = rec
         .events
@@ -101,7 +101,7 @@ pub fn events(args: EventsArgs) -> anyhow::Result<ExitCode> {
 }
 
 pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
-    let rec = Recording::open(&args.file)?;
+    let rec = crate::commands::open_recording(&args.file)?;
     warn_if_truncated(&rec);
     let view = match args.step {
         Some(step) => rec.inspect_step(step)?,
@@ -195,7 +195,7 @@ pub fn spectrum(args: SpectrumArgs) -> anyhow::Result<ExitCode> {
         }
     }
     for path in &args.files {
-        let rec = Recording::open(path)?;
+        let rec = crate::commands::open_recording(path)?;
         warn_if_truncated(&rec);
         let step = match args.at {
             Some(t) => rec.at(t)?,
@@ -435,7 +435,10 @@ pub fn compare(args: crate::cli::CompareArgs) -> anyhow::Result<ExitCode> {
         "--tolerance = {} is not accepted: a distance in R0 > 0",
         args.tolerance
     );
-    let (a, b) = (Recording::open(&args.a)?, Recording::open(&args.b)?);
+    let (a, b) = (
+        crate::commands::open_recording(&args.a)?,
+        crate::commands::open_recording(&args.b)?,
+    );
     warn_if_truncated(&a);
     warn_if_truncated(&b);
     let c = larson::studies::compare::compare(&a, &b, args.tolerance);

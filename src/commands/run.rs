@@ -74,7 +74,7 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
     let mut branch_note = None;
     let (label, mut params) = match (&args.scene, &args.from, args.at) {
         (_, Some(file), Some(at)) => {
-            let rec = larson::Recording::open(file)?;
+            let rec = crate::commands::open_recording(file)?;
             let (step, cp) = rec.checkpoint_at(at)?;
             branch_note = Some(branch_distance(&rec, at, step, cp.time));
             let label = format!(
@@ -467,10 +467,14 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
 /// why it cannot be read, and whether its file system is full.
 fn recording_state(path: &std::path::Path) -> String {
     let full = free_bytes(path).is_some_and(|free| free < 64 * 1024);
-    let disk = if full {
-        " (no space left on the device that holds it)"
-    } else {
-        ""
+    let limit = size_limit()
+        .filter(|&limit| std::fs::metadata(path).is_ok_and(|m| m.len() + 64 * 1024 >= limit));
+    let disk = match limit {
+        Some(limit) => format!(
+            " (it reached the file-size limit of {limit} bytes, `ulimit -f`, at which the system refuses to write more)"
+        ),
+        None if full => " (no space left on the device that holds it)".to_string(),
+        None => String::new(),
     };
     match Recording::open(path) {
         Ok(rec) => match rec.steps.last() {
@@ -486,6 +490,16 @@ fn recording_state(path: &std::path::Path) -> String {
         },
         Err(err) => format!("{} cannot be read back ({err}){disk}", path.display()),
     }
+}
+
+/// The process's file-size limit in bytes (`ulimit -f`), if it has one.
+fn size_limit() -> Option<u64> {
+    // SAFETY: getrlimit writes only into the zeroed struct it is given.
+    let limit = unsafe {
+        let mut r: libc::rlimit = std::mem::zeroed();
+        (libc::getrlimit(libc::RLIMIT_FSIZE, &mut r) == 0).then_some(r)?
+    };
+    (limit.rlim_cur != libc::RLIM_INFINITY).then_some(limit.rlim_cur as u64)
 }
 
 /// Free bytes on the file system holding `path` (statvfs), if it can be asked.

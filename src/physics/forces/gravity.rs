@@ -475,8 +475,27 @@ impl Neumaier {
     }
 }
 
-/// Potential energy W alone (used for the initial conditions).
+/// The most bodies whose set-up potential ([`potential_energy`]) is the
+/// pairwise sum in index order. Every documented run (N ≤ 15 000) is below
+/// it, so its cloud, calibration and trajectory are the same bits as ever.
+pub const EXACT_POTENTIAL_MAX_N: usize = 20_000;
+
+/// Potential energy W alone (the initial conditions and the set-up's
+/// calibration). Up to [`EXACT_POTENTIAL_MAX_N`] bodies, the pairwise sum in
+/// index order on one core (O(N²) scalar: 3.5 s at 20 000 bodies); above it,
+/// the force kernel's W (SIMD, on every core), which agrees with that sum to
+/// rounding (`tests` below: 1e-12 relative) but not in its last bits.
 pub fn potential_energy(bodies: &Bodies, softening: f64) -> f64 {
+    potential_energy_above(bodies, softening, EXACT_POTENTIAL_MAX_N)
+}
+
+/// [`potential_energy`] with the kernel taking over above `exact_max_n`.
+fn potential_energy_above(bodies: &Bodies, softening: f64, exact_max_n: usize) -> f64 {
+    if bodies.len() > exact_max_n {
+        let mut scratch = GravityScratch::new(Kernel::default_for(true), PARALLEL_MIN_N);
+        let mut acc = vec![DVec3::ZERO; bodies.len()];
+        return accelerations(bodies, softening, &mut scratch, &mut acc);
+    }
     let eps2 = softening * softening;
     let mut w = 0.0;
     for i in 0..bodies.len() {
@@ -491,6 +510,25 @@ pub fn potential_energy(bodies: &Bodies, softening: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_set_up_potential_by_the_kernel_agrees_with_the_pairwise_sum() {
+        for (n, softening) in [(2_000, 0.0), (3_001, 1e-3)] {
+            let b = crate::physics::initial::rotating_sphere(n, 0.3, 4, 0.0);
+            let exact = potential_energy_above(&b, softening, usize::MAX);
+            let kernel = potential_energy_above(&b, softening, n - 1);
+            assert!(exact < 0.0);
+            assert!(
+                ((kernel - exact) / exact).abs() < 1e-12,
+                "N = {n}: {kernel} against {exact}"
+            );
+            // Below the threshold, the sum in index order itself.
+            assert_eq!(
+                potential_energy_above(&b, softening, n).to_bits(),
+                exact.to_bits()
+            );
+        }
+    }
 
     #[test]
     fn forces_alone_are_the_accelerations_bit_for_bit_on_every_kernel() {
