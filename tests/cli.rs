@@ -1980,3 +1980,66 @@ fn out_of_memory_while_reading_is_an_error_that_names_the_file() {
     }
     assert!(failed > 0 && read > 0, "failed {failed}, read {read}");
 }
+
+/// `events --json` holds the events the text lists, in the same order, for
+/// every `--kind`: fig2 to 3.1 t_ff has mergers, objects formed and a binary.
+#[test]
+fn events_json_holds_the_same_events_as_the_text() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("e.rrd");
+    let o = larson()
+        .args([
+            "run",
+            "--scene",
+            "fig2",
+            "--t-end",
+            "3.1",
+            "--log-every",
+            "100",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    for kind in [None, Some("merge"), Some("formed"), Some("systems")] {
+        let with = |json: bool| {
+            let mut c = larson();
+            c.arg("events").arg(&rrd);
+            if let Some(k) = kind {
+                c.args(["--kind", k]);
+            }
+            if json {
+                c.arg("--json");
+            }
+            let o = c.output().unwrap();
+            assert!(o.status.success());
+            String::from_utf8(o.stdout).unwrap()
+        };
+        let text: Vec<(u64, String)> = with(false)
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let cols: Vec<&str> = l.split_whitespace().collect();
+                (cols[0].parse().unwrap(), cols[2].to_string())
+            })
+            .collect();
+        let json: Vec<serde_json::Value> = serde_json::from_str(&with(true)).unwrap();
+        let json: Vec<(u64, String)> = json
+            .iter()
+            .map(|e| {
+                let kind = e["kind"].as_str().unwrap();
+                // The text's kind column is the first word ("binary formed": "binary").
+                let first = kind.split(' ').next().unwrap().to_string();
+                (e["step"].as_u64().unwrap(), first)
+            })
+            .collect();
+        assert!(!text.is_empty(), "{kind:?}");
+        assert_eq!(text, json, "{kind:?}");
+        if kind.is_none() {
+            assert!(text.iter().any(|(_, k)| k == "binary"), "{text:?}");
+            assert!(text.iter().any(|(_, k)| k == "merge"), "{text:?}");
+        }
+    }
+}

@@ -80,12 +80,12 @@ fn a_figure_from_a_recording_draws_every_body_at_that_time() {
     larson()
         .arg("figure")
         .arg(&rec)
-        .args(["--at", "1.2", "--out-dir"])
+        .args(["--at", "1.2", "--extent", "10", "--out-dir"])
         .arg(&out)
         .assert()
         .success();
     let step = Recording::open(&rec).unwrap().at(1.2).unwrap().clone();
-    let name = format!("fig1-t{:.2}", step.time_tff);
+    let name = format!("fig1-step{}", step.step);
     let svg = out.join(format!("{name}.svg"));
     assert_eq!(circles(&svg), step.gas + step.bodies.len());
     assert!(
@@ -156,4 +156,76 @@ fn an_extent_beyond_1000_r0_is_refused() {
         .stderr(predicate::str::contains("--extent = "))
         .stderr(predicate::str::contains("from 0 to 1000 R0"));
     assert!(!out.exists());
+}
+
+/// Figures of a recording are named by step, so the pictures of two
+/// neighbouring steps (the same time to two decimals) are two files; and by
+/// default each is framed on the action: every merged body and 90 % of the
+/// particles, not the farthest escaped particle (fig2 at 4 t_ff: ±10 R0 by
+/// the whole-cloud rule, which `--extent 10` still gives).
+#[test]
+fn recording_figures_are_named_by_step_and_framed_on_the_objects() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("fig2.rrd");
+    larson()
+        .args(["run", "--scene", "fig2", "--quiet", "--out"])
+        .arg(&rec)
+        .assert()
+        .success();
+    let r = Recording::open(&rec).unwrap();
+    let last = r.steps.last().unwrap().clone();
+    let before = r.steps[r.steps.len() - 2].clone();
+    assert_eq!(
+        format!("{:.2}", last.time_tff),
+        format!("{:.2}", before.time_tff)
+    );
+    let out = dir.path().join("figs");
+    for step in [before.step, last.step] {
+        let o = larson()
+            .arg("figure")
+            .arg(&rec)
+            .args(["--step", &step.to_string(), "--out-dir"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success());
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(!text.contains("(replaced)"), "{text}");
+        assert!(out.join(format!("fig2-step{step}.png")).exists());
+    }
+    // The frame: fig2's end has particles flung to ~10 R0, its objects within 0.3.
+    let all: Vec<[f64; 3]> = last
+        .gas_positions
+        .iter()
+        .copied()
+        .chain(last.bodies.iter().map(|b| b.position))
+        .collect();
+    let far = all
+        .iter()
+        .map(|p| p[0].abs().max(p[1].abs()))
+        .fold(0.0, f64::max);
+    assert!(far > 3.0, "the farthest particle is at {far} R0");
+    let svg = std::fs::read_to_string(out.join(format!("fig2-step{}.svg", last.step))).unwrap();
+    let o = larson()
+        .arg("figure")
+        .arg(&rec)
+        .args(["--out-dir"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    let half: f64 = text
+        .split("half-width ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    let reach = last
+        .bodies
+        .iter()
+        .map(|b| b.position[0].abs().max(b.position[1].abs()))
+        .fold(0.0, f64::max);
+    assert!(half < far && half >= reach && half <= 1.0, "{text}");
+    assert!(!svg.is_empty());
 }

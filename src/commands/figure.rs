@@ -41,6 +41,10 @@ fn finish(mut fig: Figure, extent: Option<f64>) -> Figure {
     fig
 }
 
+/// The share of the particles a recording's default frame holds (with every
+/// merged body).
+const FRAME_SHARE: f64 = 0.9;
+
 fn from_bodies(b: &Bodies) -> Vec<FigureBody> {
     (0..b.len())
         .map(|i| FigureBody {
@@ -94,10 +98,14 @@ fn from_recording(path: &Path, args: &FigureArgs) -> anyhow::Result<Vec<(String,
         views: views(args.xz),
         extent: 0.0,
     };
-    Ok(vec![(
-        format!("{stem}-t{:.2}", step.time_tff),
-        finish(fig, args.extent),
-    )])
+    // Framed on the action by default: every merged body and 90 % of the
+    // particles, not the farthest escaped one (--extent chooses another).
+    let mut fig = fig;
+    fig.extent = args
+        .extent
+        .unwrap_or_else(|| figure::action_extent(&fig.bodies, &fig.views, FRAME_SHARE));
+    // Named by step: two steps never share a name (times to two decimals did).
+    Ok(vec![(format!("{stem}-step{}", step.step), fig)])
 }
 
 /// (file stem, figure) for each caption time of a fresh scene run.
@@ -155,7 +163,7 @@ pub fn figure(args: FigureArgs) -> anyhow::Result<ExitCode> {
         });
         let r = figure::render(&base, &fig)?;
         out!(
-            "{} and {}{}: t = {:.2} t_ff, {} bodies, {} dots drawn per view, half-width {} R0",
+            "{} and {}{}: t = {:.2} t_ff, {} bodies, {} dots drawn per view, half-width {} R0 (--extent R to choose another)",
             r.svg.display(),
             r.png.display(),
             if replaced { " (replaced)" } else { "" },

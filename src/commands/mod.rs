@@ -67,6 +67,12 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// `n` and the noun, singular for one: "1 object", "2 objects".
+pub(crate) fn count(n: impl Into<u64>, one: &str, many: &str) -> String {
+    let n = n.into();
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 /// Opens a recording, named as what the process does should it run out of
 /// memory reading it.
 pub(crate) fn open_recording(path: &std::path::Path) -> larson::error::Result<larson::Recording> {

@@ -36,25 +36,9 @@ pub fn events(args: EventsArgs) -> anyhow::Result<ExitCode> {
         None | Some(EventKind::Systems) => rec.system_events.iter().collect(),
         _ => Vec::new(),
     };
-    if args.json {
-        // The scheme's events (as before), or with --kind systems the systems'.
-        if args.kind == Some(EventKind::Systems) {
-            out!("{}", serde_json::to_string_pretty(&systems)?);
-        } else {
-            out!("{}", serde_json::to_string_pretty(&chosen)?);
-        }
-        return Ok(ExitCode::SUCCESS);
-    }
-    // Times in full (they round-trip: pasted into --at they give the step);
-    // --step takes the step number itself.
-    out!(
-        "{:>7} {:<20}  {:<6}  ids and masses",
-        "step",
-        "t/t_ff",
-        "kind"
-    );
-    // Both kinds in step order: the scheme's events first within a step.
-    let mut lines: Vec<(u64, usize, String)> = Vec::new();
+    // One list in step order, the scheme's events first within a step: the
+    // text and the JSON are the same events, in the same order.
+    let mut rows: Vec<(u64, usize, serde_json::Value, String)> = Vec::new();
     for e in chosen {
         let what = match e {
             Event::Merge(m) => format!(
@@ -66,35 +50,42 @@ pub fn events(args: EventsArgs) -> anyhow::Result<ExitCode> {
                 f.id, f.particles, f.mass
             ),
         };
-        lines.push((
+        let line = format!(
+            "{:>7} {:<20}  {:<6}  {what}",
             e.step(),
-            lines.len(),
-            format!(
-                "{:>7} {:<20}  {:<6}  {what}",
-                e.step(),
-                e.time_tff(),
-                e.kind()
-            ),
-        ));
+            e.time_tff(),
+            e.kind()
+        );
+        rows.push((e.step(), rows.len(), serde_json::to_value(e)?, line));
     }
     for s in systems {
         let members: Vec<String> = s.members.iter().map(|m| m.to_string()).collect();
-        lines.push((
+        let line = format!(
+            "{:>7} {:<20}  {:<6}  {}: a = {:.3} R0, e = {:.2}",
             s.step,
-            lines.len(),
-            format!(
-                "{:>7} {:<20}  {:<6}  {}: a = {:.3} R0, e = {:.2}",
-                s.step,
-                s.time_tff,
-                s.kind,
-                members.join(" + "),
-                s.semi_major_axis,
-                s.eccentricity
-            ),
-        ));
+            s.time_tff,
+            s.kind,
+            members.join(" + "),
+            s.semi_major_axis,
+            s.eccentricity
+        );
+        rows.push((s.step, rows.len(), serde_json::to_value(s)?, line));
     }
-    lines.sort_by_key(|(step, order, _)| (*step, *order));
-    for (_, _, line) in lines {
+    rows.sort_by_key(|(step, order, _, _)| (*step, *order));
+    if args.json {
+        let all: Vec<&serde_json::Value> = rows.iter().map(|r| &r.2).collect();
+        out!("{}", serde_json::to_string_pretty(&all)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    // Times in full (they round-trip: pasted into --at they give the step);
+    // --step takes the step number itself.
+    out!(
+        "{:>7} {:<20}  {:<6}  ids and masses",
+        "step",
+        "t/t_ff",
+        "kind"
+    );
+    for (_, _, _, line) in rows {
         out!("{line}");
     }
     Ok(ExitCode::SUCCESS)
@@ -117,8 +108,8 @@ pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
     if let Some(p) = &view.params {
         let (q, c) = (&p.params, &p.calibration);
         out!(
-            "{}: N = {}, alpha = {}, beta = {}, k = {}, seed {}, Q = {}, r_c = {}, min particles {} (larson {})",
-            p.label, c.n, q.alpha, q.beta, q.neighbours, q.seed, q.q, q.capture_radius, q.min_particles, p.larson_version
+            "{}: N = {}, alpha = {}, beta = {}, k = {}, seed {}, Q = {}, r_c = {}, objects of at least {} particles (larson {})",
+            p.label, c.n, q.alpha, q.beta, q.neighbours, q.seed, q.q, q.capture_radius, q.object_min_particles(), p.larson_version
         );
         out!(
             "realised alpha = {:.4}, beta = {:.4}; C^2 = {:.4e} (factor {}), C/c = {:.3}; {:.2} neighbours per particle",
@@ -126,17 +117,17 @@ pub fn inspect(args: InspectArgs) -> anyhow::Result<ExitCode> {
         );
     }
     out!(
-        "at t = {} t_ff (step {}{}): {} objects, largest share {:.3}; {} gas particles, {} merged bodies",
+        "at t = {} t_ff (step {}{}): {}, largest share {:.3}; {}, {}",
         view.time_tff,
         view.step,
         match args.step {
             Some(_) => String::new(),
             None => format!(", requested {}", view.requested_tff),
         },
-        view.object_count,
+        super::count(view.object_count as u64, "object", "objects"),
         view.largest_share,
-        view.gas,
-        view.merged_bodies
+        super::count(view.gas as u64, "gas particle", "gas particles"),
+        super::count(view.merged_bodies as u64, "merged body", "merged bodies")
     );
     super::print::objects(
         view.objects

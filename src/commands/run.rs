@@ -378,9 +378,9 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
         }
         bar.set_position((s.time_tff() / t_end * 1000.0) as u64);
         bar.set_message(format!(
-            "t = {:.2} t_ff, {} objects",
+            "t = {:.2} t_ff, {}",
             s.time_tff(),
-            s.diagnostics().object_count
+            super::count(s.diagnostics().object_count as u64, "object", "objects")
         ));
     };
     let run_options = RunOptions {

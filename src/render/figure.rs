@@ -105,6 +105,49 @@ pub fn auto_extent(bodies: &[FigureBody], views: &[View]) -> f64 {
         .unwrap_or(EXTENTS[EXTENTS.len() - 1])
 }
 
+/// The smallest of [`EXTENTS`] that holds, in every view, every merged body
+/// (2 or more particles) with a margin of half its distance again, or, when
+/// there is none yet, the innermost `share` of all particles (the largest if
+/// none does): the region where the action is, not the farthest escaped
+/// particle. The default frame of a recording's figure.
+pub fn action_extent(bodies: &[FigureBody], views: &[View], share: f64) -> f64 {
+    let reach = |b: &FigureBody| {
+        views
+            .iter()
+            .map(|v| {
+                let (x, y) = v.project(b.position);
+                x.abs().max(y.abs())
+            })
+            .fold(0.0, f64::max)
+    };
+    let merged = bodies
+        .iter()
+        .filter(|b| b.particles >= 2)
+        .map(reach)
+        .fold(0.0, f64::max);
+    let mut by_reach: Vec<(f64, u64)> = bodies
+        .iter()
+        .map(|b| (reach(b), u64::from(b.particles)))
+        .collect();
+    by_reach.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: u64 = by_reach.iter().map(|b| b.1).sum();
+    let mut held = 0u64;
+    let mut inner = 0.0;
+    for (r, p) in by_reach {
+        if held as f64 >= share * total as f64 {
+            break;
+        }
+        held += p;
+        inner = r;
+    }
+    let need = if merged > 0.0 { 1.5 * merged } else { inner };
+    EXTENTS
+        .iter()
+        .copied()
+        .find(|&e| need <= 0.97 * e)
+        .unwrap_or(EXTENTS[EXTENTS.len() - 1])
+}
+
 fn draw_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::output(path, format!("cannot draw the figure: {e}"))
 }
@@ -324,6 +367,23 @@ fn panel<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_action_frame_holds_the_objects_and_most_mass_not_an_escaped_particle() {
+        let at = |x: f64, particles: u32| FigureBody {
+            position: [x, 0.0, 0.0],
+            particles,
+        };
+        // 97 gas particles within 0.2 R0, an object at 0.4 R0, one escaper at 8 R0.
+        let mut b: Vec<FigureBody> = (0..97).map(|i| at(0.2 * i as f64 / 97.0, 1)).collect();
+        b.push(at(0.4, 2));
+        b.push(at(8.0, 1));
+        assert_eq!(auto_extent(&b, &[View::Xy]), 10.0);
+        assert_eq!(action_extent(&b, &[View::Xy], 0.9), 0.75);
+        // No merged body: the inner 90 % of the mass.
+        b.truncate(97);
+        assert_eq!(action_extent(&b, &[View::Xy], 0.9), 0.25);
+    }
 
     #[test]
     fn close_objects_get_labels_that_do_not_overlap() {
