@@ -418,6 +418,15 @@ pub struct CompareArgs {
     /// Rms position difference (R0) beyond which the two have diverged.
     #[arg(long, value_name = "R0", default_value_t = 1e-3)]
     pub tolerance: f64,
+    /// The verdict: matched objects' particle counts may differ by this fraction of A's.
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.2)]
+    pub mass_tolerance: f64,
+    /// The verdict: two objects are one when they share this fraction of the larger's particles.
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.5)]
+    pub overlap: f64,
+    /// Exit 1 when the verdict is "different" (for scripts and tests).
+    #[arg(long)]
+    pub require_same: bool,
     /// Print JSON (every aligned step).
     #[arg(long)]
     pub json: bool,

@@ -302,8 +302,11 @@ fn a_damaged_checkpoint_is_refused_and_a_truncated_file_keeps_its_whole_ones() {
 }
 
 /// `compare` on an original and two branches from 2.9 t_ff: the unchanged
-/// branch never diverges and has no event the original lacks; the branch at
-/// η/4 and Q = 1 diverges at a step it names, with events each lacks.
+/// branch never diverges, has no event the original lacks, and its verdict
+/// is the same outcome; the branch at η/4 and Q = 1 diverges at a step it
+/// names, with events each lacks, and its verdict follows from its own
+/// table of matched objects; `--require-same` exits by the verdict; another
+/// seed is matched by mass rank.
 #[test]
 fn compare_finds_no_divergence_in_a_bitwise_branch_and_names_where_another_diverges() {
     let dir = tempfile::tempdir().unwrap();
@@ -358,6 +361,85 @@ fn compare_finds_no_divergence_in_a_bitwise_branch_and_names_where_another_diver
     assert!(
         !c["only_a"].as_array().unwrap().is_empty() || !c["only_b"].as_array().unwrap().is_empty()
     );
+    // The η/4 branch's verdict follows from its own table: an object pair is
+    // named iff its counts differ beyond the tolerance, an unmatched object
+    // always, the bound pairs iff they differ; "same" iff nothing is named.
+    let v = &c["verdict"];
+    assert_eq!(v["matched_by"], "shared particles");
+    let tol = v["criteria"]["mass_tolerance"].as_f64().unwrap();
+    let reasons: Vec<&str> = v["reasons"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r.as_str().unwrap())
+        .collect();
+    let mut expected = 0;
+    for m in v["objects"].as_array().unwrap() {
+        match (m["a"].as_array(), m["b"].as_array()) {
+            (Some(a), Some(b)) => {
+                let (pa, pb) = (a[1].as_f64().unwrap(), b[1].as_f64().unwrap());
+                assert!(m["overlap"].as_f64().unwrap() >= 0.5);
+                let named = reasons
+                    .iter()
+                    .any(|r| r.starts_with(&format!("object {} of A holds", a[0])));
+                assert_eq!(named, ((pb - pa) / pa).abs() > tol, "{m}: {reasons:?}");
+                expected += usize::from(named);
+            }
+            (Some(a), None) | (None, Some(a)) => {
+                assert!(reasons
+                    .iter()
+                    .any(|r| r.contains(&format!("object {} of", a[0]))));
+                expected += 1;
+            }
+            _ => unreachable!(),
+        }
+    }
+    let pairs_differ = v["pairs_a"] != v["pairs_b"];
+    assert_eq!(
+        reasons.len(),
+        expected + usize::from(pairs_differ),
+        "{reasons:?}"
+    );
+    assert_eq!(v["same"].as_bool().unwrap(), reasons.is_empty());
+    // The bitwise branch: the same outcome, every object holding the same particles.
+    let v = &compare(&same)["verdict"];
+    assert_eq!(v["same"], true, "{v}");
+    assert!(v["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|m| m["overlap"].as_f64() == Some(1.0)));
+    // --require-same: exit 0 on the same outcome, 1 on a different one.
+    for (b, same) in [(&same, true), (&other, reasons.is_empty())] {
+        let o = common::larson()
+            .args(["compare", s(&orig), s(b), "--require-same"])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.success(), same);
+        let text = String::from_utf8_lossy(&o.stdout);
+        let verdict = text.lines().rfind(|l| l.starts_with("verdict: ")).unwrap();
+        assert_eq!(
+            verdict.starts_with("verdict: the same outcome"),
+            same,
+            "{text}"
+        );
+    }
+    // Another seed shares no start: matched by mass rank.
+    let seed2 = dir.path().join("seed2.rrd");
+    run_ok(&[
+        "run",
+        "--scene",
+        "fig2",
+        "--seed",
+        "2",
+        "--t-end",
+        "3.3",
+        "--log-every",
+        "50",
+        "--out",
+        s(&seed2),
+    ]);
+    assert_eq!(compare(&seed2)["verdict"]["matched_by"], "mass rank");
 }
 
 /// A branch never overwrites the recording it branches from, however the

@@ -432,7 +432,31 @@ pub fn compare(args: crate::cli::CompareArgs) -> anyhow::Result<ExitCode> {
     );
     warn_if_truncated(&a);
     warn_if_truncated(&b);
-    let c = larson::studies::compare::compare(&a, &b, args.tolerance);
+    for (flag, v, what) in [
+        (
+            "--mass-tolerance",
+            args.mass_tolerance,
+            "a fraction from 0 to 10",
+        ),
+        ("--overlap", args.overlap, "a fraction above 0, at most 1"),
+    ] {
+        let ok = if flag == "--overlap" {
+            v > 0.0 && v <= 1.0
+        } else {
+            (0.0..=10.0).contains(&v)
+        };
+        anyhow::ensure!(ok, "{flag} = {v} is not accepted: {what}");
+    }
+    let criteria = larson::studies::compare::Criteria {
+        mass_tolerance: args.mass_tolerance,
+        overlap: args.overlap,
+        ..larson::studies::compare::default_criteria(&a)
+    };
+    let c = larson::studies::compare::compare_with(&a, &b, args.tolerance, criteria);
+    let code = match &c.verdict {
+        Some(v) if !v.same && args.require_same => ExitCode::FAILURE,
+        _ => ExitCode::SUCCESS,
+    };
     anyhow::ensure!(
         !c.aligned.is_empty(),
         "{} and {} share no simulated time: nothing to compare",
@@ -441,7 +465,7 @@ pub fn compare(args: crate::cli::CompareArgs) -> anyhow::Result<ExitCode> {
     );
     if args.json {
         out!("{}", serde_json::to_string_pretty(&c)?);
-        return Ok(ExitCode::SUCCESS);
+        return Ok(code);
     }
     out!("A: {}", args.a.display());
     out!(
@@ -515,5 +539,80 @@ pub fn compare(args: crate::cli::CompareArgs) -> anyhow::Result<ExitCode> {
             out!("  … and {} more (--json lists them all)", events.len() - 20);
         }
     }
-    Ok(ExitCode::SUCCESS)
+    if let Some(v) = &c.verdict {
+        print_verdict(v)?;
+    }
+    Ok(code)
+}
+
+/// The outcome table and the verdict of `compare`.
+fn print_verdict(v: &larson::studies::compare::Verdict) -> anyhow::Result<()> {
+    out!(
+        "final objects (at least {} particles) at t = {} t_ff (A step {}, B step {}), matched by {}:",
+        v.criteria.min_particles,
+        v.time_tff,
+        v.steps.0,
+        v.steps.1,
+        v.matched_by
+    );
+    out!(
+        "{:>8} {:>10} {:>8} {:>10} {:>8} {:>9}",
+        "A id",
+        "particles",
+        "B id",
+        "particles",
+        "shared",
+        "B vs A"
+    );
+    let cell = |x: Option<(u32, u32)>| {
+        x.map_or(("-".into(), "-".into()), |(i, p)| {
+            (i.to_string(), p.to_string())
+        })
+    };
+    for m in &v.objects {
+        let ((ia, pa), (ib, pb)) = (cell(m.a), cell(m.b));
+        let diff = match (m.a, m.b) {
+            (Some((_, pa)), Some((_, pb))) => {
+                format!(
+                    "{:+.0} %",
+                    100.0 * (f64::from(pb) - f64::from(pa)) / f64::from(pa)
+                )
+            }
+            _ => "-".into(),
+        };
+        let shared = m.overlap.map_or("-".into(), |o| format!("{o:.2}"));
+        out!("{ia:>8} {pa:>10} {ib:>8} {pb:>10} {shared:>8} {diff:>9}");
+    }
+    let pairs = |p: &[[u32; 2]]| {
+        if p.is_empty() {
+            "none".to_string()
+        } else {
+            p.iter()
+                .map(|[x, y]| format!("{x} + {y}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    out!(
+        "bound pairs: A {}; B {} (B's objects named by their matches in A)",
+        pairs(&v.pairs_a),
+        pairs(&v.pairs_b)
+    );
+    if v.same {
+        out!(
+            "verdict: the same outcome: every object matched (sharing at least {:.0} % of its particles), counts within ±{:.0} %, the same bound pairs",
+            100.0 * v.criteria.overlap,
+            100.0 * v.criteria.mass_tolerance
+        );
+    } else {
+        out!(
+            "verdict: a different outcome (criteria: every object matched sharing at least {:.0} % of its particles, counts within ±{:.0} % of A's, the same bound pairs):",
+            100.0 * v.criteria.overlap,
+            100.0 * v.criteria.mass_tolerance
+        );
+        for r in &v.reasons {
+            out!("  {r}");
+        }
+    }
+    Ok(())
 }
