@@ -40,6 +40,29 @@ pub const DISC_FACE_ON_MEMBERS: &str = "disc/face_on/members";
 /// The disc's central body, face-on.
 pub const DISC_FACE_ON_CENTRE: &str = "disc/face_on/centre";
 
+/// The equatorial close-up's root (`style::Closeup`): positions about its
+/// centre over its half-width, so the frame is always −1 … 1.
+pub const CLOSEUP: &str = "closeup";
+/// The close-up: gas.
+pub const CLOSEUP_GAS: &str = "closeup/gas";
+/// The close-up: merged bodies, labelled by their particle counts.
+pub const CLOSEUP_OBJECTS: &str = "closeup/objects";
+/// The close-up: merged bodies too near a larger one for a label of their
+/// own (named on hover).
+pub const CLOSEUP_CROWDED: &str = "closeup/crowded";
+/// The close-up: neighbour pairs feeling pressure only.
+pub const CLOSEUP_PAIRS_PRESSURE: &str = "closeup/pairs/pressure";
+/// The close-up: neighbour pairs feeling pressure and viscosity.
+pub const CLOSEUP_PAIRS_VISCOUS: &str = "closeup/pairs/viscous";
+/// The close-up's square frame, ±1 (static).
+pub const CLOSEUP_FRAME: &str = "closeup/frame";
+/// The disc views' square frames, ±1.1 R_d (static).
+pub const DISC_EDGE_ON_FRAME_LINE: &str = "disc/edge_on/frame";
+/// The face-on disc view's frame.
+pub const DISC_FACE_ON_FRAME_LINE: &str = "disc/face_on/frame";
+/// The close-up's caption (its scale and what it follows), at its corner.
+pub const CLOSEUP_CAPTION: &str = "closeup/caption";
+
 /// The 3D scene's root (its view coordinates are logged here).
 pub const WORLD: &str = "world";
 

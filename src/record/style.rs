@@ -511,3 +511,182 @@ mod tests {
         assert_eq!(body_label(27), "27");
     }
 }
+
+/// The half-widths a close-up may take, R0: the smallest that fits is used,
+/// so the scale changes in steps a reader can follow.
+pub const CLOSEUP_SCALES: [f64; 8] = [0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0];
+
+/// The equatorial close-up of a step: centred on the most massive merged
+/// body, wide enough for its nearest companion (merged body) and its disc
+/// (at least 0.02 R0), with half as much again to spare; before the first
+/// merger, centred on the centre of the particles, wide enough for the
+/// nearer half of them, likewise.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Closeup {
+    /// The centre, R0.
+    pub centre: [f64; 3],
+    /// Half the frame's width, R0 (one of [`CLOSEUP_SCALES`]).
+    pub half_width: f64,
+    /// The body it follows (id and particles), if any.
+    pub about: Option<(u32, u32)>,
+}
+
+impl Closeup {
+    /// The close-up of `bodies` (merged), `gas` and the disc's largest radius.
+    pub fn of(bodies: &[super::snapshot::BodyView], gas: &[[f64; 3]], disc_radius: f64) -> Self {
+        let dist =
+            |a: [f64; 3], b: [f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+        let pick = |need: f64| {
+            CLOSEUP_SCALES
+                .iter()
+                .copied()
+                .find(|&s| need <= s)
+                .unwrap_or(CLOSEUP_SCALES[CLOSEUP_SCALES.len() - 1])
+        };
+        match bodies
+            .iter()
+            .max_by(|a, b| a.particles.cmp(&b.particles).then(b.id.cmp(&a.id)))
+        {
+            Some(c) => {
+                let companion = bodies
+                    .iter()
+                    .filter(|b| b.id != c.id)
+                    .map(|b| dist(b.position, c.position))
+                    .fold(f64::INFINITY, f64::min);
+                // At least ±0.03 R0 about a lone object (1.5 × 0.02).
+                let mut need = disc_radius.max(0.02);
+                if companion.is_finite() {
+                    need = need.max(companion);
+                }
+                Closeup {
+                    centre: c.position,
+                    half_width: pick(1.5 * need),
+                    about: Some((c.id, c.particles)),
+                }
+            }
+            None => {
+                let n = gas.len().max(1) as f64;
+                let centre = [0, 1, 2].map(|k| gas.iter().map(|p| p[k]).sum::<f64>() / n);
+                let mut r: Vec<f64> = gas.iter().map(|p| dist(*p, centre)).collect();
+                r.sort_by(f64::total_cmp);
+                let half = r.get(r.len() / 2).copied().unwrap_or(1.0);
+                Closeup {
+                    centre,
+                    half_width: pick(1.5 * half),
+                    about: None,
+                }
+            }
+        }
+    }
+
+    /// A point's place in the close-up: (x, y) about the centre over the
+    /// half-width, so the frame is always −1 … 1.
+    pub fn place(&self, p: [f64; 3]) -> [f64; 2] {
+        [
+            (p[0] - self.centre[0]) / self.half_width,
+            (p[1] - self.centre[1]) / self.half_width,
+        ]
+    }
+
+    /// What the close-up shows, for its caption.
+    pub fn caption(&self) -> String {
+        let w = self.half_width;
+        match self.about {
+            Some((id, _)) => format!("±{w} R0 about {id}"),
+            None => format!("±{w} R0 about the centre"),
+        }
+    }
+}
+
+/// The part of the segment a–b inside the square −1 … 1 (Liang–Barsky), if
+/// any: the close-up draws a neighbour pair only as far as its frame.
+pub fn clip_to_frame(a: [f64; 2], b: [f64; 2]) -> Option<([f64; 2], [f64; 2])> {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for k in 0..2 {
+        for (p, q) in [(-d[k], a[k] + 1.0), (d[k], 1.0 - a[k])] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    return None;
+                }
+            } else {
+                let r = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(r);
+                } else {
+                    t1 = t1.min(r);
+                }
+            }
+        }
+    }
+    (t0 <= t1).then(|| {
+        // An end inside the frame is kept as it is.
+        let at = |t: f64, end: [f64; 2]| {
+            if t == 0.0 || t == 1.0 {
+                end
+            } else {
+                [a[0] + t * d[0], a[1] + t * d[1]]
+            }
+        };
+        (at(t0, a), at(t1, b))
+    })
+}
+
+/// The disc's largest radius among its members (R0; 0 without a disc).
+pub fn disc_extent(disc: Option<&crate::analysis::disc::Disc>) -> f64 {
+    disc.map_or(0.0, |d| {
+        d.face_on
+            .iter()
+            .map(|p| (p[0] * p[0] + p[1] * p[1]).sqrt())
+            .fold(0.0, f64::max)
+    })
+}
+
+#[cfg(test)]
+mod closeup_tests {
+    use super::*;
+    use crate::record::snapshot::BodyView;
+
+    fn body(id: u32, particles: u32, x: f64) -> BodyView {
+        BodyView {
+            id,
+            particles,
+            mass_share: 0.0,
+            position: [x, 0.0, 0.0],
+            radius: body_radius(particles),
+        }
+    }
+
+    #[test]
+    fn the_closeup_follows_the_largest_object_and_fits_its_companion() {
+        // A binary 0.03 R0 apart at x = 0.4: ±0.05 about the heavier.
+        let c = Closeup::of(&[body(7, 30, 0.4), body(9, 12, 0.43)], &[], 0.0);
+        assert_eq!(c.about, Some((7, 30)));
+        assert_eq!(c.half_width, 0.05);
+        assert_eq!(c.place([0.43, 0.0, 0.0]), [(0.43 - 0.4) / 0.05, 0.0]);
+        // Its disc of 0.15 R0 widens it to ±0.5 (1.5 × 0.15 = 0.225 > 0.2).
+        let c = Closeup::of(&[body(7, 30, 0.4), body(9, 12, 0.43)], &[], 0.15);
+        assert_eq!(c.half_width, 0.5);
+        // No merged body: half the gas, about its centre.
+        let gas: Vec<[f64; 3]> = (1..=10).map(|k| [0.01 * k as f64, 0.0, 0.0]).collect();
+        let c = Closeup::of(&[], &gas, 0.0);
+        assert_eq!(c.about, None);
+        assert_eq!(c.half_width, 0.05);
+    }
+
+    #[test]
+    fn a_pair_is_clipped_to_the_frame() {
+        assert_eq!(
+            clip_to_frame([0.0, 0.0], [2.0, 0.0]),
+            Some(([0.0, 0.0], [1.0, 0.0]))
+        );
+        assert_eq!(
+            clip_to_frame([-3.0, 0.5], [3.0, 0.5]),
+            Some(([-1.0, 0.5], [1.0, 0.5]))
+        );
+        assert_eq!(clip_to_frame([1.5, 0.0], [1.5, 3.0]), None);
+        assert_eq!(clip_to_frame([2.5, 0.0], [0.0, 2.5]), None);
+        let inside = ([0.2, -0.3], [0.5, 0.1]);
+        assert_eq!(clip_to_frame(inside.0, inside.1), Some(inside));
+    }
+}

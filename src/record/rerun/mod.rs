@@ -38,11 +38,22 @@ fn root(path: &str) -> String {
     format!("/{path}")
 }
 
+/// The layout a recording opens with. The viewer follows the data as it
+/// loads (play state "following"), so a file opens at its last step, with
+/// every object, the disc, the bound systems and the whole event log on
+/// show; the time panel is on the step timeline. The whole-cloud views name
+/// the objects on hover, where their labels could overlap; the close-up
+/// follows the largest object at a scale that fits it and labels every
+/// object; the disc views are in units of the disc's radius. The close-up
+/// and disc views hold a static square frame, so the viewer's automatic
+/// bounds are that frame whatever the points do.
 fn blueprint() -> Blueprint {
+    let hover_labels = ::rerun::Points2D::update_fields().with_show_labels(false);
     Blueprint::new(Horizontal::new([
         Vertical::new([
             Spatial3DView::new("3D")
                 .with_origin(root(names::WORLD))
+                .with_defaults(&::rerun::Points3D::update_fields().with_show_labels(false))
                 .into(),
             TextLogView::new("Events")
                 .with_origin(root(names::EVENTS))
@@ -52,22 +63,31 @@ fn blueprint() -> Blueprint {
         .into(),
         Vertical::new([
             Horizontal::new([
-                Spatial2DView::new("XY (equatorial, Figs 1–6)")
+                Spatial2DView::new("XY (equatorial, Figs 1–6), R0")
                     .with_origin(root(names::XY))
+                    .with_defaults(&hover_labels)
                     .into(),
-                Spatial2DView::new("XZ (edge-on, Fig. 1c)")
+                Spatial2DView::new("XZ (edge-on, Fig. 1c), R0")
                     .with_origin(root(names::XZ))
+                    .with_defaults(&hover_labels)
                     .into(),
             ])
             .into(),
             Horizontal::new([
-                Spatial2DView::new("Disc edge-on")
-                    .with_origin(root(names::DISC_EDGE_ON))
+                Spatial2DView::new("Close-up XY: the largest object (scale at the top)")
+                    .with_origin(root(names::CLOSEUP))
                     .into(),
-                Spatial2DView::new("Disc face-on")
-                    .with_origin(root(names::DISC_FACE_ON))
-                    .into(),
+                Vertical::new([
+                    Spatial2DView::new("Disc edge-on, units of its radius")
+                        .with_origin(root(names::DISC_EDGE_ON))
+                        .into(),
+                    Spatial2DView::new("Disc face-on, units of its radius")
+                        .with_origin(root(names::DISC_FACE_ON))
+                        .into(),
+                ])
+                .into(),
             ])
+            .with_column_shares([2.0, 1.0])
             .into(),
         ])
         .into(),
@@ -90,7 +110,11 @@ fn blueprint() -> Blueprint {
         .into(),
     ]))
     .with_auto_views(false)
-    .with_time_panel(TimePanel::new().with_timeline(names::TIMELINE_STEP))
+    .with_time_panel(
+        TimePanel::new()
+            .with_timeline(names::TIMELINE_STEP)
+            .with_play_state(::rerun::blueprint::components::PlayState::Following),
+    )
 }
 
 impl RerunRecorder {

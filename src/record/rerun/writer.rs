@@ -266,11 +266,52 @@ impl Writer {
                 &rerun::Points2D::update_fields().with_colors([style::WHITE]),
             )?;
         }
+        // Square frames: the close-up's ±1 and the disc views' ±1.1 R_d.
+        for (path, h) in [
+            (names::CLOSEUP_FRAME, 1.0f32),
+            (names::DISC_EDGE_ON_FRAME_LINE, 1.1),
+            (names::DISC_FACE_ON_FRAME_LINE, 1.1),
+        ] {
+            let square = [[-h, -h], [h, -h], [h, h], [-h, h], [-h, -h]];
+            self.log_static_at(
+                path,
+                &rerun::LineStrips2D::new([square])
+                    .with_radii([0.003f32])
+                    .with_colors([rerun::Color::from_rgb(90, 90, 90)]),
+            )?;
+        }
+        self.log_static_at(
+            names::CLOSEUP_GAS,
+            &rerun::Points2D::update_fields()
+                .with_radii([0.012f32])
+                .with_colors([style::PROJECTED_GAS]),
+        )?;
+        self.log_static_at(
+            names::CLOSEUP_OBJECTS,
+            &rerun::Points2D::update_fields().with_colors([style::WHITE]),
+        )?;
+        self.log_static_at(
+            names::CLOSEUP_CROWDED,
+            &rerun::Points2D::update_fields()
+                .with_colors([style::WHITE])
+                .with_show_labels(false),
+        )?;
+        self.log_static_at(
+            names::CLOSEUP_CAPTION,
+            &rerun::Points2D::update_fields().with_colors([style::WHITE]),
+        )?;
+        for path in [names::CLOSEUP_PAIRS_PRESSURE, names::CLOSEUP_PAIRS_VISCOUS] {
+            self.log_static_at(
+                path,
+                &rerun::LineStrips2D::update_fields().with_radii([0.004f32]),
+            )?;
+        }
         for (members, centre) in [
             (names::DISC_EDGE_ON_MEMBERS, names::DISC_EDGE_ON_CENTRE),
             (names::DISC_FACE_ON_MEMBERS, names::DISC_FACE_ON_CENTRE),
         ] {
-            let radius = style::DISC_MEMBER_RADIUS as f32;
+            // In units of the disc's largest radius: 2 % of it.
+            let radius = 0.02f32;
             self.log_static_at(
                 members,
                 &rerun::Points2D::update_fields().with_radii([radius]),
@@ -348,6 +389,11 @@ impl Writer {
             r.radii.extend_from_slice(&radii);
             r.labels.extend(labels.iter().cloned());
         }
+        self.log_closeup(snap, &labels);
+        // The disc views in units of the disc's largest radius R_d, so the
+        // disc fills its view at every size (the caption of the view says so).
+        let rd = style::disc_extent(snap.disc.as_ref());
+        let rd = if rd > 0.0 { rd } else { 1.0 };
         for (members, centre, face) in [
             (
                 names::DISC_EDGE_ON_MEMBERS,
@@ -367,18 +413,16 @@ impl Writer {
             };
             let r = self.row(members, Kind::DiscMembers, step, t);
             r.lens.push(points.len());
-            r.p2.extend(
-                points
-                    .iter()
-                    .map(|p| v2(style::drawn(p[0]), style::drawn(p[1]))),
-            );
+            r.p2.extend(points.iter().map(|p| v2(p[0] / rd, p[1] / rd)));
             let r = self.row(centre, Kind::DiscCentre, step, t);
             match &snap.disc {
                 Some(d) => {
                     r.lens.push(1);
                     r.p2.push(Vec2::ZERO);
-                    r.radii
-                        .push(style::disc_centre_radius(d.centre_particles) as f32);
+                    r.radii.push(
+                        (style::disc_centre_radius(d.centre_particles) / rd).clamp(0.03, 0.12)
+                            as f32,
+                    );
                 }
                 None => r.lens.push(0),
             }
@@ -475,6 +519,89 @@ impl Writer {
     /// step's largest; acceleration arrows per force (zero arrows skipped).
     /// Each bound system's osculating orbit, as one line strip each, in 3D and in
     /// the XY and XZ views, coloured by hierarchy level.
+    /// The equatorial close-up (`style::Closeup`): gas, merged bodies with
+    /// their labels, the neighbour pairs, and a caption with its scale, in
+    /// the frame's units (−1 … 1). Dots keep a legible size: the bodies'
+    /// radii are scaled with the frame but held to 1–6 % of it.
+    fn log_closeup(&mut self, snap: &Snapshot, labels: &[String]) {
+        let (step, t) = (snap.step, snap.time_tff);
+        let c = style::Closeup::of(
+            &snap.bodies,
+            &snap.gas,
+            style::disc_extent(snap.disc.as_ref()),
+        );
+        let inside = |q: [f64; 2]| q[0].abs() <= 1.0 && q[1].abs() <= 1.0;
+        let r = self.row(names::CLOSEUP_GAS, Kind::Gas2D, step, t);
+        let gas: Vec<Vec2> = snap
+            .gas
+            .iter()
+            .map(|p| c.place(*p))
+            .filter(|q| inside(*q))
+            .map(|q| v2(style::drawn(q[0]), style::drawn(q[1])))
+            .collect();
+        r.lens.push(gas.len());
+        r.p2.extend(gas);
+        // Largest first: a body whose label would sit within 0.15 of the
+        // frame of a larger labelled one goes to `crowded`, named on hover,
+        // so no two labels overlap.
+        let mut order: Vec<usize> = (0..snap.bodies.len()).collect();
+        order.sort_by(|&i, &j| snap.bodies[j].particles.cmp(&snap.bodies[i].particles));
+        let mut labelled: Vec<[f64; 2]> = Vec::new();
+        let mut rows: [Vec<(Vec2, f32, String)>; 2] = [Vec::new(), Vec::new()];
+        for i in order {
+            let b = &snap.bodies[i];
+            let q = c.place(b.position);
+            if !inside(q) {
+                continue;
+            }
+            let crowded = labelled
+                .iter()
+                .any(|l| (l[0] - q[0]).hypot(l[1] - q[1]) < 0.15);
+            if !crowded {
+                labelled.push(q);
+            }
+            let radius = (b.radius / c.half_width).clamp(0.01, 0.06) as f32;
+            rows[usize::from(crowded)].push((v2(q[0], q[1]), radius, labels[i].clone()));
+        }
+        for (path, bodies) in [names::CLOSEUP_OBJECTS, names::CLOSEUP_CROWDED]
+            .into_iter()
+            .zip(rows)
+        {
+            let r = self.row(path, Kind::Bodies2D, step, t);
+            r.lens.push(bodies.len());
+            for (p, radius, label) in bodies {
+                r.p2.push(p);
+                r.radii.push(radius);
+                r.labels.push(label);
+            }
+        }
+        let max_force = snap.pairs.iter().map(|p| p.force).fold(0.0, f64::max);
+        for (path, viscous, base) in [
+            (names::CLOSEUP_PAIRS_PRESSURE, false, style::PAIR_PRESSURE),
+            (names::CLOSEUP_PAIRS_VISCOUS, true, style::PAIR_VISCOUS),
+        ] {
+            let r = self.row(path, Kind::Polylines2D, step, t);
+            let mut n = 0;
+            for p in snap.pairs.iter().filter(|p| p.viscous == viscous) {
+                let Some((a, b)) = style::clip_to_frame(c.place(p.a), c.place(p.b)) else {
+                    continue;
+                };
+                r.strip_lens.push(2);
+                r.strip_points
+                    .extend([a[0] as f32, a[1] as f32, b[0] as f32, b[1] as f32]);
+                r.colors
+                    .push(color(style::pair_color(base, p.force, max_force)));
+                n += 1;
+            }
+            r.lens.push(n);
+        }
+        let r = self.row(names::CLOSEUP_CAPTION, Kind::Bodies2D, step, t);
+        r.lens.push(1);
+        r.p2.push(v2(0.0, 0.93));
+        r.radii.push(0.0);
+        r.labels.push(c.caption());
+    }
+
     fn log_orbits(&mut self, snap: &Snapshot) {
         let (step, t) = (snap.step, snap.time_tff);
         let orbits: Vec<(Vec<[f64; 3]>, Rgb)> = snap
