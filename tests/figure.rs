@@ -88,6 +88,17 @@ fn a_figure_from_a_recording_draws_every_body_at_that_time() {
     let name = format!("fig1-step{}", step.step);
     let svg = out.join(format!("{name}.svg"));
     assert_eq!(circles(&svg), step.gas + step.bodies.len());
+    // t/t_ff typeset: "ff" as its own, smaller, lowered text; no underscore.
+    let text: String = std::fs::read_to_string(&svg)
+        .unwrap()
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    assert!(
+        text.contains("> t/t </text>") && text.contains("> ff </text>"),
+        "no typeset t/t_ff"
+    );
+    assert!(!text.contains("t_ff"));
     assert!(
         std::fs::metadata(out.join(format!("{name}.png")))
             .unwrap()

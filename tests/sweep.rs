@@ -847,3 +847,34 @@ fn merge_names_rows_outside_its_grid_and_leaves_them_out() {
     assert!(!stdout.contains("1.00"), "{stdout}");
     assert_eq!(sweep::read_rows(&out).unwrap().len(), 2);
 }
+
+/// `sweep merge` of a file with more seeds than the default grid keeps every
+/// row: seeds beyond `--seeds` are more runs of the grid's cells, not runs
+/// outside it. The 16-seed Tables sweep of the docs merges to all its 320
+/// rows, with no row left out, and its tables are the ones the docs quote.
+#[test]
+fn merge_keeps_the_seeds_beyond_the_default_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/sweep/table-sweep.csv");
+    let out = dir.path().join("all.csv");
+    let o = common::larson()
+        .args(["sweep", "merge"])
+        .arg(&docs)
+        .arg("--out")
+        .arg(&out)
+        .arg("--prefix")
+        .arg(dir.path().join("m"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(!stderr.contains("outside the grid"), "{stderr}");
+    let rows = |p: &std::path::Path| std::fs::read_to_string(p).unwrap().lines().count();
+    assert_eq!(rows(&out), rows(&docs));
+    let tables = std::fs::read_to_string(dir.path().join("m-tables.md")).unwrap();
+    let quoted = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/sweep/table-sweep-tables.md"),
+    )
+    .unwrap();
+    assert_eq!(tables, quoted);
+}

@@ -360,13 +360,21 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
         }
         code = ExitCode::from(3);
     }
-    // Rows of runs the grid does not hold are named and left out of the
+    // Rows of cells the grid does not hold are named and left out of the
     // tables, as `larson sweep` does with another grid's rows (a β of 0.999
-    // would otherwise head a "β = 1.00" column of its own). If no row is in
-    // the grid at all, the grid was not given: the rows are taken as they are.
-    let grid: std::collections::BTreeSet<_> = spec.jobs_all().iter().map(|j| j.key()).collect();
-    let (inside, outside): (Vec<Row>, Vec<Row>) =
-        rows.into_iter().partition(|r| grid.contains(&r.key()));
+    // would otherwise head a "β = 1.00" column of its own). A cell is its
+    // key without the seed: more seeds than --seeds are more runs of the
+    // grid's cells, and are kept. If no row is in the grid at all, the grid
+    // was not given: the rows are taken as they are.
+    let cell = |mut k: sweep::Key| {
+        k.2 = 0;
+        k
+    };
+    let grid: std::collections::BTreeSet<_> =
+        spec.jobs_all().iter().map(|j| cell(j.key())).collect();
+    let (inside, outside): (Vec<Row>, Vec<Row>) = rows
+        .into_iter()
+        .partition(|r| grid.contains(&cell(r.key())));
     let rows = if inside.is_empty() {
         outside
     } else {

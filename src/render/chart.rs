@@ -58,6 +58,70 @@ pub(crate) fn register_font() {
     });
 }
 
+/// Where a part of a typeset label sits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Script {
+    /// On the baseline.
+    Normal,
+    /// Lowered, smaller: the J of M_J.
+    Sub,
+    /// Raised, smaller: an exponent.
+    Sup,
+}
+
+/// The width of each of `parts` as [`typeset`] draws them, pixels.
+pub(crate) fn typeset_widths<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    parts: &[(&str, Script)],
+    size: u32,
+) -> std::result::Result<Vec<i32>, String> {
+    let small = (size * 7 / 10).max(6);
+    parts
+        .iter()
+        .map(|(t, script)| {
+            let px = if *script == Script::Normal {
+                size
+            } else {
+                small
+            };
+            let style: TextStyle = ("sans-serif", px).into();
+            area.estimate_text_size(t, &style).map(|(w, _)| w as i32)
+        })
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|x| x.to_string())
+}
+
+/// Draws `parts` from `at` (the top left of the line, pixels) in `size`-pixel
+/// type: a subscript or superscript at 70 % of the size, lowered by 40 % of
+/// it or raised by 20 %, so M/M_J, t/t_ff and (2α)^(−3/2) read as they are
+/// typeset. `centred`: `at` is the middle of the line, not its left end.
+/// Returns the width drawn.
+pub(crate) fn typeset<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    at: (i32, i32),
+    parts: &[(&str, Script)],
+    size: u32,
+    centred: bool,
+) -> std::result::Result<i32, String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let small = (size * 7 / 10).max(6);
+    let widths = typeset_widths(area, parts, size)?;
+    let total: i32 = widths.iter().sum();
+    let mut x = if centred { at.0 - total / 2 } else { at.0 };
+    for ((text, script), w) in parts.iter().zip(&widths) {
+        let (y, px) = match script {
+            Script::Normal => (at.1, size),
+            Script::Sub => (at.1 + (size as i32 * 4) / 10, small),
+            Script::Sup => (at.1 - (size as i32 * 2) / 10, small),
+        };
+        let style: TextStyle = ("sans-serif", px).into();
+        area.draw(&Text::new(text.to_string(), (x, y), style))
+            .map_err(e)?;
+        x += w;
+    }
+    Ok(total)
+}
+
 fn chart_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::output(path, format!("cannot draw the chart: {e}"))
 }
@@ -154,7 +218,7 @@ pub fn objects_vs_jeans<DB: DrawingBackend>(
         * 1.15;
     let mut chart = ChartBuilder::on(root)
         .caption(
-            "Objects at 4.0 t_ff against the number of Jeans masses",
+            "Objects at 4.0 free-fall times against the number of Jeans masses",
             ("sans-serif", 22),
         )
         .margin(15)
@@ -164,17 +228,32 @@ pub fn objects_vs_jeans<DB: DrawingBackend>(
         .map_err(e)?;
     chart
         .configure_mesh()
-        .x_desc("M / M_J = (2α)^(-3/2)")
         .y_desc("number of objects")
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .x_label_formatter(&|v| format!("{v:.0}"))
         .draw()
         .map_err(e)?;
+    // The x axis's name, typeset: M/M_J = (2α)^(−3/2).
+    let (w, h) = root.dim_in_pixel();
+    typeset(
+        root,
+        (w as i32 / 2, h as i32 - 22),
+        &[
+            ("M/M", Script::Normal),
+            ("J", Script::Sub),
+            (" = (2α)", Script::Normal),
+            ("−3/2", Script::Sup),
+        ],
+        16,
+        true,
+    )?;
     chart
         .draw_series(LineSeries::new(
             [(0.0, 0.0), (x_max, x_max)],
             BLACK.mix(0.4),
         ))
         .map_err(e)?
-        .label("N = M/M_J")
+        .label("one object per Jeans mass")
         .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.4)));
     for (k, beta) in distinct(cells.iter().map(|c| c.beta).collect())
         .into_iter()
@@ -245,7 +324,7 @@ pub fn largest_vs_beta<DB: DrawingBackend>(
         * 1.15;
     let mut chart = ChartBuilder::on(root)
         .caption(
-            "Mass in the largest object at 4.0 t_ff against β",
+            "Mass in the largest object at 4.0 free-fall times against β",
             ("sans-serif", 22),
         )
         .margin(15)
@@ -255,10 +334,22 @@ pub fn largest_vs_beta<DB: DrawingBackend>(
         .map_err(e)?;
     chart
         .configure_mesh()
-        .x_desc("β = E_rot / |W|")
         .y_desc("largest object, % of the mass")
+        .y_label_formatter(&|v| format!("{v:.0}"))
         .draw()
         .map_err(e)?;
+    let (w, h) = root.dim_in_pixel();
+    typeset(
+        root,
+        (w as i32 / 2, h as i32 - 22),
+        &[
+            ("β = E", Script::Normal),
+            ("rot", Script::Sub),
+            (" / |W|", Script::Normal),
+        ],
+        16,
+        true,
+    )?;
     let alphas = distinct(cells.iter().map(|c| c.alpha).collect());
     for (k, alpha) in alphas.into_iter().enumerate() {
         let color = Palette99::pick(k).to_rgba();
@@ -284,9 +375,11 @@ pub fn largest_vs_beta<DB: DrawingBackend>(
                 )
             }))
             .map_err(e)?;
+        // Larson's values at the β this sweep ran for this α only.
         let mut larson: Vec<(f64, f64)> = table_2
             .iter()
             .filter(|t| (t.0 - alpha).abs() < 1e-9)
+            .filter(|t| ours.iter().any(|c| (c.beta - t.1).abs() < 1e-9))
             .map(|t| (t.1, t.2))
             .collect();
         larson.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -306,6 +399,26 @@ pub fn largest_vs_beta<DB: DrawingBackend>(
             )
             .map_err(e)?;
     }
+    // What the markers mean, beside the colours' α.
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+        .map_err(e)?
+        .label("ours: mean ± standard error (filled, solid)")
+        .legend(|(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new([(0, 0), (20, 0)], BLACK.stroke_width(2))
+                + Circle::new((10, 0), 4, BLACK.filled())
+        });
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+        .map_err(e)?
+        .label("Larson, Table 2 (open, dashed)")
+        .legend(|(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new([(0, 0), (7, 0)], BLACK.stroke_width(1))
+                + PathElement::new([(12, 0), (19, 0)], BLACK.stroke_width(1))
+                + Circle::new((10, 0), 6, BLACK.stroke_width(2))
+        });
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
@@ -452,6 +565,44 @@ pub fn spectrum_chart(
     )
 }
 
+/// The labelled ticks of a log axis over lo … hi: the decades 10^k, and 2
+/// and 5 × each decade too when fewer than three decades fall inside.
+fn decades(lo: f64, hi: f64) -> Vec<f64> {
+    let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let within = |m: &[f64]| -> Vec<f64> {
+        (a..=b)
+            .flat_map(|k| m.iter().map(move |x| x * 10f64.powi(k)))
+            .filter(|v| (lo..=hi).contains(v))
+            .collect()
+    };
+    let major = within(&[1.0]);
+    if major.len() >= 3 {
+        major
+    } else {
+        within(&[1.0, 2.0, 5.0])
+    }
+}
+
+/// The unlabelled (minor) ticks: every m × 10^k, m = 2 … 9, not labelled.
+fn minor_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let major = decades(lo, hi);
+    (a..=b)
+        .flat_map(|k| (2..=9).map(move |m| m as f64 * 10f64.powi(k)))
+        .filter(|v| (lo..=hi).contains(v) && !major.iter().any(|x| (x - v).abs() < 1e-9 * v))
+        .collect()
+}
+
+/// A log axis's tick label: 1, 10, 100, 0.1, … (no trailing ".0").
+fn tick(v: f64) -> String {
+    if v >= 1.0 {
+        format!("{v:.0}")
+    } else {
+        let digits = (-v.log10()).ceil() as usize;
+        format!("{v:.digits$}")
+    }
+}
+
 fn draw_spectrum<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
@@ -482,12 +633,23 @@ fn draw_spectrum<DB: DrawingBackend>(
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d((x_lo..x_hi).log_scale(), (y_lo..y_hi).log_scale())
+        .build_cartesian_2d(
+            (x_lo..x_hi)
+                .log_scale()
+                .with_key_points(decades(x_lo, x_hi))
+                .with_light_points(minor_ticks(x_lo, x_hi)),
+            (y_lo..y_hi)
+                .log_scale()
+                .with_key_points(decades(y_lo, y_hi))
+                .with_light_points(minor_ticks(y_lo, y_hi)),
+        )
         .map_err(e)?;
     chart
         .configure_mesh()
         .x_desc("object mass, particles (factor-two bins)")
         .y_desc("mass in the bin, particles per two runs")
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
         .draw()
         .map_err(e)?;
     let ours = RGBColor(40, 120, 200);
@@ -537,7 +699,12 @@ fn draw_spectrum<DB: DrawingBackend>(
             .draw_series(DashedLineSeries::new(line, 6, 4, color.stroke_width(2)))
             .map_err(e)?
             .label(name.clone())
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+            // Dashed in the legend as in the plot.
+            .legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new([(0, 0), (7, 0)], color.stroke_width(2))
+                    + PathElement::new([(12, 0), (19, 0)], color.stroke_width(2))
+            });
     }
     chart
         .configure_series_labels()
@@ -547,4 +714,19 @@ fn draw_spectrum<DB: DrawingBackend>(
         .draw()
         .map_err(e)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_axes_are_labelled_at_decades_and_1_2_5_over_a_short_range() {
+        assert_eq!(decades(0.5, 2000.0), vec![1.0, 10.0, 100.0, 1000.0]);
+        assert_eq!(decades(15.0, 150.0), vec![20.0, 50.0, 100.0]);
+        assert!(minor_ticks(0.5, 2000.0).contains(&300.0));
+        assert!(!minor_ticks(15.0, 150.0).contains(&50.0));
+        assert_eq!(tick(100.0), "100");
+        assert_eq!(tick(0.05), "0.05");
+    }
 }

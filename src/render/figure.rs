@@ -56,8 +56,8 @@ impl View {
 
     fn axes(self) -> (&'static str, &'static str) {
         match self {
-            View::Xy => ("x / R0", "y / R0"),
-            View::Xz => ("x / R0", "z / R0"),
+            View::Xy => ("x / R₀", "y / R₀"),
+            View::Xz => ("x / R₀", "z / R₀"),
         }
     }
 }
@@ -357,10 +357,18 @@ fn panel<DB: DrawingBackend>(
     plot.draw(&Text::new(left, (8, 8), font.clone()))
         .map_err(e)?;
     // As many decimals as the file name (`fig3-t1.57`).
-    let right = format!("t/t_ff = {:.2}", fig.time_tff);
-    let (tw, _) = plot.estimate_text_size(&right, &font).map_err(e)?;
-    plot.draw(&Text::new(right, (px as i32 - tw as i32 - 8, 8), font))
-        .map_err(e)?;
+    // t/t_ff, typeset with its subscript, right-aligned.
+    let value = format!(" = {:.2}", fig.time_tff);
+    use crate::render::chart::Script;
+    let parts = [
+        ("t/t", Script::Normal),
+        ("ff", Script::Sub),
+        (value.as_str(), Script::Normal),
+    ];
+    let width: i32 = crate::render::chart::typeset_widths(&plot, &parts, 18)?
+        .iter()
+        .sum();
+    crate::render::chart::typeset(&plot, (px as i32 - width - 8, 8), &parts, 18, false)?;
     Ok(dots)
 }
 
