@@ -719,6 +719,9 @@ pub struct RunArgs {
     /// Record every step to FILE: .rrd (Rerun) or .mcap (MCAP). May be given twice.
     #[arg(long, value_name = "FILE")]
     pub out: Vec<PathBuf>,
+    /// Also stream every recorded step to a running Rerun viewer (`rerun`), live [default URL: rerun+http://127.0.0.1:9876/proxy].
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = larson::record::rerun::DEFAULT_VIEWER)]
+    pub connect: Option<String>,
     /// Record every K-th step (and always the first, the last and every step with events).
     #[arg(long, value_name = "K", default_value_t = 1)]
     pub log_every: u64,

@@ -2043,3 +2043,49 @@ fn events_json_holds_the_same_events_as_the_text() {
         }
     }
 }
+
+/// `--connect` to what is not a viewer's URL, or to a port where nothing
+/// listens, is refused before anything is written: exit 1, the reason named,
+/// no `--out` left behind (the streaming itself is checked against a real
+/// Rerun server by `scripts/check_connect.sh` in `.ci/run`).
+#[test]
+fn connect_refuses_a_bad_url_and_a_viewer_that_is_not_there() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.rrd");
+    // A port nothing listens on: bound, then released.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    for (url, want) in [
+        ("nonsense".to_string(), "a Rerun viewer's gRPC proxy URL"),
+        (
+            format!("rerun+http://127.0.0.1:{port}/proxy"),
+            "nothing listens there",
+        ),
+    ] {
+        let o = larson()
+            .args([
+                "run",
+                "--n",
+                "40",
+                "--t-end",
+                "0.5",
+                "--quiet",
+                "--connect",
+                &url,
+                "--out",
+            ])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{url}: {stderr}");
+        assert!(
+            stderr.contains(want) && stderr.contains("--connect"),
+            "{url}: {stderr}"
+        );
+        assert!(!out.exists(), "{url}: {} left behind", out.display());
+    }
+}

@@ -282,6 +282,9 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
         checkpoint_every: args.checkpoint_every,
     };
     options.validate()?;
+    if let Some(url) = &args.connect {
+        larson::record::rerun::check_viewer_url(url)?;
+    }
     for path in &args.out {
         record::Format::of("--out", path)?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -329,6 +332,23 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
                     let _ = std::fs::remove_file(created);
                 }
                 let _ = std::fs::remove_file(path);
+                return Err(e.into());
+            }
+        }
+    }
+    if let Some(url) = &args.connect {
+        match larson::record::rerun::RerunRecorder::connect(url, &plan.label, options) {
+            Ok(mut r) => {
+                if let Some(tracker) = plan.from.as_ref().and_then(|cp| cp.systems.clone()) {
+                    r.resume_systems(tracker);
+                }
+                recorders.push(Box::new(r))
+            }
+            Err(e) => {
+                let _ = recorders.finish(&sim);
+                for created in &args.out {
+                    let _ = std::fs::remove_file(created);
+                }
                 return Err(e.into());
             }
         }
@@ -435,6 +455,9 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
                 Err(_) => out!("recorded to {}", path.display()),
             }
         }
+    }
+    if let Some(url) = &args.connect {
+        out!("streamed to the viewer at {url}");
     }
     let worst = summary.max_energy_budget_residual;
     if worst > summary.params.tolerance {

@@ -41,6 +41,9 @@ pub trait SnapshotWriter: Send + 'static {
 /// of the worker (a futex call on each side) per batch rather than per step.
 const BATCH: usize = 32;
 
+/// The longest a lossy recorder's close waits for its writer.
+const LOSSY_CLOSE: std::time::Duration = std::time::Duration::from_secs(5);
+
 /// Batches in flight before the simulation thread waits for the writer.
 const BATCHES_IN_FLIGHT: usize = 4;
 
@@ -72,6 +75,12 @@ pub struct ThreadedRecorder {
     tracker: SystemTracker,
     /// The step of the last checkpoint written.
     last_checkpoint: Option<u64>,
+    /// A stream to a viewer (`--connect`): batches the writer cannot take at
+    /// once are dropped (and counted) rather than waited for, and the close
+    /// waits for the writer at most [`LOSSY_CLOSE`].
+    lossy: bool,
+    /// Recorded steps dropped so (`lossy` only).
+    dropped: usize,
     /// The state after the previous step and the tracker's then, kept while
     /// checkpoints are written: an event's step is known only once it is
     /// taken, and the checkpoint before it lets a branch replay the event.
@@ -124,6 +133,8 @@ impl ThreadedRecorder {
             max_residual: 0.0,
             tracker: SystemTracker::default(),
             last_checkpoint: None,
+            lossy: false,
+            dropped: 0,
             previous: None,
         })
     }
@@ -152,7 +163,22 @@ impl ThreadedRecorder {
             return Ok(());
         }
         let batch = std::mem::replace(&mut self.outbox, Vec::with_capacity(BATCH));
-        if sender.send(batch).is_err() {
+        let sent = if self.lossy {
+            match sender.try_send(batch) {
+                Err(std::sync::mpsc::TrySendError::Full(batch)) => {
+                    self.dropped += batch
+                        .iter()
+                        .filter(|m| matches!(m, Message::Step(_)))
+                        .count();
+                    Ok(())
+                }
+                Err(std::sync::mpsc::TrySendError::Disconnected(_)) => Err(()),
+                Ok(()) => Ok(()),
+            }
+        } else {
+            sender.send(batch).map_err(|_| ())
+        };
+        if sent.is_err() {
             // The worker stopped on an error: report it.
             self.sender = None;
             return self.join();
@@ -160,7 +186,31 @@ impl ThreadedRecorder {
         Ok(())
     }
 
+    /// Makes this a stream to a viewer: never waits for it (module docs of
+    /// `lossy`). Returns self.
+    pub fn lossy(mut self) -> Self {
+        self.lossy = true;
+        self
+    }
+
+    /// Recorded steps a lossy recorder dropped because its writer was behind.
+    pub fn dropped(&self) -> usize {
+        self.dropped
+    }
+
     fn join(&mut self) -> Result<()> {
+        if self.lossy {
+            // A viewer that went away can hold the writer in its send: wait
+            // a little, then leave the thread to the process's exit.
+            let started = std::time::Instant::now();
+            while self.worker.as_ref().is_some_and(|w| !w.is_finished()) {
+                if started.elapsed() > LOSSY_CLOSE {
+                    self.worker = None;
+                    return Ok(());
+                }
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+        }
         match self.worker.take().map(JoinHandle::join) {
             Some(Ok(result)) => result,
             Some(Err(_)) => Err(Error::Recorder(format!(

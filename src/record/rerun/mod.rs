@@ -139,6 +139,64 @@ impl RerunRecorder {
     }
 }
 
+/// The viewer `--connect` streams to when no URL is given (a Rerun viewer
+/// started with `rerun` listens there).
+pub const DEFAULT_VIEWER: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+/// Refuses a `--connect` URL that is not a Rerun viewer's gRPC proxy.
+pub fn check_viewer_url(url: &str) -> Result<()> {
+    match url.parse::<::rerun::external::re_uri::RedapUri>() {
+        Ok(::rerun::external::re_uri::RedapUri::Proxy(_)) => Ok(()),
+        _ => Err(Error::invalid(
+            "--connect",
+            url,
+            format!("a Rerun viewer's gRPC proxy URL, such as {DEFAULT_VIEWER}"),
+        )),
+    }
+}
+
+impl RerunRecorder {
+    /// Streams every recorded step to a running viewer at `url` (`larson run
+    /// --connect`), with the same entities and blueprint as a `.rrd`. Nothing
+    /// is written to disk; the run goes on if the viewer is not there or goes
+    /// away (what it was sent is its to keep).
+    pub fn connect(url: &str, label: &str, options: RecordOptions) -> Result<ThreadedRecorder> {
+        check_viewer_url(url)?;
+        let path = Path::new(url);
+        // Rerun's gRPC client waits, not fails, when nothing listens: ask first.
+        let Ok(::rerun::external::re_uri::RedapUri::Proxy(uri)) =
+            url.parse::<::rerun::external::re_uri::RedapUri>()
+        else {
+            return Err(rerun_err(path, "not a proxy URL"));
+        };
+        let origin = uri.origin;
+        let host = origin.host.to_string();
+        let listening = std::net::ToSocketAddrs::to_socket_addrs(&(host.as_str(), origin.port))
+            .ok()
+            .into_iter()
+            .flatten()
+            .any(|a| {
+                std::net::TcpStream::connect_timeout(&a, std::time::Duration::from_secs(2)).is_ok()
+            });
+        if !listening {
+            return Err(Error::invalid(
+                "--connect",
+                url,
+                "the URL of a running Rerun viewer: nothing listens there (start one with `rerun`, or give its URL)",
+            ));
+        }
+        let stream = ::rerun::RecordingStreamBuilder::new(APP_ID)
+            .recording_name(label)
+            .enabled(true)
+            .with_blueprint(blueprint())
+            .connect_grpc_opts(url)
+            .map_err(|e| rerun_err(path, e))?;
+        stream.set_log_time_enabled(false);
+        let writer = Writer::new(stream, path, options.force_diagnostics).live();
+        Ok(ThreadedRecorder::spawn(path, label, options, writer)?.lossy())
+    }
+}
+
 impl SnapshotWriter for Writer {
     fn write_static(&mut self, params: &RecordedParams) -> Result<()> {
         self.log_static(params)

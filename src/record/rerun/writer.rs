@@ -44,8 +44,13 @@ fn v2(a: f64, b: f64) -> Vec2 {
 type SeriesRows = (Vec<i64>, Vec<f64>, Vec<f64>);
 
 /// Owns the stream; lives on the worker thread.
+/// The longest a live writer waits for a viewer to take what it sent.
+const LIVE_FLUSH: std::time::Duration = std::time::Duration::from_secs(2);
+
 pub struct Writer {
     rec: RecordingStream,
+    /// Streaming to a viewer, not writing a file ([`Writer::live`]).
+    live: bool,
     path: PathBuf,
     force_diagnostics: bool,
     rows: BTreeMap<&'static str, (Kind, Rows)>,
@@ -149,6 +154,7 @@ impl Writer {
     pub fn new(rec: RecordingStream, path: &Path, force_diagnostics: bool) -> Self {
         Self {
             rec,
+            live: false,
             path: path.to_path_buf(),
             force_diagnostics,
             rows: BTreeMap::new(),
@@ -160,6 +166,25 @@ impl Writer {
 
     fn err(&self, e: impl std::fmt::Display) -> Error {
         rerun_err(&self.path, e)
+    }
+
+    /// A writer streaming to a viewer (`--connect`): its flushes wait at most
+    /// [`LIVE_FLUSH`] and a viewer that is not there, or goes away, never
+    /// stops the run (the files are written by their own writers).
+    pub fn live(mut self) -> Self {
+        self.live = true;
+        self
+    }
+
+    /// Waits until what was sent has left: a file's bytes are on disk (an
+    /// error is the run's); a viewer's, briefly and without complaint.
+    fn sync(&self) -> Result<()> {
+        if self.live {
+            let _ = self.rec.flush_with_timeout(LIVE_FLUSH);
+            Ok(())
+        } else {
+            self.rec.flush_blocking().map_err(|e| self.err(e))
+        }
     }
 
     fn row(&mut self, path: &'static str, kind: Kind, step: u64, time_tff: f64) -> &mut Rows {
@@ -223,7 +248,7 @@ impl Writer {
     /// Flushes, then closes the file (the footer is written when the stream drops).
     pub fn close(mut self) -> Result<()> {
         let flushed = self.flush();
-        let synced = self.rec.flush_blocking().map_err(|e| self.err(e));
+        let synced = self.sync();
         drop(self.rec);
         flushed.and(synced)
     }
@@ -348,7 +373,7 @@ impl Writer {
             )?;
         }
         // Static data goes to the head of the file, so even a truncated file has it.
-        self.rec.flush_blocking().map_err(|e| self.err(e))
+        self.sync()
     }
 
     /// Buffers one step (and sends the buffers every [`BATCH`] steps).
@@ -703,7 +728,7 @@ impl Writer {
         // next sends its chunks (in a short run: at the close): a cut or
         // killed recording keeps every checkpoint of the steps it holds.
         self.flush()?;
-        self.rec.flush_blocking().map_err(|e| self.err(e))
+        self.sync()
     }
 
     /// A warning about the run in the event log, at its last step: a text
