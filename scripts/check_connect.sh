@@ -28,6 +28,7 @@ for _ in $(seq 50); do
 done
 kill -9 $SERVER 2>/dev/null || true
 pkill -9 -f "rerun --port $PORT" 2>/dev/null || true
+wait $SERVER 2>/dev/null || true
 for what in "events" "inspect"; do
   "$LARSON" $what "$DIR/file.rrd" --json > "$DIR/file.$what.json"
   "$LARSON" $what "$DIR/live.rrd" --json > "$DIR/live.$what.json" 2> "$DIR/live.$what.err"

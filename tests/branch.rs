@@ -550,8 +550,9 @@ fn an_edited_checkpoint_is_refused_by_name_not_a_panic() {
 /// default cadence:
 /// - every event step (a merger, an object formed, a binary formed or
 ///   disrupted) has a checkpoint at it and one at the step before it;
-/// - a branch from the step before the first merger starts there and
-///   replays that merger at its step, with the same bodies;
+/// - a branch at the first merger's time (as `events` prints it) starts
+///   from the step before it and replays that merger at its step, with the
+///   same bodies;
 /// - a plain continuation from inside the binary's life (the checkpoint at
 ///   or before 3.15 t_ff) announces no system at its first step, and every
 ///   system event it logs is one the original logged at that step;
@@ -588,20 +589,16 @@ fn checkpoints_bracket_every_event_and_carry_the_system_tracker() {
             "event step {step}: checkpoints {checkpointed:?}"
         );
     }
-    // Replaying the first merger from the step before it.
+    // Replaying the first merger: a branch at its time, as `events` prints it,
+    // starts from the step before it.
     let first = &rec.events[0];
-    let before = rec
-        .checkpoints
-        .iter()
-        .find(|c| c.step + 1 == first.step())
-        .unwrap();
     let replay = dir.path().join("replay.rrd");
     let out = run_ok(&[
         "run",
         "--from",
         s(&orig),
         "--at",
-        &before.time_tff.to_string(),
+        &first.time_tff().to_string(),
         "--t-end",
         &(first.time_tff() + 1e-3).to_string(),
         "--out",

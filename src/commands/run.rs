@@ -242,7 +242,7 @@ fn branch_distance(rec: &larson::Recording, at: f64, step: u64, time: f64) -> (b
         ),
         _ => (
             false,
-            format!("branching from the checkpoint at step {step} (t = {t} t_ff), the last at or before --at {at}"),
+            format!("branching from the checkpoint at step {step} (t = {t} t_ff) for --at {at}"),
         ),
     }
 }

@@ -145,7 +145,9 @@ pub struct Inspection {
 
 impl Recording {
     /// The last checkpoint at or before `t_tff`, read back and checked: its
-    /// checksum must hold and it must parse. Refused, naming what is there,
+    /// checksum must hold and it must parse. At exactly an event's time (as
+    /// `larson events` prints it), the checkpoint of the step before the
+    /// event, so a branch there replays the event. Refused, naming what is there,
     /// when there is none (no checkpoints, or `t_tff` before the first).
     pub fn checkpoint_at(
         &self,
@@ -179,12 +181,7 @@ impl Recording {
                 format!("a time within the recording, which ends at t = {end} t_ff"),
             ));
         }
-        let c = self
-            .checkpoints
-            .iter()
-            .rev()
-            .find(|c| c.time_tff <= t_tff)
-            .unwrap_or(first);
+        let c = self.branch_checkpoint(t_tff).unwrap_or(first);
         if checksum(&c.json) != c.checksum {
             return Err(fail(format!(
                 "the checkpoint at step {} fails its checksum (the file is damaged): refused",
@@ -198,6 +195,34 @@ impl Recording {
             ))
         })?;
         Ok((c.step, cp))
+    }
+
+    /// The checkpoint a branch at `t_tff` starts from: the last at or before
+    /// it, except at exactly an event's time (as `larson events` prints it),
+    /// where it is the checkpoint of the step before the event (when the
+    /// recording has one), so the branch replays the event rather than
+    /// starting from the state it left.
+    fn branch_checkpoint(&self, t_tff: f64) -> Option<&CheckpointRecord> {
+        let c = self
+            .checkpoints
+            .iter()
+            .rev()
+            .find(|c| c.time_tff <= t_tff)?;
+        let event_at = |step: u64| {
+            self.events
+                .iter()
+                .any(|e| e.step() == step && e.time_tff() == t_tff)
+                || self
+                    .system_events
+                    .iter()
+                    .any(|e| e.step == step && e.time_tff == t_tff)
+        };
+        if c.time_tff == t_tff && event_at(c.step) {
+            if let Some(before) = self.checkpoints.iter().rev().find(|b| b.step + 1 == c.step) {
+                return Some(before);
+            }
+        }
+        Some(c)
     }
 
     /// Opens a `.rrd` or `.mcap` recording, chosen by its first bytes.
@@ -329,12 +354,7 @@ impl Recording {
             complete: self.complete,
             warnings: self.warnings.clone(),
             systems: s.systems.clone(),
-            checkpoint: self
-                .checkpoints
-                .iter()
-                .rev()
-                .find(|c| c.time_tff <= t_tff)
-                .map(|c| (c.step, c.time_tff)),
+            checkpoint: self.branch_checkpoint(t_tff).map(|c| (c.step, c.time_tff)),
         })
     }
 }
