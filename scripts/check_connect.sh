@@ -11,6 +11,8 @@ PORT=9879
 trap 'pkill -9 -f "rerun --port $PORT" 2>/dev/null || true; rm -rf "$DIR"' EXIT
 "$RERUN" --port $PORT --save "$DIR/live.rrd" > "$DIR/server.log" 2>&1 &
 SERVER=$!
+# Out of the job table: its end is not reported as a shell job's.
+disown $SERVER
 for _ in $(seq 50); do
   (echo > /dev/tcp/127.0.0.1/$PORT) 2>/dev/null && break
   sleep 0.2
@@ -28,7 +30,6 @@ for _ in $(seq 50); do
 done
 kill -9 $SERVER 2>/dev/null || true
 pkill -9 -f "rerun --port $PORT" 2>/dev/null || true
-wait $SERVER 2>/dev/null || true
 for what in "events" "inspect"; do
   "$LARSON" $what "$DIR/file.rrd" --json > "$DIR/file.$what.json"
   "$LARSON" $what "$DIR/live.rrd" --json > "$DIR/live.$what.json" 2> "$DIR/live.$what.err"

@@ -1,8 +1,10 @@
 //! The sweep as a Slurm job array on a real cluster (`scripts/slurm/sweep.sbatch`).
 //!
-//! CI brings up a one-node Slurm cluster (with the CI machine's local Slurm tool)
-//! before the tests; where Slurm is not installed these tests say how to run
-//! them and pass without running, except in CI (`CI=true`), where they must run.
+//! They need a running Slurm cluster, so they are `#[ignore]`d: `.ci/run`
+//! brings up a one-node cluster (with the CI machine's local Slurm tool) and
+//! runs them with `cargo test --test slurm -- --ignored`; run them so
+//! yourself wherever `sbatch` and `sinfo` work. Without Slurm they fail,
+//! saying so: none passes without running.
 
 mod common;
 use common::larson_path as larson;
@@ -16,24 +18,18 @@ const GRID: [&str; 8] = [
     "--alpha", "0.25,0.1", "--beta", "0.3", "--seeds", "2", "--t-end", "1.5",
 ];
 
-fn slurm_ready() -> bool {
+/// Asserts that Slurm answers (`sbatch --version`, `sinfo -h`).
+fn require_slurm() {
     let ok = |cmd: &str, arg: &str| {
         Command::new(cmd)
             .arg(arg)
             .output()
             .is_ok_and(|o| o.status.success())
     };
-    let ready = ok("sbatch", "--version") && ok("sinfo", "-h");
-    if !ready {
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "Slurm is not running in CI: .ci/run must start it with slurm-local.sh up"
-        );
-        eprintln!(
-            "skipped: no Slurm here. To run: bring up a one-node Slurm cluster, then cargo test --test slurm"
-        );
-    }
-    ready
+    assert!(
+        ok("sbatch", "--version") && ok("sinfo", "-h"),
+        "no Slurm here: bring up a one-node Slurm cluster, then cargo test --test slurm -- --ignored"
+    );
 }
 
 fn script() -> PathBuf {
@@ -85,10 +81,9 @@ fn local_rows(dir: &Path) -> Vec<Row> {
 }
 
 #[test]
+#[ignore = "needs a running Slurm cluster (.ci/run brings one up and runs it)"]
 fn a_slurm_array_sweep_merges_to_the_same_rows_as_a_local_sweep() {
-    if !slurm_ready() {
-        return;
-    }
+    require_slurm();
     let dir = tempfile::tempdir().unwrap();
     let shards = dir.path().join("shards");
     assert!(
@@ -102,10 +97,9 @@ fn a_slurm_array_sweep_merges_to_the_same_rows_as_a_local_sweep() {
 }
 
 #[test]
+#[ignore = "needs a running Slurm cluster (.ci/run brings one up and runs it)"]
 fn a_failed_shard_is_named_and_resubmitting_it_alone_completes_the_table() {
-    if !slurm_ready() {
-        return;
-    }
+    require_slurm();
     let dir = tempfile::tempdir().unwrap();
     let shards = dir.path().join("shards");
     assert!(submit(dir.path(), &shards, "0,1,3", 4, ""));

@@ -1,10 +1,11 @@
 //! Objects: the paper's "coalesced objects" are merged bodies. A body counts
-//! as an object once it holds at least `min_particles` original particles.
-//!
-//! Default 3, because: the paper's smallest objects are "about one-fifth of the
-//! initial Jeans mass", which at α = 0.10, N = 150 is 150 / 11.2 / 5 ≈ 2.7
-//! particles, and a two-particle body is the most common spurious merger (a
-//! chance close pass, not a bound condensation).
+//! as an object once it holds at least `Params::object_min_particles()`
+//! original particles: max(`min_particles`, ⌈`min_jeans_fraction` × the
+//! initial Jeans mass in particles⌉), by default max(2, ⌈0.1 N (2α)^(3/2)⌉).
+//! The fraction was chosen among six counting rules by the Tables' score on
+//! seeds no fit used (`larson sweep calibrate`, docs/calibration.md); a
+//! floor in Jeans masses rather than a fixed count leaves out the
+//! two-particle bodies of chance close passes where the Jeans mass is large.
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
