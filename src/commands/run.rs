@@ -316,37 +316,32 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     let locked: Vec<(&str, &std::path::Path)> =
         args.out.iter().map(|p| ("--out", p.as_path())).collect();
     let _locks = crate::commands::lock_outputs(&locked)?;
+    // The files, then the viewer (--connect): each continues the tracker of
+    // the checkpoint a branch starts from. If one cannot be opened, nothing
+    // was recorded yet: no file is left behind.
     let mut recorders: Vec<Box<dyn Observer>> = Vec::new();
-    for path in &args.out {
-        match record::create(path, &plan.label, options) {
+    let viewer = args.connect.as_deref();
+    let opened =
+        args.out
+            .iter()
+            .map(|path| record::create(path, &plan.label, options))
+            .chain(viewer.map(|url| {
+                larson::record::rerun::RerunRecorder::connect(url, &plan.label, options)
+            }));
+    for recorder in opened {
+        match recorder {
             Ok(mut r) => {
                 if let Some(tracker) = plan.from.as_ref().and_then(|cp| cp.systems.clone()) {
                     r.resume_systems(tracker);
                 }
-                recorders.push(Box::new(r))
+                recorders.push(Box::new(r));
             }
             Err(e) => {
-                // Nothing was recorded yet: leave no file behind.
+                // The files opened so far and the one that failed; a later
+                // --out was not touched and is left as it was.
+                let touched = (recorders.len() + 1).min(args.out.len());
                 let _ = recorders.finish(&sim);
-                for created in args.out.iter().take_while(|p| *p != path) {
-                    let _ = std::fs::remove_file(created);
-                }
-                let _ = std::fs::remove_file(path);
-                return Err(e.into());
-            }
-        }
-    }
-    if let Some(url) = &args.connect {
-        match larson::record::rerun::RerunRecorder::connect(url, &plan.label, options) {
-            Ok(mut r) => {
-                if let Some(tracker) = plan.from.as_ref().and_then(|cp| cp.systems.clone()) {
-                    r.resume_systems(tracker);
-                }
-                recorders.push(Box::new(r))
-            }
-            Err(e) => {
-                let _ = recorders.finish(&sim);
-                for created in &args.out {
+                for created in &args.out[..touched] {
                     let _ = std::fs::remove_file(created);
                 }
                 return Err(e.into());
