@@ -419,6 +419,17 @@ impl Observer for ThreadedRecorder {
         } else {
             Ok(())
         };
+        // A stream that dropped steps says so in its own event log.
+        let warned = match warned {
+            Ok(()) if self.lossy && self.dropped > 0 && self.sender.is_some() => {
+                let text = format!(
+                    "the viewer fell behind: {} recorded steps were not streamed (a file given with --out holds every step)",
+                    self.dropped
+                );
+                self.send(Message::Warning(sim.step_count(), sim.time_tff(), text))
+            }
+            other => other,
+        };
         let handed = self.hand_over();
         self.sender = None; // closes the channel: the worker drains it and closes the file
         let joined = self.join();
