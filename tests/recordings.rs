@@ -323,3 +323,74 @@ fn a_cut_rrd_keeps_the_checkpoints_of_the_steps_it_holds() {
         assert!(!held.is_empty(), "{percent} %: no checkpoint");
     }
 }
+
+/// The `.mcap` holds a `closeup` frame that follows the largest merged body:
+/// at every recorded step its transform (topic `tf`, child of `world`) is
+/// at that body's position, so a Foxglove 3D panel with display frame
+/// `closeup` follows the action as it shrinks.
+#[test]
+fn the_mcap_closeup_frame_follows_the_largest_object() {
+    use prost::Message as _;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("c.mcap");
+    let o = common::larson()
+        .args([
+            "run",
+            "--scene",
+            "fig2",
+            "--t-end",
+            "2.4",
+            "--log-every",
+            "25",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let bytes = std::fs::read(&path).unwrap();
+    let mut centres: Vec<(u64, [f64; 3])> = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic != "tf" {
+            continue;
+        }
+        let tf = foxglove::messages::FrameTransforms::decode(&m.data[..]).unwrap();
+        for t in tf
+            .transforms
+            .iter()
+            .filter(|t| t.child_frame_id == "closeup")
+        {
+            assert_eq!(t.parent_frame_id, "world");
+            let v = t.translation.clone().unwrap();
+            centres.push((m.log_time, [v.x, v.y, v.z]));
+        }
+    }
+    let rec = larson::Recording::open(&path).unwrap();
+    assert_eq!(
+        centres.len(),
+        rec.steps.len(),
+        "one closeup transform per recorded step"
+    );
+    let mut followed = 0;
+    for (step, (_, centre)) in rec.steps.iter().zip(&centres) {
+        let Some(largest) = step
+            .bodies
+            .iter()
+            .max_by(|a, b| a.particles.cmp(&b.particles).then(b.id.cmp(&a.id)))
+        else {
+            continue;
+        };
+        for k in 0..3 {
+            assert!(
+                (largest.position[k] - centre[k]).abs() < 1e-5,
+                "step {}: closeup at {centre:?}, the largest body at {:?}",
+                step.step,
+                largest.position
+            );
+        }
+        followed += 1;
+    }
+    assert!(followed > 10, "only {followed} steps had a merged body");
+}

@@ -54,6 +54,9 @@ pub const CLOSEUP_CROWDED: &str = "closeup/crowded";
 pub const CLOSEUP_PAIRS_PRESSURE: &str = "closeup/pairs/pressure";
 /// The close-up: neighbour pairs feeling pressure and viscosity.
 pub const CLOSEUP_PAIRS_VISCOUS: &str = "closeup/pairs/viscous";
+/// The MCAP frame that follows the close-up's centre (the largest merged
+/// body): a Foxglove 3D panel with this display frame follows the action.
+pub const CLOSEUP_FRAME_ID: &str = "closeup";
 /// The close-up's square frame, ±1 (static).
 pub const CLOSEUP_FRAME: &str = "closeup/frame";
 /// The disc views' square frames, ±1.1 R_d (static).

@@ -119,6 +119,29 @@ pub(super) fn view_transforms() -> FrameTransforms {
     }
 }
 
+/// The `closeup` frame at `centre` (R0, in `world`), at `ts`: it follows the
+/// largest merged body ([`style::Closeup`]) from step to step.
+pub(super) fn closeup_transform(ts: Timestamp, centre: [f64; 3]) -> FrameTransforms {
+    FrameTransforms {
+        transforms: vec![FrameTransform {
+            timestamp: Some(ts),
+            parent_frame_id: names::WORLD.into(),
+            child_frame_id: names::CLOSEUP_FRAME_ID.into(),
+            translation: Some(Vector3 {
+                x: centre[0],
+                y: centre[1],
+                z: centre[2],
+            }),
+            rotation: Some(Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+                w: 1.0,
+            }),
+        }],
+    }
+}
+
 /// Merged bodies as spheres (diameter 2r) with their particle counts; the
 /// update first deletes everything, so absorbed bodies disappear.
 pub(super) fn bodies_update(

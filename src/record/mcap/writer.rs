@@ -16,7 +16,8 @@ use foxglove::{
 use serde::Serialize;
 
 use super::messages::{
-    bodies_update, f32_precision, mcap_err, timestamp, view_transforms, Energies, SummaryMessage,
+    bodies_update, closeup_transform, f32_precision, mcap_err, timestamp, view_transforms,
+    Energies, SummaryMessage,
 };
 use super::proto;
 use crate::error::{Error, Result};
@@ -205,6 +206,15 @@ impl SnapshotWriter for Writer {
                 .transforms
                 .log_with_time(&view_transforms(), ns);
         }
+        // The `closeup` frame follows the largest body, every recorded step.
+        let closeup = style::Closeup::of(
+            &snap.bodies,
+            &snap.gas,
+            style::disc_extent(snap.disc.as_ref()),
+        );
+        self.channels
+            .transforms
+            .log_with_time(&closeup_transform(ts, closeup.centre), ns);
         let Self {
             channels: ch,
             buf,
