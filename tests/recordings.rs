@@ -363,7 +363,7 @@ fn the_mcap_closeup_frame_follows_the_largest_object() {
             .filter(|t| t.child_frame_id == "closeup")
         {
             assert_eq!(t.parent_frame_id, "world");
-            let v = t.translation.clone().unwrap();
+            let v = t.translation.unwrap();
             centres.push((m.log_time, [v.x, v.y, v.z]));
         }
     }
