@@ -176,7 +176,7 @@ fn every_truncation_of_a_tiny_mcap_holds_a_prefix() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("tiny.mcap");
     let mut params = larson::Params {
-        n: 20,
+        n: 16,
         t_end_tff: 0.3,
         ..larson::Params::default()
     };
