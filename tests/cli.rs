@@ -1634,31 +1634,38 @@ fn unbounded_counts_are_refused_by_name_without_a_panic() {
     );
 }
 
-/// SIGTERM during the set-up (N = 40 000: seconds of O(N²) potential before
-/// the first step) ends the run at once, by the signal's own action, with no
-/// output file left behind (nothing had been written), and says which signal
-/// it was.
-#[test]
-fn sigterm_during_the_set_up_ends_the_run_at_once_and_leaves_nothing() {
+/// `larson ARGS… OUT`, sent SIGTERM after `after_ms`; its output once it ends,
+/// asserted to have been ended by the signal's own action.
+fn sigterm_after(args: &[&str], out: &std::path::Path, after_ms: u64) -> std::process::Output {
     use std::os::unix::process::ExitStatusExt;
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("big.rrd");
     let child = std::process::Command::new(common::larson_path())
-        .args(["run", "--n", "40000", "--t-end", "0.01", "--quiet", "--out"])
-        .arg(&out)
+        .args(args)
+        .arg(out)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    std::thread::sleep(std::time::Duration::from_millis(after_ms));
     // SAFETY: kill(2) on our own child's pid.
     unsafe {
         libc::kill(child.id() as i32, libc::SIGTERM);
     }
-    // Ended by the signal itself (a handler would have let the set-up
-    // finish and exited 143 after the first step).
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.signal(), Some(libc::SIGTERM), "{:?}", o.status);
+    o
+}
+
+/// SIGTERM during the set-up (N = 40 000: seconds of O(N²) potential before
+/// the first step) ends the run at once, by the signal's own action (a
+/// handler would have let the set-up finish and exited 143 after the first
+/// step), with no output file left behind (nothing had been written), and
+/// says which signal it was.
+#[test]
+fn sigterm_during_the_set_up_ends_the_run_at_once_and_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("big.rrd");
+    let args = ["run", "--n", "40000", "--t-end", "0.01", "--quiet", "--out"];
+    let o = sigterm_after(&args, &out, 300);
     assert!(!out.exists());
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -1671,34 +1678,21 @@ fn sigterm_during_the_set_up_ends_the_run_at_once_and_leaves_nothing() {
 /// that the finished rows are kept and the same command resumes.
 #[test]
 fn sigterm_during_a_sweep_names_the_signal_and_how_to_resume() {
-    use std::os::unix::process::ExitStatusExt;
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("s.csv");
-    let child = std::process::Command::new(common::larson_path())
-        .args([
-            "sweep",
-            "--n",
-            "150",
-            "--t-end",
-            "3",
-            "--seeds",
-            "40",
-            "--threads",
-            "1",
-            "--out",
-        ])
-        .arg(&out)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(800));
-    // SAFETY: kill(2) on our own child's pid.
-    unsafe {
-        libc::kill(child.id() as i32, libc::SIGTERM);
-    }
-    let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.signal(), Some(libc::SIGTERM), "{:?}", o.status);
+    let args = [
+        "sweep",
+        "--n",
+        "150",
+        "--t-end",
+        "3",
+        "--seeds",
+        "40",
+        "--threads",
+        "1",
+        "--out",
+    ];
+    let o = sigterm_after(&args, &out, 800);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
         stderr.contains("larson: stopped by SIGTERM: the rows of the runs that finished are in the output; the same command resumes"),
