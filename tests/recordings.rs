@@ -394,3 +394,45 @@ fn the_mcap_closeup_frame_follows_the_largest_object() {
     }
     assert!(followed > 10, "only {followed} steps had a merged body");
 }
+
+/// The viewer reads a `.rrd` in order: the blueprint, whose time panel names
+/// the `step` timeline, must come after data on that timeline, or the viewer
+/// warns "Timeline 'step' not found" while the file loads.
+#[test]
+fn the_rrd_blueprint_comes_after_the_first_steps_data() {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::log::{Chunk, LogMsg};
+    use rerun::StoreKind;
+
+    let dir = tempfile::tempdir().unwrap();
+    let path = short_recording(dir.path(), "rrd");
+    let bytes = std::fs::read(&path).unwrap();
+    let (mut first_step_data, mut first_blueprint, mut activation) = (None, None, None);
+    for (i, msg) in DecoderApp::decode_lazy(std::io::Cursor::new(&bytes[..])).enumerate() {
+        match msg.unwrap() {
+            LogMsg::ArrowMsg(store, arrow) if store.kind() == StoreKind::Recording => {
+                let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
+                if first_step_data.is_none()
+                    && chunk.timelines().keys().any(|t| t.as_str() == "step")
+                {
+                    first_step_data = Some(i);
+                }
+            }
+            LogMsg::ArrowMsg(store, _) if store.kind() == StoreKind::Blueprint => {
+                first_blueprint.get_or_insert(i);
+            }
+            LogMsg::BlueprintActivationCommand(cmd) => {
+                assert!(cmd.make_active && cmd.make_default, "{cmd:?}");
+                activation.get_or_insert(i);
+            }
+            _ => {}
+        }
+    }
+    let step = first_step_data.expect("data on the step timeline");
+    let blueprint = first_blueprint.expect("a blueprint");
+    let activation = activation.expect("a blueprint activation");
+    assert!(
+        step < blueprint && blueprint < activation,
+        "first step data at message {step}, blueprint at {blueprint}, activation at {activation}"
+    );
+}

@@ -130,11 +130,11 @@ impl RerunRecorder {
                 flush_num_rows: 256,
                 ..::rerun::log::ChunkBatcherConfig::DEFAULT
             })
-            .with_blueprint(blueprint())
             .save(path)
             .map_err(|e| rerun_err(path, e))?;
         stream.set_log_time_enabled(false);
-        let writer = Writer::new(stream, path, options.force_diagnostics);
+        let writer =
+            Writer::new(stream, path, options.force_diagnostics).with_blueprint(blueprint());
         ThreadedRecorder::spawn(path, label, options, writer)
     }
 }
@@ -188,11 +188,12 @@ impl RerunRecorder {
         let stream = ::rerun::RecordingStreamBuilder::new(APP_ID)
             .recording_name(label)
             .enabled(true)
-            .with_blueprint(blueprint())
             .connect_grpc_opts(url)
             .map_err(|e| rerun_err(path, e))?;
         stream.set_log_time_enabled(false);
-        let writer = Writer::new(stream, path, options.force_diagnostics).live();
+        let writer = Writer::new(stream, path, options.force_diagnostics)
+            .with_blueprint(blueprint())
+            .live();
         Ok(ThreadedRecorder::spawn(path, label, options, writer)?.lossy())
     }
 }

@@ -57,6 +57,9 @@ pub struct Writer {
     series: BTreeMap<&'static str, SeriesRows>,
     summary: SummaryRows,
     pending: usize,
+    /// The layout, sent once the first recorded step's data is on its way
+    /// ([`Writer::with_blueprint`]).
+    blueprint: Option<rerun::blueprint::Blueprint>,
 }
 
 /// Buffered rows of the per-step summary: one value per step, or one list
@@ -161,7 +164,36 @@ impl Writer {
             series: BTreeMap::new(),
             summary: SummaryRows::default(),
             pending: 0,
+            blueprint: None,
         }
+    }
+
+    /// Sends `blueprint`, active and the default, right after the first
+    /// recorded step's data: a viewer reading the stream in order then knows
+    /// the `step` timeline the blueprint's time panel names (sent first, as
+    /// the SDK's builder does, the viewer warns "Timeline 'step' not found"
+    /// while it loads).
+    pub fn with_blueprint(mut self, blueprint: rerun::blueprint::Blueprint) -> Self {
+        self.blueprint = Some(blueprint);
+        self
+    }
+
+    /// Sends the pending blueprint after everything logged so far.
+    fn send_blueprint(&mut self) -> Result<()> {
+        let Some(blueprint) = self.blueprint.take() else {
+            return Ok(());
+        };
+        self.flush()?;
+        self.sync()?;
+        blueprint
+            .send(
+                &self.rec,
+                rerun::blueprint::BlueprintActivation {
+                    make_active: true,
+                    make_default: true,
+                },
+            )
+            .map_err(|e| self.err(e))
     }
 
     fn err(&self, e: impl std::fmt::Display) -> Error {
@@ -247,7 +279,7 @@ impl Writer {
 
     /// Flushes, then closes the file (the footer is written when the stream drops).
     pub fn close(mut self) -> Result<()> {
-        let flushed = self.flush();
+        let flushed = self.send_blueprint().and_then(|()| self.flush());
         let synced = self.sync();
         drop(self.rec);
         flushed.and(synced)
@@ -533,7 +565,9 @@ impl Writer {
         );
 
         self.pending += 1;
-        if self.pending >= BATCH {
+        if self.blueprint.is_some() {
+            self.send_blueprint()?;
+        } else if self.pending >= BATCH {
             self.flush()?;
         }
         Ok(())
