@@ -12,7 +12,9 @@
 //! - `studies/` may use every layer below it, but not clap;
 //! - nothing in the library imports clap (the binary's `cli.rs` maps choices).
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use regex::Regex;
 
@@ -74,6 +76,75 @@ fn code(text: &str) -> String {
         .join("\n")
 }
 
+/// The crate root's re-exports (`pub use physics::params::Params;` in
+/// `lib.rs`): each exported name and the top-level module it comes from, so
+/// `crate::Params` or `crate::{Recording, create_recorder}` is checked as the
+/// module it names.
+fn reexports() -> &'static HashMap<String, String> {
+    static MAP: OnceLock<HashMap<String, String>> = OnceLock::new();
+    MAP.get_or_init(|| {
+        let lib = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/lib.rs"))
+            .unwrap();
+        let stmt = Regex::new(r"(?s)pub use ([a-z_]+)::([^;]*);").unwrap();
+        let mut map = HashMap::new();
+        for c in stmt.captures_iter(&code(&lib)) {
+            let tail = c[2].replace(['{', '}'], ",");
+            for item in tail.split(',') {
+                let item = item.trim();
+                let name = item
+                    .rsplit(" as ")
+                    .next()
+                    .unwrap()
+                    .rsplit("::")
+                    .next()
+                    .unwrap()
+                    .trim();
+                if !name.is_empty() {
+                    map.insert(name.to_string(), c[1].to_string());
+                }
+            }
+        }
+        assert!(
+            map.contains_key("Params"),
+            "lib.rs re-exports not read: {map:?}"
+        );
+        map
+    })
+}
+
+/// The first path segment of each item of a `{…}` use group (nested groups
+/// give their own first segments: `a::{b, c}` is `a`).
+fn group_heads(group: &str) -> Vec<String> {
+    let (mut depth, mut start, mut heads) = (0, 0, Vec::new());
+    let chars: Vec<char> = group.chars().collect();
+    for (i, &ch) in chars.iter().enumerate() {
+        match ch {
+            '{' => depth += 1,
+            '}' => depth -= 1,
+            ',' if depth == 0 => {
+                heads.push(chars[start..i].iter().collect::<String>());
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    heads.push(chars[start..].iter().collect::<String>());
+    heads
+        .iter()
+        .map(|h| h.trim().split("::").next().unwrap().trim().to_string())
+        .filter(|h| !h.is_empty() && h != "self")
+        .collect()
+}
+
+/// The top-level module a root path's first segment means: a module's own
+/// name, or the module a re-export comes from.
+fn module_of(head: &str) -> String {
+    reexports()
+        .get(head)
+        .cloned()
+        .unwrap_or_else(|| head.to_string())
+}
+
 /// Every violation in one file's text: `file` is its path under `src/`
 /// (`physics/forces/gravity.rs`), which fixes its layer and depth.
 fn violations(file: &str, text: &str) -> Vec<String> {
@@ -92,19 +163,50 @@ fn violations(file: &str, text: &str) -> Vec<String> {
     };
     let code = code(text);
     let mut found = Vec::new();
-    let top = Regex::new(r"\bcrate::([a-z_]+)").unwrap();
+    let top = Regex::new(r"\bcrate::([A-Za-z_][A-Za-z0-9_]*)").unwrap();
     for c in top.captures_iter(&code) {
-        if layers.contains(&&c[1]) {
+        if layers.contains(&module_of(&c[1]).as_str()) {
             found.push(format!("{file}: crate::{}", &c[1]));
+        }
+    }
+    // `crate::{…}` groups, nested or not: each item by its first segment.
+    let group = Regex::new(r"\bcrate::\{").unwrap();
+    for m in group.find_iter(&code) {
+        let rest = &code[m.end()..];
+        let mut depth = 1;
+        let end = rest
+            .char_indices()
+            .find(|&(_, ch)| {
+                depth += match ch {
+                    '{' => 1,
+                    '}' => -1,
+                    _ => 0,
+                };
+                depth == 0
+            })
+            .map_or(rest.len(), |(i, _)| i);
+        for head in group_heads(&rest[..end]) {
+            if layers.contains(&module_of(&head).as_str()) {
+                found.push(format!("{file}: crate::{{{head}}}"));
+            }
         }
     }
     // `super::` chains that climb out of the layer name a top-level module too.
     if depth > 0 {
-        let sup = Regex::new(r"\b((?:super::)+)([a-z_]+)").unwrap();
+        let sup = Regex::new(r"\b((?:super::)+)(\{[^;]*\}|[A-Za-z_][A-Za-z0-9_]*)").unwrap();
         for c in sup.captures_iter(&code) {
             let climbs = c[1].matches("super::").count();
-            if climbs >= depth && layers.contains(&&c[2]) {
-                found.push(format!("{file}: {}{}", &c[1], &c[2]));
+            if climbs < depth {
+                continue;
+            }
+            let heads = match c[2].strip_prefix('{') {
+                Some(g) => group_heads(g.strip_suffix('}').unwrap_or(g)),
+                None => vec![c[2].to_string()],
+            };
+            for head in heads {
+                if layers.contains(&module_of(&head).as_str()) {
+                    found.push(format!("{file}: {}{}", &c[1], head));
+                }
             }
         }
     }
@@ -193,6 +295,36 @@ fn the_check_catches_each_kind_of_violation() {
             "not caught in physics/: {bad}"
         );
     }
+    // The crate root's re-exports are checked as the modules they come from.
+    for bad in [
+        "use crate::{Recording, create_recorder};",
+        "use crate::Recording;",
+        "fn f(r: &crate::Inspection) {}",
+        "use crate::{error::Result, record::names};",
+        "use crate::{physics::{bodies::Bodies}, studies::sweep::Row};",
+        "use super::super::super::{Recording, Params};",
+    ] {
+        assert!(
+            !violations("physics/forces/gravity.rs", bad).is_empty(),
+            "not caught in physics/: {bad}"
+        );
+    }
+    assert!(violations(
+        "physics/forces/gravity.rs",
+        "use crate::{Error, Result, Params};"
+    )
+    .is_empty());
+    assert!(violations(
+        "studies/checks/mod.rs",
+        "use crate::{InitialConditions, Simulation};"
+    )
+    .is_empty());
+    assert!(violations(
+        "record/snapshot.rs",
+        "fn f() -> crate::Result<()> { Ok(()) }"
+    )
+    .is_empty());
+    assert!(!violations("render/chart.rs", "use crate::{Params};").is_empty());
     // Climbing out with super:: is caught too.
     assert!(!violations(
         "physics/forces/gravity.rs",

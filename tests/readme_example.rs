@@ -22,7 +22,7 @@ fn fig2_holds_its_objects_at_3_tff_in_both_formats() -> Result<(), Box<dyn std::
         let formed = rec
             .events
             .iter()
-            .find(|e| e.kind() == "formed")
+            .find(|e| matches!(e, larson::Event::Formed(_)))
             .expect("an object formed");
         let before = rec.inspect_step(formed.step() - 1)?.object_count;
         assert_eq!(

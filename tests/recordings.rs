@@ -436,3 +436,42 @@ fn the_rrd_blueprint_comes_after_the_first_steps_data() {
         "first step data at message {step}, blueprint at {blueprint}, activation at {activation}"
     );
 }
+
+/// Readers on several threads at once (as a test suite reading recordings in
+/// parallel does) leave the process's panic hook working: a panic afterwards
+/// still reaches it. (Each reader used to take the hook, set a silent one and
+/// put the taken one back, so two interleaved readers could leave the silent
+/// one in place, and every later failure in the process printed nothing.)
+#[test]
+fn parallel_reads_leave_the_panic_hook_in_place() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static SEEN: AtomicUsize = AtomicUsize::new(0);
+    let dir = tempfile::tempdir().unwrap();
+    let path = short_recording(dir.path(), "rrd");
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if info.payload().downcast_ref::<&str>() == Some(&"the probe") {
+            SEEN.fetch_add(1, Ordering::SeqCst);
+        }
+        default(info);
+    }));
+    // Eight readers start each round together, so every round interleaves.
+    let start = std::sync::Barrier::new(8);
+    std::thread::scope(|s| {
+        for _ in 0..8 {
+            s.spawn(|| {
+                for _ in 0..6 {
+                    start.wait();
+                    Recording::open(&path).unwrap();
+                }
+            });
+        }
+    });
+    let probe = std::thread::spawn(|| std::panic::panic_any("the probe")).join();
+    assert!(probe.is_err());
+    assert_eq!(
+        SEEN.load(Ordering::SeqCst),
+        1,
+        "after parallel reads the panic hook no longer ran"
+    );
+}

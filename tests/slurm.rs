@@ -1,7 +1,7 @@
 //! The sweep as a Slurm job array on a real cluster (`scripts/slurm/sweep.sbatch`).
 //!
 //! They need a running Slurm cluster, so they are `#[ignore]`d: `.ci/run`
-//! brings up a one-node cluster (with the CI machine's local Slurm tool) and
+//! brings up a one-node cluster (`scripts/slurm/local-cluster.sh up`) and
 //! runs them with `cargo test --test slurm -- --ignored`; run them so
 //! yourself wherever `sbatch` and `sinfo` work. Without Slurm they fail,
 //! saying so: none passes without running.
@@ -28,7 +28,7 @@ fn require_slurm() {
     };
     assert!(
         ok("sbatch", "--version") && ok("sinfo", "-h"),
-        "no Slurm here: bring up a one-node Slurm cluster, then cargo test --test slurm -- --ignored"
+        "no Slurm here: bring up a one-node cluster (as root: bash scripts/slurm/local-cluster.sh up), then cargo test --test slurm -- --ignored"
     );
 }
 

@@ -8,14 +8,17 @@
 //! acoustic one. The disc thickness is pinned to the range it measures.
 
 use larson::physics::params::DEFAULT_PRESSURE_CALIBRATION;
-use larson::studies::checks::{self, CheckResult, Fidelity, Settings};
+use larson::studies::checks::{self, Check, CheckResult, Fidelity, Settings};
 
 fn check(name: &str) -> CheckResult {
     check_with(name, Fidelity::Fast.into())
 }
 
 fn check_with(name: &str, settings: Settings) -> CheckResult {
-    let r = checks::run(name, settings, &mut checks::no_recorders).unwrap();
+    let check: Check = name.parse().unwrap();
+    assert_eq!(check.name(), name);
+    let r = checks::run(check, settings, &mut checks::no_recorders).unwrap();
+    assert_eq!(r.name, check);
     eprintln!(
         "{name} ({settings:?}): measured {} expected {} accepted {:?} passed {}: {}",
         r.measured, r.expected, r.accepted, r.passed, r.detail
@@ -193,11 +196,15 @@ fn cold_pressure_free_collapse_reaches_the_centre_at_t_ff() {
 
 #[test]
 fn a_bad_override_is_refused_by_name_and_value() {
-    let err = checks::run("wall-pressure", resolved(5), &mut checks::no_recorders).unwrap_err();
+    let err = checks::run(Check::WallPressure, resolved(5), &mut checks::no_recorders).unwrap_err();
     let msg = err.to_string();
     assert!(msg.contains("--n") && msg.contains('5'), "{msg}");
-    let err =
-        checks::run("wall-pressure", calibrated(-1.0), &mut checks::no_recorders).unwrap_err();
+    let err = checks::run(
+        Check::WallPressure,
+        calibrated(-1.0),
+        &mut checks::no_recorders,
+    )
+    .unwrap_err();
     let msg = err.to_string();
     assert!(
         msg.contains("--pressure-calibration") && msg.contains("-1"),
@@ -207,7 +214,7 @@ fn a_bad_override_is_refused_by_name_and_value() {
 
 #[test]
 fn an_unknown_check_is_refused_by_name() {
-    let err = checks::run("nope", Fidelity::Fast, &mut checks::no_recorders).unwrap_err();
+    let err = "nope".parse::<Check>().unwrap_err();
     let msg = err.to_string();
     assert!(
         msg.contains("nope") && msg.contains("wall-pressure"),

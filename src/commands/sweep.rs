@@ -243,7 +243,7 @@ fn resolution(args: ResolutionArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
-    use larson::studies::checks::{self, Fidelity, Settings};
+    use larson::studies::checks::{self, Check, Fidelity, Settings};
     use larson::studies::sweep::calibrate;
     let files = csv_files(&args.inputs)?;
     let rows = sweep::merge(&files)?;
@@ -274,13 +274,13 @@ fn calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
     let proposed = (c.chosen.f * 100.0).round() / 100.0;
     let mut results = Vec::new();
     if args.checks {
-        for name in ["wall-pressure", "critical-temperature"] {
-            note!("running the {name} check at f = {proposed} ...");
+        for check in [Check::WallPressure, Check::CriticalTemperature] {
+            note!("running the {check} check at f = {proposed} ...");
             let settings = Settings {
                 pressure_calibration: Some(proposed),
                 ..Settings::from(Fidelity::Full)
             };
-            results.push(checks::run(name, settings, &mut checks::no_recorders)?);
+            results.push(checks::run(check, settings, &mut checks::no_recorders)?);
         }
     }
     if args.json {

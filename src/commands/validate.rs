@@ -7,25 +7,22 @@ use std::process::ExitCode;
 use anyhow::Context;
 use larson::physics::observer::Observer;
 use larson::record::{self, RecordOptions};
-use larson::studies::checks::{self, CheckResult, Fidelity};
+use larson::studies::checks::{self, Check, CheckResult, Fidelity};
 
 use crate::cli::ValidateArgs;
 use crate::commands::deprecated;
 
 /// The checks to run: all in the table's order, or those `--only` names, in
 /// its order (clap has refused unknown names).
-fn chosen(args: &ValidateArgs) -> Vec<&'static str> {
-    if args.only.is_empty() {
-        return checks::CHECKS.to_vec();
-    }
-    args.only
-        .iter()
-        .filter_map(|name| checks::CHECKS.iter().copied().find(|c| c == name))
+fn chosen(args: &ValidateArgs) -> Vec<Check> {
+    Check::ALL
+        .into_iter()
+        .filter(|c| args.only.is_empty() || args.only.iter().any(|name| name == c.name()))
         .collect()
 }
 
 pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
-    let names = chosen(&args);
+    let chosen = chosen(&args);
     let settings = checks::Settings {
         fidelity: Fidelity::Full,
         n: deprecated(args.n, args.particles, "--particles", "--n"),
@@ -72,10 +69,10 @@ pub fn validate(args: ValidateArgs) -> anyhow::Result<ExitCode> {
             "tol."
         );
     }
-    for name in names {
+    for check in chosen {
         // A check whose run fails is a FAIL row, not the end of the table.
-        let r = checks::run(name, settings, &mut recorders)
-            .unwrap_or_else(|e| checks::CheckResult::failed_run(name, e));
+        let r = checks::run(check, settings, &mut recorders)
+            .unwrap_or_else(|e| CheckResult::failed_run(check, e));
         if !args.json {
             out!(
                 "{:<21} {:<32} {:>10.4} {:>10.4} {:>21} {:>8}  {}",

@@ -178,7 +178,11 @@ fn drive(
                 snapshots_before_step(sim, snaps, stop, t_end)?;
             }
             sim.step(stop)?;
-            mergers += sim.events().iter().filter(|e| e.kind() == "merge").count();
+            mergers += sim
+                .events()
+                .iter()
+                .filter(|e| matches!(e, crate::physics::events::Event::Merge(_)))
+                .count();
             let residual = sim.energy_budget_residual().abs();
             max_residual = max_residual.max(residual);
             recorder.record(sim)?;

@@ -128,6 +128,35 @@ fn chart_err(path: &Path, e: impl std::fmt::Display) -> Error {
 
 type DrawResult = std::result::Result<(), String>;
 
+/// Draws into an RGB buffer of `size` pixels with plotters' bitmap backend,
+/// then writes it to `path` as an 8-bit RGB PNG with the `png` crate (the one
+/// the rest of the build already compiles; plotters' own encoder would add an
+/// older `image` crate to the build). Returns what `draw` returned.
+pub fn draw_png<T>(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> std::result::Result<T, String>,
+) -> Result<T> {
+    let fail = |e: String| Error::output(path, format!("cannot draw the picture: {e}"));
+    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    let out = {
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        let out = draw(&root).map_err(fail)?;
+        root.present().map_err(|e| fail(e.to_string()))?;
+        out
+    };
+    let file = std::fs::File::create(path)
+        .map_err(|e| Error::output(path, format!("cannot create: {e}")))?;
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let write = |e: png::EncodingError| Error::output(path, format!("cannot write the PNG: {e}"));
+    let mut writer = encoder.write_header().map_err(write)?;
+    writer.write_image_data(&rgb).map_err(write)?;
+    writer.finish().map_err(write)?;
+    Ok(out)
+}
+
 /// Renders to `PREFIX.svg` and `PREFIX.png` (900 × 600), one drawing
 /// function per backend (plotters' backends are distinct types).
 pub fn render(
@@ -143,10 +172,7 @@ pub fn render(
         svg_draw(&root).map_err(|e| chart_err(&svg, e))?;
         root.present().map_err(|e| chart_err(&svg, e))?;
     }
-    let root = BitMapBackend::new(&png, (900, 600)).into_drawing_area();
-    png_draw(&root).map_err(|e| chart_err(&png, e))?;
-    root.present().map_err(|e| chart_err(&png, e))?;
-    Ok(())
+    draw_png(&png, (900, 600), png_draw)
 }
 
 /// The sweep's two charts: `PREFIX-objects.{svg,png}` (object count against

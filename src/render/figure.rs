@@ -182,12 +182,7 @@ pub fn render(prefix: &Path, fig: &Figure) -> Result<Rendered> {
         root.present().map_err(|e| draw_err(&svg, e))?;
         dots
     };
-    let dots_png = {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        let dots = draw(&root, fig).map_err(|e| draw_err(&png, e))?;
-        root.present().map_err(|e| draw_err(&png, e))?;
-        dots
-    };
+    let dots_png = crate::render::chart::draw_png(&png, size, |root| draw(root, fig))?;
     debug_assert_eq!(dots_svg, dots_png);
     Ok(Rendered {
         svg,

@@ -251,31 +251,37 @@ fn varint(bytes: &[u8]) -> Option<(u64, &[u8])> {
     None
 }
 
-/// While alive, panics print nothing (the reader catches the decoder's own and
-/// reports a corrupted file once); the previous hook is restored on drop.
-struct QuietPanics {
-    previous: Option<PanicHook>,
-}
+/// While alive, panics on this thread print nothing (the reader catches the
+/// decoder's own and reports a corrupted file once). The process's hook is
+/// wrapped once, the first time, and asks a per-thread count; so readers on
+/// several threads at once (a test suite reading recordings in parallel)
+/// never leave the process with a silent hook, as a take-and-restore of the
+/// hook itself would when two readers interleave.
+struct QuietPanics;
 
-/// A panic hook, as `std::panic::take_hook` returns it.
-type PanicHook = Box<dyn Fn(&std::panic::PanicHookInfo<'_>) + Sync + Send + 'static>;
+thread_local! {
+    static QUIET: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
+}
 
 impl QuietPanics {
     fn new() -> Self {
-        let previous = std::panic::take_hook();
-        std::panic::set_hook(Box::new(|_| {}));
-        Self {
-            previous: Some(previous),
-        }
+        static WRAPPED: std::sync::Once = std::sync::Once::new();
+        WRAPPED.call_once(|| {
+            let previous = std::panic::take_hook();
+            std::panic::set_hook(Box::new(move |info| {
+                if QUIET.with(|q| q.get()) == 0 {
+                    previous(info);
+                }
+            }));
+        });
+        QUIET.with(|q| q.set(q.get() + 1));
+        Self
     }
 }
 
 impl Drop for QuietPanics {
     fn drop(&mut self) {
-        // (set_hook may not be called while this thread is panicking.)
-        if let Some(previous) = self.previous.take().filter(|_| !std::thread::panicking()) {
-            std::panic::set_hook(previous);
-        }
+        QUIET.with(|q| q.set(q.get() - 1));
     }
 }
 

@@ -61,7 +61,7 @@
 
 use std::collections::BTreeMap;
 
-use super::{advance, recorded, CheckResult, Fidelity, Recorders, Settings};
+use super::{advance, recorded, Check, CheckResult, Fidelity, Recorders, Settings};
 use crate::analysis::disc::DISC_RADIUS;
 use crate::error::Result;
 use crate::physics::events::Event;
@@ -184,7 +184,7 @@ pub fn disc_thickness_over(
         )
     };
     Ok(CheckResult::new(
-        "disc-thickness",
+        Check::DiscThickness,
         "thickness / diameter (H / R_d)",
         measured,
         1.2 * FIG1_ALPHA_BETA,
@@ -436,7 +436,7 @@ pub fn reynolds_number_over(
         )
     };
     let mut r = CheckResult::new(
-        "reynolds-number",
+        Check::ReynoldsNumber,
         "Reynolds number Omega t_in",
         value,
         50.0,

@@ -72,7 +72,7 @@
 use glam::DVec3;
 
 use super::fit::{fit_damped_cosine, DampedCosine};
-use super::{advance, recorded, CheckResult, Fidelity, Recorders, Settings};
+use super::{advance, recorded, Check, CheckResult, Fidelity, Recorders, Settings};
 use crate::error::Result;
 use crate::physics::initial;
 use crate::physics::params::{ForceSwitches, Params};
@@ -180,12 +180,17 @@ pub fn wall_pressure(settings: &Settings, recorders: &mut Recorders) -> Result<C
     let (j0, t0) = (sim.wall_impulse(), sim.time());
     let t1 = t0 + MEASURE * R_WALL / c;
     let mut nb = (0.0, 0usize);
-    recorded(recorders, "wall-pressure", &mut sim, |sim, rec| {
-        advance(sim, rec, t1, |s| {
-            nb.0 += s.field().mean_neighbours();
-            nb.1 += 1;
-        })
-    })?;
+    recorded(
+        recorders,
+        Check::WallPressure.name(),
+        &mut sim,
+        |sim, rec| {
+            advance(sim, rec, t1, |s| {
+                nb.0 += s.field().mean_neighbours();
+                nb.1 += 1;
+            })
+        },
+    )?;
     let area = 4.0 * std::f64::consts::PI * R_WALL * R_WALL;
     let p = (sim.wall_impulse() - j0) / (area * (sim.time() - t0));
     let mass = sim.bodies().total_mass();
@@ -196,7 +201,7 @@ pub fn wall_pressure(settings: &Settings, recorders: &mut Recorders) -> Result<C
     let f = sim.calibration().pressure_calibration;
     let c_c = virial_sound_speed(&sim);
     Ok(CheckResult::new(
-        "wall-pressure",
+        Check::WallPressure,
         "P_wall / (rho c^2)",
         ratio,
         1.0,
@@ -390,7 +395,7 @@ pub fn oscillation_period(settings: &Settings, recorders: &mut Recorders) -> Res
         )
     };
     Ok(CheckResult::new(
-        "oscillation-period",
+        Check::OscillationPeriod,
         "period / (R/c)",
         measured,
         expected,

@@ -38,7 +38,7 @@
 
 use glam::DVec3;
 
-use super::{advance, recorded, CheckResult, Fidelity, Recorders, Settings};
+use super::{advance, recorded, Check, CheckResult, Fidelity, Recorders, Settings};
 use crate::error::Result;
 use crate::physics::bodies::Bodies;
 use crate::physics::params::Params;
@@ -113,19 +113,24 @@ pub fn density_slope(settings: &Settings, recorders: &mut Recorders) -> Result<C
     let mut sim = Simulation::new(params, InitialConditions::Sphere)?;
     let t_end = units::tff_to_code(3.0);
     let mut formed = None;
-    recorded(recorders, "density-slope", &mut sim, |sim, rec| {
-        while sim.time() < t_end && formed.is_none() {
-            advance(sim, rec, (sim.time() + 1e-3).min(t_end), |s| {
-                if formed.is_none() && s.diagnostics().object_count > 0 {
-                    formed = Some((s.time_tff(), s.bodies().clone()));
-                }
-            })?;
-        }
-        Ok(())
-    })?;
+    recorded(
+        recorders,
+        Check::DensitySlope.name(),
+        &mut sim,
+        |sim, rec| {
+            while sim.time() < t_end && formed.is_none() {
+                advance(sim, rec, (sim.time() + 1e-3).min(t_end), |s| {
+                    if formed.is_none() && s.diagnostics().object_count > 0 {
+                        formed = Some((s.time_tff(), s.bodies().clone()));
+                    }
+                })?;
+            }
+            Ok(())
+        },
+    )?;
     let Some((t_form, bodies)) = formed else {
         return Ok(CheckResult::new(
-            "density-slope",
+            Check::DensitySlope,
             "d ln rho / d ln r",
             f64::NAN,
             -2.0,
@@ -148,7 +153,7 @@ pub fn density_slope(settings: &Settings, recorders: &mut Recorders) -> Result<C
     );
     let s = log_slope(&profile) - 3.0;
     Ok(CheckResult::new(
-        "density-slope",
+        Check::DensitySlope,
         "d ln rho / d ln r",
         s,
         -2.0,
@@ -255,7 +260,7 @@ pub fn critical_temperature(settings: &Settings, recorders: &mut Recorders) -> R
         .map(|(a, f)| format!("{a:.3}:{f:.3}"))
         .collect();
     let mut result = CheckResult::new(
-        "critical-temperature",
+        Check::CriticalTemperature,
         "alpha_crit + beta",
         threshold,
         0.5,
@@ -327,20 +332,25 @@ pub fn cold_collapse(settings: &Settings, recorders: &mut Recorders) -> Result<C
     let r0 = half_mass_radius(sim.bodies());
     let t_end = units::tff_to_code(1.2);
     let mut arrival = None;
-    recorded(recorders, "cold-collapse", &mut sim, |sim, rec| {
-        while arrival.is_none() && sim.time() < t_end * (1.0 - 1e-12) {
-            advance(sim, rec, (sim.time() + 0.01).min(t_end), |s| {
-                if arrival.is_none() && half_mass_radius(s.bodies()) <= ARRIVAL * r0 {
-                    arrival = Some(s.time_tff());
-                }
-            })?;
-        }
-        Ok(())
-    })?;
+    recorded(
+        recorders,
+        Check::ColdCollapse.name(),
+        &mut sim,
+        |sim, rec| {
+            while arrival.is_none() && sim.time() < t_end * (1.0 - 1e-12) {
+                advance(sim, rec, (sim.time() + 0.01).min(t_end), |s| {
+                    if arrival.is_none() && half_mass_radius(s.bodies()) <= ARRIVAL * r0 {
+                        arrival = Some(s.time_tff());
+                    }
+                })?;
+            }
+            Ok(())
+        },
+    )?;
     let xi = ARRIVAL.sqrt().acos();
     let expected = (xi + xi.sin() * xi.cos()) / std::f64::consts::FRAC_PI_2;
     Ok(CheckResult::new(
-        "cold-collapse",
+        Check::ColdCollapse,
         "t(r_half = 20 % r_half0) / t_ff",
         arrival.unwrap_or(f64::NAN),
         expected,

@@ -112,11 +112,86 @@ impl Settings {
     }
 }
 
+/// One of the paper's section-2 checks, in the order they run ([`Check::ALL`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Check {
+    /// The wall pressure of a static sphere against ρc² ([`bounded`]).
+    WallPressure,
+    /// The fundamental radial oscillation period against 1.398 R/c ([`bounded`]).
+    OscillationPeriod,
+    /// The ρ ∝ r⁻² envelope of the isothermal collapse ([`collapse`]).
+    DensitySlope,
+    /// The critical temperature α + β = ½ ([`collapse`]).
+    CriticalTemperature,
+    /// Fig. 1's disc thickness, about 10 % of its diameter ([`accretion`]).
+    DiscThickness,
+    /// The Reynolds number from the disc's spiral-in time, about 50 ([`accretion`]).
+    ReynoldsNumber,
+    /// The cold pressure-free collapse at t_ff ([`collapse`]).
+    ColdCollapse,
+}
+
+impl Check {
+    /// Every check, in the order they run.
+    pub const ALL: [Check; 7] = [
+        Check::WallPressure,
+        Check::OscillationPeriod,
+        Check::DensitySlope,
+        Check::CriticalTemperature,
+        Check::DiscThickness,
+        Check::ReynoldsNumber,
+        Check::ColdCollapse,
+    ];
+
+    /// Its short name (`larson validate --only NAME`, the JSON's `name`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Check::WallPressure => "wall-pressure",
+            Check::OscillationPeriod => "oscillation-period",
+            Check::DensitySlope => "density-slope",
+            Check::CriticalTemperature => "critical-temperature",
+            Check::DiscThickness => "disc-thickness",
+            Check::ReynoldsNumber => "reynolds-number",
+            Check::ColdCollapse => "cold-collapse",
+        }
+    }
+}
+
+impl std::fmt::Display for Check {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Check {
+    type Err = Error;
+
+    /// A check by its short name; anything else is refused, naming them all.
+    fn from_str(name: &str) -> Result<Self> {
+        Check::ALL
+            .into_iter()
+            .find(|c| c.name() == name)
+            .ok_or_else(|| Error::invalid("--only", name, format!("one of {}", CHECKS.join(", "))))
+    }
+}
+
+/// The checks' short names, in the order they run.
+pub const CHECKS: [&str; 7] = {
+    let mut names = [""; 7];
+    let mut i = 0;
+    while i < 7 {
+        names[i] = Check::ALL[i].name();
+        i += 1;
+    }
+    names
+};
+
 /// The outcome of one check.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CheckResult {
-    /// Short name (`larson validate --only NAME`).
-    pub name: &'static str,
+    /// Which check (its short name in JSON).
+    pub name: Check,
     /// What is measured, with its unit.
     pub quantity: &'static str,
     /// The measured value.
@@ -135,7 +210,7 @@ pub struct CheckResult {
 
 impl CheckResult {
     fn new(
-        name: &'static str,
+        name: Check,
         quantity: &'static str,
         measured: f64,
         expected: f64,
@@ -157,7 +232,7 @@ impl CheckResult {
     }
 
     /// A check whose run stopped with an error: FAIL, the error as detail.
-    pub fn failed_run(name: &'static str, error: Error) -> Self {
+    pub fn failed_run(name: Check, error: Error) -> Self {
         Self {
             name,
             quantity: "(run failed)",
@@ -180,38 +255,22 @@ impl CheckResult {
 /// `critical-temperature-alpha0.40`; the no-op recorder when not recording.
 pub type Recorders<'a> = dyn FnMut(&str) -> Result<Box<dyn Observer>> + 'a;
 
-/// The checks' names, in the order they run.
-pub const CHECKS: [&str; 7] = [
-    "wall-pressure",
-    "oscillation-period",
-    "density-slope",
-    "critical-temperature",
-    "disc-thickness",
-    "reynolds-number",
-    "cold-collapse",
-];
-
-/// Runs the named check.
+/// Runs one check.
 pub fn run(
-    name: &str,
+    check: Check,
     settings: impl Into<Settings>,
     recorders: &mut Recorders,
 ) -> Result<CheckResult> {
     let s = &settings.into();
     s.check()?;
-    match name {
-        "wall-pressure" => bounded::wall_pressure(s, recorders),
-        "oscillation-period" => bounded::oscillation_period(s, recorders),
-        "density-slope" => collapse::density_slope(s, recorders),
-        "critical-temperature" => collapse::critical_temperature(s, recorders),
-        "disc-thickness" => accretion::disc_thickness(s, recorders),
-        "reynolds-number" => accretion::reynolds_number(s, recorders),
-        "cold-collapse" => collapse::cold_collapse(s, recorders),
-        other => Err(Error::invalid(
-            "--only",
-            other,
-            format!("one of {}", CHECKS.join(", ")),
-        )),
+    match check {
+        Check::WallPressure => bounded::wall_pressure(s, recorders),
+        Check::OscillationPeriod => bounded::oscillation_period(s, recorders),
+        Check::DensitySlope => collapse::density_slope(s, recorders),
+        Check::CriticalTemperature => collapse::critical_temperature(s, recorders),
+        Check::DiscThickness => accretion::disc_thickness(s, recorders),
+        Check::ReynoldsNumber => accretion::reynolds_number(s, recorders),
+        Check::ColdCollapse => collapse::cold_collapse(s, recorders),
     }
 }
 
