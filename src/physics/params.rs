@@ -208,13 +208,10 @@ crate::choice! {
     }
 }
 
-/// Bodies from which `auto` sums gravity by the tree (see
-/// docs/speed-and-accuracy.md, "Scaling"). Measured with the group walk
-/// (`larson bench scaling --n 1000,2000,3000,4000,6000,8000 --steps 5`, fig2's
-/// cloud, 2-core Xeon with AVX-512, both cores, twice): the whole step, direct
-/// against tree, 2.0–2.2 against 2.5–4.1 ms at 2 000, 7.4–8.4 against 6.8–10.5
-/// ms at 4 000, 14.4–14.9 against 11.1–11.4 ms at 6 000. (With the walk body
-/// by body it was 16 000.)
+/// Bodies from which `auto` sums gravity by the tree: the crossover of a whole
+/// step, direct against tree, measured by `larson bench scaling --n
+/// 1000,2000,3000,4000,6000,8000 --steps 5` (docs/speed-and-accuracy.md,
+/// "Scaling", gives the figures and the machine).
 pub const TREE_FROM_N: usize = 5_000;
 
 impl GravitySolver {

@@ -147,31 +147,20 @@ fn closer(a: &(f64, u32), b: &(f64, u32)) -> std::cmp::Ordering {
 
 /// Bodies from which [`find_pairs`] uses the tree at k = 1 with the AVX2
 /// pass ([`super::nearest`], tiles of four by four): below, the pass is
-/// faster. Measured with `larson bench neighbours` (the paper's initial
-/// cloud, µs a search, the AVX2 path on a 2-core Xeon with AVX-512, twice):
-/// N = 500, pass 120–122 against tree 179–181; N = 750, 279–280 against
-/// 304–305; N = 1000, 475–482 against 432–433; N = 1500, 1 038–1 050
-/// against 739–740. (The whole-row AVX2 scan before the tiles was slower
-/// than the scalar pass there, and the threshold was 2 000, measured with
-/// the AVX-512 scan.)
+/// faster. Each threshold here is the crossover `larson bench neighbours`
+/// measures on the paper's initial cloud; the figures and the machine are in
+/// docs/speed-and-accuracy.md, "The neighbour search".
 pub const TREE_MIN_N: usize = 900;
 
-/// [`TREE_MIN_N`] with the scalar pass (no AVX2): measured as above, N =
-/// 500, 186–187 against 179–181; N = 750, 418–422 against 304–305.
+/// [`TREE_MIN_N`] with the scalar pass (no AVX2).
 pub const TREE_MIN_N_SCALAR: usize = 500;
 
 /// [`TREE_MIN_N`] with the AVX-512 pass (symmetric, in tiles of eight by
-/// eight): measured as above, N = 2000, pass 658–666 against tree
-/// 1 027–1 033; N = 3000, 1 469–2 146 against 1 702–2 325; N = 3500,
-/// 1 971–2 039 against 1 997–2 472; N = 4000, 2 637–2 728 against
-/// 2 300–2 350. The paper's N ≤ 150 never reaches any of them.
+/// eight). The paper's N ≤ 150 never reaches any of them.
 pub const TREE_MIN_N_AVX512: usize = 3500;
 
 /// [`TREE_MIN_N`] for k ≥ 2, whose brute force is the scalar pass (each
-/// body's k smallest): measured before the vector pass (`larson run --n N
-/// --t-end 0.3`, the neighbour stage, k = 1 then): N = 600, tree 0.044 s
-/// against brute force 0.037 s; N = 1500, 0.128 against 0.259; N = 4000,
-/// 0.55 against 2.58.
+/// body's k smallest).
 pub const TREE_MIN_N_K: usize = 1000;
 
 /// The bodies from which the search at `k` neighbours uses the tree, on

@@ -43,11 +43,9 @@ use crate::physics::bodies::Bodies;
 pub const LEAF: usize = 8;
 
 /// Most bodies in a group: the bodies walked together, with one
-/// interaction list. Measured (`larson bench scaling`, fig2's cloud, 2-core
-/// Xeon with AVX-512, gravity s a step at N = 5 000 / 15 000 / 50 000): 8:
-/// 0.010 / 0.045; 16: 0.0084 / 0.033; 32: 0.0056 / 0.027; 64: 0.0055 /
-/// 0.026 / 0.085; 128: 0.0065 / 0.023 / 0.085; 256: 0.0062 / 0.027 / 0.107.
-/// Larger groups open more cells (a smaller force error) for a cheaper walk.
+/// interaction list. Larger groups open more cells (a smaller force error)
+/// for a cheaper walk; chosen with `larson bench scaling` over 8 … 256
+/// (docs/speed-and-accuracy.md, "Scaling", has the figures).
 pub const GROUP: usize = 64;
 
 /// Deepest cell (coincident bodies stop the split here).
