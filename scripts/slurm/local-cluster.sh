@@ -13,6 +13,8 @@ set -euo pipefail
 export DEBIAN_FRONTEND=noninteractive
 CONF=/etc/slurm/slurm.conf
 PIDS=(/run/slurm/slurmd.pid /run/slurm/slurmctld.pid /run/munge/munged.pid)
+STATE=/var/spool/slurmctld-larson
+SPOOL=/var/spool/slurmd-larson
 
 alive() { [ -s "$1" ] && kill -0 "$(cat "$1")" 2>/dev/null; }
 
@@ -29,8 +31,10 @@ up() {
   munge -n >/dev/null 2>&1 || runuser -u munge -- /usr/sbin/munged
   munge -n | unmunge >/dev/null
 
-  install -d -o slurm -g slurm /var/spool/slurmctld /var/log/slurm /run/slurm
-  install -d /var/spool/slurmd /etc/slurm
+  # State of its own, so it never meets another cluster's (slurmctld refuses a
+  # state folder written under another ClusterName).
+  install -d -o slurm -g slurm "$STATE" /var/log/slurm /run/slurm
+  install -d "$SPOOL" /etc/slurm
   cat > "$CONF" <<CONF
 ClusterName=local
 SlurmctldHost=localhost
@@ -48,8 +52,8 @@ SelectTypeParameters=CR_Core
 SchedulerType=sched/backfill
 SchedulerParameters=batch_sched_delay=0
 ReturnToService=2
-StateSaveLocation=/var/spool/slurmctld
-SlurmdSpoolDir=/var/spool/slurmd
+StateSaveLocation=$STATE
+SlurmdSpoolDir=$SPOOL
 SlurmctldPidFile=/run/slurm/slurmctld.pid
 SlurmdPidFile=/run/slurm/slurmd.pid
 SlurmctldLogFile=/var/log/slurm/slurmctld.log
@@ -58,8 +62,13 @@ NodeName=$(hostname -s) NodeAddr=127.0.0.1 CPUs=$(nproc) State=UNKNOWN
 PartitionName=debug Nodes=ALL Default=YES MaxTime=INFINITE State=UP
 CONF
   # -c: start clean, without the jobs of an earlier cluster.
-  alive /run/slurm/slurmctld.pid || slurmctld -c
-  alive /run/slurm/slurmd.pid || slurmd
+  failed_to_start() {
+    echo "$1 did not start; its log:" >&2
+    tail -n 20 "/var/log/slurm/$1.log" >&2
+    return 1
+  }
+  alive /run/slurm/slurmctld.pid || slurmctld -c || failed_to_start slurmctld
+  alive /run/slurm/slurmd.pid || slurmd || failed_to_start slurmd
   for _ in $(seq 1 60); do
     [ "$(sinfo -h -o %T 2>/dev/null)" = idle ] && break
     sleep 0.5
