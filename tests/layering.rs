@@ -360,3 +360,19 @@ fn the_check_catches_each_kind_of_violation() {
     assert!(!violations("choice.rs", "use clap::ValueEnum;").is_empty());
     assert!(!violations("studies/checks/mod.rs", "use clap::Args;").is_empty());
 }
+
+/// `physics/params.rs` is a leaf, as a parameters struct should be: it
+/// defines the closed choices it names and depends on no other module of
+/// the physics (the choices' behaviour lives where it runs).
+#[test]
+fn the_parameters_depend_on_no_other_physics_module() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/physics/params.rs");
+    let text = code(&std::fs::read_to_string(path).unwrap());
+    let other = Regex::new(r"\bcrate::physics::([a-z_]+)|\bsuper::super::").unwrap();
+    let found: Vec<&str> = other
+        .find_iter(&text)
+        .map(|m| m.as_str())
+        .filter(|m| *m != "crate::physics::params")
+        .collect();
+    assert!(found.is_empty(), "params.rs names {found:?}");
+}

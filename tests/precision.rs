@@ -31,7 +31,7 @@ fn auto_picks_leapfrog_with_gas_and_ias15_only_for_tight_gravity_tolerances() {
     // IAS15's ε tightens with the tolerance, within the charted range.
     let eps: Vec<f64> = [1e-6, 1e-9, 1e-12, 1e-20]
         .iter()
-        .map(|&t| larson::physics::integrator::ias15_epsilon_for(t))
+        .map(|&t| larson::physics::auto::ias15_epsilon_for(t))
         .collect();
     assert!(eps.windows(2).all(|w| w[1] <= w[0]), "{eps:?}");
     assert!(eps.iter().all(|&e| (1e-6..=0.1).contains(&e)), "{eps:?}");

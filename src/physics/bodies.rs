@@ -58,11 +58,6 @@ impl Bodies {
         self.mass.iter().sum()
     }
 
-    /// Total number of original particles.
-    pub fn total_particles(&self) -> u32 {
-        self.particles.iter().sum()
-    }
-
     /// Centre of mass and its velocity.
     pub fn centre_of_mass(&self) -> (DVec3, DVec3) {
         let m = self.total_mass();

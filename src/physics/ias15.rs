@@ -70,8 +70,7 @@ pub const SAFETY: f64 = 0.25;
 /// Most predictor–corrector iterations per step.
 pub const MAX_ITERATIONS: u32 = 12;
 
-/// IAS15's accuracy parameter ε: default, and what `--epsilon` accepts.
-pub const DEFAULT_EPSILON: f64 = 1e-9;
+pub use crate::physics::params::DEFAULT_EPSILON;
 
 /// The constants derived from the nodes, computed once.
 pub struct Radau {

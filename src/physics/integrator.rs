@@ -13,54 +13,10 @@
 //! [`crate::physics::timestep`] keeps h v / r bounded.
 
 use glam::DVec3;
-use serde::{Deserialize, Serialize};
 
 use crate::physics::bodies::Bodies;
 use crate::physics::field::ForceField;
-
-crate::choice! {
-/// The time integrator.
-#[derive(Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Integrator: "integrator" {
-    /// The cheapest method that meets the run's energy tolerance, chosen when
-    /// the simulation starts from what `larson bench precision` measured
-    /// ([`Integrator::resolve`]; default).
-    #[default]
-    Auto => "auto",
-    /// Kick-drift-kick leapfrog, second order, symplectic for gravity.
-    /// Known failure: with a fixed step, close approaches break its energy accuracy.
-    Leapfrog => "leapfrog",
-    /// Drift-kick-drift leapfrog, second order, symplectic: x += v h/2;
-    /// evaluate; v += a h; x += v h/2 (REBOUND's `leapfrog`). One evaluation
-    /// a step, as kick-drift-kick, but at the half step, so the field at the
-    /// step's end is evaluated only when something reads it (a recorder,
-    /// `--max-energy-error`, the run's end). Gravity only, no merging: the
-    /// gas forces and the capture test read the field at the step's end.
-    LeapfrogDkd => "leapfrog-dkd",
-    /// Explicit (forward) Euler, first order: x += v h with the old v, then
-    /// v += a(x_old) h. The baseline that fails: not symplectic, it gains
-    /// energy in every orbit, so bound orbits spiral outwards.
-    Euler => "euler",
-    /// Classical Runge–Kutta, fourth order, four force evaluations a step.
-    /// Known failure: not symplectic, so its energy error drifts secularly over
-    /// many orbits, and it is four times the cost of leapfrog per step.
-    Rk4 => "rk4",
-    /// Yoshida's fourth-order composition of three leapfrog steps
-    /// (w1 h, w0 h, w1 h with w1 = 1/(2 − 2^(1/3)), w0 = 1 − 2 w1), symplectic
-    /// for gravity. Known failure: the middle substep runs backwards in time
-    /// (w0 < 0), which the one-sided viscosity and the merging do not tolerate
-    /// well; it is meant for gravity-dominated accuracy.
-    Yoshida4 => "yoshida4",
-    /// IAS15 (Rein & Spiegel 2015): 15th-order Gauss–Radau with a
-    /// predictor–corrector and its own step control (`--epsilon`), to
-    /// machine precision on smooth forces ([`crate::physics::ias15`]).
-    /// Gravity only (with or without merging): the neighbour pressure and
-    /// the one-sided viscosity are not smooth, and with them its step
-    /// collapses, so it is refused with gas and `auto` never chooses it there.
-    Ias15 => "ias15",
-}
-}
+pub use crate::physics::params::{Integrator, StepSize};
 
 impl Integrator {
     /// The order of the method (`auto`: that of what it resolves to for gas, leapfrog's).
@@ -72,102 +28,6 @@ impl Integrator {
             Integrator::Ias15 => 15,
         }
     }
-
-    /// What `auto` runs: the cheapest method whose expected error meets
-    /// `tolerance` (relative energy error for gravity only, the energy-budget
-    /// residual with gas) at the adaptive step's `eta`. Other methods resolve
-    /// to themselves.
-    ///
-    /// With gas (`gas` = pressure or viscosity on): leapfrog, whatever the
-    /// tolerance. On the fig2 chart (docs/speed-and-accuracy.md) its
-    /// curve lies below every other method's at every residual measured
-    /// (4·10⁻² … 3·10⁻⁴): RK4 and Yoshida-4 cost 3–4× as much for the same
-    /// residual, because the one-sided viscosity and the merging, not the
-    /// integrator's order, set the residual; Euler breaks the budget (> 1).
-    ///
-    /// Gravity only: leapfrog when its expected error c η^p at this η
-    /// ([`AUTO_MODEL`]) meets the tolerance, otherwise IAS15 at the ε
-    /// [`ias15_epsilon_for`] gives for the tolerance. On the gravity-only
-    /// Plummer N = 150 chart (docs/speed-and-accuracy.md) IAS15's curve lies
-    /// below RK4's and Yoshida-4's at every error they reach, by 2–10×, so
-    /// neither is chosen any more; Euler never was.
-    pub fn resolve(self, gas: bool, eta: f64, tolerance: f64) -> Integrator {
-        if self != Integrator::Auto {
-            return self;
-        }
-        if gas || AUTO_MODEL[0].error(eta) <= tolerance {
-            return Integrator::Leapfrog;
-        }
-        Integrator::Ias15
-    }
-}
-
-/// The ε for which IAS15 is expected to meet `tolerance` (relative energy
-/// error): the fit error = 5.4·10⁻² ε^3.5 to the Plummer N = 150 chart to
-/// t = 2 (ε = 0.1 gave 1.7·10⁻⁵, 10⁻² gave 3.5·10⁻⁸, 10⁻³ gave 1.6·10⁻¹²;
-/// to t = 1 the errors were 40–4000× smaller: at loose ε the close
-/// encounters, more than ε, set the error), asked of tolerance / 100 (two
-/// decades cost IAS15 only 100^{1/7} ≈ 1.9× the steps), kept within the ε
-/// measured (10⁻¹ … 10⁻⁶).
-pub fn ias15_epsilon_for(tolerance: f64) -> f64 {
-    (tolerance / 100.0 / 5.4e-2)
-        .powf(1.0 / 3.5)
-        .clamp(1e-6, 0.1)
-}
-
-/// A method's measured cost and error model, for [`Integrator::resolve`].
-#[derive(Debug, Clone, Copy)]
-pub struct MethodModel {
-    /// The method.
-    pub integrator: Integrator,
-    /// Wall time per step relative to leapfrog's.
-    pub cost_per_step: f64,
-    /// Error at η = 1 of the fit error = c η^p.
-    pub c: f64,
-    /// Exponent of the fit.
-    pub p: f64,
-}
-
-impl MethodModel {
-    /// The expected error at `eta`.
-    pub fn error(&self, eta: f64) -> f64 {
-        self.c * eta.powf(self.p)
-    }
-}
-
-/// Gravity-only models of the adaptive-step methods, in order of cost, fitted to
-/// `larson bench precision --ic docs/ic/plummer-150.csv --gravity-only
-/// --softening 0.01 --t-end-code 2` (η = 0.2 … 0.025; `docs/precision/plummer-150.csv`):
-/// leapfrog 133 µs a step, Yoshida-4 419, RK4 563.
-pub const AUTO_MODEL: [MethodModel; 3] = [
-    MethodModel {
-        integrator: Integrator::Leapfrog,
-        cost_per_step: 1.0,
-        c: 1.89e-3,
-        p: 2.14,
-    },
-    MethodModel {
-        integrator: Integrator::Yoshida4,
-        cost_per_step: 3.15,
-        c: 3.77e-2,
-        p: 4.73,
-    },
-    MethodModel {
-        integrator: Integrator::Rk4,
-        cost_per_step: 4.23,
-        c: 1.01e-3,
-        p: 4.90,
-    },
-];
-
-/// How the step size is chosen.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub enum StepSize {
-    /// Global adaptive step from the criteria of [`crate::physics::timestep`] (default).
-    #[default]
-    Adaptive,
-    /// A fixed step, code units.
-    Fixed(f64),
 }
 
 /// Work done by the non-gravitational forces during one step (code units).

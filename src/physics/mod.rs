@@ -14,6 +14,7 @@
 //!
 //! Nothing here imports a recorder, a study, a renderer or the command line.
 
+pub mod auto;
 pub mod bodies;
 pub mod capture;
 pub mod diagnostics;

@@ -9,7 +9,93 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::physics::integrator::{Integrator, StepSize};
+
+// The closed choices and limits the parameters name, defined here so that
+// this module depends on no other part of the physics (their behaviour is
+// implemented where it runs: `integrator`, `forces::gravity`, `auto`).
+
+crate::choice! {
+/// The time integrator.
+#[derive(Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator: "integrator" {
+    /// The cheapest method that meets the run's energy tolerance, chosen when
+    /// the simulation starts from what `larson bench precision` measured
+    /// ([`Integrator::resolve`]; default).
+    #[default]
+    Auto => "auto",
+    /// Kick-drift-kick leapfrog, second order, symplectic for gravity.
+    /// Known failure: with a fixed step, close approaches break its energy accuracy.
+    Leapfrog => "leapfrog",
+    /// Drift-kick-drift leapfrog, second order, symplectic: x += v h/2;
+    /// evaluate; v += a h; x += v h/2 (REBOUND's `leapfrog`). One evaluation
+    /// a step, as kick-drift-kick, but at the half step, so the field at the
+    /// step's end is evaluated only when something reads it (a recorder,
+    /// `--max-energy-error`, the run's end). Gravity only, no merging: the
+    /// gas forces and the capture test read the field at the step's end.
+    LeapfrogDkd => "leapfrog-dkd",
+    /// Explicit (forward) Euler, first order: x += v h with the old v, then
+    /// v += a(x_old) h. The baseline that fails: not symplectic, it gains
+    /// energy in every orbit, so bound orbits spiral outwards.
+    Euler => "euler",
+    /// Classical Runge–Kutta, fourth order, four force evaluations a step.
+    /// Known failure: not symplectic, so its energy error drifts secularly over
+    /// many orbits, and it is four times the cost of leapfrog per step.
+    Rk4 => "rk4",
+    /// Yoshida's fourth-order composition of three leapfrog steps
+    /// (w1 h, w0 h, w1 h with w1 = 1/(2 − 2^(1/3)), w0 = 1 − 2 w1), symplectic
+    /// for gravity. Known failure: the middle substep runs backwards in time
+    /// (w0 < 0), which the one-sided viscosity and the merging do not tolerate
+    /// well; it is meant for gravity-dominated accuracy.
+    Yoshida4 => "yoshida4",
+    /// IAS15 (Rein & Spiegel 2015): 15th-order Gauss–Radau with a
+    /// predictor–corrector and its own step control (`--epsilon`), to
+    /// machine precision on smooth forces ([`crate::physics::ias15`]).
+    /// Gravity only (with or without merging): the neighbour pressure and
+    /// the one-sided viscosity are not smooth, and with them its step
+    /// collapses, so it is refused with gas and `auto` never chooses it there.
+    Ias15 => "ias15",
+}
+}
+
+/// How the step size is chosen.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub enum StepSize {
+    /// Global adaptive step from the criteria of [`crate::physics::timestep`] (default).
+    #[default]
+    Adaptive,
+    /// A fixed step, code units.
+    Fixed(f64),
+}
+
+crate::choice! {
+/// The pair kernel. Closed choice, detected at run time.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Kernel: "kernel" {
+    /// Portable scalar loop: 1/√r² by `sqrt` and a division. The reference.
+    Scalar => "scalar",
+    /// 256-bit AVX2 + FMA, four pairs a vector; 1/√r² from the hardware's
+    /// single-precision estimate refined to double precision (x86-64 only).
+    Avx2 => "avx2",
+    /// 512-bit AVX-512F, eight pairs a vector: the AVX2 kernel's
+    /// arithmetic lane for lane, so bitwise its results (x86-64 only).
+    Avx512 => "avx512",
+    /// 512-bit AVX-512F with its own rounding: 1/√r² from the
+    /// double-precision estimate and two refinement steps, eight-lane sums,
+    /// masked tails; the fastest, not bitwise the AVX2 kernel (x86-64 only).
+    Avx512Fast => "avx512-fast",
+}
+}
+
+/// IAS15's accuracy parameter ε: default, and what `--epsilon` accepts.
+pub const DEFAULT_EPSILON: f64 = 1e-9;
+
+/// The default opening angle.
+pub const DEFAULT_THETA: f64 = 0.5;
+
+/// The most bodies a simulation holds, from `--n` or an `--ic` file alike.
+pub const MAX_BODIES: usize = 100_000;
 
 /// Global factor between the virial value of C² and the C² applied (the
 /// scheme's one calibration constant). Default 0.58, fixed once by the
@@ -80,7 +166,7 @@ pub struct StepControl {
 }
 
 fn default_epsilon() -> f64 {
-    crate::physics::ias15::DEFAULT_EPSILON
+    DEFAULT_EPSILON
 }
 
 impl Default for StepControl {
@@ -168,7 +254,7 @@ pub struct Params {
     /// reproduce a run bitwise on another CPU pass the kernel it used
     /// (`scalar` runs everywhere).
     #[serde(default)]
-    pub kernel: Option<crate::physics::forces::gravity::Kernel>,
+    pub kernel: Option<Kernel>,
     /// How gravity is summed: `auto` (default; resolved when the run starts
     /// by [`GravitySolver::resolve`]), `direct` (every pair) or `tree`
     /// (Barnes–Hut at opening angle `theta`).
@@ -189,7 +275,7 @@ fn direct() -> GravitySolver {
 }
 
 fn default_theta() -> f64 {
-    crate::physics::forces::tree::DEFAULT_THETA
+    DEFAULT_THETA
 }
 
 crate::choice! {
@@ -240,33 +326,6 @@ impl Params {
         let jeans = (self.min_jeans_fraction * jeans_particles(self.alpha, self.n)).ceil();
         self.min_particles
             .max(jeans.clamp(0.0, u32::MAX as f64) as u32)
-    }
-
-    /// These parameters with `auto` resolved: the integrator, and when that
-    /// is IAS15, its ε from the tolerance
-    /// ([`crate::physics::integrator::ias15_epsilon_for`]; `--epsilon`
-    /// applies to `--integrator ias15` asked for by name).
-    pub fn resolve_auto(&mut self) {
-        let auto = self.integrator == Integrator::Auto;
-        self.integrator = self.resolved_integrator();
-        if auto && self.integrator == Integrator::Ias15 {
-            self.step_control.epsilon =
-                crate::physics::integrator::ias15_epsilon_for(self.tolerance);
-        }
-    }
-
-    /// The integrator these parameters run: `auto` resolved to the cheapest
-    /// method that meets the tolerance ([`Integrator::resolve`]), for the
-    /// adaptive or the fixed step, with or without gas.
-    pub fn resolved_integrator(&self) -> Integrator {
-        let gas = self.forces.pressure || self.forces.viscosity;
-        match self.step_size {
-            StepSize::Adaptive => {
-                self.integrator
-                    .resolve(gas, self.step_control.eta, self.tolerance)
-            }
-            StepSize::Fixed(_) => self.integrator.resolve(true, 0.0, self.tolerance),
-        }
     }
 }
 
@@ -342,7 +401,7 @@ fn check(name: &'static str, value: f64, ok: bool, accepted: &str) -> Result<()>
 impl Params {
     /// Refuses any value outside its documented range, naming the flag.
     pub fn validate(&self) -> Result<()> {
-        if !(2..=crate::physics::simulation::MAX_BODIES).contains(&self.n) {
+        if !(2..=MAX_BODIES).contains(&self.n) {
             return Err(Error::invalid("--n", self.n, "an integer from 2 to 100000"));
         }
         check(

@@ -54,11 +54,6 @@ pub struct StageTimers {
 }
 
 impl StageTimers {
-    /// The current instant.
-    pub fn start(&self) -> Instant {
-        Instant::now()
-    }
-
     /// Adds the time since `since` to `stage` and returns now.
     pub fn lap(&mut self, stage: Stage, since: Instant) -> Instant {
         let now = Instant::now();

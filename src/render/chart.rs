@@ -501,13 +501,23 @@ fn draw_loglog<DB: DrawingBackend>(
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .build_cartesian_2d(
+            (x0..x1)
+                .log_scale()
+                .with_key_points(decades(x0, x1))
+                .with_light_points(minor_ticks(x0, x1)),
+            (y0..y1)
+                .log_scale()
+                .with_key_points(decades(y0, y1))
+                .with_light_points(minor_ticks(y0, y1)),
+        )
         .map_err(e)?;
     chart
         .configure_mesh()
         .x_desc(axes.0)
         .y_desc(axes.1)
-        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .x_label_formatter(&|v| power_tick(*v))
+        .y_label_formatter(&|v| power_tick(*v))
         .draw()
         .map_err(e)?;
     for curve in curves {
@@ -550,13 +560,35 @@ fn draw_loglog<DB: DrawingBackend>(
                 .map_err(e)?;
         }
     }
+    // Lower left: fast and exact at once, where no method's curve goes.
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerLeft)
         .draw()
         .map_err(e)?;
     Ok(())
+}
+
+/// A log axis's label: powers of ten as 10 with a superscript exponent
+/// (10⁻⁴, 10³) outside 0.01 … 100, where [`tick`]'s plain numbers read
+/// well; anything else as [`tick`] writes it.
+fn power_tick(v: f64) -> String {
+    let k = v.log10().round();
+    let power = (v / 10f64.powi(k as i32) - 1.0).abs() < 1e-9;
+    if power && !(-2.0..=2.0).contains(&k) {
+        let sup: String = format!("{}", k as i32)
+            .chars()
+            .map(|c| match c {
+                '-' => '⁻',
+                d => ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'][d as usize - '0' as usize],
+            })
+            .collect();
+        format!("10{sup}")
+    } else {
+        tick(v)
+    }
 }
 
 /// One bin of the spectrum chart: particles from..=to, our mass per two runs
@@ -754,5 +786,11 @@ mod tests {
         assert!(!minor_ticks(15.0, 150.0).contains(&50.0));
         assert_eq!(tick(100.0), "100");
         assert_eq!(tick(0.05), "0.05");
+        assert_eq!(power_tick(1e-4), "10⁻⁴");
+        assert_eq!(power_tick(1e-12), "10⁻¹²");
+        assert_eq!(power_tick(1e3), "10³");
+        assert_eq!(power_tick(0.01), "0.01");
+        assert_eq!(power_tick(10.0), "10");
+        assert_eq!(power_tick(0.002), "0.002");
     }
 }

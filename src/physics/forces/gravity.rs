@@ -39,25 +39,7 @@ pub const PARALLEL_MIN_N: usize = 300;
 /// depends on the thread count).
 pub const BLOCKS: usize = 8;
 
-crate::choice! {
-    /// The pair kernel. Closed choice, detected at run time.
-    #[derive(serde::Serialize, serde::Deserialize)]
-    #[serde(rename_all = "kebab-case")]
-    pub enum Kernel: "kernel" {
-        /// Portable scalar loop: 1/√r² by `sqrt` and a division. The reference.
-        Scalar => "scalar",
-        /// 256-bit AVX2 + FMA, four pairs a vector; 1/√r² from the hardware's
-        /// single-precision estimate refined to double precision (x86-64 only).
-        Avx2 => "avx2",
-        /// 512-bit AVX-512F, eight pairs a vector: the AVX2 kernel's
-        /// arithmetic lane for lane, so bitwise its results (x86-64 only).
-        Avx512 => "avx512",
-        /// 512-bit AVX-512F with its own rounding: 1/√r² from the
-        /// double-precision estimate and two refinement steps, eight-lane sums,
-        /// masked tails; the fastest, not bitwise the AVX2 kernel (x86-64 only).
-        Avx512Fast => "avx512-fast",
-    }
-}
+pub use crate::physics::params::Kernel;
 
 impl Kernel {
     /// The kernel a run gets when none is named. With gas, the fastest that

@@ -15,7 +15,7 @@
 //!
 //! Range: the estimate is taken in single precision, so r² must lie within
 //! f32's normal range, 1.2·10⁻³⁸ < r² < 3.4·10³⁸ (code units, where the cloud
-//! has radius 1). [`in_estimate_range`] checks the bounding box, and the
+//! has radius 1). [`extents_in_estimate_range`] checks the bounding box, and the
 //! dispatcher runs the scalar rows beyond it; coincident unsoftened bodies give inf/NaN in both kernels.
 
 use super::gravity::{scalar_rows, Sinks, Sources};
@@ -34,7 +34,7 @@ pub fn available() -> bool {
 
 /// Rows `range` of the pair loop added into `out`; returns their share of W.
 /// Falls back to the scalar rows on a CPU without AVX2/FMA. The caller checks
-/// [`in_estimate_range`] once per evaluation, not once per block.
+/// [`extents_in_estimate_range`] once per evaluation, not once per block.
 pub fn rows(src: Sources, range: std::ops::Range<usize>, out: &mut Sinks) -> f64 {
     #[cfg(target_arch = "x86_64")]
     {
@@ -46,26 +46,10 @@ pub fn rows(src: Sources, range: std::ops::Range<usize>, out: &mut Sinks) -> f64
     scalar_rows(src, range, out)
 }
 
-/// The largest possible r² (bounding-box diagonal squared plus ε²) stays below
-/// 10³⁸; the smallest is ε² or a true separation, which only a coincidence
-/// takes below 10⁻³⁸.
-pub fn in_estimate_range(src: &Sources) -> bool {
-    let extent = |v: &[f64]| {
-        let (lo, hi) = v
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
-                (lo.min(x), hi.max(x))
-            });
-        if v.is_empty() {
-            0.0
-        } else {
-            hi - lo
-        }
-    };
-    extents_in_estimate_range([extent(src.x), extent(src.y), extent(src.z)], src.eps2)
-}
-
-/// [`in_estimate_range`] from the bounding box's extents (max − min per axis).
+/// Whether the estimate of 1/r holds for every pair of a cloud whose bounding
+/// box has these extents (max − min per axis): the largest possible r²
+/// (the box's diagonal squared plus ε²) stays below 10³⁸; the smallest is ε²
+/// or a true separation, which only a coincidence takes below 10⁻³⁸.
 pub fn extents_in_estimate_range(extents: [f64; 3], eps2: f64) -> bool {
     let [ex, ey, ez] = extents;
     let d2 = ex * ex + ey * ey + ez * ez + eps2;

@@ -15,7 +15,7 @@
 //! of the same vendor computes. (The estimate `vrsqrtps` is the CPU's own, so
 //! Intel and AMD CPUs differ in the last bits, as for AVX2.)
 //!
-//! Range: as the AVX2 kernel ([`super::gravity_avx2::in_estimate_range`]).
+//! Range: as the AVX2 kernel ([`super::gravity_avx2::extents_in_estimate_range`]).
 
 use super::gravity::{scalar_rows, Sinks, Sources};
 

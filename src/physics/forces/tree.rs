@@ -51,8 +51,7 @@ pub const GROUP: usize = 64;
 /// Deepest cell (coincident bodies stop the split here).
 pub const MAX_DEPTH: usize = 48;
 
-/// The default opening angle.
-pub const DEFAULT_THETA: f64 = 0.5;
+pub use crate::physics::params::DEFAULT_THETA;
 
 #[derive(Debug, Clone, Copy)]
 struct Cell {

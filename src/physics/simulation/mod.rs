@@ -28,8 +28,7 @@ use crate::physics::timers::StageTimers;
 use crate::physics::timestep::Limiter;
 use crate::physics::units;
 
-/// The most bodies a simulation holds, from `--n` or an `--ic` file alike.
-pub const MAX_BODIES: usize = 100_000;
+pub use crate::physics::params::MAX_BODIES;
 
 /// Whether anything in a run with these parameters reads the neighbour
 /// pairs: pressure, viscosity, merging (its test is the nearest distance) or

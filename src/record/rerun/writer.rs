@@ -184,7 +184,14 @@ impl Writer {
             return Ok(());
         };
         self.flush()?;
-        self.sync()?;
+        if self.live {
+            // Never wait on a viewer (the first flush would wait for the
+            // connection, and the lossy stream drop steps meanwhile): the
+            // flush is started, and the blueprint queued after it.
+            let _ = self.rec.flush_async();
+        } else {
+            self.sync()?;
+        }
         blueprint
             .send(
                 &self.rec,
