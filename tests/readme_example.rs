@@ -47,3 +47,63 @@ fn the_readme_shows_this_file() {
         "README.md's \"Use it in your tests\" must show tests/readme_example.rs as it is"
     );
 }
+
+/// GitHub's anchor of a heading: lower case, punctuation dropped, spaces to
+/// hyphens.
+fn anchor(heading: &str) -> String {
+    heading
+        .trim()
+        .to_lowercase()
+        .chars()
+        .filter(|c| c.is_alphanumeric() || matches!(c, '-' | '_' | ' '))
+        .map(|c| if c == ' ' { '-' } else { c })
+        .collect()
+}
+
+/// Every relative link of the README, the changelog and the docs names a
+/// file that exists, and a `#fragment` a heading of that file: files move
+/// (docs/log/), and a newcomer follows the links.
+#[test]
+fn every_relative_link_in_the_docs_resolves() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut pages = vec![root.join("README.md"), root.join("CHANGELOG.md")];
+    for dir in ["docs", "docs/log"] {
+        for entry in std::fs::read_dir(root.join(dir)).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "md") {
+                pages.push(path);
+            }
+        }
+    }
+    let link = regex::Regex::new(r"\]\(([^)\s]+)\)").unwrap();
+    let heading = regex::Regex::new(r"(?m)^#+ (.*)$").unwrap();
+    let mut broken = Vec::new();
+    for page in &pages {
+        let text = std::fs::read_to_string(page).unwrap();
+        for c in link.captures_iter(&text) {
+            let url = &c[1];
+            if url.starts_with("http") || url.starts_with("mailto:") {
+                continue;
+            }
+            let (file, fragment) = url.split_once('#').unwrap_or((url, ""));
+            let target = if file.is_empty() {
+                page.clone()
+            } else {
+                page.parent().unwrap().join(file)
+            };
+            if !target.exists() {
+                broken.push(format!("{}: {url} (no such file)", page.display()));
+            } else if !fragment.is_empty() && target.extension().is_some_and(|e| e == "md") {
+                let headings = std::fs::read_to_string(&target).unwrap();
+                if !heading
+                    .captures_iter(&headings)
+                    .any(|h| anchor(&h[1]) == fragment)
+                {
+                    broken.push(format!("{}: {url} (no such heading)", page.display()));
+                }
+            }
+        }
+    }
+    assert!(pages.len() > 10, "only {} pages found", pages.len());
+    assert!(broken.is_empty(), "broken links:\n{}", broken.join("\n"));
+}

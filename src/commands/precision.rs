@@ -241,9 +241,13 @@ pub fn precision(args: PrecisionArgs) -> anyhow::Result<ExitCode> {
         (Some(_), Some(t)) => format!("t = {t} (code units)"),
         _ => format!("t = {:.2} t_ff", problem.params.t_end_tff),
     };
+    // An IC file by its name, not its whole path.
+    let label = args.ic.as_ref().and_then(|p| p.file_name()).map_or_else(
+        || problem.label.clone(),
+        |n| n.to_string_lossy().into_owned(),
+    );
     let title = format!(
-        "Work against precision: {}{}, to {end}",
-        problem.label,
+        "Work against precision: {label}{}, to {end}",
         if args.gravity_only {
             " (gravity only)"
         } else {
