@@ -132,6 +132,7 @@ type DrawResult = std::result::Result<(), String>;
 /// then writes it to `path` as an 8-bit RGB PNG with the `png` crate (the one
 /// the rest of the build already compiles; plotters' own encoder would add an
 /// older `image` crate to the build). Returns what `draw` returned.
+/// The file appears whole or not at all.
 pub fn draw_png<T>(
     path: &Path,
     size: (u32, u32),
@@ -145,15 +146,26 @@ pub fn draw_png<T>(
         root.present().map_err(|e| fail(e.to_string()))?;
         out
     };
-    let file = std::fs::File::create(path)
-        .map_err(|e| Error::output(path, format!("cannot create: {e}")))?;
-    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
-    encoder.set_color(png::ColorType::Rgb);
-    encoder.set_depth(png::BitDepth::Eight);
-    let write = |e: png::EncodingError| Error::output(path, format!("cannot write the PNG: {e}"));
-    let mut writer = encoder.write_header().map_err(write)?;
-    writer.write_image_data(&rgb).map_err(write)?;
-    writer.finish().map_err(write)?;
+    // Encoded in memory, written beside and renamed: no half-written PNG.
+    let mut bytes = Vec::new();
+    {
+        let write =
+            |e: png::EncodingError| Error::output(path, format!("cannot encode the PNG: {e}"));
+        let mut encoder = png::Encoder::new(&mut bytes, size.0, size.1);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header().map_err(write)?;
+        writer.write_image_data(&rgb).map_err(write)?;
+        writer.finish().map_err(write)?;
+    }
+    let mut part = path.as_os_str().to_owned();
+    part.push(".part");
+    let part = std::path::PathBuf::from(part);
+    let written = std::fs::write(&part, &bytes).and_then(|()| std::fs::rename(&part, path));
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&part);
+        return Err(Error::output(path, format!("cannot write: {e}")));
+    }
     Ok(out)
 }
 
