@@ -677,6 +677,12 @@ pub struct RunArgs {
     /// The tree's opening angle θ [default: 0.5; accepted (0, 1]].
     #[arg(long)]
     pub theta: Option<f64>,
+    /// One global step for every body, or block steps (each body its own
+    /// power-of-two step, with the neighbour limiter); `auto` takes block
+    /// steps from 1 000 bodies; `block-no-limiter` is the scheme shown to
+    /// fail, for comparison [default: global].
+    #[arg(long, value_parser = choice::<larson::physics::params::TimeSteps>())]
+    pub time_steps: Option<larson::physics::params::TimeSteps>,
     /// IAS15's accuracy parameter: the largest last-term coefficient b₆ a
     /// step may leave, relative to the largest acceleration [default: 1e-9;
     /// accepted (0, 1]].

@@ -190,6 +190,9 @@ fn override_integration(args: &RunArgs, p: &mut Params) {
     if let Some(v) = args.theta {
         p.theta = v;
     }
+    if let Some(v) = args.time_steps {
+        p.time_steps = v;
+    }
 }
 
 /// The pressure calibration, the counting and merging rules and the forces

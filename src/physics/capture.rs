@@ -38,49 +38,94 @@ pub fn merge_captured(
         let Some((r2, i, j)) = closest else {
             return events;
         };
-        // The survivor is the more massive body; on a tie, the lower id (i < j).
-        let (s, a) = if bodies.mass[j] > bodies.mass[i] {
-            (j, i)
-        } else {
-            (i, j)
-        };
-        let was_object = bodies.particles[s] >= min_particles;
-        let (ms, ma) = (bodies.mass[s], bodies.mass[a]);
-        let m = ms + ma;
-        let mu = ms * ma / m;
-        let x = (ms * bodies.pos[s] + ma * bodies.pos[a]) / m;
-        let v = (ms * bodies.vel[s] + ma * bodies.vel[a]) / m;
-        let internal = mu * (bodies.pos[s] - bodies.pos[a]).cross(bodies.vel[s] - bodies.vel[a]);
-        let absorbed_spin = bodies.spin[a];
-        bodies.spin[s] += absorbed_spin + internal;
-        bodies.mass[s] = m;
-        bodies.pos[s] = x;
-        bodies.vel[s] = v;
-        bodies.particles[s] += bodies.particles[a];
-        let merger = Merger {
+        merge_pair(
+            bodies,
+            (r2, i, j),
+            min_particles,
             step,
             time_tff,
-            survivor: bodies.id[s],
-            absorbed: bodies.id[a],
-            survivor_mass: ms,
-            absorbed_mass: ma,
-            particles: bodies.particles[s],
-            position: x.to_array(),
-            separation: r2.sqrt(),
-        };
-        let formed = (!was_object && bodies.particles[s] >= min_particles).then(|| Formed {
-            step,
-            time_tff,
-            id: bodies.id[s],
-            particles: bodies.particles[s],
-            mass: m,
-        });
-        bodies.remove(a);
-        events.push(Event::Merge(merger));
-        if let Some(f) = formed {
-            events.push(Event::Formed(f));
-        }
+            &mut events,
+        );
     }
+}
+
+/// Merges bodies `i` < `j`, `r2` apart (squared), and pushes the events;
+/// returns the survivor's index before the removal and the absorbed body's
+/// index (removed).
+pub(crate) fn merge_pair(
+    bodies: &mut Bodies,
+    (r2, i, j): (f64, usize, usize),
+    min_particles: u32,
+    step: u64,
+    time_tff: f64,
+    events: &mut Vec<Event>,
+) -> (usize, usize) {
+    // The survivor is the more massive body; on a tie, the lower id (i < j).
+    let (s, a) = if bodies.mass[j] > bodies.mass[i] {
+        (j, i)
+    } else {
+        (i, j)
+    };
+    let was_object = bodies.particles[s] >= min_particles;
+    let (ms, ma) = (bodies.mass[s], bodies.mass[a]);
+    let m = ms + ma;
+    let mu = ms * ma / m;
+    let x = (ms * bodies.pos[s] + ma * bodies.pos[a]) / m;
+    let v = (ms * bodies.vel[s] + ma * bodies.vel[a]) / m;
+    let internal = mu * (bodies.pos[s] - bodies.pos[a]).cross(bodies.vel[s] - bodies.vel[a]);
+    let absorbed_spin = bodies.spin[a];
+    bodies.spin[s] += absorbed_spin + internal;
+    bodies.mass[s] = m;
+    bodies.pos[s] = x;
+    bodies.vel[s] = v;
+    bodies.particles[s] += bodies.particles[a];
+    let merger = Merger {
+        step,
+        time_tff,
+        survivor: bodies.id[s],
+        absorbed: bodies.id[a],
+        survivor_mass: ms,
+        absorbed_mass: ma,
+        particles: bodies.particles[s],
+        position: x.to_array(),
+        separation: r2.sqrt(),
+    };
+    let formed = (!was_object && bodies.particles[s] >= min_particles).then(|| Formed {
+        step,
+        time_tff,
+        id: bodies.id[s],
+        particles: bodies.particles[s],
+        mass: m,
+    });
+    bodies.remove(a);
+    events.push(Event::Merge(merger));
+    if let Some(f) = formed {
+        events.push(Event::Formed(f));
+    }
+    (s, a)
+}
+
+/// The energy a merger of bodies `i` and `j` removes, from the pair alone:
+/// the kinetic energy of their relative motion, ½ μ |v_i − v_j|², and the
+/// change of the potential energy, −(W_after − W_before), summed over the
+/// terms the merger changes (the pair's own, and each pair's and the new
+/// body's with every other body, softened as the field is). O(N); the same
+/// as the difference of two full evaluations, to rounding.
+pub(crate) fn merger_energy(bodies: &Bodies, i: usize, j: usize, softening: f64) -> f64 {
+    let eps2 = softening * softening;
+    let (mi, mj) = (bodies.mass[i], bodies.mass[j]);
+    let m = mi + mj;
+    let x = (mi * bodies.pos[i] + mj * bodies.pos[j]) / m;
+    let inv = |a: DVec3, b: DVec3| 1.0 / (a.distance_squared(b) + eps2).sqrt();
+    let mut w_before = -mi * mj * inv(bodies.pos[i], bodies.pos[j]);
+    let mut w_after = 0.0;
+    for k in (0..bodies.len()).filter(|&k| k != i && k != j) {
+        let (pk, mk) = (bodies.pos[k], bodies.mass[k]);
+        w_before -= mk * (mi * inv(bodies.pos[i], pk) + mj * inv(bodies.pos[j], pk));
+        w_after -= mk * m * inv(x, pk);
+    }
+    let mu = mi * mj / m;
+    0.5 * mu * (bodies.vel[i] - bodies.vel[j]).length_squared() + (w_before - w_after)
 }
 
 /// Bodies from which the closest captured pair is found on a grid.

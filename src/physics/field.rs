@@ -94,6 +94,22 @@ pub struct ForceField {
     neighbour_scratch: neighbours::NeighbourScratch,
     gravity_scratch: gravity::GravityScratch,
     tree_scratch: tree::TreeScratch,
+    /// Block steps' workspace: each body's neighbour choices (so a search
+    /// of the active bodies still gives everyone's pairs) and full-length
+    /// buffers the active rows are copied from.
+    blocks: BlockScratch,
+}
+
+/// What [`ForceField::evaluate_active`] keeps between substeps.
+#[derive(Debug, Clone, Default)]
+struct BlockScratch {
+    /// Whether block steps keep the choices (a full evaluation then finds
+    /// the pairs through them, the same pairs).
+    on: bool,
+    choices: neighbours::Choices,
+    gravity: Vec<DVec3>,
+    pressure: Vec<DVec3>,
+    viscosity: Vec<DVec3>,
 }
 
 impl ForceField {
@@ -111,6 +127,7 @@ impl ForceField {
             neighbour_scratch: Default::default(),
             gravity_scratch: gravity::GravityScratch::new(kernel, gravity::PARALLEL_MIN_N),
             tree_scratch: tree::TreeScratch::default(),
+            blocks: BlockScratch::default(),
         }
     }
 
@@ -159,6 +176,7 @@ impl ForceField {
             neighbour_scratch,
             gravity_scratch,
             tree_scratch,
+            blocks,
             ..
         } = self;
         let mut gas = PairOutputs {
@@ -168,6 +186,8 @@ impl ForceField {
             pressure,
             viscosity,
             scratch: neighbour_scratch,
+            choices: blocks.on.then_some(&mut blocks.choices),
+            only: None,
         };
         let gas_part = |gas: &mut PairOutputs| {
             if *neighbours_on {
@@ -228,6 +248,140 @@ impl ForceField {
         }
     }
 
+    /// Keeps each body's neighbour choices from now on, for
+    /// [`ForceField::evaluate_active`] (the same pairs and forces).
+    pub(crate) fn keep_choices(&mut self) {
+        self.blocks.on = true;
+    }
+
+    /// Body `i` merged into `survivor` (its index before the removal) and
+    /// was removed from the bodies: its rows go from every per-body buffer.
+    /// The pairs, their forces and the potential are stale until the next
+    /// evaluation.
+    pub(crate) fn remove_body(&mut self, i: usize, survivor: usize) {
+        let s = &mut self.state;
+        for a in [&mut s.gravity, &mut s.pressure, &mut s.viscosity] {
+            if i < a.len() {
+                a.remove(i);
+            }
+        }
+        if i < s.nearest.len() {
+            s.nearest.remove(i);
+        }
+        let n = s.nearest.len();
+        if self.blocks.choices.fit(n + 1, self.constants.neighbours) {
+            self.blocks.choices.remove(i, survivor);
+        }
+    }
+
+    /// Block steps' evaluation at a substep, for the `active` bodies
+    /// (ascending; all of them: [`ForceField::evaluate`]). Every body is at
+    /// its predicted position, with the velocity it drifts with.
+    ///
+    /// - Neighbours: the active bodies search afresh; the others keep the
+    ///   choices of their last search, so the pairs are everyone's, and each
+    ///   active body's nearest distance is new.
+    /// - Pressure and viscosity of every pair; only the active bodies take
+    ///   the new accelerations (an inactive body's are those its last kick
+    ///   used, as its closing kick needs).
+    /// - Gravity for the active bodies only.
+    /// - The potential is not evaluated (it stays that of the last full
+    ///   evaluation).
+    pub(crate) fn evaluate_active(&mut self, bodies: &Bodies, active: &[u32]) {
+        let n = bodies.len();
+        if active.len() == n {
+            self.evaluate(bodies);
+            return;
+        }
+        let timing = self.time_stages;
+        let start = timing.then(Instant::now);
+        let c = self.constants;
+        let ForceField {
+            state:
+                FieldState {
+                    pairs,
+                    nearest,
+                    pair_forces,
+                    gravity: g_state,
+                    pressure: p_state,
+                    viscosity: v_state,
+                    ..
+                },
+            timers,
+            wall_secs,
+            share_cores,
+            neighbour_scratch,
+            gravity_scratch,
+            tree_scratch,
+            blocks,
+            ..
+        } = self;
+        let BlockScratch {
+            choices,
+            gravity: g_all,
+            pressure: p_all,
+            viscosity: v_all,
+            ..
+        } = blocks;
+        for a in [&mut *p_all, &mut *v_all] {
+            a.clear();
+            a.resize(n, DVec3::ZERO);
+        }
+        let mut gas_part = || {
+            let times = PairOutputs {
+                pairs,
+                nearest,
+                pair_forces,
+                pressure: p_all,
+                viscosity: v_all,
+                scratch: neighbour_scratch,
+                choices: Some(choices),
+                only: Some(active),
+            }
+            .evaluate(bodies, &c, timing);
+            for &i in active {
+                p_state[i as usize] = p_all[i as usize];
+                v_state[i as usize] = v_all[i as usize];
+            }
+            times
+        };
+        let mut gravity_part = || {
+            let t = timing.then(Instant::now);
+            match (c.forces.gravity, c.tree_theta) {
+                (false, _) => {}
+                (true, None) => {
+                    g_all.clear();
+                    g_all.resize(n, DVec3::ZERO);
+                    gravity::forces(bodies, c.softening, gravity_scratch, g_all);
+                    for &i in active {
+                        g_state[i as usize] = g_all[i as usize];
+                    }
+                }
+                (true, Some(theta)) => {
+                    g_all.clear();
+                    g_all.resize(n, DVec3::ZERO);
+                    tree::accelerations(bodies, c.softening, theta, tree_scratch, g_all);
+                    for &i in active {
+                        g_state[i as usize] = g_all[i as usize];
+                    }
+                }
+            }
+            t.map_or(0.0, |t| t.elapsed().as_secs_f64())
+        };
+        let (gas_times, gravity_secs) = if !c.forces.gravity || !*share_cores {
+            (gas_part(), gravity_part())
+        } else if rayon::current_thread_index().is_some() {
+            rayon::join(gas_part, gravity_part)
+        } else {
+            partner::join(gas_part, gravity_part)
+        };
+        timers.add(&gas_times);
+        timers.add_secs(Stage::Gravity, gravity_secs);
+        if let Some(start) = start {
+            *wall_secs += start.elapsed().as_secs_f64();
+        }
+    }
+
     /// Whether an evaluation may hand its gravity to a second core.
     pub(crate) fn shares_cores(&self) -> bool {
         self.share_cores
@@ -278,6 +432,8 @@ impl ForceField {
             pressure: &mut self.state.pressure,
             viscosity: &mut self.state.viscosity,
             scratch: &mut self.neighbour_scratch,
+            choices: self.blocks.on.then_some(&mut self.blocks.choices),
+            only: None,
         }
         .evaluate(bodies, &c, true);
         self.timers.add(&times);
@@ -301,6 +457,10 @@ struct PairOutputs<'a> {
     pressure: &'a mut [DVec3],
     viscosity: &'a mut [DVec3],
     scratch: &'a mut neighbours::NeighbourScratch,
+    /// Block steps' neighbour choices (`None`: global steps, which keep none).
+    choices: Option<&'a mut neighbours::Choices>,
+    /// The bodies to search afresh (`None`: all).
+    only: Option<&'a [u32]>,
 }
 
 impl PairOutputs<'_> {
@@ -309,11 +469,30 @@ impl PairOutputs<'_> {
     fn evaluate(&mut self, bodies: &Bodies, c: &ForceConstants, timing: bool) -> StageTimers {
         let mut timers = StageTimers::default();
         let t = timing.then(Instant::now);
-        let search = match c.pair_rule {
-            PairRule::Union => neighbours::find_pairs,
-            PairRule::OwnNeighbour => neighbours::find_own_pairs,
-        };
-        search(bodies, c.neighbours, self.scratch, self.pairs, self.nearest);
+        let unique = c.pair_rule == PairRule::Union;
+        let tree = bodies.len() >= neighbours::tree_min_n(c.neighbours)
+            && bodies.pos.iter().all(|p| p.is_finite());
+        match self.choices.as_deref_mut() {
+            // The same pairs as the search below makes, through the choices.
+            Some(choices) if tree => neighbours::tree_pairs_of(
+                bodies,
+                c.neighbours,
+                unique,
+                self.only,
+                choices,
+                self.scratch,
+                self.pairs,
+                self.nearest,
+            ),
+            _ => {
+                let search = if unique {
+                    neighbours::find_pairs
+                } else {
+                    neighbours::find_own_pairs
+                };
+                search(bodies, c.neighbours, self.scratch, self.pairs, self.nearest);
+            }
+        }
         let t = t.map(|t| timers.lap(Stage::Neighbours, t));
         pressure::accelerations(
             bodies,

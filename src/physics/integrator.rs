@@ -178,3 +178,30 @@ pub fn drift(bodies: &mut Bodies, h: f64) {
         bodies.pos[i] += bodies.vel[i] * h;
     }
 }
+
+/// v += a h for the given bodies, each with its own h (block steps' kicks,
+/// and the retraction of a woken body's kick, h < 0); returns the work each
+/// force did, booked as [`kick`] books it.
+pub(crate) fn kick_each(
+    bodies: &mut Bodies,
+    field: &ForceField,
+    kicks: impl IntoIterator<Item = (usize, f64)>,
+) -> StepWork {
+    let mut work = StepWork::default();
+    for (i, h) in kicks {
+        let (ag, ap, av) = (
+            field.state.gravity[i],
+            field.state.pressure[i],
+            field.state.viscosity[i],
+        );
+        let a = ag + ap + av;
+        let v_old = bodies.vel[i];
+        let v_new = v_old + a * h;
+        let v_mean: DVec3 = 0.5 * (v_old + v_new);
+        let m = bodies.mass[i];
+        work.pressure += m * ap.dot(v_mean) * h;
+        work.viscosity += m * av.dot(v_mean) * h;
+        bodies.vel[i] = v_new;
+    }
+    work
+}

@@ -58,6 +58,56 @@ pub enum Integrator: "integrator" {
 }
 }
 
+crate::choice! {
+/// Whether every body takes the one global step or a step of its own.
+#[derive(Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TimeSteps: "time steps" {
+    /// Every body takes the global adaptive step, the smallest any body
+    /// needs (default; the paper's scheme).
+    #[default]
+    Global => "global",
+    /// Individual power-of-two ("block") steps: each body steps by
+    /// dt_max / 2^k, k the coarsest level within its own step
+    /// ([`crate::physics::timestep::per_body`]), with the neighbour limiter
+    /// (the two ends of a neighbour pair at most two levels apart) and
+    /// waking; kick-drift-kick leapfrog only (docs/time-steps.md).
+    Block => "block",
+    /// Block steps without the neighbour limiter: a slow body next to a
+    /// fast one keeps its long step. For comparison only: it is the scheme
+    /// `tests/physics/failures.rs` shows failing.
+    BlockNoLimiter => "block-no-limiter",
+    /// Global below [`BLOCK_FROM_N`] bodies, block from there.
+    Auto => "auto",
+}
+}
+
+/// Bodies from which `--time-steps auto` takes block steps
+/// (docs/time-steps.md, "Which to use").
+pub const BLOCK_FROM_N: usize = 1_000;
+
+impl TimeSteps {
+    /// What a run of `n` bodies takes: `auto` resolved by [`BLOCK_FROM_N`].
+    pub(crate) fn resolve(self, n: usize) -> TimeSteps {
+        match self {
+            TimeSteps::Auto if n >= BLOCK_FROM_N => TimeSteps::Block,
+            TimeSteps::Auto => TimeSteps::Global,
+            s => s,
+        }
+    }
+
+    /// Whether these are block steps (with or without the limiter).
+    pub fn is_block(self) -> bool {
+        matches!(self, TimeSteps::Block | TimeSteps::BlockNoLimiter)
+    }
+
+    /// Whether this is the default, global steps (left out of a run's
+    /// parameters when written, so files of global runs are as before).
+    pub(crate) fn is_global(&self) -> bool {
+        *self == TimeSteps::Global
+    }
+}
+
 /// How the step size is chosen.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub enum StepSize {
@@ -271,6 +321,11 @@ pub struct Params {
     pub step_size: StepSize,
     /// Accuracy of the adaptive step.
     pub step_control: StepControl,
+    /// One global step (default) or block steps (`auto` resolved when the
+    /// run starts, by [`TimeSteps::resolve`]). Left out of the written
+    /// parameters when global.
+    #[serde(default, skip_serializing_if = "TimeSteps::is_global")]
+    pub time_steps: TimeSteps,
 }
 
 fn direct() -> GravitySolver {
@@ -373,6 +428,7 @@ impl Default for Params {
             kernel: None,
             step_size: StepSize::Adaptive,
             step_control: StepControl::default(),
+            time_steps: TimeSteps::Global,
         }
     }
 }
@@ -632,6 +688,7 @@ impl Params {
                 "leapfrog-dkd for gravity only without merging (--gravity-only): it evaluates the forces at the half step, and the gas forces and the capture test need them at the step's end; use leapfrog",
             ));
         }
+        self.check_time_steps()?;
         check("--theta", self.theta, range::THETA, "")?;
         check("--epsilon", sc.epsilon, range::EPSILON, "")?;
         check(
@@ -656,6 +713,67 @@ impl Params {
             ));
         }
         Ok(())
+    }
+
+    /// Block steps are kick-drift-kick leapfrog on the adaptive criteria,
+    /// without the wall: named block steps with anything else are refused,
+    /// with the reason.
+    fn check_time_steps(&self) -> Result<()> {
+        match self.block_refusal() {
+            Some((what, why)) if self.time_steps.is_block() => Err(Error::invalid(
+                "--time-steps",
+                format!("{} with {what}", self.time_steps.name()),
+                format!("block steps with the adaptive step and leapfrog (or auto), without a wall: {why}"),
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// Why these parameters cannot take block steps (what, and why), or
+    /// `None` if they can.
+    fn block_refusal(&self) -> Option<(String, &'static str)> {
+        match self.integrator {
+            Integrator::Auto | Integrator::Leapfrog => {}
+            Integrator::Ias15 => {
+                return Some((
+                    "--integrator ias15".into(),
+                    "IAS15 chooses one step for all bodies from its own error control",
+                ))
+            }
+            other => {
+                return Some((
+                    format!("--integrator {}", other.name()),
+                    "block steps are kick-drift-kick leapfrog, whose kicks at the two ends of each body's step let bodies of different levels meet",
+                ))
+            }
+        }
+        if let StepSize::Fixed(dt) = self.step_size {
+            return Some((
+                format!("--dt {dt}"),
+                "each body's step comes from the adaptive criteria",
+            ));
+        }
+        if self.wall_radius > 0.0 {
+            return Some((
+                format!("a wall (radius {})", self.wall_radius),
+                "a bounce between a body's two kicks is not handled on levels",
+            ));
+        }
+        None
+    }
+
+    /// Resolves the time steps for a run of `n` bodies: `auto` is block
+    /// steps from [`BLOCK_FROM_N`] bodies where block steps are possible,
+    /// else global; block steps make the integrator leapfrog (the one they
+    /// accept besides `auto`).
+    pub(crate) fn resolve_time_steps(&mut self, n: usize) {
+        self.time_steps = match self.time_steps {
+            TimeSteps::Auto if self.block_refusal().is_some() => TimeSteps::Global,
+            t => t.resolve(n),
+        };
+        if self.time_steps.is_block() {
+            self.integrator = Integrator::Leapfrog;
+        }
     }
 
     /// Number of Jeans masses in the initial cloud, M/M_J = (2α)^(-3/2).

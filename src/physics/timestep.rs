@@ -96,26 +96,48 @@ pub fn per_body(bodies: &Bodies, field: &ForceField, control: &StepControl) -> V
             *h = h.min(eta * (field.state.nearest[i] / a).sqrt());
         }
     }
-    let c = field.constants.c2.sqrt();
-    let q = field.constants.q;
-    let viscous_on = field.constants.forces.viscosity && q > 0.0 && control.viscous_limit;
     for p in &field.state.pair_forces {
         let (i, j) = (p.i as usize, p.j as usize);
-        let mut limit = f64::INFINITY;
-        let v = (bodies.vel[i] - bodies.vel[j]).length();
-        if v > 0.0 {
-            limit = limit.min(eta * p.r / v);
-        }
-        if c > 0.0 && field.constants.forces.pressure {
-            limit = limit.min(eta * p.r / c);
-        }
-        if viscous_on && p.u_r < 0.0 {
-            limit = limit.min(control.eta_viscous * p.r / (q * -p.u_r));
-        }
+        let limit = pair_limit(bodies, field, control, p);
         h[i] = h[i].min(limit);
         h[j] = h[j].min(limit);
     }
     h
+}
+
+/// The step a neighbour pair allows both its ends: the smallest of the
+/// approach, sound and viscous-overshoot criteria (∞ when none applies).
+pub(crate) fn pair_limit(
+    bodies: &Bodies,
+    field: &ForceField,
+    control: &StepControl,
+    p: &crate::physics::forces::PairForce,
+) -> f64 {
+    let (eta, q) = (control.eta, field.constants.q);
+    let c = field.constants.c2.sqrt();
+    let viscous_on = field.constants.forces.viscosity && q > 0.0 && control.viscous_limit;
+    let mut limit = f64::INFINITY;
+    let v = (bodies.vel[p.i as usize] - bodies.vel[p.j as usize]).length();
+    if v > 0.0 {
+        limit = limit.min(eta * p.r / v);
+    }
+    if c > 0.0 && field.constants.forces.pressure {
+        limit = limit.min(eta * p.r / c);
+    }
+    if viscous_on && p.u_r < 0.0 {
+        limit = limit.min(control.eta_viscous * p.r / (q * -p.u_r));
+    }
+    limit
+}
+
+/// The level of block steps anchored at `anchor` for a body whose own step
+/// is `h`: the smallest k ≤ `max_level` with anchor / 2^k ≤ h.
+pub(crate) fn level_for(h: f64, anchor: f64, max_level: u32) -> u32 {
+    let mut k = 0;
+    while k < max_level && anchor / 2f64.powi(k as i32) > h {
+        k += 1;
+    }
+    k
 }
 
 /// Bodies by level of a block (power-of-two) scheme of individual steps:
@@ -176,13 +198,7 @@ pub fn anchored_levels(
 ) -> Vec<u32> {
     let mut levels: Vec<u32> = steps
         .iter()
-        .map(|&h| {
-            let mut k = 0;
-            while k < max_level && dt_max / 2f64.powi(k as i32) > h {
-                k += 1;
-            }
-            k
-        })
+        .map(|&h| level_for(h, dt_max, max_level))
         .collect();
     loop {
         let mut changed = false;

@@ -220,6 +220,103 @@ fn tree_search(
     finish(pairs, unique);
 }
 
+/// Each body's k nearest others, kept between searches, so that a search
+/// for some bodies only (the active bodies of block steps) still gives the
+/// pairs of the rest: `choices[i]` are body i's neighbours from the last
+/// search that included it, nearest first.
+#[derive(Debug, Default, Clone)]
+pub(crate) struct Choices {
+    /// k (at most n − 1) and the neighbours, k per body.
+    k: usize,
+    of: Vec<u32>,
+}
+
+impl Choices {
+    /// Whether these are the choices of `n` bodies at `k` neighbours.
+    pub(crate) fn fit(&self, n: usize, k: usize) -> bool {
+        n >= 2 && self.k == k.min(n - 1) && self.of.len() == n * self.k
+    }
+
+    /// Forgets body `i` (merged away), keeping the indices of the rest in
+    /// step with the bodies': a choice of body `i` becomes the survivor's
+    /// (`survivor` before the removal), and the choices of the survivor and
+    /// of every body that chose `i` stay as they are until those bodies are
+    /// next searched (an index above `i` moves down by one).
+    pub(crate) fn remove(&mut self, i: usize, survivor: usize) {
+        let k = self.k;
+        self.of.drain(i * k..(i + 1) * k);
+        let (i, s) = (i as u32, survivor as u32);
+        for c in &mut self.of {
+            if *c == i {
+                *c = s;
+            }
+            if *c > i {
+                *c -= 1;
+            }
+        }
+    }
+}
+
+/// The k-d tree search for the bodies `only` (ascending; `None`: every
+/// body), which must be finite and at least [`tree_min_n`]: their choices
+/// and nearest distances are found afresh, the others' kept from their last
+/// search (`choices` must [`Choices::fit`] unless `only` is `None`); then
+/// the pairs of everyone's choices, as [`find_pairs`] (`unique`) or
+/// [`find_own_pairs`] makes them. With `only = None` the same pairs and
+/// distances as the tree search of [`find_pairs`], to the bit.
+pub(crate) fn tree_pairs_of(
+    bodies: &Bodies,
+    k: usize,
+    unique: bool,
+    only: Option<&[u32]>,
+    choices: &mut Choices,
+    scratch: &mut NeighbourScratch,
+    pairs: &mut Vec<(u32, u32)>,
+    nearest: &mut Vec<f64>,
+) {
+    let n = bodies.len();
+    pairs.clear();
+    if n < 2 {
+        nearest.clear();
+        nearest.resize(n, f64::INFINITY);
+        return;
+    }
+    let k = k.min(n - 1);
+    let partial = matches!(only, Some(o) if choices.fit(n, k) && o.len() < n);
+    if !partial {
+        choices.k = k;
+        choices.of.clear();
+        choices.of.resize(n * k, 0);
+        nearest.clear();
+        nearest.resize(n, f64::INFINITY);
+    }
+    let pos = &bodies.pos;
+    let order = &mut scratch.order;
+    order.clear();
+    order.extend(0..n as u32);
+    build(pos, order, 0);
+    let best = &mut scratch.best;
+    let mut query = |i: u32| {
+        best.clear();
+        search(pos, order, 0, i, k, best);
+        nearest[i as usize] = best[0].0.sqrt();
+        for (c, &(_, j)) in choices.of[i as usize * k..].iter_mut().zip(best.iter()) {
+            *c = j;
+        }
+    };
+    match only {
+        Some(only) if partial => only.iter().for_each(|&i| query(i)),
+        _ => (0..n as u32).for_each(&mut query),
+    }
+    for (i, row) in choices.of.chunks_exact(k).enumerate() {
+        let i = i as u32;
+        for &j in row {
+            pairs.push(if i < j { (i, j) } else { (j, i) });
+        }
+    }
+    finish(pairs, unique);
+}
+
 fn coord(p: glam::DVec3, axis: usize) -> f64 {
     match axis {
         0 => p.x,

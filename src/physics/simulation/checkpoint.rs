@@ -164,7 +164,12 @@ impl Simulation {
         params.validate()?;
         cp.check_content()?;
         let st = &cp.state;
+        let mut params = params;
+        params.resolve_time_steps(st.bodies.len());
         let mut field = ForceField::new(super::force_constants(&params, st.calibration.c2));
+        if params.time_steps.is_block() {
+            field.keep_choices();
+        }
         // Evaluated (to size the buffers and check the checkpoint holds the
         // bodies' own positions), then the stored state put back.
         field.evaluate(&st.bodies);
@@ -287,6 +292,7 @@ impl Checkpoint {
             ));
         }
         let mut out = wanted.clone();
+        out.resolve_time_steps(self.state.bodies.len());
         out.resolve_auto();
         Ok(out)
     }

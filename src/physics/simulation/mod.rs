@@ -1,11 +1,13 @@
 //! The simulation: its state (this file), the calibration of C
 //! (`calibration.rs`) and the step as named stages (`step.rs`).
 
+mod blocks;
 mod calibration;
 pub mod checkpoint;
 mod step;
 mod stepper;
 
+pub use blocks::{BlockCounts, LEVEL_GAP, MAX_LEVEL};
 pub use calibration::Calibration;
 
 use std::sync::OnceLock;
@@ -125,6 +127,8 @@ struct Workspace {
     events: Vec<Event>,
     /// Wall time per stage outside the force evaluations.
     timers: StageTimers,
+    /// What block steps did (zero with the global step).
+    blocks: BlockCounts,
 }
 
 impl Workspace {
@@ -134,6 +138,7 @@ impl Workspace {
             last_step,
             events: Vec::new(),
             timers: StageTimers::default(),
+            blocks: BlockCounts::default(),
         }
     }
 }
@@ -153,13 +158,14 @@ impl Simulation {
     /// Validates the parameters, builds the initial state and calibrates C.
     pub fn new(mut params: Params, ic: InitialConditions) -> Result<Self> {
         params.validate()?;
-        params.resolve_auto();
         let bodies = match ic {
             InitialConditions::Sphere => {
                 initial::rotating_sphere(params.n, params.beta, params.seed, params.softening)
             }
             InitialConditions::Bodies(b) => b,
         };
+        params.resolve_time_steps(bodies.len());
+        params.resolve_auto();
         if bodies.len() > MAX_BODIES {
             return Err(Error::invalid(
                 "--ic",
@@ -177,6 +183,9 @@ impl Simulation {
         }
         let w_ref = gravity::potential_energy(&bodies, params.softening);
         let mut field = ForceField::new(force_constants(&params, 0.0));
+        if params.time_steps.is_block() {
+            field.keep_choices();
+        }
         params.kernel = Some(field.constants.kernel);
         field.evaluate(&bodies);
         let mass = bodies.total_mass();
@@ -353,6 +362,11 @@ impl Simulation {
         let mut t = self.ws.timers;
         t.add(&self.field.timers);
         t
+    }
+    /// What block steps have done so far (zero with the global step; a run
+    /// resumed from a checkpoint counts from there).
+    pub fn block_counts(&self) -> BlockCounts {
+        self.ws.blocks
     }
     /// The objects now, most massive first.
     pub fn objects(&self) -> Vec<objects::Object> {

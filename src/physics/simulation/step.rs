@@ -28,11 +28,21 @@ use crate::physics::wall;
 
 impl Simulation {
     /// One step, never past `t_limit` (code units); returns this step's events.
+    ///
+    /// With block steps ([`crate::physics::params::TimeSteps::Block`]) a step
+    /// is one cycle of them, from one time at which every body has ended its
+    /// step to the next (`blocks.rs`).
     pub fn step(&mut self, t_limit: f64) -> Result<&[Event]> {
-        let (dt, limiter) = self.timed(Stage::Timestep, |s| s.choose_step(t_limit))?;
-        let dt = self.timed(Stage::KickDrift, |s| s.kick_drift(dt))?;
-        self.timed(Stage::Wall, Self::reflect_at_wall);
-        self.timed(Stage::Merge, Self::capture);
+        self.ws.events.clear();
+        let (dt, limiter) = if self.state.params.time_steps.is_block() {
+            self.block_cycle(t_limit)?
+        } else {
+            let (dt, limiter) = self.timed(Stage::Timestep, |s| s.choose_step(t_limit))?;
+            let dt = self.timed(Stage::KickDrift, |s| s.kick_drift(dt))?;
+            self.timed(Stage::Wall, Self::reflect_at_wall);
+            self.timed(Stage::Merge, Self::capture);
+            (dt, limiter)
+        };
         self.timed(Stage::Diagnostics, |s| {
             s.check_finite()?;
             s.ws.diagnostics = OnceLock::new();
@@ -45,7 +55,7 @@ impl Simulation {
     /// Runs one stage and books its wall time, less the wall time of the
     /// force evaluations it triggered (which the field books under its own
     /// stages).
-    fn timed<T>(&mut self, stage: Stage, f: impl FnOnce(&mut Self) -> T) -> T {
+    pub(super) fn timed<T>(&mut self, stage: Stage, f: impl FnOnce(&mut Self) -> T) -> T {
         if !self.field.times_stages() {
             return f(self);
         }
@@ -93,7 +103,7 @@ impl Simulation {
 
     /// What to change when the step collapses: said from the closest pair
     /// (found once, by brute force, only on this error) and whether merging is on.
-    fn collapse_hint(&self) -> String {
+    pub(super) fn collapse_hint(&self) -> String {
         let pos = &self.state.bodies.pos;
         let mut closest: Option<(f64, usize, usize)> = None;
         for i in 0..pos.len() {
@@ -169,9 +179,8 @@ impl Simulation {
     /// The field was evaluated at these positions (kicks do not move bodies),
     /// so its nearest-neighbour distances say whether any pair is captured:
     /// the O(N²) capture search runs only when one is.
-    fn capture(&mut self) {
+    pub(super) fn capture(&mut self) {
         let rc = self.state.params.capture_radius;
-        self.ws.events.clear();
         // (A little slack, so the square root's rounding never hides a capture.)
         if self
             .field
@@ -181,14 +190,15 @@ impl Simulation {
             .any(|&d| d < rc * (1.0 + 1e-12))
         {
             let energy_before = self.state.bodies.kinetic_energy() + self.field.state.potential;
-            self.ws.events = capture::merge_captured(
+            let events = capture::merge_captured(
                 &mut self.state.bodies,
                 rc,
                 self.state.params.object_min_particles(),
                 self.state.step,
                 units::code_to_tff(self.state.time),
             );
-            if !self.ws.events.is_empty() {
+            if !events.is_empty() {
+                self.ws.events.extend(events);
                 self.field.evaluate(&self.state.bodies);
                 self.stepper.bodies_changed();
                 let energy_after = self.state.bodies.kinetic_energy() + self.field.state.potential;
