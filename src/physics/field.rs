@@ -254,6 +254,30 @@ impl ForceField {
         self.blocks.on = true;
     }
 
+    /// Finds every body's neighbour choices at these positions if the field
+    /// has none that fit (a run resumed from a checkpoint, which stores the
+    /// pairs but not the choices): the choices the evaluation that left this
+    /// state made, so a resumed run continues as the run did.
+    pub(crate) fn ensure_choices(&mut self, bodies: &Bodies) {
+        let k = self.constants.neighbours;
+        let tree = bodies.len() >= neighbours::tree_min_n(k)
+            && bodies.pos.iter().all(|p| p.is_finite());
+        if !self.blocks.on || !tree || self.blocks.choices.fit(bodies.len(), k) {
+            return;
+        }
+        let (mut pairs, mut nearest) = (Vec::new(), Vec::new());
+        neighbours::tree_pairs_of(
+            bodies,
+            k,
+            self.constants.pair_rule == PairRule::Union,
+            None,
+            &mut self.blocks.choices,
+            &mut self.neighbour_scratch,
+            &mut pairs,
+            &mut nearest,
+        );
+    }
+
     /// Body `i` merged into `survivor` (its index before the removal) and
     /// was removed from the bodies: its rows go from every per-body buffer.
     /// The pairs, their forces and the potential are stale until the next

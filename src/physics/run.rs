@@ -90,8 +90,12 @@ pub struct Summary {
     pub angular_momentum_error: f64,
     /// Mean interacting partners per body at the end.
     pub mean_neighbours: f64,
-    /// Steps taken.
+    /// Steps taken (with block steps, cycles).
     pub steps: u64,
+    /// What block steps did: substeps, body updates, bodies woken (absent
+    /// with the global step).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocks: Option<crate::physics::simulation::BlockCounts>,
     /// Wall time of the run loop, seconds.
     pub wall_secs: f64,
     /// Wall time per stage.
@@ -248,6 +252,7 @@ pub(crate) fn summarize(
         steps: sim.step_count(),
         wall_secs,
         stage_secs: sim.timers(),
+        blocks: sim.params().time_steps.is_block().then(|| sim.block_counts()),
         params: sim.params().clone(),
         calibration: *sim.calibration(),
     }

@@ -29,3 +29,227 @@ fn the_bodies_own_steps_have_the_global_step_as_their_minimum_along_a_run() {
     // densest pair's.
     assert!(saved);
 }
+
+mod schemes {
+    use glam::DVec3;
+    use larson::physics::bodies::Bodies;
+    use larson::physics::params::TimeSteps;
+    use larson::{InitialConditions, Params, Simulation};
+
+    fn run(params: Params, ic: InitialConditions, t_end: f64) -> Simulation {
+        let mut sim = Simulation::new(params, ic).unwrap();
+        while sim.time() < t_end * (1.0 - 1e-12) {
+            sim.step(t_end).unwrap();
+        }
+        sim
+    }
+
+    /// With every body's own step at least dt_max, every body is on level
+    /// 0 and a cycle is the global step's kick-drift-kick: the same bits.
+    #[test]
+    fn with_every_body_on_one_level_a_cycle_is_the_global_step_to_the_bit() {
+        let mut params = Params::default();
+        params.step_control.dt_max = 1e-5;
+        params.step_control.dt_min = 1e-12;
+        let t_end = 2000.0 * 1e-5;
+        let global = run(params.clone(), InitialConditions::Sphere, t_end);
+        let block = run(
+            Params {
+                time_steps: TimeSteps::Block,
+                ..params
+            },
+            InitialConditions::Sphere,
+            t_end,
+        );
+        assert_eq!(global.step_count(), 2000);
+        assert_eq!(block.step_count(), 2000);
+        let counts = block.block_counts();
+        assert_eq!(counts.substeps, 2000, "one substep a cycle: all on level 0");
+        assert_eq!(counts.body_updates, 2000 * 150);
+        assert_eq!(block.bodies(), global.bodies());
+        assert_eq!(block.time().to_bits(), global.time().to_bits());
+        let (g, b) = (global.diagnostics(), block.diagnostics());
+        assert_eq!(
+            b.energy_budget_residual.to_bits(),
+            g.energy_budget_residual.to_bits()
+        );
+    }
+
+    /// A slow pair (bodies 0 and 1, 0.3 apart, on long steps) and a tight
+    /// binary (2 and 3, 0.02 apart, on short steps) flying at 100 past body 0
+    /// at 0.05: from out of body 0's neighbour distance to past it within one
+    /// of its steps. Gravity only, no merging, `eta` the step's safety
+    /// factor; returns body 0's velocity at the end.
+    fn flyby(time_steps: TimeSteps, eta: f64) -> (DVec3, Simulation) {
+        let mut b = Bodies::default();
+        let v_pair = (0.8f64 / 0.3).sqrt() * 0.5;
+        b.push(0, 0.4, DVec3::ZERO, DVec3::new(0.0, -v_pair, 0.0), 1);
+        b.push(1, 0.4, DVec3::new(0.3, 0.0, 0.0), DVec3::new(0.0, v_pair, 0.0), 1);
+        let (m, a): (f64, f64) = (0.1, 0.02);
+        let v_orb = (2.0 * m / a).sqrt() * 0.5;
+        let centre = DVec3::new(-1.0, -0.05, 0.0);
+        let drift = DVec3::new(100.0, 0.0, 0.0);
+        let half = DVec3::new(0.0, 0.5 * a, 0.0);
+        let orbit = DVec3::new(v_orb, 0.0, 0.0);
+        b.push(2, m, centre + half, drift + orbit, 1);
+        b.push(3, m, centre - half, drift - orbit, 1);
+        let mut params = Params {
+            capture_radius: 0.0,
+            time_steps,
+            integrator: larson::physics::integrator::Integrator::Leapfrog,
+            ..Params::default().gravity_only()
+        };
+        params.step_control.eta = eta;
+        let sim = run(params, InitialConditions::Bodies(b), 0.03);
+        (sim.bodies().vel[0], sim)
+    }
+
+    #[test]
+    fn a_fast_pair_past_a_slow_body_needs_the_limiter() {
+        let v0 = DVec3::new(0.0, -(0.8f64 / 0.3).sqrt() * 0.5, 0.0);
+        let (reference, _) = flyby(TimeSteps::Global, 0.005);
+        let kick = (reference - v0).length();
+        let err = |v: DVec3| (v - reference).length() / kick;
+        let (global, g) = flyby(TimeSteps::Global, 0.05);
+        let (block, b) = flyby(TimeSteps::Block, 0.05);
+        let (unlimited, u) = flyby(TimeSteps::BlockNoLimiter, 0.05);
+        eprintln!(
+            "kick {kick:.3e}; error global {:.3e} ({} steps), block {:.3e} ({:?}), no limiter {:.3e} ({:?})",
+            err(global),
+            g.step_count(),
+            err(block),
+            b.block_counts(),
+            err(unlimited),
+            u.block_counts()
+        );
+        // The limiter wakes body 0 for the flyby: its kick within 5 %
+        // (the global step at the same η: 0.02 %); without the limiter body 0
+        // keeps its long step through it, and its kick is wrong by more
+        // than half.
+        assert!(b.block_counts().woken > 0);
+        assert!(err(block) < 0.05, "with the limiter: {:.3e}", err(block));
+        assert!(err(unlimited) > 0.5, "without: {:.3e}", err(unlimited));
+        assert_eq!(u.block_counts().woken, 0);
+    }
+
+    #[test]
+    fn block_steps_refuse_what_they_cannot_combine_with_naming_the_reason() {
+        use larson::physics::integrator::{Integrator, StepSize};
+        let block = Params {
+            time_steps: TimeSteps::Block,
+            ..Params::default()
+        };
+        let cases = [
+            (
+                Params {
+                    integrator: Integrator::Ias15,
+                    ..block.clone().gravity_only()
+                },
+                "ias15",
+            ),
+            (
+                Params {
+                    integrator: Integrator::Rk4,
+                    ..block.clone()
+                },
+                "rk4",
+            ),
+            (
+                Params {
+                    step_size: StepSize::Fixed(1e-3),
+                    ..block.clone()
+                },
+                "--dt",
+            ),
+            (
+                Params {
+                    wall_radius: 1.0,
+                    ..block.clone()
+                },
+                "wall",
+            ),
+        ];
+        for (params, named) in cases {
+            let err = Simulation::new(params, InitialConditions::Sphere)
+                .err()
+                .expect("refused")
+                .to_string();
+            assert!(err.contains("--time-steps") && err.contains(named), "{err}");
+        }
+        // `auto` takes what it can: the global step at the paper's N, and
+        // with an integrator block steps refuse.
+        for (n, integrator, want) in [
+            (150, Integrator::Auto, TimeSteps::Global),
+            (1500, Integrator::Auto, TimeSteps::Block),
+            (1500, Integrator::Rk4, TimeSteps::Global),
+        ] {
+            let sim = Simulation::new(
+                Params {
+                    n,
+                    integrator,
+                    time_steps: TimeSteps::Auto,
+                    ..Params::default()
+                },
+                InitialConditions::Sphere,
+            )
+            .unwrap();
+            assert_eq!(sim.params().time_steps, want, "N = {n}, {integrator:?}");
+        }
+    }
+
+    /// The paper's cloud to 4 t_ff: block steps update the bodies far fewer
+    /// times than the global step (`bench blocks` predicts 0.08 of them),
+    /// and the run keeps its energy budget as the global one does.
+    #[test]
+    fn the_papers_cloud_takes_fewer_body_updates_in_block_steps() {
+        let t_end = larson::physics::units::tff_to_code(4.0);
+        let global = run(Params::default(), InitialConditions::Sphere, t_end);
+        let block = run(
+            Params {
+                time_steps: TimeSteps::Block,
+                ..Params::default()
+            },
+            InitialConditions::Sphere,
+            t_end,
+        );
+        let updates_global = global.step_count() * 150;
+        let ratio = block.block_counts().body_updates as f64 / updates_global as f64;
+        let (g, b) = (global.diagnostics(), block.diagnostics());
+        eprintln!(
+            "updates {ratio:.3}; residual global {:.2e} block {:.2e}; momentum {:.2e} {:.2e}",
+            g.energy_budget_residual, b.energy_budget_residual, g.momentum_error, b.momentum_error
+        );
+        assert!(ratio < 0.25, "block/global body updates {ratio:.3}");
+        assert!(
+            b.energy_budget_residual.abs() < 3.0 * g.energy_budget_residual.abs().max(1e-3),
+            "block residual {:.2e} against global {:.2e}",
+            b.energy_budget_residual,
+            g.energy_budget_residual
+        );
+    }
+
+    /// A checkpoint between cycles holds all a block run needs: resumed, it
+    /// continues bit for bit (at N = 4 000 the neighbour search is the tree's
+    /// with kept choices, which the checkpoint does not store).
+    #[test]
+    fn a_block_run_resumed_from_a_checkpoint_continues_bit_for_bit() {
+        let params = Params {
+            n: 4000,
+            time_steps: TimeSteps::Block,
+            ..Params::default()
+        };
+        let mut sim = Simulation::new(params.clone(), InitialConditions::Sphere).unwrap();
+        for _ in 0..3 {
+            sim.step(f64::INFINITY).unwrap();
+        }
+        let cp = sim.checkpoint();
+        let mut resumed = Simulation::from_checkpoint(&cp, params).unwrap();
+        for _ in 0..3 {
+            sim.step(f64::INFINITY).unwrap();
+            resumed.step(f64::INFINITY).unwrap();
+        }
+        assert!(sim.block_counts().substeps > 6, "{:?}", sim.block_counts());
+        assert_eq!(resumed.bodies(), sim.bodies());
+        assert_eq!(resumed.time().to_bits(), sim.time().to_bits());
+    }
+}

@@ -222,29 +222,38 @@ fn tree_search(
 
 /// Each body's k nearest others, kept between searches, so that a search
 /// for some bodies only (the active bodies of block steps) still gives the
-/// pairs of the rest: `choices[i]` are body i's neighbours from the last
-/// search that included it, nearest first.
+/// pairs of the rest: `of[i·k..]` are body i's neighbours from the last
+/// search that included it, nearest first, and `reach[i]` the distance of
+/// the k-th then.
 #[derive(Debug, Default, Clone)]
 pub(crate) struct Choices {
-    /// k (at most n − 1) and the neighbours, k per body.
+    /// k (at most n − 1).
     k: usize,
     of: Vec<u32>,
+    reach: Vec<f64>,
+    /// Per-subtree largest reach of the tree being searched, by the
+    /// subtree's median position in the tree's order.
+    subtree_reach: Vec<f64>,
+    /// The bodies to search afresh.
+    refresh: Vec<u32>,
+    flag: Vec<bool>,
 }
 
 impl Choices {
     /// Whether these are the choices of `n` bodies at `k` neighbours.
     pub(crate) fn fit(&self, n: usize, k: usize) -> bool {
-        n >= 2 && self.k == k.min(n - 1) && self.of.len() == n * self.k
+        n >= 2 && self.k == k.min(n - 1) && self.of.len() == n * self.k && self.reach.len() == n
     }
 
     /// Forgets body `i` (merged away), keeping the indices of the rest in
     /// step with the bodies': a choice of body `i` becomes the survivor's
-    /// (`survivor` before the removal), and the choices of the survivor and
-    /// of every body that chose `i` stay as they are until those bodies are
-    /// next searched (an index above `i` moves down by one).
+    /// (`survivor`, its index before the removal). Every body that chose
+    /// the survivor or `i` is searched again at the next evaluation that
+    /// has the survivor active (it chose an active body).
     pub(crate) fn remove(&mut self, i: usize, survivor: usize) {
         let k = self.k;
         self.of.drain(i * k..(i + 1) * k);
+        self.reach.remove(i);
         let (i, s) = (i as u32, survivor as u32);
         for c in &mut self.of {
             if *c == i {
@@ -257,13 +266,19 @@ impl Choices {
     }
 }
 
-/// The k-d tree search for the bodies `only` (ascending; `None`: every
-/// body), which must be finite and at least [`tree_min_n`]: their choices
-/// and nearest distances are found afresh, the others' kept from their last
-/// search (`choices` must [`Choices::fit`] unless `only` is `None`); then
+/// The k-d tree search for some bodies (`only`, ascending; `None`: every
+/// body), whose positions must be finite and at least [`tree_min_n`]. The
+/// bodies searched afresh are those of `only`, every body that chose one of
+/// them at its last search, and every body one of them is now within reach
+/// of (closer than that body's k-th choice was): so the pairs that touch a
+/// body of `only` are those of a full search whenever the other bodies have
+/// not moved since their last search (`tests/physics/blocks.rs` holds the
+/// two equal). The others keep their choices and nearest distances. Then
 /// the pairs of everyone's choices, as [`find_pairs`] (`unique`) or
-/// [`find_own_pairs`] makes them. With `only = None` the same pairs and
-/// distances as the tree search of [`find_pairs`], to the bit.
+/// [`find_own_pairs`] makes them. With `only = None` (or choices that do not
+/// fit) every body is searched: the same pairs and distances as the tree
+/// search of [`find_pairs`], to the bit.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn tree_pairs_of(
     bodies: &Bodies,
     k: usize,
@@ -287,6 +302,8 @@ pub(crate) fn tree_pairs_of(
         choices.k = k;
         choices.of.clear();
         choices.of.resize(n * k, 0);
+        choices.reach.clear();
+        choices.reach.resize(n, f64::INFINITY);
         nearest.clear();
         nearest.resize(n, f64::INFINITY);
     }
@@ -295,26 +312,135 @@ pub(crate) fn tree_pairs_of(
     order.clear();
     order.extend(0..n as u32);
     build(pos, order, 0);
+    let Choices {
+        of,
+        reach,
+        subtree_reach,
+        refresh,
+        flag,
+        ..
+    } = choices;
+    refresh.clear();
+    match only {
+        Some(only) if partial => {
+            flag.clear();
+            flag.resize(n, false);
+            for &i in only {
+                flag[i as usize] = true;
+            }
+            // Who chose an active body, and whom an active body now reaches.
+            let mut add = |j: u32, flag: &mut Vec<bool>| {
+                if !flag[j as usize] {
+                    flag[j as usize] = true;
+                    refresh.push(j);
+                }
+            };
+            for (j, row) in of.chunks_exact(k).enumerate() {
+                if row.iter().any(|&c| only.binary_search(&c).is_ok()) {
+                    add(j as u32, flag);
+                }
+            }
+            subtree_reach.clear();
+            subtree_reach.resize(n, 0.0);
+            max_reach(order, 0, reach, subtree_reach);
+            let mut found = Vec::new();
+            for &i in only {
+                found.clear();
+                within_reach(pos, order, 0, 0, i, reach, subtree_reach, &mut found);
+                for &j in &found {
+                    add(j, flag);
+                }
+            }
+            refresh.extend_from_slice(only);
+            refresh.sort_unstable();
+        }
+        _ => refresh.extend(0..n as u32),
+    }
     let best = &mut scratch.best;
-    let mut query = |i: u32| {
+    for &i in refresh.iter() {
         best.clear();
         search(pos, order, 0, i, k, best);
         nearest[i as usize] = best[0].0.sqrt();
-        for (c, &(_, j)) in choices.of[i as usize * k..].iter_mut().zip(best.iter()) {
+        reach[i as usize] = best[k - 1].0.sqrt();
+        for (c, &(_, j)) in of[i as usize * k..].iter_mut().zip(best.iter()) {
             *c = j;
         }
-    };
-    match only {
-        Some(only) if partial => only.iter().for_each(|&i| query(i)),
-        _ => (0..n as u32).for_each(&mut query),
     }
-    for (i, row) in choices.of.chunks_exact(k).enumerate() {
+    for (i, row) in of.chunks_exact(k).enumerate() {
         let i = i as u32;
         for &j in row {
             pairs.push(if i < j { (i, j) } else { (j, i) });
         }
     }
     finish(pairs, unique);
+}
+
+/// The largest `reach` of the subtree `idx` (at `offset` in the tree's
+/// order), stored for each internal subtree at its median's position.
+fn max_reach(idx: &[u32], offset: usize, reach: &[f64], out: &mut [f64]) -> f64 {
+    if idx.len() <= LEAF {
+        return idx.iter().map(|&j| reach[j as usize]).fold(0.0, f64::max);
+    }
+    let mid = idx.len() / 2;
+    let left = max_reach(&idx[..mid], offset, reach, out);
+    let right = max_reach(&idx[mid + 1..], offset + mid + 1, reach, out);
+    let m = left.max(right).max(reach[idx[mid] as usize]);
+    out[offset + mid] = m;
+    m
+}
+
+/// The subtree's largest reach, from [`max_reach`]'s table.
+fn subtree_max(idx: &[u32], offset: usize, reach: &[f64], table: &[f64]) -> f64 {
+    if idx.len() <= LEAF {
+        idx.iter().map(|&j| reach[j as usize]).fold(0.0, f64::max)
+    } else {
+        table[offset + idx.len() / 2]
+    }
+}
+
+/// The bodies of subtree `idx` that body i is within reach of (at most
+/// their reach away, i itself left out); the far side of a split is skipped
+/// when the gap to its plane exceeds the far subtree's largest reach.
+#[allow(clippy::too_many_arguments)]
+fn within_reach(
+    pos: &[glam::DVec3],
+    idx: &[u32],
+    offset: usize,
+    depth: usize,
+    i: u32,
+    reach: &[f64],
+    table: &[f64],
+    found: &mut Vec<u32>,
+) {
+    let xi = pos[i as usize];
+    let mut take = |j: u32| {
+        let r = reach[j as usize];
+        if j != i && xi.distance_squared(pos[j as usize]) <= r * r {
+            found.push(j);
+        }
+    };
+    if idx.len() <= LEAF {
+        idx.iter().for_each(|&j| take(j));
+        return;
+    }
+    let axis = depth % 3;
+    let mid = idx.len() / 2;
+    let split = coord(pos[idx[mid] as usize], axis);
+    take(idx[mid]);
+    let (left, right) = (&idx[..mid], &idx[mid + 1..]);
+    let (lo, ro) = (offset, offset + mid + 1);
+    let x = coord(xi, axis);
+    let ((near, no), (far, fo)) = if x < split {
+        ((left, lo), (right, ro))
+    } else {
+        ((right, ro), (left, lo))
+    };
+    within_reach(pos, near, no, depth + 1, i, reach, table, found);
+    let gap = split - x;
+    let r = subtree_max(far, fo, reach, table);
+    if gap * gap <= r * r {
+        within_reach(pos, far, fo, depth + 1, i, reach, table, found);
+    }
 }
 
 fn coord(p: glam::DVec3, axis: usize) -> f64 {

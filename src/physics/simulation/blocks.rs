@@ -70,7 +70,7 @@ impl Levels {
 }
 
 /// What block steps did over a run (zero with the global step).
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BlockCounts {
     /// Substeps: the times inside the cycles at which some body's step ended.
     pub substeps: u64,
@@ -94,6 +94,7 @@ impl Simulation {
             .min(t_limit - self.state.time)
             .max(0.0);
         let tick = anchor / TICKS as f64;
+        self.field.ensure_choices(&self.state.bodies);
         let (levels, limiter) = self.timed(Stage::Timestep, |s| s.cycle_levels(anchor, limited))?;
         self.state.step += 1;
         let n = levels.len();

@@ -71,7 +71,13 @@ impl Simulation {
 
     /// The size of the step [`Simulation::step`] would take now towards
     /// `t_limit` (code units), without taking it.
+    /// With block steps, the most a cycle can be (dt_max, or less to
+    /// `t_limit`): its levels are chosen when it starts.
     pub fn next_step_size(&self, t_limit: f64) -> Result<f64> {
+        if self.state.params.time_steps.is_block() {
+            let dt_max = self.state.params.step_control.dt_max;
+            return Ok(dt_max.min(t_limit - self.state.time).max(0.0));
+        }
         self.choose_step(t_limit).map(|(dt, _)| dt)
     }
 
