@@ -619,6 +619,87 @@ pub fn mean_partners(pairs: usize, bodies: usize) -> f64 {
 mod tests {
     use super::*;
 
+    /// A cloud of `n` bodies from a seeded generator (clumped: a third of
+    /// them in a small knot, so reaches differ by orders of magnitude).
+    fn cloud(n: usize, seed: u64) -> Bodies {
+        let mut state = seed;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut b = Bodies::default();
+        for i in 0..n {
+            let scale = if i % 3 == 0 { 0.01 } else { 1.0 };
+            let p = glam::DVec3::new(next(), next(), next()) * scale;
+            b.push(i as u32, 1.0 / n as f64, p, glam::DVec3::ZERO, 1);
+        }
+        b
+    }
+
+    fn touching(pairs: &[(u32, u32)], active: &[bool]) -> Vec<(u32, u32)> {
+        pairs
+            .iter()
+            .copied()
+            .filter(|&(i, j)| active[i as usize] || active[j as usize])
+            .collect()
+    }
+
+    #[test]
+    fn a_search_of_every_body_through_the_choices_is_the_tree_search_to_the_bit() {
+        let b = cloud(3000, 7);
+        for (k, unique) in [(1, true), (3, true), (2, false)] {
+            let (mut want, mut want_near) = (Vec::new(), Vec::new());
+            let mut s = NeighbourScratch::default();
+            tree_search(&b, k, unique, &mut s, &mut want, &mut want_near);
+            let (mut pairs, mut near) = (Vec::new(), Vec::new());
+            let mut c = Choices::default();
+            tree_pairs_of(&b, k, unique, None, &mut c, &mut s, &mut pairs, &mut near);
+            assert_eq!(pairs, want, "k = {k}");
+            assert_eq!(near, want_near, "k = {k}");
+        }
+    }
+
+    /// The active bodies move (the rest stay where their last search saw
+    /// them): every pair that touches an active body, and each active body's
+    /// nearest distance, are the full search's at the new positions.
+    #[test]
+    fn a_search_of_the_active_bodies_gives_the_full_searchs_pairs_that_touch_them() {
+        for (k, unique, fraction) in [(1, true, 20), (1, true, 3), (3, true, 10), (2, false, 10)] {
+            let mut b = cloud(3000, 11);
+            let mut s = NeighbourScratch::default();
+            let mut c = Choices::default();
+            let (mut pairs, mut near) = (Vec::new(), Vec::new());
+            tree_pairs_of(&b, k, unique, None, &mut c, &mut s, &mut pairs, &mut near);
+            let n = b.len();
+            let active: Vec<u32> = (0..n as u32).filter(|i| i % fraction == 1).collect();
+            let mut is_active = vec![false; n];
+            for &i in &active {
+                is_active[i as usize] = true;
+                // Each moves by about its own neighbour distance.
+                let d = near[i as usize];
+                b.pos[i as usize] += glam::DVec3::new(d, -0.7 * d, 0.4 * d);
+            }
+            tree_pairs_of(&b, k, unique, Some(&active), &mut c, &mut s, &mut pairs, &mut near);
+            let (mut full, mut full_near) = (Vec::new(), Vec::new());
+            tree_search(&b, k, unique, &mut s, &mut full, &mut full_near);
+            assert_eq!(
+                touching(&pairs, &is_active),
+                touching(&full, &is_active),
+                "k = {k}, 1 in {fraction} active"
+            );
+            for &i in &active {
+                assert_eq!(near[i as usize], full_near[i as usize]);
+            }
+            // Moving only the active bodies changed the pairs (the test
+            // tests something).
+            let (mut before, mut bn) = (Vec::new(), Vec::new());
+            tree_search(&cloud(3000, 11), k, unique, &mut s, &mut before, &mut bn);
+            assert_ne!(touching(&before, &is_active), touching(&full, &is_active));
+        }
+    }
+
     #[test]
     fn the_counting_sort_gives_the_sorted_list_with_and_without_repeats() {
         let mut s = NeighbourScratch::default();
