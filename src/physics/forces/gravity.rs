@@ -189,6 +189,12 @@ pub struct GravityScratch {
     blocks: Vec<Sinks>,
     kernel: Kernel,
     parallel_min_n: usize,
+    /// [`accelerations_of`]'s rows, one per active body.
+    active_rows: Vec<DVec3>,
+    /// [`accelerations_of`]'s full evaluation above the crossover.
+    full: Vec<DVec3>,
+    /// The active fraction from which [`accelerations_of`] runs the full kernel.
+    active_full_from: f64,
 }
 
 impl Default for GravityScratch {
@@ -215,7 +221,17 @@ impl GravityScratch {
                 Kernel::Scalar
             },
             parallel_min_n,
+            active_rows: Vec::new(),
+            full: Vec::new(),
+            active_full_from: ACTIVE_FULL_FROM,
         }
+    }
+
+    /// The active fraction from which [`accelerations_of`] evaluates every
+    /// body with the symmetric kernel and copies the active ones (default
+    /// [`ACTIVE_FULL_FROM`]; `f64::INFINITY`: never, `0.0`: always).
+    pub fn set_active_full_from(&mut self, fraction: f64) {
+        self.active_full_from = fraction;
     }
 
     /// The kernel in use.
@@ -241,6 +257,88 @@ pub fn forces(bodies: &Bodies, softening: f64, scratch: &mut GravityScratch, acc
     evaluate(bodies, softening, scratch, acc, false);
 }
 
+/// Active fraction (active bodies / N) from which [`accelerations_of`]
+/// evaluates every body with the symmetric kernel (half the pair
+/// evaluations, each updating both ends) and copies the active rows, rather
+/// than running one-sided rows for the active bodies alone. Measured with
+/// `larson bench active-gravity --n 1500,15000 --fractions …` on the 2-core
+/// development machine (docs/speed-and-accuracy.md, "Active bodies").
+pub const ACTIVE_FULL_FROM: f64 = 0.5;
+
+/// Gravitational accelerations of the bodies `active` alone (indices,
+/// ascending and distinct), for a block time step: `acc[i]` is overwritten
+/// for every i in `active`, and every other entry is left as it was. No
+/// potential.
+///
+/// Below [`ACTIVE_FULL_FROM`] of the bodies, each active body's row against
+/// every other body ([`super::gravity_active`]: k (N − 1) pair evaluations,
+/// by the scratch's kernel, agreeing with the full evaluation's to
+/// round-off), in [`BLOCKS`] parallel blocks of rows from as many pair
+/// evaluations as the full kernel's threshold ([`PARALLEL_MIN_N`]) holds;
+/// each row is summed alone, so the bits depend on neither the thread count
+/// nor the cut. From that fraction on, [`forces`] for all bodies, and the
+/// active ones copied: their bits are then the full evaluation's.
+pub fn accelerations_of(
+    bodies: &Bodies,
+    softening: f64,
+    active: &[u32],
+    scratch: &mut GravityScratch,
+    acc: &mut [DVec3],
+) {
+    let n = bodies.len();
+    let Some(&last) = active.last() else {
+        return;
+    };
+    assert!(
+        (last as usize) < n && acc.len() >= n,
+        "active body {last} of {n} (acc holds {})",
+        acc.len()
+    );
+    debug_assert!(
+        active.windows(2).all(|w| w[0] < w[1]),
+        "ascending, distinct"
+    );
+    if active.len() as f64 >= scratch.active_full_from * n as f64 {
+        let mut full = std::mem::take(&mut scratch.full);
+        full.clear();
+        full.resize(n, DVec3::ZERO);
+        evaluate(bodies, softening, scratch, &mut full, false);
+        for &i in active {
+            acc[i as usize] = full[i as usize];
+        }
+        scratch.full = full;
+        return;
+    }
+    let kernel = load(bodies, softening, scratch);
+    let s = scratch;
+    let src = Sources {
+        x: &s.x,
+        y: &s.y,
+        z: &s.z,
+        m: &s.m,
+        eps2: softening * softening,
+    };
+    let out = &mut s.active_rows;
+    out.clear();
+    out.resize(active.len(), DVec3::ZERO);
+    let pmin = s.parallel_min_n;
+    let parallel_pairs = pmin.saturating_mul(pmin.saturating_sub(1)) / 2;
+    let parallel = active.len() >= 2
+        && active.len() * (n - 1) >= parallel_pairs
+        && rayon::current_num_threads() > 1;
+    if parallel {
+        let size = active.len().div_ceil(BLOCKS);
+        out.par_chunks_mut(size)
+            .zip(active.par_chunks(size))
+            .for_each(|(o, a)| super::gravity_active::rows(kernel, src, a, o));
+    } else {
+        super::gravity_active::rows(kernel, src, active, out);
+    }
+    for (&i, a) in active.iter().zip(out.iter()) {
+        acc[i as usize] = *a;
+    }
+}
+
 fn evaluate(
     bodies: &Bodies,
     softening: f64,
@@ -249,7 +347,32 @@ fn evaluate(
     potential: bool,
 ) -> f64 {
     let n = bodies.len();
+    let kernel = load(bodies, softening, scratch);
     let s = scratch;
+    let src = Sources {
+        x: &s.x,
+        y: &s.y,
+        z: &s.z,
+        m: &s.m,
+        eps2: softening * softening,
+    };
+    s.sinks.reset(n);
+    let w = if n >= s.parallel_min_n {
+        blocked_rows(kernel, potential, src, &mut s.blocks, &mut s.sinks)
+    } else {
+        rows(kernel, potential, src, 0..n, &mut s.sinks)
+    };
+    for (i, a) in acc.iter_mut().enumerate().take(n) {
+        *a = DVec3::new(s.sinks.ax[i], s.sinks.ay[i], s.sinks.az[i]);
+    }
+    w
+}
+
+/// Copies the bodies into the scratch's arrays and returns the kernel to
+/// run: the scratch's, or `scalar` where the vector kernel's 1/r estimate
+/// does not hold for this cloud (checked once per evaluation).
+fn load(bodies: &Bodies, softening: f64, s: &mut GravityScratch) -> Kernel {
+    let n = bodies.len();
     for v in [&mut s.x, &mut s.y, &mut s.z, &mut s.m] {
         v.set_len(n);
     }
@@ -261,37 +384,19 @@ fn evaluate(
         lo = lo.min(*p);
         hi = hi.max(*p);
     }
-    let src = Sources {
-        x: &s.x,
-        y: &s.y,
-        z: &s.z,
-        m: &s.m,
-        eps2: softening * softening,
-    };
-    s.sinks.reset(n);
-    // The vector kernel's 1/r estimate has a range: checked once per evaluation.
     let extents = if n == 0 {
         [0.0; 3]
     } else {
         (hi - lo).to_array()
     };
-    let kernel = match s.kernel {
+    match s.kernel {
         Kernel::Avx2 | Kernel::Avx512
-            if !super::gravity_avx2::extents_in_estimate_range(extents, src.eps2) =>
+            if !super::gravity_avx2::extents_in_estimate_range(extents, softening * softening) =>
         {
             Kernel::Scalar
         }
         k => k,
-    };
-    let w = if n >= s.parallel_min_n {
-        blocked_rows(kernel, potential, src, &mut s.blocks, &mut s.sinks)
-    } else {
-        rows(kernel, potential, src, 0..n, &mut s.sinks)
-    };
-    for (i, a) in acc.iter_mut().enumerate().take(n) {
-        *a = DVec3::new(s.sinks.ax[i], s.sinks.ay[i], s.sinks.az[i]);
     }
-    w
 }
 
 /// Rows `range` of the pair loop (pairs i < j with i in `range`), added into

@@ -64,18 +64,18 @@ pub(crate) fn force_rows(src: Sources, range: std::ops::Range<usize>, out: &mut 
 }
 
 #[cfg(target_arch = "x86_64")]
-mod x86 {
+pub(super) mod x86 {
     use std::arch::x86_64::*;
 
     use super::{Sinks, Sources};
 
     /// Eight sources from `j` (lanes past `n` masked off): the factors of the
     /// separation in a_i and a_j, the separations, and m_j / r.
-    struct Pairs {
-        dx: __m512d,
-        dy: __m512d,
-        dz: __m512d,
-        fj: __m512d,
+    pub(in crate::physics::forces) struct Pairs {
+        pub(in crate::physics::forces) dx: __m512d,
+        pub(in crate::physics::forces) dy: __m512d,
+        pub(in crate::physics::forces) dz: __m512d,
+        pub(in crate::physics::forces) fj: __m512d,
         fi: __m512d,
         pot: __m512d,
     }
@@ -85,7 +85,7 @@ mod x86 {
     /// of every source slice (masked lanes are never read or written).
     #[inline]
     #[target_feature(enable = "avx512f,fma")]
-    unsafe fn pairs<const POT: bool>(
+    pub(in crate::physics::forces) unsafe fn pairs<const POT: bool>(
         src: &Sources,
         j: usize,
         k: __mmask8,
@@ -193,7 +193,7 @@ mod x86 {
 
     /// The lanes of the line at `j` from `start` on and below `n`.
     #[inline]
-    fn lanes(j: usize, start: usize, n: usize) -> __mmask8 {
+    pub(in crate::physics::forces) fn lanes(j: usize, start: usize, n: usize) -> __mmask8 {
         let head: __mmask8 = if start <= j {
             0xff
         } else if start - j >= 8 {

@@ -79,6 +79,8 @@ pub struct TreeScratch {
     mass: Vec<f64>,
     groups: Vec<u32>,
     phi: Vec<f64>,
+    /// Whether each body is active ([`accelerations_of`]).
+    active: Vec<bool>,
 }
 
 impl TreeScratch {
@@ -249,6 +251,49 @@ impl TreeScratch {
             }
         }
         list.pad();
+    }
+}
+
+impl TreeScratch {
+    /// The built tree's group walks: each group holding a body for which
+    /// `wanted` holds walks the tree once, and each such body sums the
+    /// group's list (acceleration and potential φ), in parallel over the
+    /// groups. A body's sum depends on its group's list alone, not on which
+    /// other bodies are wanted or on the thread count.
+    fn walk(
+        &mut self,
+        path: TreePath,
+        softening: f64,
+        wanted: impl Fn(u32) -> bool + Sync,
+    ) -> Vec<Vec<(u32, DVec3, f64)>> {
+        let mut groups = std::mem::take(&mut self.groups);
+        self.groups(&mut groups);
+        let eps2 = softening * softening;
+        let tree = &*self;
+        let members = |g: u32| {
+            let cell = &tree.cells[g as usize];
+            &tree.order[cell.first as usize..(cell.first + cell.count) as usize]
+        };
+        groups.retain(|&g| members(g).iter().any(|&i| wanted(i)));
+        let per_group = groups
+            .par_iter()
+            .map_init(
+                || (Vec::new(), List::default()),
+                |(stack, list), &g| {
+                    tree.interactions(&tree.cells[g as usize], stack, list);
+                    members(g)
+                        .iter()
+                        .filter(|&&i| wanted(i))
+                        .map(|&i| {
+                            let (a, phi) = path.sum(tree.pos[i as usize], i, eps2, list);
+                            (i, a, phi)
+                        })
+                        .collect()
+                },
+            )
+            .collect();
+        self.groups = groups;
+        per_group
     }
 }
 
@@ -435,29 +480,7 @@ pub(crate) fn accelerations_by(
         TreePath::Scalar
     };
     scratch.build(bodies, theta);
-    let mut groups = std::mem::take(&mut scratch.groups);
-    scratch.groups(&mut groups);
-    let eps2 = softening * softening;
-    let tree = &*scratch;
-    // Groups in parallel, each body from its group's list: a body's force
-    // does not depend on the thread count.
-    let per_group: Vec<Vec<(u32, DVec3, f64)>> = groups
-        .par_iter()
-        .map_init(
-            || (Vec::new(), List::default()),
-            |(stack, list), &g| {
-                let cell = &tree.cells[g as usize];
-                tree.interactions(cell, stack, list);
-                tree.order[cell.first as usize..(cell.first + cell.count) as usize]
-                    .iter()
-                    .map(|&i| {
-                        let (a, phi) = path.sum(tree.pos[i as usize], i, eps2, list);
-                        (i, a, phi)
-                    })
-                    .collect()
-            },
-        )
-        .collect();
+    let per_group = scratch.walk(path, softening, |_| true);
     let mut phi = std::mem::take(&mut scratch.phi);
     phi.clear();
     phi.resize(bodies.len(), 0.0);
@@ -467,8 +490,77 @@ pub(crate) fn accelerations_by(
     }
     let w = phi.iter().zip(&bodies.mass).map(|(p, m)| 0.5 * m * p).sum();
     scratch.phi = phi;
-    scratch.groups = groups;
     w
+}
+
+/// Gravitational accelerations of the bodies `active` alone (indices,
+/// ascending and distinct), by the tree at opening angle `theta`, for a
+/// block time step: `acc[i]` is overwritten for every i in `active`, and
+/// every other entry is left as it was. No potential.
+///
+/// The tree is built from all the bodies, as for [`accelerations`]; only
+/// the groups holding an active body walk it, and only their active bodies
+/// sum the group's list. A body's sum depends on its group's list alone, so
+/// each active body gets the bits [`accelerations`] gives it.
+pub fn accelerations_of(
+    bodies: &Bodies,
+    softening: f64,
+    theta: f64,
+    active: &[u32],
+    scratch: &mut TreeScratch,
+    acc: &mut [DVec3],
+) {
+    accelerations_of_by(
+        TreePath::detect(),
+        bodies,
+        softening,
+        theta,
+        active,
+        scratch,
+        acc,
+    );
+}
+
+/// [`accelerations_of`] by the given path (as [`accelerations_by`]).
+fn accelerations_of_by(
+    path: TreePath,
+    bodies: &Bodies,
+    softening: f64,
+    theta: f64,
+    active: &[u32],
+    scratch: &mut TreeScratch,
+    acc: &mut [DVec3],
+) {
+    let n = bodies.len();
+    let Some(&last) = active.last() else {
+        return;
+    };
+    assert!(
+        (last as usize) < n && acc.len() >= n,
+        "active body {last} of {n} (acc holds {})",
+        acc.len()
+    );
+    debug_assert!(
+        active.windows(2).all(|w| w[0] < w[1]),
+        "ascending, distinct"
+    );
+    let path = if path.available() {
+        path
+    } else {
+        TreePath::Scalar
+    };
+    let mut is_active = std::mem::take(&mut scratch.active);
+    is_active.clear();
+    is_active.resize(n, false);
+    for &i in active {
+        is_active[i as usize] = true;
+    }
+    scratch.build(bodies, theta);
+    let per_group = scratch.walk(path, softening, |i| is_active[i as usize]);
+    for (i, a, _) in per_group.into_iter().flatten() {
+        acc[i as usize] = a;
+    }
+    scratch.active = is_active;
 }
 
 #[cfg(test)]
