@@ -679,4 +679,83 @@ mod tests {
         }
         assert!(((w - wd) / wd).abs() < 1e-12, "{w} vs {wd}");
     }
+
+    /// `k` of `n` bodies spread over the indices, ascending.
+    fn spread(n: usize, k: usize) -> Vec<u32> {
+        (0..k).map(|t| (t * n / k) as u32).collect()
+    }
+
+    fn bits(a: DVec3) -> [u64; 3] {
+        a.to_array().map(f64::to_bits)
+    }
+
+    #[test]
+    fn active_bodies_get_the_full_trees_bits_and_the_rest_are_left() {
+        let b = clumped(3000);
+        let n = b.len();
+        let sets = [
+            vec![0],
+            vec![n as u32 - 1],
+            spread(n, n / 10),
+            spread(n, n * 6 / 10),
+            spread(n, n),
+        ];
+        for path in [TreePath::Scalar, TreePath::Avx2, TreePath::Avx512] {
+            if !path.available() {
+                continue;
+            }
+            let mut scratch = TreeScratch::default();
+            let mut full = vec![DVec3::ZERO; n];
+            accelerations_by(path, &b, 1e-3, 0.5, &mut scratch, &mut full);
+            for active in &sets {
+                let mut acc = vec![DVec3::NAN; n];
+                accelerations_of_by(path, &b, 1e-3, 0.5, active, &mut scratch, &mut acc);
+                for (i, a) in acc.iter().enumerate() {
+                    if active.binary_search(&(i as u32)).is_ok() {
+                        assert_eq!(bits(*a), bits(full[i]), "{path:?}: body {i}");
+                    } else {
+                        assert!(a.is_nan(), "{path:?}: inactive body {i} written: {a}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_empty_active_set_changes_nothing() {
+        let b = clumped(500);
+        let mut acc = vec![DVec3::NAN; b.len()];
+        accelerations_of(&b, 1e-3, 0.5, &[], &mut TreeScratch::default(), &mut acc);
+        assert!(acc
+            .iter()
+            .all(|a| a.x.is_nan() && a.y.is_nan() && a.z.is_nan()));
+    }
+
+    #[test]
+    fn active_bodies_get_the_same_bits_on_one_and_two_threads() {
+        let b = clumped(4000);
+        let active = spread(b.len(), 700);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            pool.install(|| {
+                let mut acc = vec![DVec3::ZERO; b.len()];
+                accelerations_of(
+                    &b,
+                    1e-3,
+                    0.5,
+                    &active,
+                    &mut TreeScratch::default(),
+                    &mut acc,
+                );
+                acc
+            })
+        };
+        let (one, two) = (run(1), run(2));
+        for &i in &active {
+            assert_eq!(bits(one[i as usize]), bits(two[i as usize]), "body {i}");
+        }
+    }
 }
