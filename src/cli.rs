@@ -462,6 +462,28 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Gravity for an active subset of the bodies (a block time step's):
+    /// milliseconds per evaluation of the full direct kernel, the active
+    /// bodies' one-sided rows, `gravity::accelerations_of` (which switches to
+    /// the full kernel from its crossover fraction), the full tree and the
+    /// tree for the active bodies, at each N and active fraction.
+    ActiveGravity {
+        /// Comma-separated body counts.
+        #[arg(long, value_delimiter = ',', default_values_t = vec![1500, 15000])]
+        n: Vec<usize>,
+        /// Comma-separated active fractions, each in (0, 1].
+        #[arg(long, value_delimiter = ',', default_values_t = vec![0.01, 0.1, 0.3, 0.5, 1.0])]
+        fractions: Vec<f64>,
+        /// Seconds to spend per timing (at least three evaluations each).
+        #[arg(long, default_value_t = 0.3)]
+        secs: f64,
+        /// The pair kernel [default: the fastest this CPU runs].
+        #[arg(long, value_parser = choice::<Kernel>())]
+        kernel: Option<Kernel>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Microseconds per neighbour search (k = 1) at each N, by the pass over
     /// all pairs and by the k-d tree, and which one runs use there.
     Neighbours {

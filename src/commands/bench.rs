@@ -20,6 +20,8 @@ fn tempfile_dir() -> anyhow::Result<std::path::PathBuf> {
 
 use crate::cli::{BenchArgs, BenchCommand};
 
+mod active;
+
 pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
     match args.what {
         BenchCommand::Precision(args) => return super::precision::precision(*args),
@@ -37,6 +39,16 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             prefix,
         } => scaling(&n, theta, steps as usize, &prefix)?,
         BenchCommand::Neighbours { n, secs, json } => neighbours(&n, secs, json)?,
+        BenchCommand::ActiveGravity {
+            n,
+            fractions,
+            secs,
+            kernel,
+            json,
+        } => {
+            check_timing_args(&n, secs)?;
+            active::active_gravity(&n, &fractions, secs, kernel, json)?
+        }
         BenchCommand::Record {
             scene,
             repeats,

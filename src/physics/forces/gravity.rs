@@ -20,6 +20,9 @@
 //!   buffers and the buffers are added in block order. The cut depends only on
 //!   N, never on the thread count, so results are bitwise identical for any
 //!   `RAYON_NUM_THREADS`.
+//! - for a block time step, [`accelerations_of`]: the active bodies' rows
+//!   alone, one-sided ([`super::gravity_active`]), or the full evaluation
+//!   from the active fraction where that is faster.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -208,6 +211,11 @@ impl GravityScratch {
     /// A given kernel (it falls back to scalar if the CPU lacks it) and
     /// threshold for the parallel blocks (`usize::MAX`: never).
     pub fn new(kernel: Kernel, parallel_min_n: usize) -> Self {
+        let kernel = if kernel.available() {
+            kernel
+        } else {
+            Kernel::Scalar
+        };
         GravityScratch {
             x: Aligned::default(),
             y: Aligned::default(),
@@ -215,21 +223,17 @@ impl GravityScratch {
             m: Aligned::default(),
             sinks: Sinks::default(),
             blocks: Vec::new(),
-            kernel: if kernel.available() {
-                kernel
-            } else {
-                Kernel::Scalar
-            },
+            kernel,
             parallel_min_n,
             active_rows: Vec::new(),
             full: Vec::new(),
-            active_full_from: ACTIVE_FULL_FROM,
+            active_full_from: kernel.active_full_from(),
         }
     }
 
     /// The active fraction from which [`accelerations_of`] evaluates every
     /// body with the symmetric kernel and copies the active ones (default
-    /// [`ACTIVE_FULL_FROM`]; `f64::INFINITY`: never, `0.0`: always).
+    /// [`Kernel::active_full_from`]; `f64::INFINITY`: never, `0.0`: always).
     pub fn set_active_full_from(&mut self, fraction: f64) {
         self.active_full_from = fraction;
     }
@@ -257,20 +261,38 @@ pub fn forces(bodies: &Bodies, softening: f64, scratch: &mut GravityScratch, acc
     evaluate(bodies, softening, scratch, acc, false);
 }
 
-/// Active fraction (active bodies / N) from which [`accelerations_of`]
-/// evaluates every body with the symmetric kernel (half the pair
-/// evaluations, each updating both ends) and copies the active rows, rather
-/// than running one-sided rows for the active bodies alone. Measured with
-/// `larson bench active-gravity --n 1500,15000 --fractions …` on the 2-core
-/// development machine (docs/speed-and-accuracy.md, "Active bodies").
-pub const ACTIVE_FULL_FROM: f64 = 0.5;
+impl Kernel {
+    /// Active fraction (active bodies / N) from which [`accelerations_of`]
+    /// evaluates every body with the symmetric kernel (N(N − 1)/2 pairs,
+    /// each updating both ends) and copies the active rows, rather than
+    /// running one-sided rows for the active bodies alone (k (N − 1) pairs
+    /// of less work each). Measured by `larson bench active-gravity --n
+    /// 1500,15000 --fractions 1 --kernel K`, its "crossover" lines (the full
+    /// kernel's time over that of all N rows, the fastest of interleaved
+    /// calls: the rows' cost is linear in k, so this is where the two meet),
+    /// on the 2-core development machine (AMD EPYC, Zen 4, shared): at
+    /// N = 1500 and 15 000, `avx512-fast` 0.67–0.70, `avx512` 0.79–0.84 (its
+    /// full loop is the slower of the two AVX-512 loops, its rows nearly as
+    /// fast as `avx512-fast`'s), `avx2` 0.52–0.57, `scalar` 0.50–0.75. Near
+    /// the crossover the two cost the same, so the values are rounded down
+    /// (docs/speed-and-accuracy.md, "Active bodies").
+    pub fn active_full_from(self) -> f64 {
+        match self {
+            Kernel::Avx512Fast => 0.65,
+            Kernel::Avx512 => 0.8,
+            Kernel::Avx2 => 0.5,
+            Kernel::Scalar => 0.5,
+        }
+    }
+}
 
 /// Gravitational accelerations of the bodies `active` alone (indices,
 /// ascending and distinct), for a block time step: `acc[i]` is overwritten
 /// for every i in `active`, and every other entry is left as it was. No
 /// potential.
 ///
-/// Below [`ACTIVE_FULL_FROM`] of the bodies, each active body's row against
+/// Below the kernel's crossover fraction of the bodies
+/// ([`Kernel::active_full_from`]), each active body's row against
 /// every other body ([`super::gravity_active`]: k (N − 1) pair evaluations,
 /// by the scratch's kernel, agreeing with the full evaluation's to
 /// round-off), in [`BLOCKS`] parallel blocks of rows from as many pair

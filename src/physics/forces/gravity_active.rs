@@ -12,10 +12,13 @@
 //!
 //! The kernels, by [`Kernel`]:
 //! - `scalar`: the portable reference (exact `1/sqrt`);
-//! - `avx2`, and `avx512`: four sources a 256-bit vector with the AVX2
-//!   kernel's 1/r ([`super::gravity_avx2`]'s estimate and refinement). The
-//!   `avx512` kernel runs these rows too, so its active rows are those of an
-//!   AVX2 machine, bit for bit, as its full evaluation is;
+//! - `avx2`: four sources a 256-bit vector with the AVX2 kernel's 1/r
+//!   ([`super::gravity_avx2`]'s estimate and refinement), the sources before
+//!   i and those after it as two segments, each one's last few one at a time;
+//! - `avx512`: the same rows eight sources a 512-bit vector, each block's
+//!   halves added in the AVX2 row's order (as [`super::gravity_avx512`]
+//!   does), so its active rows are an AVX2 machine's, bit for bit (tested),
+//!   as its full evaluation is;
 //! - `avx512-fast`: eight sources a 512-bit vector with
 //!   [`super::gravity_avx512_fast`]'s 1/r (`vrsqrt14pd` and two steps), the
 //!   self-pair and the row's tail masked off.
@@ -38,6 +41,10 @@ pub(super) fn rows(kernel: Kernel, src: Sources, active: &[u32], out: &mut [DVec
         Kernel::Avx512Fast if super::gravity_avx512_fast::available() => {
             // SAFETY: the CPU supports avx512f and fma (checked above).
             return unsafe { x86::rows_avx512(src, active, out) };
+        }
+        Kernel::Avx512 if super::gravity_avx512::available() => {
+            // SAFETY: the CPU supports avx512f, avx2 and fma (checked above).
+            return unsafe { x86::rows_avx512_as_avx2(src, active, out) };
         }
         Kernel::Avx2 | Kernel::Avx512 if super::gravity_avx2::available() => {
             // SAFETY: the CPU supports avx2 and fma (checked above).
@@ -75,6 +82,7 @@ mod x86 {
 
     use super::Sources;
     use crate::physics::forces::gravity_avx2::x86 as avx2;
+    use crate::physics::forces::gravity_avx512::x86 as avx512;
     use crate::physics::forces::gravity_avx512_fast::x86 as fast;
 
     /// The AVX2 rows.
@@ -96,37 +104,113 @@ mod x86 {
     #[inline]
     #[target_feature(enable = "avx2,fma")]
     fn row_avx2(src: &Sources, i: usize) -> DVec3 {
-        let n = src.x.len();
-        let bi = (
-            _mm256_set1_pd(src.x[i]),
-            _mm256_set1_pd(src.y[i]),
-            _mm256_set1_pd(src.z[i]),
-        );
-        let eps2 = _mm256_set1_pd(src.eps2);
+        let (bi, eps2) = splat4(src, i);
         let mut acc = [_mm256_setzero_pd(); 3];
         let mut rest = DVec3::ZERO;
-        for (start, end) in [(0, i), (i + 1, n)] {
+        for (start, end) in [(0, i), (i + 1, src.x.len())] {
             let mut j = start;
             while j + 8 <= end {
                 chunk4(src, j, bi, eps2, &mut acc);
                 chunk4(src, j + 4, bi, eps2, &mut acc);
                 j += 8;
             }
-            if j + 4 <= end {
-                chunk4(src, j, bi, eps2, &mut acc);
-                j += 4;
-            }
-            for j in j..end {
-                let (dx, dy, dz) = (
-                    src.x[j] - src.x[i],
-                    src.y[j] - src.y[i],
-                    src.z[j] - src.z[i],
+            finish_segment(src, i, j, end, (bi, eps2), &mut acc, &mut rest);
+        }
+        DVec3::new(avx2::hsum(acc[0]), avx2::hsum(acc[1]), avx2::hsum(acc[2])) + rest
+    }
+
+    /// Body i's position and ε², four lanes each.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn splat4(src: &Sources, i: usize) -> ((__m256d, __m256d, __m256d), __m256d) {
+        (
+            (
+                _mm256_set1_pd(src.x[i]),
+                _mm256_set1_pd(src.y[i]),
+                _mm256_set1_pd(src.z[i]),
+            ),
+            _mm256_set1_pd(src.eps2),
+        )
+    }
+
+    /// A segment's sources from j (fewer than eight left) to `end`: one
+    /// chunk of four if there are four, then one at a time into `rest`.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn finish_segment(
+        src: &Sources,
+        i: usize,
+        mut j: usize,
+        end: usize,
+        (bi, eps2): ((__m256d, __m256d, __m256d), __m256d),
+        acc: &mut [__m256d; 3],
+        rest: &mut DVec3,
+    ) {
+        if j + 4 <= end {
+            chunk4(src, j, bi, eps2, acc);
+            j += 4;
+        }
+        for j in j..end {
+            let (dx, dy, dz) = (
+                src.x[j] - src.x[i],
+                src.y[j] - src.y[i],
+                src.z[j] - src.z[i],
+            );
+            let r2 = dz.mul_add(dz, dy.mul_add(dy, dx.mul_add(dx, src.eps2)));
+            let inv_r = 1.0 / r2.sqrt();
+            let f = src.m[j] * (inv_r * inv_r * inv_r);
+            *rest += DVec3::new(f * dx, f * dy, f * dz);
+        }
+    }
+
+    /// The `avx512` kernel's rows: [`row_avx2`]'s arithmetic eight sources
+    /// a vector, each block's two halves added to the four-lane sums in the
+    /// AVX2 row's order (`add_halves`, as the full `avx512` kernel), so the
+    /// bits are the AVX2 rows'.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F, AVX2 and FMA.
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) unsafe fn rows_avx512_as_avx2(src: Sources, active: &[u32], out: &mut [DVec3]) {
+        let n = src.x.len();
+        assert!(src.y.len() == n && src.z.len() == n && src.m.len() == n);
+        for (o, &i) in out.iter_mut().zip(active) {
+            *o = row_avx512_as_avx2(&src, i as usize);
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn row_avx512_as_avx2(src: &Sources, i: usize) -> DVec3 {
+        let (xi, yi, zi) = (
+            _mm512_set1_pd(src.x[i]),
+            _mm512_set1_pd(src.y[i]),
+            _mm512_set1_pd(src.z[i]),
+        );
+        let eps2 = _mm512_set1_pd(src.eps2);
+        let four = splat4(src, i);
+        let mut acc = [_mm256_setzero_pd(); 3];
+        let mut rest = DVec3::ZERO;
+        for (start, end) in [(0, i), (i + 1, src.x.len())] {
+            let mut j = start;
+            while j + 8 <= end {
+                let dx = _mm512_sub_pd(avx512::load8(src.x, j), xi);
+                let dy = _mm512_sub_pd(avx512::load8(src.y, j), yi);
+                let dz = _mm512_sub_pd(avx512::load8(src.z, j), zi);
+                let r2 = _mm512_fmadd_pd(
+                    dz,
+                    dz,
+                    _mm512_fmadd_pd(dy, dy, _mm512_fmadd_pd(dx, dx, eps2)),
                 );
-                let r2 = dz.mul_add(dz, dy.mul_add(dy, dx.mul_add(dx, src.eps2)));
-                let inv_r = 1.0 / r2.sqrt();
-                let f = src.m[j] * (inv_r * inv_r * inv_r);
-                rest += DVec3::new(f * dx, f * dy, f * dz);
+                let inv_r = avx512::rsqrt8(r2);
+                let inv_r3 = _mm512_mul_pd(_mm512_mul_pd(inv_r, inv_r), inv_r);
+                let f = _mm512_mul_pd(avx512::load8(src.m, j), inv_r3);
+                acc[0] = avx512::add_halves(acc[0], f, dx);
+                acc[1] = avx512::add_halves(acc[1], f, dy);
+                acc[2] = avx512::add_halves(acc[2], f, dz);
+                j += 8;
             }
+            finish_segment(src, i, j, end, four, &mut acc, &mut rest);
         }
         DVec3::new(avx2::hsum(acc[0]), avx2::hsum(acc[1]), avx2::hsum(acc[2])) + rest
     }

@@ -48,7 +48,7 @@ pub fn rows(src: Sources, range: std::ops::Range<usize>, out: &mut Sinks) -> f64
 }
 
 #[cfg(target_arch = "x86_64")]
-mod x86 {
+pub(super) mod x86 {
     use std::arch::x86_64::*;
 
     use super::{Sinks, Sources};
@@ -151,7 +151,7 @@ mod x86 {
     /// AVX2 kernel's chunk j … j + 3 before j + 4 … j + 7.
     #[inline]
     #[target_feature(enable = "avx512f,avx2,fma")]
-    fn add_halves(acc: __m256d, f: __m512d, d: __m512d) -> __m256d {
+    pub(in crate::physics::forces) fn add_halves(acc: __m256d, f: __m512d, d: __m512d) -> __m256d {
         let lo = _mm256_fmadd_pd(_mm512_castpd512_pd256(f), _mm512_castpd512_pd256(d), acc);
         _mm256_fmadd_pd(
             _mm512_extractf64x4_pd::<1>(f),
@@ -163,7 +163,7 @@ mod x86 {
     /// Lanes j … j + 7 of `s` (a typed copy, as the AVX2 kernel's `load4`).
     #[inline]
     #[target_feature(enable = "avx512f")]
-    fn load8(s: &[f64], j: usize) -> __m512d {
+    pub(in crate::physics::forces) fn load8(s: &[f64], j: usize) -> __m512d {
         let lanes: [f64; 8] = *<&[f64; 8]>::try_from(&s[j..j + 8]).expect("eight lanes");
         // SAFETY: [f64; 8] and __m512d have the same size and any bits are valid.
         unsafe { std::mem::transmute::<[f64; 8], __m512d>(lanes) }
@@ -228,7 +228,7 @@ mod x86 {
     /// 1/√r², eight lanes: the AVX2 kernel's steps, lane for lane.
     #[inline]
     #[target_feature(enable = "avx512f,avx2,fma")]
-    fn rsqrt8(r2: __m512d) -> __m512d {
+    pub(in crate::physics::forces) fn rsqrt8(r2: __m512d) -> __m512d {
         let r2s = _mm512_cvtpd_ps(r2);
         let y0 = _mm256_rsqrt_ps(r2s);
         let half_r2 = _mm256_mul_ps(r2s, _mm256_set1_ps(0.5));

@@ -2,7 +2,7 @@
 //! pairs, the neighbour rule, and the pressure and viscosity between neighbours.
 
 pub mod gravity;
-mod gravity_active;
+pub mod gravity_active;
 pub mod gravity_avx2;
 pub mod gravity_avx512;
 pub mod gravity_avx512_fast;
