@@ -154,3 +154,51 @@ fn bench_neighbours_times_both_searches_and_names_the_one_runs_use() {
             "--n = 1 is not accepted: 2 to 100000",
         ));
 }
+
+#[test]
+fn bench_active_gravity_times_every_fraction_and_refuses_a_fraction_outside_0_1() {
+    let out = larson()
+        .args([
+            "bench",
+            "active-gravity",
+            "--n",
+            "200",
+            "--fractions",
+            "0.1,1",
+            "--secs",
+            "0.01",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2, "{v}");
+    assert_eq!(rows[0]["active"], 20);
+    assert_eq!(rows[1]["active"], 200);
+    for r in rows {
+        for k in [
+            "full_direct_ms",
+            "active_rows_ms",
+            "accelerations_of_ms",
+            "full_tree_ms",
+            "tree_of_ms",
+        ] {
+            assert!(r[k].as_f64().unwrap() > 0.0, "{k} in {r}");
+        }
+    }
+    assert!(
+        v["crossovers"][0]["fraction"].as_f64().unwrap() > 0.0,
+        "{v}"
+    );
+    larson()
+        .args(["bench", "active-gravity", "--fractions", "0"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("--fractions 0 is not accepted"));
+}

@@ -271,14 +271,14 @@ impl Kernel {
     /// kernel's time over that of all N rows, the fastest of interleaved
     /// calls: the rows' cost is linear in k, so this is where the two meet),
     /// on the 2-core development machine (AMD EPYC, Zen 4, shared): at
-    /// N = 1500 and 15 000, `avx512-fast` 0.67–0.70, `avx512` 0.79–0.84 (its
+    /// N = 1500 and 15 000, over three or four runs each, `avx512-fast` 0.55–0.70, `avx512` 0.79–0.84 (its
     /// full loop is the slower of the two AVX-512 loops, its rows nearly as
     /// fast as `avx512-fast`'s), `avx2` 0.52–0.57, `scalar` 0.50–0.75. Near
     /// the crossover the two cost the same, so the values are rounded down
     /// (docs/speed-and-accuracy.md, "Active bodies").
     pub fn active_full_from(self) -> f64 {
         match self {
-            Kernel::Avx512Fast => 0.65,
+            Kernel::Avx512Fast => 0.6,
             Kernel::Avx512 => 0.8,
             Kernel::Avx2 => 0.5,
             Kernel::Scalar => 0.5,
