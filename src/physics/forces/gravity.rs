@@ -20,6 +20,9 @@
 //!   buffers and the buffers are added in block order. The cut depends only on
 //!   N, never on the thread count, so results are bitwise identical for any
 //!   `RAYON_NUM_THREADS`.
+//! - for a block time step, [`accelerations_of`]: the active bodies' rows
+//!   alone, one-sided ([`super::gravity_active`]), or the full evaluation
+//!   from the active fraction where that is faster.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -189,6 +192,12 @@ pub struct GravityScratch {
     blocks: Vec<Sinks>,
     kernel: Kernel,
     parallel_min_n: usize,
+    /// [`accelerations_of`]'s rows, one per active body.
+    active_rows: Vec<DVec3>,
+    /// [`accelerations_of`]'s full evaluation above the crossover.
+    full: Vec<DVec3>,
+    /// The active fraction from which [`accelerations_of`] runs the full kernel.
+    active_full_from: f64,
 }
 
 impl Default for GravityScratch {
@@ -202,6 +211,11 @@ impl GravityScratch {
     /// A given kernel (it falls back to scalar if the CPU lacks it) and
     /// threshold for the parallel blocks (`usize::MAX`: never).
     pub fn new(kernel: Kernel, parallel_min_n: usize) -> Self {
+        let kernel = if kernel.available() {
+            kernel
+        } else {
+            Kernel::Scalar
+        };
         GravityScratch {
             x: Aligned::default(),
             y: Aligned::default(),
@@ -209,13 +223,19 @@ impl GravityScratch {
             m: Aligned::default(),
             sinks: Sinks::default(),
             blocks: Vec::new(),
-            kernel: if kernel.available() {
-                kernel
-            } else {
-                Kernel::Scalar
-            },
+            kernel,
             parallel_min_n,
+            active_rows: Vec::new(),
+            full: Vec::new(),
+            active_full_from: kernel.active_full_from(),
         }
+    }
+
+    /// The active fraction from which [`accelerations_of`] evaluates every
+    /// body with the symmetric kernel and copies the active ones (default
+    /// [`Kernel::active_full_from`]; `f64::INFINITY`: never, `0.0`: always).
+    pub fn set_active_full_from(&mut self, fraction: f64) {
+        self.active_full_from = fraction;
     }
 
     /// The kernel in use.
@@ -241,6 +261,106 @@ pub fn forces(bodies: &Bodies, softening: f64, scratch: &mut GravityScratch, acc
     evaluate(bodies, softening, scratch, acc, false);
 }
 
+impl Kernel {
+    /// Active fraction (active bodies / N) from which [`accelerations_of`]
+    /// evaluates every body with the symmetric kernel (N(N − 1)/2 pairs,
+    /// each updating both ends) and copies the active rows, rather than
+    /// running one-sided rows for the active bodies alone (k (N − 1) pairs
+    /// of less work each). Measured by `larson bench active-gravity --n
+    /// 1500,15000 --fractions 1 --kernel K`, its "crossover" lines (the full
+    /// kernel's time over that of all N rows, the fastest of interleaved
+    /// calls: the rows' cost is linear in k, so this is where the two meet),
+    /// on the 2-core development machine (AMD EPYC, Zen 4, shared): at
+    /// N = 1500 and 15 000, over three or four runs each, `avx512-fast` 0.55–0.70, `avx512` 0.79–0.84 (its
+    /// full loop is the slower of the two AVX-512 loops, its rows nearly as
+    /// fast as `avx512-fast`'s), `avx2` 0.52–0.57, `scalar` 0.50–0.75. Near
+    /// the crossover the two cost the same, so the values are rounded down
+    /// (docs/speed-and-accuracy.md, "Active bodies").
+    pub fn active_full_from(self) -> f64 {
+        match self {
+            Kernel::Avx512Fast => 0.6,
+            Kernel::Avx512 => 0.8,
+            Kernel::Avx2 => 0.5,
+            Kernel::Scalar => 0.5,
+        }
+    }
+}
+
+/// Gravitational accelerations of the bodies `active` alone (indices,
+/// ascending and distinct), for a block time step: `acc[i]` is overwritten
+/// for every i in `active`, and every other entry is left as it was. No
+/// potential.
+///
+/// Below the kernel's crossover fraction of the bodies
+/// ([`Kernel::active_full_from`]), each active body's row against
+/// every other body ([`super::gravity_active`]: k (N − 1) pair evaluations,
+/// by the scratch's kernel, agreeing with the full evaluation's to
+/// round-off), in [`BLOCKS`] parallel blocks of rows from as many pair
+/// evaluations as the full kernel's threshold ([`PARALLEL_MIN_N`]) holds;
+/// each row is summed alone, so the bits depend on neither the thread count
+/// nor the cut. From that fraction on, [`forces`] for all bodies, and the
+/// active ones copied: their bits are then the full evaluation's.
+pub fn accelerations_of(
+    bodies: &Bodies,
+    softening: f64,
+    active: &[u32],
+    scratch: &mut GravityScratch,
+    acc: &mut [DVec3],
+) {
+    let n = bodies.len();
+    let Some(&last) = active.last() else {
+        return;
+    };
+    assert!(
+        (last as usize) < n && acc.len() >= n,
+        "active body {last} of {n} (acc holds {})",
+        acc.len()
+    );
+    debug_assert!(
+        active.windows(2).all(|w| w[0] < w[1]),
+        "ascending, distinct"
+    );
+    if active.len() as f64 >= scratch.active_full_from * n as f64 {
+        let mut full = std::mem::take(&mut scratch.full);
+        full.clear();
+        full.resize(n, DVec3::ZERO);
+        evaluate(bodies, softening, scratch, &mut full, false);
+        for &i in active {
+            acc[i as usize] = full[i as usize];
+        }
+        scratch.full = full;
+        return;
+    }
+    let kernel = load(bodies, softening, scratch);
+    let s = scratch;
+    let src = Sources {
+        x: &s.x,
+        y: &s.y,
+        z: &s.z,
+        m: &s.m,
+        eps2: softening * softening,
+    };
+    let out = &mut s.active_rows;
+    out.clear();
+    out.resize(active.len(), DVec3::ZERO);
+    let pmin = s.parallel_min_n;
+    let parallel_pairs = pmin.saturating_mul(pmin.saturating_sub(1)) / 2;
+    let parallel = active.len() >= 2
+        && active.len() * (n - 1) >= parallel_pairs
+        && rayon::current_num_threads() > 1;
+    if parallel {
+        let size = active.len().div_ceil(BLOCKS);
+        out.par_chunks_mut(size)
+            .zip(active.par_chunks(size))
+            .for_each(|(o, a)| super::gravity_active::rows(kernel, src, a, o));
+    } else {
+        super::gravity_active::rows(kernel, src, active, out);
+    }
+    for (&i, a) in active.iter().zip(out.iter()) {
+        acc[i as usize] = *a;
+    }
+}
+
 fn evaluate(
     bodies: &Bodies,
     softening: f64,
@@ -249,7 +369,32 @@ fn evaluate(
     potential: bool,
 ) -> f64 {
     let n = bodies.len();
+    let kernel = load(bodies, softening, scratch);
     let s = scratch;
+    let src = Sources {
+        x: &s.x,
+        y: &s.y,
+        z: &s.z,
+        m: &s.m,
+        eps2: softening * softening,
+    };
+    s.sinks.reset(n);
+    let w = if n >= s.parallel_min_n {
+        blocked_rows(kernel, potential, src, &mut s.blocks, &mut s.sinks)
+    } else {
+        rows(kernel, potential, src, 0..n, &mut s.sinks)
+    };
+    for (i, a) in acc.iter_mut().enumerate().take(n) {
+        *a = DVec3::new(s.sinks.ax[i], s.sinks.ay[i], s.sinks.az[i]);
+    }
+    w
+}
+
+/// Copies the bodies into the scratch's arrays and returns the kernel to
+/// run: the scratch's, or `scalar` where the vector kernel's 1/r estimate
+/// does not hold for this cloud (checked once per evaluation).
+fn load(bodies: &Bodies, softening: f64, s: &mut GravityScratch) -> Kernel {
+    let n = bodies.len();
     for v in [&mut s.x, &mut s.y, &mut s.z, &mut s.m] {
         v.set_len(n);
     }
@@ -261,37 +406,19 @@ fn evaluate(
         lo = lo.min(*p);
         hi = hi.max(*p);
     }
-    let src = Sources {
-        x: &s.x,
-        y: &s.y,
-        z: &s.z,
-        m: &s.m,
-        eps2: softening * softening,
-    };
-    s.sinks.reset(n);
-    // The vector kernel's 1/r estimate has a range: checked once per evaluation.
     let extents = if n == 0 {
         [0.0; 3]
     } else {
         (hi - lo).to_array()
     };
-    let kernel = match s.kernel {
+    match s.kernel {
         Kernel::Avx2 | Kernel::Avx512
-            if !super::gravity_avx2::extents_in_estimate_range(extents, src.eps2) =>
+            if !super::gravity_avx2::extents_in_estimate_range(extents, softening * softening) =>
         {
             Kernel::Scalar
         }
         k => k,
-    };
-    let w = if n >= s.parallel_min_n {
-        blocked_rows(kernel, potential, src, &mut s.blocks, &mut s.sinks)
-    } else {
-        rows(kernel, potential, src, 0..n, &mut s.sinks)
-    };
-    for (i, a) in acc.iter_mut().enumerate().take(n) {
-        *a = DVec3::new(s.sinks.ax[i], s.sinks.ay[i], s.sinks.az[i]);
     }
-    w
 }
 
 /// Rows `range` of the pair loop (pairs i < j with i in `range`), added into

@@ -79,6 +79,8 @@ pub struct TreeScratch {
     mass: Vec<f64>,
     groups: Vec<u32>,
     phi: Vec<f64>,
+    /// Whether each body is active ([`accelerations_of`]).
+    active: Vec<bool>,
 }
 
 impl TreeScratch {
@@ -249,6 +251,49 @@ impl TreeScratch {
             }
         }
         list.pad();
+    }
+}
+
+impl TreeScratch {
+    /// The built tree's group walks: each group holding a body for which
+    /// `wanted` holds walks the tree once, and each such body sums the
+    /// group's list (acceleration and potential φ), in parallel over the
+    /// groups. A body's sum depends on its group's list alone, not on which
+    /// other bodies are wanted or on the thread count.
+    fn walk(
+        &mut self,
+        path: TreePath,
+        softening: f64,
+        wanted: impl Fn(u32) -> bool + Sync,
+    ) -> Vec<Vec<(u32, DVec3, f64)>> {
+        let mut groups = std::mem::take(&mut self.groups);
+        self.groups(&mut groups);
+        let eps2 = softening * softening;
+        let tree = &*self;
+        let members = |g: u32| {
+            let cell = &tree.cells[g as usize];
+            &tree.order[cell.first as usize..(cell.first + cell.count) as usize]
+        };
+        groups.retain(|&g| members(g).iter().any(|&i| wanted(i)));
+        let per_group = groups
+            .par_iter()
+            .map_init(
+                || (Vec::new(), List::default()),
+                |(stack, list), &g| {
+                    tree.interactions(&tree.cells[g as usize], stack, list);
+                    members(g)
+                        .iter()
+                        .filter(|&&i| wanted(i))
+                        .map(|&i| {
+                            let (a, phi) = path.sum(tree.pos[i as usize], i, eps2, list);
+                            (i, a, phi)
+                        })
+                        .collect()
+                },
+            )
+            .collect();
+        self.groups = groups;
+        per_group
     }
 }
 
@@ -435,29 +480,7 @@ pub(crate) fn accelerations_by(
         TreePath::Scalar
     };
     scratch.build(bodies, theta);
-    let mut groups = std::mem::take(&mut scratch.groups);
-    scratch.groups(&mut groups);
-    let eps2 = softening * softening;
-    let tree = &*scratch;
-    // Groups in parallel, each body from its group's list: a body's force
-    // does not depend on the thread count.
-    let per_group: Vec<Vec<(u32, DVec3, f64)>> = groups
-        .par_iter()
-        .map_init(
-            || (Vec::new(), List::default()),
-            |(stack, list), &g| {
-                let cell = &tree.cells[g as usize];
-                tree.interactions(cell, stack, list);
-                tree.order[cell.first as usize..(cell.first + cell.count) as usize]
-                    .iter()
-                    .map(|&i| {
-                        let (a, phi) = path.sum(tree.pos[i as usize], i, eps2, list);
-                        (i, a, phi)
-                    })
-                    .collect()
-            },
-        )
-        .collect();
+    let per_group = scratch.walk(path, softening, |_| true);
     let mut phi = std::mem::take(&mut scratch.phi);
     phi.clear();
     phi.resize(bodies.len(), 0.0);
@@ -467,8 +490,77 @@ pub(crate) fn accelerations_by(
     }
     let w = phi.iter().zip(&bodies.mass).map(|(p, m)| 0.5 * m * p).sum();
     scratch.phi = phi;
-    scratch.groups = groups;
     w
+}
+
+/// Gravitational accelerations of the bodies `active` alone (indices,
+/// ascending and distinct), by the tree at opening angle `theta`, for a
+/// block time step: `acc[i]` is overwritten for every i in `active`, and
+/// every other entry is left as it was. No potential.
+///
+/// The tree is built from all the bodies, as for [`accelerations`]; only
+/// the groups holding an active body walk it, and only their active bodies
+/// sum the group's list. A body's sum depends on its group's list alone, so
+/// each active body gets the bits [`accelerations`] gives it.
+pub fn accelerations_of(
+    bodies: &Bodies,
+    softening: f64,
+    theta: f64,
+    active: &[u32],
+    scratch: &mut TreeScratch,
+    acc: &mut [DVec3],
+) {
+    accelerations_of_by(
+        TreePath::detect(),
+        bodies,
+        softening,
+        theta,
+        active,
+        scratch,
+        acc,
+    );
+}
+
+/// [`accelerations_of`] by the given path (as [`accelerations_by`]).
+fn accelerations_of_by(
+    path: TreePath,
+    bodies: &Bodies,
+    softening: f64,
+    theta: f64,
+    active: &[u32],
+    scratch: &mut TreeScratch,
+    acc: &mut [DVec3],
+) {
+    let n = bodies.len();
+    let Some(&last) = active.last() else {
+        return;
+    };
+    assert!(
+        (last as usize) < n && acc.len() >= n,
+        "active body {last} of {n} (acc holds {})",
+        acc.len()
+    );
+    debug_assert!(
+        active.windows(2).all(|w| w[0] < w[1]),
+        "ascending, distinct"
+    );
+    let path = if path.available() {
+        path
+    } else {
+        TreePath::Scalar
+    };
+    let mut is_active = std::mem::take(&mut scratch.active);
+    is_active.clear();
+    is_active.resize(n, false);
+    for &i in active {
+        is_active[i as usize] = true;
+    }
+    scratch.build(bodies, theta);
+    let per_group = scratch.walk(path, softening, |i| is_active[i as usize]);
+    for (i, a, _) in per_group.into_iter().flatten() {
+        acc[i as usize] = a;
+    }
+    scratch.active = is_active;
 }
 
 #[cfg(test)]
@@ -586,5 +678,84 @@ mod tests {
             assert!((*t - *d).length() < 1e-12 * d.length(), "{t} vs {d}");
         }
         assert!(((w - wd) / wd).abs() < 1e-12, "{w} vs {wd}");
+    }
+
+    /// `k` of `n` bodies spread over the indices, ascending.
+    fn spread(n: usize, k: usize) -> Vec<u32> {
+        (0..k).map(|t| (t * n / k) as u32).collect()
+    }
+
+    fn bits(a: DVec3) -> [u64; 3] {
+        a.to_array().map(f64::to_bits)
+    }
+
+    #[test]
+    fn active_bodies_get_the_full_trees_bits_and_the_rest_are_left() {
+        let b = clumped(3000);
+        let n = b.len();
+        let sets = [
+            vec![0],
+            vec![n as u32 - 1],
+            spread(n, n / 10),
+            spread(n, n * 6 / 10),
+            spread(n, n),
+        ];
+        for path in [TreePath::Scalar, TreePath::Avx2, TreePath::Avx512] {
+            if !path.available() {
+                continue;
+            }
+            let mut scratch = TreeScratch::default();
+            let mut full = vec![DVec3::ZERO; n];
+            accelerations_by(path, &b, 1e-3, 0.5, &mut scratch, &mut full);
+            for active in &sets {
+                let mut acc = vec![DVec3::NAN; n];
+                accelerations_of_by(path, &b, 1e-3, 0.5, active, &mut scratch, &mut acc);
+                for (i, a) in acc.iter().enumerate() {
+                    if active.binary_search(&(i as u32)).is_ok() {
+                        assert_eq!(bits(*a), bits(full[i]), "{path:?}: body {i}");
+                    } else {
+                        assert!(a.is_nan(), "{path:?}: inactive body {i} written: {a}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_empty_active_set_changes_nothing() {
+        let b = clumped(500);
+        let mut acc = vec![DVec3::NAN; b.len()];
+        accelerations_of(&b, 1e-3, 0.5, &[], &mut TreeScratch::default(), &mut acc);
+        assert!(acc
+            .iter()
+            .all(|a| a.x.is_nan() && a.y.is_nan() && a.z.is_nan()));
+    }
+
+    #[test]
+    fn active_bodies_get_the_same_bits_on_one_and_two_threads() {
+        let b = clumped(4000);
+        let active = spread(b.len(), 700);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            pool.install(|| {
+                let mut acc = vec![DVec3::ZERO; b.len()];
+                accelerations_of(
+                    &b,
+                    1e-3,
+                    0.5,
+                    &active,
+                    &mut TreeScratch::default(),
+                    &mut acc,
+                );
+                acc
+            })
+        };
+        let (one, two) = (run(1), run(2));
+        for &i in &active {
+            assert_eq!(bits(one[i as usize]), bits(two[i as usize]), "body {i}");
+        }
     }
 }
