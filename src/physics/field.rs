@@ -252,6 +252,7 @@ impl ForceField {
     /// [`ForceField::evaluate_active`] (the same pairs and forces).
     pub(crate) fn keep_choices(&mut self) {
         self.blocks.on = true;
+        self.gravity_scratch.set_rows_in_parallel(false);
     }
 
     /// Finds every body's neighbour choices at these positions if the field
@@ -260,8 +261,8 @@ impl ForceField {
     /// state made, so a resumed run continues as the run did.
     pub(crate) fn ensure_choices(&mut self, bodies: &Bodies) {
         let k = self.constants.neighbours;
-        let tree = bodies.len() >= neighbours::tree_min_n(k)
-            && bodies.pos.iter().all(|p| p.is_finite());
+        let tree =
+            bodies.len() >= neighbours::tree_min_n(k) && bodies.pos.iter().all(|p| p.is_finite());
         if !self.blocks.on || !tree || self.blocks.choices.fit(bodies.len(), k) {
             return;
         }
@@ -497,7 +498,10 @@ impl PairOutputs<'_> {
         let tree = bodies.len() >= neighbours::tree_min_n(c.neighbours)
             && bodies.pos.iter().all(|p| p.is_finite());
         match self.choices.as_deref_mut() {
-            // The same pairs as the search below makes, through the choices.
+            // The same pairs as the search below makes, through the choices
+            // (below the tree's N every body is searched at every substep:
+            // the vectorised brute force of all pairs is then faster than a
+            // search of some bodies).
             Some(choices) if tree => neighbours::tree_pairs_of(
                 bodies,
                 c.neighbours,

@@ -252,7 +252,11 @@ pub(crate) fn summarize(
         steps: sim.step_count(),
         wall_secs,
         stage_secs: sim.timers(),
-        blocks: sim.params().time_steps.is_block().then(|| sim.block_counts()),
+        blocks: sim
+            .params()
+            .time_steps
+            .is_block()
+            .then(|| sim.block_counts()),
         params: sim.params().clone(),
         calibration: *sim.calibration(),
     }

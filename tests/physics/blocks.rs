@@ -84,7 +84,13 @@ mod schemes {
         let mut b = Bodies::default();
         let v_pair = (0.8f64 / 0.3).sqrt() * 0.5;
         b.push(0, 0.4, DVec3::ZERO, DVec3::new(0.0, -v_pair, 0.0), 1);
-        b.push(1, 0.4, DVec3::new(0.3, 0.0, 0.0), DVec3::new(0.0, v_pair, 0.0), 1);
+        b.push(
+            1,
+            0.4,
+            DVec3::new(0.3, 0.0, 0.0),
+            DVec3::new(0.0, v_pair, 0.0),
+            1,
+        );
         let (m, a): (f64, f64) = (0.1, 0.02);
         let v_orb = (2.0 * m / a).sqrt() * 0.5;
         let centre = DVec3::new(-1.0, -0.05, 0.0);

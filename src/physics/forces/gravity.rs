@@ -192,6 +192,8 @@ pub struct GravityScratch {
     blocks: Vec<Sinks>,
     kernel: Kernel,
     parallel_min_n: usize,
+    /// Whether [`accelerations_of`]'s one-sided rows may run in parallel.
+    rows_in_parallel: bool,
     /// [`accelerations_of`]'s rows, one per active body.
     active_rows: Vec<DVec3>,
     /// [`accelerations_of`]'s full evaluation above the crossover.
@@ -225,6 +227,7 @@ impl GravityScratch {
             blocks: Vec::new(),
             kernel,
             parallel_min_n,
+            rows_in_parallel: true,
             active_rows: Vec::new(),
             full: Vec::new(),
             active_full_from: kernel.active_full_from(),
@@ -236,6 +239,16 @@ impl GravityScratch {
     /// [`Kernel::active_full_from`]; `f64::INFINITY`: never, `0.0`: always).
     pub fn set_active_full_from(&mut self, fraction: f64) {
         self.active_full_from = fraction;
+    }
+
+    /// Lets [`accelerations_of`]'s one-sided rows run in parallel blocks,
+    /// or not (the same bits either way). Block steps turn it off: their
+    /// rows run on one core beside the neighbour search on the other, and
+    /// handing a short evaluation on to the thread pool from there cost
+    /// more than the rows (`larson bench run --time-steps block`, the
+    /// gravity stage, docs/time-steps.md).
+    pub(crate) fn set_rows_in_parallel(&mut self, on: bool) {
+        self.rows_in_parallel = on;
     }
 
     /// The kernel in use.
@@ -345,7 +358,8 @@ pub fn accelerations_of(
     out.resize(active.len(), DVec3::ZERO);
     let pmin = s.parallel_min_n;
     let parallel_pairs = pmin.saturating_mul(pmin.saturating_sub(1)) / 2;
-    let parallel = active.len() >= 2
+    let parallel = s.rows_in_parallel
+        && active.len() >= 2
         && active.len() * (n - 1) >= parallel_pairs
         && rayon::current_num_threads() > 1;
     if parallel {

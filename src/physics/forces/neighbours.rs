@@ -308,10 +308,15 @@ pub(crate) fn tree_pairs_of(
         nearest.resize(n, f64::INFINITY);
     }
     let pos = &bodies.pos;
+    // Few bodies to search: each against every body, with no tree to
+    // build (the same lists: the same (distance², index) order).
+    let by_rows = matches!(only, Some(o) if partial && o.len() * n <= ROWS_MAX_WORK);
     let order = &mut scratch.order;
-    order.clear();
-    order.extend(0..n as u32);
-    build(pos, order, 0);
+    if !by_rows {
+        order.clear();
+        order.extend(0..n as u32);
+        build(pos, order, 0);
+    }
     let Choices {
         of,
         reach,
@@ -340,15 +345,27 @@ pub(crate) fn tree_pairs_of(
                     add(j as u32, flag);
                 }
             }
-            subtree_reach.clear();
-            subtree_reach.resize(n, 0.0);
-            max_reach(order, 0, reach, subtree_reach);
-            let mut found = Vec::new();
-            for &i in only {
-                found.clear();
-                within_reach(pos, order, 0, 0, i, reach, subtree_reach, &mut found);
-                for &j in &found {
-                    add(j, flag);
+            if by_rows {
+                for (j, (p, &r)) in pos.iter().zip(reach.iter()).enumerate() {
+                    let r2 = r * r;
+                    let reached = only
+                        .iter()
+                        .any(|&i| i as usize != j && pos[i as usize].distance_squared(*p) <= r2);
+                    if reached {
+                        add(j as u32, flag);
+                    }
+                }
+            } else {
+                subtree_reach.clear();
+                subtree_reach.resize(n, 0.0);
+                max_reach(order, 0, reach, subtree_reach);
+                let mut found = Vec::new();
+                for &i in only {
+                    found.clear();
+                    within_reach(pos, order, 0, 0, i, reach, subtree_reach, &mut found);
+                    for &j in &found {
+                        add(j, flag);
+                    }
                 }
             }
             refresh.extend_from_slice(only);
@@ -359,7 +376,13 @@ pub(crate) fn tree_pairs_of(
     let best = &mut scratch.best;
     for &i in refresh.iter() {
         best.clear();
-        search(pos, order, 0, i, k, best);
+        if by_rows {
+            for j in 0..n as u32 {
+                offer(pos, i, j, k, best);
+            }
+        } else {
+            search(pos, order, 0, i, k, best);
+        }
         nearest[i as usize] = best[0].0.sqrt();
         reach[i as usize] = best[k - 1].0.sqrt();
         for (c, &(_, j)) in of[i as usize * k..].iter_mut().zip(best.iter()) {
@@ -374,6 +397,10 @@ pub(crate) fn tree_pairs_of(
     }
     finish(pairs, unique);
 }
+
+/// The most distance evaluations (bodies to search × bodies) for which a
+/// search of some bodies scans every body instead of building the tree.
+const ROWS_MAX_WORK: usize = 1 << 20;
 
 /// The largest `reach` of the subtree `idx` (at `offset` in the tree's
 /// order), stored for each internal subtree at its median's position.
@@ -681,7 +708,16 @@ mod tests {
                 let d = near[i as usize];
                 b.pos[i as usize] += glam::DVec3::new(d, -0.7 * d, 0.4 * d);
             }
-            tree_pairs_of(&b, k, unique, Some(&active), &mut c, &mut s, &mut pairs, &mut near);
+            tree_pairs_of(
+                &b,
+                k,
+                unique,
+                Some(&active),
+                &mut c,
+                &mut s,
+                &mut pairs,
+                &mut near,
+            );
             let (mut full, mut full_near) = (Vec::new(), Vec::new());
             tree_search(&b, k, unique, &mut s, &mut full, &mut full_near);
             assert_eq!(
