@@ -716,18 +716,24 @@ pub struct RunArgs {
     /// Abort when |energy-budget residual| exceeds this (relative to |E0|).
     #[arg(long, value_name = "X")]
     pub max_energy_error: Option<f64>,
-    /// Record every step to FILE: .rrd (Rerun) or .mcap (MCAP). May be given twice.
+    /// Record the run to FILE: .rrd (Rerun) or .mcap (MCAP), at the cadence of --log-every. May be given twice.
     #[arg(long, value_name = "FILE")]
     pub out: Vec<PathBuf>,
     /// Also stream every recorded step to a running Rerun viewer (`rerun`), live [default URL: rerun+http://127.0.0.1:9876/proxy].
     #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = larson::record::rerun::DEFAULT_VIEWER)]
     pub connect: Option<String>,
-    /// Record every K-th step (and always the first, the last and every step with events).
-    #[arg(long, value_name = "K", default_value_t = 1)]
-    pub log_every: u64,
+    /// Record every K-th step (and always the first, the last and every step with events)
+    /// [default: every step while that stays within about 1 GB a file (N = 150), from there a
+    /// --log-dt chosen by N and --t-end to stay within it, said on stderr; --log-every 1: every step].
+    #[arg(long, value_name = "K")]
+    pub log_every: Option<u64>,
     /// Record the first step at or past each multiple of T_FF free-fall times instead of every K-th step (the first, the last and every event step still).
     #[arg(long, value_name = "T_FF", conflicts_with = "log_every")]
     pub log_dt: Option<f64>,
+    /// The size the default cadence (without --log-every or --log-dt) keeps each recording
+    /// within, MB (decimal), events aside [default: 1000].
+    #[arg(long, value_name = "MB", conflicts_with_all = ["log_every", "log_dt"])]
+    pub budget_mb: Option<f64>,
     /// Also record the K steps before and the K after each event step, to step through it.
     #[arg(long, value_name = "K", default_value_t = 0)]
     pub event_window: u64,

@@ -12,7 +12,7 @@ use larson::physics::integrator::StepSize;
 use larson::physics::observer::Observer;
 use larson::physics::run::{self, Cores, Ending, RunOptions, Summary};
 use larson::physics::scenes::Scene;
-use larson::record::{self, RecordOptions, Recording};
+use larson::record::{self, budget, RecordOptions, Recording};
 use larson::{InitialConditions, Params, Simulation};
 
 use crate::cli::RunArgs;
@@ -302,6 +302,7 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     let locked: Vec<(&str, &std::path::Path)> =
         args.out.iter().map(|p| ("--out", p.as_path())).collect();
     let _locks = crate::commands::lock_outputs(&locked)?;
+    let options = chosen_cadence(&args, options, &sim);
     let mut recorders = open_recorders(&args, &plan.label, plan.from.as_ref(), options, &sim)?;
     let mut progress = Progress::new(args.quiet, &plan.params);
     let mut on_step = |s: &Simulation| progress.step(s);
@@ -351,13 +352,19 @@ fn check_outputs(args: &RunArgs) -> anyhow::Result<RecordOptions> {
     }
     crate::commands::distinct_outputs(&outputs, &inputs)?;
     let options = RecordOptions {
-        log_every: args.log_every,
+        log_every: args.log_every.unwrap_or(1),
         log_dt_tff: args.log_dt,
         event_window: args.event_window,
         force_diagnostics: !args.no_force_diagnostics,
         checkpoint_every: args.checkpoint_every,
     };
     options.validate()?;
+    if let Some(mb) = args.budget_mb {
+        anyhow::ensure!(
+            mb > 0.0 && mb.is_finite(),
+            larson::Error::invalid("--budget-mb", mb, "a finite size > 0 (MB)")
+        );
+    }
     if let Some(url) = &args.connect {
         larson::record::rerun::check_viewer_url(url)?;
     }
@@ -378,6 +385,37 @@ fn check_outputs(args: &RunArgs) -> anyhow::Result<RecordOptions> {
         check_writable(flag, path)?;
     }
     Ok(options)
+}
+
+/// The recording's cadence when neither --log-every nor --log-dt is given:
+/// chosen by the bodies and the time left to run for the output that costs
+/// most a body ([`budget::default_cadence`]), said once on stderr unless
+/// --quiet.
+fn chosen_cadence(args: &RunArgs, options: RecordOptions, sim: &Simulation) -> RecordOptions {
+    let recording = !args.out.is_empty() || args.connect.is_some();
+    if args.log_every.is_some() || args.log_dt.is_some() || !recording {
+        return options;
+    }
+    // The viewer stream is a .rrd.
+    let viewer = args.connect.as_ref().map(|_| record::Format::Rrd);
+    let bytes = args
+        .out
+        .iter()
+        .filter_map(|path| record::Format::of("--out", path).ok())
+        .chain(viewer)
+        .map(budget::bytes_per_body_step)
+        .fold(0.0, f64::max);
+    let bodies = sim.bodies().len();
+    let span = sim.params().t_end_tff - sim.time_tff();
+    let budget_bytes = args.budget_mb.map_or(budget::BUDGET_BYTES, |mb| mb * 1e6);
+    let chosen = budget::default_cadence(bodies, span, bytes, budget_bytes);
+    if !args.quiet {
+        note!("{}", chosen.describe(bodies));
+    }
+    RecordOptions {
+        log_dt_tff: chosen.log_dt_tff,
+        ..options
+    }
 }
 
 /// The files, then the viewer (--connect): each continues the tracker of

@@ -4,7 +4,10 @@
 //! - [`names`]: the entity paths / topics both formats share;
 //! - [`style`]: the drawing vocabulary both formats share (colours, radii,
 //!   pair brightness, arrow scaling, labels, the recorded parameter list);
-//! - [`snapshot`]: what a step looks like, independent of any format;
+//! - [`snapshot`]: what a step looks like, independent of any format, and
+//!   which steps are recorded ([`RecordOptions`]);
+//! - [`budget`]: the cadence `larson run` chooses by N to keep a file
+//!   within a size budget;
 //! - [`threaded`]: the writer thread both recorders run on;
 //! - [`rerun`] and [`mcap`]: one folder per format, writer and reader;
 //! - [`recording`]: a recording read back, for `events`, `inspect` and tests;
@@ -12,6 +15,7 @@
 //! - [`create`]: the one place that picks a writer from a file's extension.
 
 mod builder;
+pub mod budget;
 pub mod checkpoint;
 pub mod mcap;
 pub mod names;

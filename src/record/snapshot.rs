@@ -210,7 +210,8 @@ impl RecordedParams {
 /// Options shared by the recorders: what is drawn, and which steps are recorded.
 ///
 /// The cadence: every step by default; every K-th step (`log_every`), or the
-/// first step at or past each multiple of `log_dt_tff` t_ff, for long runs.
+/// first step at or past each multiple of `log_dt_tff` t_ff, for long runs
+/// (`larson run` chooses one by N when given neither: [`super::budget`]).
 /// Whatever the cadence, the first and the last step and every step with an
 /// event are recorded, and with `event_window` = K also the K steps before and
 /// the K steps after each event step, so a fragmentation event can be stepped
