@@ -730,9 +730,9 @@ pub struct RunArgs {
     /// Record the first step at or past each multiple of T_FF free-fall times instead of every K-th step (the first, the last and every event step still).
     #[arg(long, value_name = "T_FF", conflicts_with = "log_every")]
     pub log_dt: Option<f64>,
-    /// The size the default cadence (without --log-every or --log-dt) keeps each recording
-    /// within, MB (decimal), events aside [default: 1000].
-    #[arg(long, value_name = "MB", conflicts_with_all = ["log_every", "log_dt"])]
+    /// The size the default cadence keeps each recording within, MB (decimal), events aside;
+    /// --log-every or --log-dt replace the default, and it with it [default: 1000].
+    #[arg(long, value_name = "MB")]
     pub budget_mb: Option<f64>,
     /// Also record the K steps before and the K after each event step, to step through it.
     #[arg(long, value_name = "K", default_value_t = 0)]

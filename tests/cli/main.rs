@@ -10,6 +10,7 @@ mod child;
 
 mod bench;
 mod branch;
+mod cadence;
 mod figure;
 mod help;
 mod input;
