@@ -180,7 +180,10 @@ mod tests {
         let c = default_cadence(10_000_000, 4.0, 110.0, BUDGET_BYTES);
         assert_eq!(c.log_dt_tff, Some(4.0));
         assert_eq!(c.predicted_bytes, 3.0 * 1.1e9);
-        assert_eq!(default_cadence(150, 0.0, 110.0, BUDGET_BYTES).log_dt_tff, None);
+        assert_eq!(
+            default_cadence(150, 0.0, 110.0, BUDGET_BYTES).log_dt_tff,
+            None
+        );
     }
 
     #[test]

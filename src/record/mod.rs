@@ -14,8 +14,8 @@
 //!   `builder` assembles it from what either reader decodes;
 //! - [`create`]: the one place that picks a writer from a file's extension.
 
-mod builder;
 pub mod budget;
+mod builder;
 pub mod checkpoint;
 pub mod mcap;
 pub mod names;
