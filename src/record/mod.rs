@@ -4,13 +4,17 @@
 //! - [`names`]: the entity paths / topics both formats share;
 //! - [`style`]: the drawing vocabulary both formats share (colours, radii,
 //!   pair brightness, arrow scaling, labels, the recorded parameter list);
-//! - [`snapshot`]: what a step looks like, independent of any format;
+//! - [`snapshot`]: what a step looks like, independent of any format, and
+//!   which steps are recorded ([`RecordOptions`]);
+//! - [`budget`]: the cadence `larson run` chooses by N to keep a file
+//!   within a size budget;
 //! - [`threaded`]: the writer thread both recorders run on;
 //! - [`rerun`] and [`mcap`]: one folder per format, writer and reader;
 //! - [`recording`]: a recording read back, for `events`, `inspect` and tests;
 //!   `builder` assembles it from what either reader decodes;
 //! - [`create`]: the one place that picks a writer from a file's extension.
 
+pub mod budget;
 mod builder;
 pub mod checkpoint;
 pub mod mcap;
