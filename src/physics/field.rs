@@ -107,7 +107,6 @@ struct BlockScratch {
     /// the pairs through them, the same pairs).
     on: bool,
     choices: neighbours::Choices,
-    gravity: Vec<DVec3>,
     pressure: Vec<DVec3>,
     viscosity: Vec<DVec3>,
 }
@@ -146,6 +145,7 @@ impl ForceField {
     }
 
     fn evaluate_with(&mut self, bodies: &Bodies, with_potential: bool) {
+
         let timing = self.time_stages;
         let start = timing.then(Instant::now);
         let n = bodies.len();
@@ -343,7 +343,6 @@ impl ForceField {
         } = self;
         let BlockScratch {
             choices,
-            gravity: g_all,
             pressure: p_all,
             viscosity: v_all,
             ..
@@ -375,20 +374,10 @@ impl ForceField {
             match (c.forces.gravity, c.tree_theta) {
                 (false, _) => {}
                 (true, None) => {
-                    g_all.clear();
-                    g_all.resize(n, DVec3::ZERO);
-                    gravity::forces(bodies, c.softening, gravity_scratch, g_all);
-                    for &i in active {
-                        g_state[i as usize] = g_all[i as usize];
-                    }
+                    gravity::accelerations_of(bodies, c.softening, active, gravity_scratch, g_state)
                 }
                 (true, Some(theta)) => {
-                    g_all.clear();
-                    g_all.resize(n, DVec3::ZERO);
-                    tree::accelerations(bodies, c.softening, theta, tree_scratch, g_all);
-                    for &i in active {
-                        g_state[i as usize] = g_all[i as usize];
-                    }
+                    tree::accelerations_of(bodies, c.softening, theta, active, tree_scratch, g_state)
                 }
             }
             t.map_or(0.0, |t| t.elapsed().as_secs_f64())
