@@ -340,10 +340,14 @@ pub(crate) fn tree_pairs_of(
                     refresh.push(j);
                 }
             };
-            for (j, row) in of.chunks_exact(k).enumerate() {
-                if row.iter().any(|&c| only.binary_search(&c).is_ok()) {
-                    add(j as u32, flag);
-                }
+            let chose_active: Vec<u32> = of
+                .chunks_exact(k)
+                .enumerate()
+                .filter(|(_, row)| row.iter().any(|&c| flag[c as usize]))
+                .map(|(j, _)| j as u32)
+                .collect();
+            for j in chose_active {
+                add(j, flag);
             }
             if by_rows {
                 for (j, (p, &r)) in pos.iter().zip(reach.iter()).enumerate() {
@@ -376,7 +380,19 @@ pub(crate) fn tree_pairs_of(
     let best = &mut scratch.best;
     for &i in refresh.iter() {
         best.clear();
-        if by_rows {
+        if by_rows && k == 1 {
+            // The nearest alone: the first smallest distance², so ties go
+            // to the lower index, as `closer` orders them.
+            let xi = pos[i as usize];
+            let mut nearest_one = (f64::INFINITY, u32::MAX);
+            for (j, p) in pos.iter().enumerate() {
+                let d2 = xi.distance_squared(*p);
+                if d2 < nearest_one.0 && j as u32 != i {
+                    nearest_one = (d2, j as u32);
+                }
+            }
+            best.push(nearest_one);
+        } else if by_rows {
             for j in 0..n as u32 {
                 offer(pos, i, j, k, best);
             }
