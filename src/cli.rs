@@ -202,6 +202,13 @@ pub struct GridArgs {
     /// with the mean spacing is 0.005 × (150/N)^(1/3).
     #[arg(long, value_name = "R")]
     pub capture_radius: Option<f64>,
+    /// One global step for every body, or block steps (each body its own
+    /// power-of-two step, with the neighbour limiter); `auto` takes block
+    /// steps from 1 000 bodies [default: global]; recorded per row as the
+    /// steps the run took. `sweep merge` without it takes the rows of every
+    /// time steps, each its own setup.
+    #[arg(long, value_parser = choice::<larson::physics::params::TimeSteps>())]
+    pub time_steps: Option<larson::physics::params::TimeSteps>,
     /// Comma-separated pressure calibration factors f in (0, 5] (C² = f ×
     /// C²_virial), each run over the whole grid: several make a calibration
     /// scan [default: the scheme's default f].

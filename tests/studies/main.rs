@@ -12,5 +12,6 @@ mod common;
 mod precision;
 mod slurm;
 mod sweep;
+mod sweep_time_steps;
 mod systems;
 mod validate;

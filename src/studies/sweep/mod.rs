@@ -23,7 +23,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::physics::params::{PairRule, Params, DEFAULT_PRESSURE_CALIBRATION};
+use crate::physics::params::{PairRule, Params, TimeSteps, DEFAULT_PRESSURE_CALIBRATION};
 use crate::physics::run::{self, RunOptions};
 use crate::physics::simulation::{InitialConditions, Simulation};
 
@@ -76,6 +76,10 @@ pub struct SweepSpec {
     pub merged_pressure: f64,
     /// Capture radius r_c, R0.
     pub capture_radius: f64,
+    /// The time steps asked for (`auto` is resolved for the runs' N in
+    /// [`SweepSpec::jobs_all`]; default global).
+    #[serde(default)]
+    pub time_steps: TimeSteps,
     /// Skip the paper's empty cell (α = 0.07, β = 0.11). True for the default grid.
     pub skip_paper_gap: bool,
     /// Run only the runs of shard I of N (0-based).
@@ -98,6 +102,7 @@ impl Default for SweepSpec {
             pair_rule: PairRule::Union,
             merged_pressure: 1.0,
             capture_radius: LEGACY_CAPTURE_RADIUS,
+            time_steps: TimeSteps::Global,
             skip_paper_gap: true,
             shard: None,
         }
@@ -129,6 +134,10 @@ pub struct Job {
     pub capture_radius: f64,
     /// Fraction of the initial Jeans mass a body needs to count as an object.
     pub min_jeans_fraction: f64,
+    /// The time steps the run takes, resolved (global, block or
+    /// block-no-limiter, never auto; global in jobs written before the field).
+    #[serde(default)]
+    pub time_steps: TimeSteps,
 }
 
 fn default_min_particles() -> u32 {
@@ -193,6 +202,10 @@ pub struct Row {
     /// (0, particles alone, in files without the column).
     #[serde(default, serialize_with = "shortest")]
     pub min_jeans_fraction: f64,
+    /// The time steps the run took, resolved (`global`, `block` or
+    /// `block-no-limiter`, never `auto`; `global` in files without the column).
+    #[serde(default)]
+    pub time_steps: TimeSteps,
     /// End time reached, t_ff.
     #[serde(serialize_with = "shortest")]
     pub t_end_tff: f64,
@@ -278,8 +291,8 @@ pub fn recounted(mut rows: Vec<Row>, rule: rule::CountingRule) -> Result<Vec<Row
 
 /// The key a row is known by (for resume, shards and merge): α and β (bits),
 /// seed, N, k, min-particles, f (bits), pair rule (its index), merged-pressure factor (bits),
-/// capture radius (bits).
-pub type Key = (u64, u64, u64, usize, usize, u32, u64, u8, u64, u64, u64);
+/// capture radius (bits), Jeans fraction (bits), time steps (their index, resolved).
+pub type Key = (u64, u64, u64, usize, usize, u32, u64, u8, u64, u64, u64, u8);
 
 impl Job {
     /// The key, with α and β as their bit patterns.
@@ -296,6 +309,7 @@ impl Job {
             self.merged_pressure.to_bits(),
             self.capture_radius.to_bits(),
             self.min_jeans_fraction.to_bits(),
+            self.time_steps as u8,
         )
     }
 
@@ -322,6 +336,9 @@ impl Job {
         if self.min_jeans_fraction != 0.0 {
             text.push_str(&format!("|j{}", self.min_jeans_fraction));
         }
+        if !self.time_steps.is_global() {
+            text.push_str(&format!("|{}", self.time_steps));
+        }
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
         for b in text.bytes() {
             h ^= b as u64;
@@ -344,6 +361,7 @@ impl Job {
             merged_pressure: self.merged_pressure,
             capture_radius: self.capture_radius,
             min_jeans_fraction: self.min_jeans_fraction,
+            time_steps: self.time_steps,
             t_end_tff,
             ..Params::default()
         }
@@ -366,6 +384,7 @@ pub(crate) fn test_row(alpha: f64, beta: f64, seed: u64, particles: &str) -> Row
         merged_pressure: 1.0,
         capture_radius: LEGACY_CAPTURE_RADIUS,
         min_jeans_fraction: 0.0,
+        time_steps: TimeSteps::Global,
         t_end_tff: 4.0,
         object_count: 0,
         largest_share: 0.0,
@@ -505,6 +524,7 @@ impl Row {
             merged_pressure: self.merged_pressure,
             capture_radius: self.capture_radius,
             min_jeans_fraction: self.min_jeans_fraction,
+            time_steps: self.time_steps,
         }
         .key()
     }
@@ -611,8 +631,22 @@ impl SweepSpec {
             .map_or(Ok(()), |j| j.params(self.t_end_tff).validate())
     }
 
+    /// The time steps the runs take: `auto` resolved as a run of N bodies
+    /// with the sweep's parameters resolves it ([`Params::resolve_time_steps`]),
+    /// so a job's key is its row's.
+    pub fn resolved_time_steps(&self) -> TimeSteps {
+        let mut p = Params {
+            n: self.n,
+            time_steps: self.time_steps,
+            ..Params::default()
+        };
+        p.resolve_time_steps(self.n);
+        p.time_steps
+    }
+
     /// Every job of the grid, in grid order (f, then α, β, seed), ignoring the shard.
     pub fn jobs_all(&self) -> Vec<Job> {
+        let time_steps = self.resolved_time_steps();
         let mut jobs = Vec::new();
         for &pressure_calibration in &self.pressure_calibrations {
             for &alpha in &self.alphas {
@@ -633,6 +667,7 @@ impl SweepSpec {
                             merged_pressure: self.merged_pressure,
                             capture_radius: self.capture_radius,
                             min_jeans_fraction: self.min_jeans_fraction,
+                            time_steps,
                         });
                     }
                 }
@@ -684,6 +719,7 @@ pub fn run_job(job: &Job, t_end_tff: f64) -> Result<Row> {
         merged_pressure: job.merged_pressure,
         capture_radius: job.capture_radius,
         min_jeans_fraction: job.min_jeans_fraction,
+        time_steps: sim.params().time_steps,
         t_end_tff: s.time_tff,
         object_count: s.object_count,
         largest_share: s.largest_share,
@@ -899,6 +935,7 @@ pub fn header() -> String {
         merged_pressure: 0.0,
         capture_radius: LEGACY_CAPTURE_RADIUS,
         min_jeans_fraction: 0.0,
+        time_steps: TimeSteps::Global,
         t_end_tff: 0.0,
         object_count: 0,
         largest_share: 0.0,
@@ -930,6 +967,7 @@ pub fn sort_rows(rows: &mut [Row]) {
             .total_cmp(&b.pressure_calibration)
             .then((a.pair_rule as u8).cmp(&(b.pair_rule as u8)))
             .then(a.merged_pressure.total_cmp(&b.merged_pressure))
+            .then((a.time_steps as u8).cmp(&(b.time_steps as u8)))
             .then_with(|| {
                 (a.alpha, a.beta, a.seed, a.n, a.neighbours, a.min_particles)
                     .partial_cmp(&(b.alpha, b.beta, b.seed, b.n, b.neighbours, b.min_particles))
@@ -991,6 +1029,7 @@ mod tests {
             merged_pressure: 1.0,
             capture_radius: LEGACY_CAPTURE_RADIUS,
             min_jeans_fraction: 0.0,
+            time_steps: TimeSteps::Global,
             t_end_tff: 4.0,
             object_count: 3,
             largest_share: 0.17333333333333298,
@@ -1008,13 +1047,13 @@ mod tests {
     fn the_columns_are_the_row_fields_and_floats_are_shortest_decimals() {
         assert_eq!(
             header(),
-            "alpha,beta,seed,n,neighbours,min_particles,pressure_calibration,pair_rule,merged_pressure,capture_radius,min_jeans_fraction,t_end_tff,object_count,\
+            "alpha,beta,seed,n,neighbours,min_particles,pressure_calibration,pair_rule,merged_pressure,capture_radius,min_jeans_fraction,time_steps,t_end_tff,object_count,\
              largest_share,accreted_share,object_particles,steps,energy_budget_residual,\
              binaries,multiplicity,binary_fraction"
         );
         assert_eq!(
             row_line(&row(0.25, 1)).unwrap(),
-            "0.25,0.3,1,150,1,3,0.6,union,1,0.005,0,4,3,0.17333333333333298,0.346666666666666,26;14;12,12970,-0.00000012,1,3,0.6666666666666666"
+            "0.25,0.3,1,150,1,3,0.6,union,1,0.005,0,global,4,3,0.17333333333333298,0.346666666666666,26;14;12,12970,-0.00000012,1,3,0.6666666666666666"
         );
     }
 

@@ -154,12 +154,12 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
         return Err(Error::invalid(
             "rows",
             format!(
-                "N = {} with k = {}, f = {}, r_c = {}, t_end {}",
-                r.n, r.neighbours, r.pressure_calibration, r.capture_radius, r.t_end_tff
+                "N = {} with k = {}, f = {}, r_c = {}, {} steps, t_end {}",
+                r.n, r.neighbours, r.pressure_calibration, r.capture_radius, r.time_steps, r.t_end_tff
             ),
             format!(
-                "rows of one setup but N (the first: k = {}, f = {}, r_c = {}, t_end {})",
-                first.neighbours, first.pressure_calibration, first.capture_radius, first.t_end_tff
+                "rows of one setup but N (the first: k = {}, f = {}, r_c = {}, {} steps, t_end {})",
+                first.neighbours, first.pressure_calibration, first.capture_radius, first.time_steps, first.t_end_tff
             ),
         ));
     }

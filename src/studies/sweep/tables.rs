@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use super::larson_tables::{lookup, TABLE_1, TABLE_2};
 use super::Row;
+use crate::physics::params::TimeSteps;
 
 /// One cell of the tables.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -130,6 +131,9 @@ pub struct Setup {
     pub merged_pressure: f64,
     /// Capture radius r_c, R0.
     pub capture_radius: f64,
+    /// The time steps the runs took (left out of the JSON when global, as before the field).
+    #[serde(skip_serializing_if = "TimeSteps::is_global")]
+    pub time_steps: TimeSteps,
 }
 
 impl Setup {
@@ -144,11 +148,13 @@ impl Setup {
             pair_rule: r.pair_rule,
             merged_pressure: r.merged_pressure,
             capture_radius: r.capture_radius,
+            time_steps: r.time_steps,
         }
     }
 
     /// `f = 0.6, objects of ≥ 3 particles, N = 150, k = 1`, and the pair
-    /// rule and merged-pressure factor where they are not the defaults.
+    /// rule, merged-pressure factor, r_c and time steps where they are not
+    /// the defaults (`, block steps`).
     pub fn describe(&self) -> String {
         let rule = if self.min_jeans_fraction > 0.0 {
             format!(
@@ -170,6 +176,11 @@ impl Setup {
         }
         if self.capture_radius != super::LEGACY_CAPTURE_RADIUS {
             text.push_str(&format!(", r_c = {}", self.capture_radius));
+        }
+        match self.time_steps {
+            TimeSteps::Global => {}
+            TimeSteps::BlockNoLimiter => text.push_str(", block steps without the limiter"),
+            _ => text.push_str(", block steps"),
         }
         text
     }
@@ -203,6 +214,9 @@ impl Setup {
         if differs(|s| s.capture_radius.to_string()) {
             parts.push(format!("rc{}", self.capture_radius));
         }
+        if differs(|s| s.time_steps.to_string()) {
+            parts.push(self.time_steps.to_string());
+        }
         parts.join("-")
     }
 }
@@ -220,6 +234,7 @@ pub fn groups(rows: &[Row]) -> Vec<(Setup, Vec<Row>)> {
             .then((a.pair_rule as u8).cmp(&(b.pair_rule as u8)))
             .then(a.merged_pressure.total_cmp(&b.merged_pressure))
             .then(a.capture_radius.total_cmp(&b.capture_radius))
+            .then((a.time_steps as u8).cmp(&(b.time_steps as u8)))
     });
     setups.dedup();
     setups
@@ -421,6 +436,7 @@ mod tests {
             merged_pressure: 1.0,
             capture_radius: crate::studies::sweep::LEGACY_CAPTURE_RADIUS,
             min_jeans_fraction: 0.0,
+            time_steps: TimeSteps::Global,
             t_end_tff: 4.0,
             object_count: objects,
             largest_share: largest,
