@@ -91,7 +91,10 @@ fn auto_is_recorded_as_the_steps_the_run_took() {
         n: 1000,
         ..auto.clone()
     };
-    assert!(big.jobs_all().iter().all(|j| j.time_steps == TimeSteps::Block));
+    assert!(big
+        .jobs_all()
+        .iter()
+        .all(|j| j.time_steps == TimeSteps::Block));
     // A global file resumed at auto: nothing left to run.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("auto.csv");

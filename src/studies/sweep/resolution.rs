@@ -155,11 +155,20 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
             "rows",
             format!(
                 "N = {} with k = {}, f = {}, r_c = {}, {} steps, t_end {}",
-                r.n, r.neighbours, r.pressure_calibration, r.capture_radius, r.time_steps, r.t_end_tff
+                r.n,
+                r.neighbours,
+                r.pressure_calibration,
+                r.capture_radius,
+                r.time_steps,
+                r.t_end_tff
             ),
             format!(
                 "rows of one setup but N (the first: k = {}, f = {}, r_c = {}, {} steps, t_end {})",
-                first.neighbours, first.pressure_calibration, first.capture_radius, first.time_steps, first.t_end_tff
+                first.neighbours,
+                first.pressure_calibration,
+                first.capture_radius,
+                first.time_steps,
+                first.t_end_tff
             ),
         ));
     }
