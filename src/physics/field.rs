@@ -145,7 +145,6 @@ impl ForceField {
     }
 
     fn evaluate_with(&mut self, bodies: &Bodies, with_potential: bool) {
-
         let timing = self.time_stages;
         let start = timing.then(Instant::now);
         let n = bodies.len();
@@ -376,9 +375,14 @@ impl ForceField {
                 (true, None) => {
                     gravity::accelerations_of(bodies, c.softening, active, gravity_scratch, g_state)
                 }
-                (true, Some(theta)) => {
-                    tree::accelerations_of(bodies, c.softening, theta, active, tree_scratch, g_state)
-                }
+                (true, Some(theta)) => tree::accelerations_of(
+                    bodies,
+                    c.softening,
+                    theta,
+                    active,
+                    tree_scratch,
+                    g_state,
+                ),
             }
             t.map_or(0.0, |t| t.elapsed().as_secs_f64())
         };

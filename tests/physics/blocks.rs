@@ -177,8 +177,7 @@ mod schemes {
         ];
         for (params, named) in cases {
             let err = Simulation::new(params, InitialConditions::Sphere)
-                .err()
-                .expect("refused")
+                .expect_err("refused")
                 .to_string();
             assert!(err.contains("--time-steps") && err.contains(named), "{err}");
         }

@@ -200,7 +200,6 @@ impl Simulation {
                 .clone()
                 .filter(|_| st.params.integrator == params.integrator),
         );
-        let mut params = params;
         params.kernel = Some(field.constants.kernel);
         let d = &cp.diagnostics;
         Ok(Self {
