@@ -97,7 +97,7 @@ impl TimeSteps {
     }
 
     /// Whether these are block steps (with or without the limiter).
-    pub fn is_block(self) -> bool {
+    pub(crate) fn is_block(self) -> bool {
         matches!(self, TimeSteps::Block | TimeSteps::BlockNoLimiter)
     }
 
