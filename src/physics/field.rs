@@ -260,9 +260,12 @@ impl ForceField {
     /// state made, so a resumed run continues as the run did.
     pub(crate) fn ensure_choices(&mut self, bodies: &Bodies) {
         let k = self.constants.neighbours;
-        let tree =
-            bodies.len() >= neighbours::tree_min_n(k) && bodies.pos.iter().all(|p| p.is_finite());
-        if !self.blocks.on || !tree || self.blocks.choices.fit(bodies.len(), k) {
+        let finite = bodies.pos.iter().all(|p| p.is_finite());
+        let tree = bodies.len() >= neighbours::tree_min_n(k) && finite;
+        if !self.blocks.on
+            || !(tree || (k == 1 && finite))
+            || self.blocks.choices.fit(bodies.len(), k)
+        {
             return;
         }
         let (mut pairs, mut nearest) = (Vec::new(), Vec::new());
@@ -488,14 +491,14 @@ impl PairOutputs<'_> {
         let mut timers = StageTimers::default();
         let t = timing.then(Instant::now);
         let unique = c.pair_rule == PairRule::Union;
-        let tree = bodies.len() >= neighbours::tree_min_n(c.neighbours)
-            && bodies.pos.iter().all(|p| p.is_finite());
+        let finite = bodies.pos.iter().all(|p| p.is_finite());
+        let tree = bodies.len() >= neighbours::tree_min_n(c.neighbours) && finite;
         match self.choices.as_deref_mut() {
             // The same pairs as the search below makes, through the choices
             // (below the tree's N every body is searched at every substep:
             // the vectorised brute force of all pairs is then faster than a
             // search of some bodies).
-            Some(choices) if tree => neighbours::tree_pairs_of(
+            Some(choices) if tree || (c.neighbours == 1 && finite) => neighbours::tree_pairs_of(
                 bodies,
                 c.neighbours,
                 unique,

@@ -223,7 +223,7 @@ fn tree_search(
 /// Each body's k nearest others, kept between searches, so that a search
 /// for some bodies only (the active bodies of block steps) still gives the
 /// pairs of the rest: `of[i·k..]` are body i's neighbours from the last
-/// search that included it, nearest first, and `reach[i]` the distance of
+/// search that included it, nearest first, and `reach[i]` the distance² of
 /// the k-th then.
 #[derive(Debug, Default, Clone)]
 pub(crate) struct Choices {
@@ -237,6 +237,11 @@ pub(crate) struct Choices {
     /// The bodies to search afresh.
     refresh: Vec<u32>,
     flag: Vec<bool>,
+    /// Positions by coordinate and one row of distances², for the scans.
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    d2: Vec<f64>,
 }
 
 impl Choices {
@@ -310,9 +315,13 @@ pub(crate) fn tree_pairs_of(
     let pos = &bodies.pos;
     // Few bodies to search: each against every body, with no tree to
     // build (the same lists: the same (distance², index) order).
-    let by_rows = matches!(only, Some(o) if partial && o.len() * n <= ROWS_MAX_WORK);
+    let by_rows = matches!(only, Some(o) if partial
+        && (o.len() * n <= ROWS_MAX_WORK || (k == 1 && n < tree_min_n(1))));
+    // Whom the active bodies reach, by a scan of every distance² from each
+    // (vectorised) up to SCAN_MAX_WORK evaluations, else by the tree.
+    let scatter_by_scan = matches!(only, Some(o) if o.len() * n <= SCAN_MAX_WORK);
     let order = &mut scratch.order;
-    if !by_rows {
+    if !by_rows || !scatter_by_scan {
         order.clear();
         order.extend(0..n as u32);
         build(pos, order, 0);
@@ -323,8 +332,13 @@ pub(crate) fn tree_pairs_of(
         subtree_reach,
         refresh,
         flag,
+        x,
+        y,
+        z,
+        d2,
         ..
     } = choices;
+    x.clear();
     refresh.clear();
     match only {
         Some(only) if partial => {
@@ -349,14 +363,15 @@ pub(crate) fn tree_pairs_of(
             for j in chose_active {
                 add(j, flag);
             }
-            if by_rows {
-                for (j, (p, &r)) in pos.iter().zip(reach.iter()).enumerate() {
-                    let r2 = r * r;
-                    let reached = only
-                        .iter()
-                        .any(|&i| i as usize != j && pos[i as usize].distance_squared(*p) <= r2);
-                    if reached {
-                        add(j as u32, flag);
+            if scatter_by_scan {
+                soa(pos, x, y, z);
+                d2.resize(n, 0.0);
+                for &i in only {
+                    distances_from(pos[i as usize], x, y, z, d2);
+                    for (j, (&d, &r)) in d2.iter().zip(reach.iter()).enumerate() {
+                        if d <= r && j != i as usize {
+                            add(j as u32, flag);
+                        }
                     }
                 }
             } else {
@@ -378,20 +393,14 @@ pub(crate) fn tree_pairs_of(
         _ => refresh.extend(0..n as u32),
     }
     let best = &mut scratch.best;
+    if by_rows && k == 1 && x.len() != n {
+        soa(pos, x, y, z);
+        d2.resize(n, 0.0);
+    }
     for &i in refresh.iter() {
         best.clear();
         if by_rows && k == 1 {
-            // The nearest alone: the first smallest distance², so ties go
-            // to the lower index, as `closer` orders them.
-            let xi = pos[i as usize];
-            let mut nearest_one = (f64::INFINITY, u32::MAX);
-            for (j, p) in pos.iter().enumerate() {
-                let d2 = xi.distance_squared(*p);
-                if d2 < nearest_one.0 && j as u32 != i {
-                    nearest_one = (d2, j as u32);
-                }
-            }
-            best.push(nearest_one);
+            best.push(nearest_by_scan(i as usize, pos[i as usize], x, y, z, d2));
         } else if by_rows {
             for j in 0..n as u32 {
                 offer(pos, i, j, k, best);
@@ -400,7 +409,7 @@ pub(crate) fn tree_pairs_of(
             search(pos, order, 0, i, k, best);
         }
         nearest[i as usize] = best[0].0.sqrt();
-        reach[i as usize] = best[k - 1].0.sqrt();
+        reach[i as usize] = best[k - 1].0;
         for (c, &(_, j)) in of[i as usize * k..].iter_mut().zip(best.iter()) {
             *c = j;
         }
@@ -411,8 +420,64 @@ pub(crate) fn tree_pairs_of(
             pairs.push(if i < j { (i, j) } else { (j, i) });
         }
     }
-    finish(pairs, unique);
+    finish_counting(pairs, n, unique, scratch);
 }
+
+/// Positions by coordinate.
+fn soa(pos: &[glam::DVec3], x: &mut Vec<f64>, y: &mut Vec<f64>, z: &mut Vec<f64>) {
+    x.clear();
+    y.clear();
+    z.clear();
+    x.extend(pos.iter().map(|p| p.x));
+    y.extend(pos.iter().map(|p| p.y));
+    z.extend(pos.iter().map(|p| p.z));
+}
+
+/// The distance² from `xi` to every body, as `DVec3::distance_squared`
+/// rounds it ((xi − xj)² + (yi − yj)², + (zi − zj)²), in a loop the compiler
+/// vectorises.
+fn distances_from(xi: glam::DVec3, x: &[f64], y: &[f64], z: &[f64], d2: &mut [f64]) {
+    for (((d, &xj), &yj), &zj) in d2.iter_mut().zip(x).zip(y).zip(z) {
+        let (dx, dy, dz) = (xi.x - xj, xi.y - yj, xi.z - zj);
+        *d = dx * dx + dy * dy + dz * dz;
+    }
+}
+
+/// Body i's nearest other body by a scan of every distance²: the smallest,
+/// ties to the lower index (the (distance², index) order of `closer`).
+fn nearest_by_scan(
+    i: usize,
+    xi: glam::DVec3,
+    x: &[f64],
+    y: &[f64],
+    z: &[f64],
+    d2: &mut [f64],
+) -> (f64, u32) {
+    distances_from(xi, x, y, z, d2);
+    d2[i] = f64::INFINITY;
+    // Eight running minima (a loop the compiler vectorises), then the first
+    // index that holds the smallest.
+    let mut lanes = [f64::INFINITY; 8];
+    let chunks = d2.chunks_exact(8);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for (m, &d) in lanes.iter_mut().zip(c) {
+            *m = if d < *m { d } else { *m };
+        }
+    }
+    let min = lanes
+        .iter()
+        .chain(tail)
+        .copied()
+        .fold(f64::INFINITY, |a, b| if b < a { b } else { a });
+    let j = d2.iter().position(|&d| d == min).unwrap_or(0);
+    (min, j as u32)
+}
+
+/// The most distance evaluations (active bodies × bodies) for which the
+/// bodies the active ones reach are found by scanning every distance, not
+/// by the tree.
+const SCAN_MAX_WORK: usize = 1 << 26;
 
 /// The most distance evaluations (bodies to search × bodies) for which a
 /// search of some bodies scans every body instead of building the tree.
@@ -457,8 +522,7 @@ fn within_reach(
 ) {
     let xi = pos[i as usize];
     let mut take = |j: u32| {
-        let r = reach[j as usize];
-        if j != i && xi.distance_squared(pos[j as usize]) <= r * r {
+        if j != i && xi.distance_squared(pos[j as usize]) <= reach[j as usize] {
             found.push(j);
         }
     };
@@ -480,8 +544,7 @@ fn within_reach(
     };
     within_reach(pos, near, no, depth + 1, i, reach, table, found);
     let gap = split - x;
-    let r = subtree_max(far, fo, reach, table);
-    if gap * gap <= r * r {
+    if gap * gap <= subtree_max(far, fo, reach, table) {
         within_reach(pos, far, fo, depth + 1, i, reach, table, found);
     }
 }
