@@ -377,3 +377,83 @@ fn drift_kick_drift_measures_the_energy_where_it_is_read() {
         assert!(err.to_string().contains("leapfrog-dkd"), "{err}");
     }
 }
+
+/// Block time steps: a close approach that block steps without the
+/// neighbour limiter get wrong, and the limiter fixes.
+mod block_steps {
+    use glam::DVec3;
+    use larson::physics::bodies::Bodies;
+    use larson::physics::params::TimeSteps;
+    use larson::{InitialConditions, Params, Simulation};
+
+    fn run(params: Params, ic: InitialConditions, t_end: f64) -> Simulation {
+        let mut sim = Simulation::new(params, ic).unwrap();
+        while sim.time() < t_end * (1.0 - 1e-12) {
+            sim.step(t_end).unwrap();
+        }
+        sim
+    }
+
+    /// A slow pair (bodies 0 and 1, 0.3 apart, on long steps) and a tight
+    /// binary (2 and 3, 0.02 apart, on short steps) flying at 100 past body 0
+    /// at 0.05: from out of body 0's neighbour distance to past it within one
+    /// of its steps. Gravity only, no merging, `eta` the step's safety
+    /// factor; returns body 0's velocity at the end.
+    fn flyby(time_steps: TimeSteps, eta: f64) -> (DVec3, Simulation) {
+        let mut b = Bodies::default();
+        let v_pair = (0.8f64 / 0.3).sqrt() * 0.5;
+        b.push(0, 0.4, DVec3::ZERO, DVec3::new(0.0, -v_pair, 0.0), 1);
+        b.push(
+            1,
+            0.4,
+            DVec3::new(0.3, 0.0, 0.0),
+            DVec3::new(0.0, v_pair, 0.0),
+            1,
+        );
+        let (m, a): (f64, f64) = (0.1, 0.02);
+        let v_orb = (2.0 * m / a).sqrt() * 0.5;
+        let centre = DVec3::new(-1.0, -0.05, 0.0);
+        let drift = DVec3::new(100.0, 0.0, 0.0);
+        let half = DVec3::new(0.0, 0.5 * a, 0.0);
+        let orbit = DVec3::new(v_orb, 0.0, 0.0);
+        b.push(2, m, centre + half, drift + orbit, 1);
+        b.push(3, m, centre - half, drift - orbit, 1);
+        let mut params = Params {
+            capture_radius: 0.0,
+            time_steps,
+            integrator: larson::physics::integrator::Integrator::Leapfrog,
+            ..Params::default().gravity_only()
+        };
+        params.step_control.eta = eta;
+        let sim = run(params, InitialConditions::Bodies(b), 0.03);
+        (sim.bodies().vel[0], sim)
+    }
+
+    #[test]
+    fn a_fast_pair_past_a_slow_body_needs_the_limiter() {
+        let v0 = DVec3::new(0.0, -(0.8f64 / 0.3).sqrt() * 0.5, 0.0);
+        let (reference, _) = flyby(TimeSteps::Global, 0.005);
+        let kick = (reference - v0).length();
+        let err = |v: DVec3| (v - reference).length() / kick;
+        let (global, g) = flyby(TimeSteps::Global, 0.05);
+        let (block, b) = flyby(TimeSteps::Block, 0.05);
+        let (unlimited, u) = flyby(TimeSteps::BlockNoLimiter, 0.05);
+        eprintln!(
+            "kick {kick:.3e}; error global {:.3e} ({} steps), block {:.3e} ({:?}), no limiter {:.3e} ({:?})",
+            err(global),
+            g.step_count(),
+            err(block),
+            b.block_counts(),
+            err(unlimited),
+            u.block_counts()
+        );
+        // The limiter wakes body 0 for the flyby: its kick within 5 %
+        // (the global step at the same η: 0.02 %); without the limiter body 0
+        // keeps its long step through it, and its kick is wrong by more
+        // than half.
+        assert!(b.block_counts().woken > 0);
+        assert!(err(block) < 0.05, "with the limiter: {:.3e}", err(block));
+        assert!(err(unlimited) > 0.5, "without: {:.3e}", err(unlimited));
+        assert_eq!(u.block_counts().woken, 0);
+    }
+}
