@@ -82,8 +82,9 @@ pub enum TimeSteps: "time steps" {
 }
 }
 
-/// Bodies from which `--time-steps auto` takes block steps
-/// (docs/time-steps.md, "Which to use").
+/// Bodies from which `--time-steps auto` takes block steps: a choice, not
+/// a measured crossover (block steps are faster from N = 150 on, but gain
+/// only 8–15 % there and conserve momentum only to 10⁻³; docs/time-steps.md).
 pub const BLOCK_FROM_N: usize = 1_000;
 
 impl TimeSteps {
