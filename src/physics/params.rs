@@ -323,7 +323,7 @@ pub struct Params {
     /// Accuracy of the adaptive step.
     pub step_control: StepControl,
     /// One global step (default) or block steps (`auto` resolved when the
-    /// run starts, by [`TimeSteps::resolve`]). Left out of the written
+    /// run starts, from [`BLOCK_FROM_N`] bodies). Left out of the written
     /// parameters when global.
     #[serde(default, skip_serializing_if = "TimeSteps::is_global")]
     pub time_steps: TimeSteps,
