@@ -153,23 +153,8 @@ fn rk4(bodies: &mut Bodies, field: &mut ForceField, h: f64) -> StepWork {
 
 /// v += a h for every body; returns the work each force did.
 pub fn kick(bodies: &mut Bodies, field: &ForceField, h: f64) -> StepWork {
-    let mut work = StepWork::default();
-    for i in 0..bodies.len() {
-        let (ag, ap, av) = (
-            field.state.gravity[i],
-            field.state.pressure[i],
-            field.state.viscosity[i],
-        );
-        let a = ag + ap + av;
-        let v_old = bodies.vel[i];
-        let v_new = v_old + a * h;
-        let v_mean: DVec3 = 0.5 * (v_old + v_new);
-        let m = bodies.mass[i];
-        work.pressure += m * ap.dot(v_mean) * h;
-        work.viscosity += m * av.dot(v_mean) * h;
-        bodies.vel[i] = v_new;
-    }
-    work
+    let n = bodies.len();
+    kick_each(bodies, field, (0..n).map(|i| (i, h)))
 }
 
 /// x += v h for every body.

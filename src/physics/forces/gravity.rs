@@ -321,18 +321,9 @@ pub fn accelerations_of(
     acc: &mut [DVec3],
 ) {
     let n = bodies.len();
-    let Some(&last) = active.last() else {
+    if !super::check_active(active, n, acc.len()) {
         return;
-    };
-    assert!(
-        (last as usize) < n && acc.len() >= n,
-        "active body {last} of {n} (acc holds {})",
-        acc.len()
-    );
-    debug_assert!(
-        active.windows(2).all(|w| w[0] < w[1]),
-        "ascending, distinct"
-    );
+    }
     if active.len() as f64 >= scratch.active_full_from * n as f64 {
         let mut full = std::mem::take(&mut scratch.full);
         full.clear();

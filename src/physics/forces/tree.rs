@@ -532,18 +532,9 @@ fn accelerations_of_by(
     acc: &mut [DVec3],
 ) {
     let n = bodies.len();
-    let Some(&last) = active.last() else {
+    if !super::check_active(active, n, acc.len()) {
         return;
-    };
-    assert!(
-        (last as usize) < n && acc.len() >= n,
-        "active body {last} of {n} (acc holds {})",
-        acc.len()
-    );
-    debug_assert!(
-        active.windows(2).all(|w| w[0] < w[1]),
-        "ascending, distinct"
-    );
+    }
     let path = if path.available() {
         path
     } else {
