@@ -1,6 +1,7 @@
 //! The forces of the scheme, one idea per file: direct gravity between all
 //! pairs, the neighbour rule, and the pressure and viscosity between neighbours.
 
+mod box_tree;
 pub mod gravity;
 pub mod gravity_active;
 pub mod gravity_avx2;

@@ -19,6 +19,7 @@
 //!   faster (at k = 1 the vectorised pass of [`super::nearest`]), and for
 //!   positions that are not all finite.
 
+use super::box_tree::BoxTree;
 use crate::physics::bodies::Bodies;
 
 /// Working buffers of the neighbour search.
@@ -231,9 +232,8 @@ pub(crate) struct Choices {
     k: usize,
     of: Vec<u32>,
     reach: Vec<f64>,
-    /// Per-subtree largest reach of the tree being searched, by the
-    /// subtree's median position in the tree's order.
-    subtree_reach: Vec<f64>,
+    /// The full search's tree, its boxes refitted at each partial search.
+    tree: BoxTree,
     /// The bodies to search afresh.
     refresh: Vec<u32>,
     flag: Vec<bool>,
@@ -259,6 +259,7 @@ impl Choices {
         let k = self.k;
         self.of.drain(i * k..(i + 1) * k);
         self.reach.remove(i);
+        self.tree.remove(i);
         let (i, s) = (i as u32, survivor as u32);
         for c in &mut self.of {
             if *c == i {
@@ -283,6 +284,12 @@ impl Choices {
 /// [`find_own_pairs`] makes them. With `only = None` (or choices that do not
 /// fit) every body is searched: the same pairs and distances as the tree
 /// search of [`find_pairs`], to the bit.
+///
+/// How: few bodies to search (at most [`ROWS_MAX_WORK`] distances, or k = 1
+/// below the tree's N) are scanned against every body. Otherwise the tree
+/// of the last full search is kept and its boxes refitted to the drifted
+/// positions ([`BoxTree`]): it answers both whom an active body reaches and
+/// each search, with no rebuild between full searches.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn tree_pairs_of(
     bodies: &Bodies,
@@ -313,23 +320,14 @@ pub(crate) fn tree_pairs_of(
         nearest.resize(n, f64::INFINITY);
     }
     let pos = &bodies.pos;
-    // Few bodies to search: each against every body, with no tree to
-    // build (the same lists: the same (distance², index) order).
+    // Few bodies to search: each against every body, with no tree (the same
+    // lists: the same (distance², index) order).
     let by_rows = matches!(only, Some(o) if partial
         && (o.len() * n <= ROWS_MAX_WORK || (k == 1 && n < tree_min_n(1))));
-    // Whom the active bodies reach, by a scan of every distance² from each
-    // (vectorised) up to SCAN_MAX_WORK evaluations, else by the tree.
-    let scatter_by_scan = matches!(only, Some(o) if o.len() * n <= SCAN_MAX_WORK);
-    let order = &mut scratch.order;
-    if !by_rows || !scatter_by_scan {
-        order.clear();
-        order.extend(0..n as u32);
-        build(pos, order, 0);
-    }
     let Choices {
         of,
         reach,
-        subtree_reach,
+        tree,
         refresh,
         flag,
         x,
@@ -338,6 +336,17 @@ pub(crate) fn tree_pairs_of(
         d2,
         ..
     } = choices;
+    if !partial || (!by_rows && !tree.fits(n)) {
+        let order = &mut scratch.order;
+        order.clear();
+        order.extend(0..n as u32);
+        build(pos, order, 0);
+        tree.set_shape(order);
+    }
+    let use_tree = !by_rows;
+    if partial && use_tree {
+        tree.refit(pos, reach);
+    }
     x.clear();
     refresh.clear();
     match only {
@@ -363,7 +372,16 @@ pub(crate) fn tree_pairs_of(
             for j in chose_active {
                 add(j, flag);
             }
-            if scatter_by_scan {
+            if use_tree {
+                let mut found = Vec::new();
+                for &i in only {
+                    found.clear();
+                    tree.within_reach(pos, i, reach, &mut found);
+                    for &j in &found {
+                        add(j, flag);
+                    }
+                }
+            } else {
                 soa(pos, x, y, z);
                 d2.resize(n, 0.0);
                 for &i in only {
@@ -372,18 +390,6 @@ pub(crate) fn tree_pairs_of(
                         if d <= r && j != i as usize {
                             add(j as u32, flag);
                         }
-                    }
-                }
-            } else {
-                subtree_reach.clear();
-                subtree_reach.resize(n, 0.0);
-                max_reach(order, 0, reach, subtree_reach);
-                let mut found = Vec::new();
-                for &i in only {
-                    found.clear();
-                    within_reach(pos, order, 0, 0, i, reach, subtree_reach, &mut found);
-                    for &j in &found {
-                        add(j, flag);
                     }
                 }
             }
@@ -397,6 +403,7 @@ pub(crate) fn tree_pairs_of(
         soa(pos, x, y, z);
         d2.resize(n, 0.0);
     }
+    let order = &scratch.order;
     for &i in refresh.iter() {
         best.clear();
         if by_rows && k == 1 {
@@ -405,6 +412,8 @@ pub(crate) fn tree_pairs_of(
             for j in 0..n as u32 {
                 offer(pos, i, j, k, best);
             }
+        } else if partial {
+            tree.nearest(pos, i, k, best, offer);
         } else {
             search(pos, order, 0, i, k, best);
         }
@@ -474,80 +483,9 @@ fn nearest_by_scan(
     (min, j as u32)
 }
 
-/// The most distance evaluations (active bodies × bodies) for which the
-/// bodies the active ones reach are found by scanning every distance, not
-/// by the tree.
-const SCAN_MAX_WORK: usize = 1 << 26;
-
 /// The most distance evaluations (bodies to search × bodies) for which a
 /// search of some bodies scans every body instead of building the tree.
 const ROWS_MAX_WORK: usize = 1 << 20;
-
-/// The largest `reach` of the subtree `idx` (at `offset` in the tree's
-/// order), stored for each internal subtree at its median's position.
-fn max_reach(idx: &[u32], offset: usize, reach: &[f64], out: &mut [f64]) -> f64 {
-    if idx.len() <= LEAF {
-        return idx.iter().map(|&j| reach[j as usize]).fold(0.0, f64::max);
-    }
-    let mid = idx.len() / 2;
-    let left = max_reach(&idx[..mid], offset, reach, out);
-    let right = max_reach(&idx[mid + 1..], offset + mid + 1, reach, out);
-    let m = left.max(right).max(reach[idx[mid] as usize]);
-    out[offset + mid] = m;
-    m
-}
-
-/// The subtree's largest reach, from [`max_reach`]'s table.
-fn subtree_max(idx: &[u32], offset: usize, reach: &[f64], table: &[f64]) -> f64 {
-    if idx.len() <= LEAF {
-        idx.iter().map(|&j| reach[j as usize]).fold(0.0, f64::max)
-    } else {
-        table[offset + idx.len() / 2]
-    }
-}
-
-/// The bodies of subtree `idx` that body i is within reach of (at most
-/// their reach away, i itself left out); the far side of a split is skipped
-/// when the gap to its plane exceeds the far subtree's largest reach.
-#[allow(clippy::too_many_arguments)]
-fn within_reach(
-    pos: &[glam::DVec3],
-    idx: &[u32],
-    offset: usize,
-    depth: usize,
-    i: u32,
-    reach: &[f64],
-    table: &[f64],
-    found: &mut Vec<u32>,
-) {
-    let xi = pos[i as usize];
-    let mut take = |j: u32| {
-        if j != i && xi.distance_squared(pos[j as usize]) <= reach[j as usize] {
-            found.push(j);
-        }
-    };
-    if idx.len() <= LEAF {
-        idx.iter().for_each(|&j| take(j));
-        return;
-    }
-    let axis = depth % 3;
-    let mid = idx.len() / 2;
-    let split = coord(pos[idx[mid] as usize], axis);
-    take(idx[mid]);
-    let (left, right) = (&idx[..mid], &idx[mid + 1..]);
-    let (lo, ro) = (offset, offset + mid + 1);
-    let x = coord(xi, axis);
-    let ((near, no), (far, fo)) = if x < split {
-        ((left, lo), (right, ro))
-    } else {
-        ((right, ro), (left, lo))
-    };
-    within_reach(pos, near, no, depth + 1, i, reach, table, found);
-    let gap = split - x;
-    if gap * gap <= subtree_max(far, fo, reach, table) {
-        within_reach(pos, far, fo, depth + 1, i, reach, table, found);
-    }
-}
 
 fn coord(p: glam::DVec3, axis: usize) -> f64 {
     match axis {
@@ -812,6 +750,70 @@ mod tests {
             let (mut before, mut bn) = (Vec::new(), Vec::new());
             tree_search(&cloud(3000, 11), k, unique, &mut s, &mut before, &mut bn);
             assert_ne!(touching(&before, &is_active), touching(&full, &is_active));
+        }
+    }
+
+    /// The refitted tree's path (bodies past the tree's N, too many active
+    /// for the scan), over several substeps with bodies merged away between
+    /// them: after each, the pairs that touch an active body and the active
+    /// bodies' nearest distances are a full search's at the new positions.
+    #[test]
+    fn the_refitted_tree_gives_the_full_searchs_pairs_over_substeps_and_removals() {
+        for (k, unique) in [(1, true), (3, true), (2, false)] {
+            let mut b = cloud(6000, 5);
+            let mut s = NeighbourScratch::default();
+            let mut c = Choices::default();
+            let (mut pairs, mut near) = (Vec::new(), Vec::new());
+            tree_pairs_of(&b, k, unique, None, &mut c, &mut s, &mut pairs, &mut near);
+            for round in 0..4u32 {
+                // Two bodies merge away into the next body, which takes
+                // their choices and is active (merging bodies are).
+                let mut survivors = Vec::new();
+                for gone in [17 + 3 * round as usize, 401 + round as usize] {
+                    b.remove(gone);
+                    c.remove(gone, gone + 1);
+                    survivors.push(gone as u32);
+                }
+                let n = b.len();
+                let active: Vec<u32> = (0..n as u32)
+                    .filter(|i| i % 4 == round % 4 || survivors.contains(i))
+                    .collect();
+                assert!(active.len() * n > ROWS_MAX_WORK && n >= tree_min_n(k));
+                let mut is_active = vec![false; n];
+                for &i in &active {
+                    is_active[i as usize] = true;
+                    let d = near[i as usize].min(0.01);
+                    let turn = f64::from(round + 1);
+                    b.pos[i as usize] += glam::DVec3::new(d, -0.7 * d * turn, 0.4 * d);
+                }
+                // Everyone else drifts a little too, as between substeps.
+                for (i, p) in b.pos.iter_mut().enumerate() {
+                    if !is_active[i] {
+                        *p *= 1.0 + 1e-9;
+                    }
+                }
+                tree_pairs_of(
+                    &b,
+                    k,
+                    unique,
+                    Some(&active),
+                    &mut c,
+                    &mut s,
+                    &mut pairs,
+                    &mut near,
+                );
+                assert!(c.tree.fits(n), "the tree holds the bodies left");
+                let (mut full, mut full_near) = (Vec::new(), Vec::new());
+                tree_search(&b, k, unique, &mut s, &mut full, &mut full_near);
+                assert_eq!(
+                    touching(&pairs, &is_active),
+                    touching(&full, &is_active),
+                    "k = {k}, round {round}"
+                );
+                for &i in &active {
+                    assert_eq!(near[i as usize], full_near[i as usize]);
+                }
+            }
         }
     }
 
