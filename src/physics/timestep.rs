@@ -87,9 +87,26 @@ pub fn adaptive(bodies: &Bodies, field: &ForceField, control: &StepControl) -> (
 /// dt_max. Their minimum is [`adaptive`]'s step, to the bit (the same
 /// expressions). What a scheme of individual steps would give each body.
 pub fn per_body(bodies: &Bodies, field: &ForceField, control: &StepControl) -> Vec<f64> {
+    per_body_of(bodies, field, control, None)
+}
+
+/// [`per_body`] for the bodies flagged in `of` only (`None`: all), the
+/// others left at dt_max: the same bits for the flagged ones (a minimum over
+/// the same criteria, taken in any order), at the cost of those bodies and
+/// their pairs.
+pub(crate) fn per_body_of(
+    bodies: &Bodies,
+    field: &ForceField,
+    control: &StepControl,
+    of: Option<&[bool]>,
+) -> Vec<f64> {
     let eta = control.eta;
+    let wanted = |i: usize| of.is_none_or(|f| f[i]);
     let mut h = vec![control.dt_max; bodies.len()];
     for (i, h) in h.iter_mut().enumerate() {
+        if !wanted(i) {
+            continue;
+        }
         let a =
             (field.state.gravity[i] + field.state.pressure[i] + field.state.viscosity[i]).length();
         if a > 0.0 && field.state.nearest[i].is_finite() {
@@ -98,6 +115,9 @@ pub fn per_body(bodies: &Bodies, field: &ForceField, control: &StepControl) -> V
     }
     for p in &field.state.pair_forces {
         let (i, j) = (p.i as usize, p.j as usize);
+        if !wanted(i) && !wanted(j) {
+            continue;
+        }
         let limit = pair_limit(bodies, field, control, p);
         h[i] = h[i].min(limit);
         h[j] = h[j].min(limit);

@@ -285,8 +285,8 @@ impl Choices {
 /// fit) every body is searched: the same pairs and distances as the tree
 /// search of [`find_pairs`], to the bit.
 ///
-/// How: few bodies to search (at most [`ROWS_MAX_WORK`] distances, or k = 1
-/// below the tree's N) are scanned against every body. Otherwise the tree
+/// How: few bodies to search (at most [`ROWS_MAX_BODIES`]) are scanned
+/// against every body. Otherwise the tree
 /// of the last full search is kept and its boxes refitted to the drifted
 /// positions ([`BoxTree`]): it answers both whom an active body reaches and
 /// each search, with no rebuild between full searches.
@@ -322,8 +322,7 @@ pub(crate) fn tree_pairs_of(
     let pos = &bodies.pos;
     // Few bodies to search: each against every body, with no tree (the same
     // lists: the same (distance², index) order).
-    let by_rows = matches!(only, Some(o) if partial
-        && (o.len() * n <= ROWS_MAX_WORK || (k == 1 && n < tree_min_n(1))));
+    let by_rows = matches!(only, Some(o) if partial && o.len() <= ROWS_MAX_BODIES);
     let Choices {
         of,
         reach,
@@ -483,9 +482,13 @@ fn nearest_by_scan(
     (min, j as u32)
 }
 
-/// The most distance evaluations (bodies to search × bodies) for which a
-/// search of some bodies scans every body instead of building the tree.
-const ROWS_MAX_WORK: usize = 1 << 20;
+/// The most bodies to search for which a partial search scans every body
+/// instead of refitting the kept tree (a refit costs about one pass over
+/// the bodies, a scan two a body searched). With the tree from every larger
+/// count, `larson run --n 1500 --time-steps block` spent 3.4–4.4 s in the
+/// neighbour stage against 6.1–6.2 s when up to 2^20 distances were
+/// scanned (Zen 4, alternated under load).
+const ROWS_MAX_BODIES: usize = 4;
 
 fn coord(p: glam::DVec3, axis: usize) -> f64 {
     match axis {
@@ -710,7 +713,14 @@ mod tests {
     /// nearest distance, are the full search's at the new positions.
     #[test]
     fn a_search_of_the_active_bodies_gives_the_full_searchs_pairs_that_touch_them() {
-        for (k, unique, fraction) in [(1, true, 20), (1, true, 3), (3, true, 10), (2, false, 10)] {
+        for (k, unique, fraction) in [
+            (1, true, 20),
+            (1, true, 3),
+            (1, true, 1000),
+            (3, true, 10),
+            (3, true, 1000),
+            (2, false, 10),
+        ] {
             let mut b = cloud(3000, 11);
             let mut s = NeighbourScratch::default();
             let mut c = Choices::default();
@@ -778,7 +788,7 @@ mod tests {
                 let active: Vec<u32> = (0..n as u32)
                     .filter(|i| i % 4 == round % 4 || survivors.contains(i))
                     .collect();
-                assert!(active.len() * n > ROWS_MAX_WORK && n >= tree_min_n(k));
+                assert!(active.len() > ROWS_MAX_BODIES);
                 let mut is_active = vec![false; n];
                 for &i in &active {
                     is_active[i as usize] = true;

@@ -191,17 +191,19 @@ impl Simulation {
         limited: bool,
     ) -> Result<StepWork> {
         let sc = self.state.params.step_control;
-        let h = timestep::per_body(&self.state.bodies, &self.field, &sc);
+        let mut is_active = vec![false; lv.level.len()];
+        for &i in active {
+            is_active[i as usize] = true;
+        }
+        let h = timestep::per_body_of(&self.state.bodies, &self.field, &sc, Some(&is_active));
         // A step that starts at `now` fits the grids of the levels whose
         // step divides `now`: the finest of them is `align`, and the step
         // then ends inside the cycle.
         let align = MAX_LEVEL - now.trailing_zeros();
-        let mut is_active = vec![false; lv.level.len()];
         for &i in active {
             let i = i as usize;
             self.check_floor(h[i], anchor)?;
             lv.level[i] = timestep::level_for(h[i], anchor, MAX_LEVEL).max(align);
-            is_active[i] = true;
         }
         let mut work = StepWork::default();
         if limited {
