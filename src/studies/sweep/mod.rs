@@ -407,6 +407,9 @@ pub enum MayDiffer {
     PressureCalibration,
     /// N (a resolution study).
     N,
+    /// N, and the time steps from one N to another (a resolution study
+    /// whose larger N take block steps); one N still takes one.
+    NAndTimeSteps,
 }
 
 impl Row {
@@ -419,6 +422,10 @@ impl Row {
             match differ {
                 MayDiffer::PressureCalibration => s.pressure_calibration = 0.0,
                 MayDiffer::N => s.n = 0,
+                MayDiffer::NAndTimeSteps => {
+                    s.n = 0;
+                    s.time_steps = crate::physics::params::TimeSteps::Global;
+                }
             }
             s
         };

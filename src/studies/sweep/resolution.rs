@@ -23,6 +23,7 @@ use super::rule::CountingRule;
 use super::tables::mean_se;
 use super::{MayDiffer, Row};
 use crate::error::{Error, Result};
+use crate::physics::params::TimeSteps;
 
 /// One cell at one N.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -33,6 +34,8 @@ pub struct CellAtN {
     pub beta: f64,
     /// Particles.
     pub n: usize,
+    /// The time steps of this N's runs.
+    pub time_steps: TimeSteps,
     /// Runs.
     pub runs: usize,
     /// Mean object count.
@@ -135,9 +138,11 @@ fn sign_test(changes: &[f64]) -> SignTest {
     }
 }
 
-/// The study of `rows` (one setup but N) counted by `rule`. Refused,
-/// naming the value, for rows of one N and another setup, rows the rule
-/// cannot recount, or fewer than two N.
+/// The study of `rows` (one setup but N) counted by `rule`. The time steps
+/// may differ from one N to another (block steps at the larger N), and each
+/// cell says which it took. Refused, naming the value, for rows of another
+/// setup, rows of one N with two kinds of time steps, rows the rule cannot
+/// recount, or fewer than two N.
 pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
     let mut ns: Vec<usize> = rows.iter().map(|r| r.n).collect();
     ns.sort_unstable();
@@ -150,7 +155,10 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
         ));
     }
     let first = &rows[0];
-    if let Some(r) = rows.iter().find(|r| !r.same_setup(first, MayDiffer::N)) {
+    if let Some(r) = rows
+        .iter()
+        .find(|r| !r.same_setup(first, MayDiffer::NAndTimeSteps))
+    {
         return Err(Error::invalid(
             "rows",
             format!(
@@ -174,6 +182,15 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
     }
     let mut cells = Vec::new();
     for &n in &ns {
+        let at_n = || rows.iter().filter(|r| r.n == n);
+        let time_steps = at_n().next().map_or(TimeSteps::Global, |r| r.time_steps);
+        if let Some(r) = at_n().find(|r| r.time_steps != time_steps) {
+            return Err(Error::invalid(
+                "rows",
+                format!("N = {n} with {} steps", r.time_steps),
+                format!("one kind of time steps at one N (the first row of N = {n}: {time_steps})"),
+            ));
+        }
         let mut keys: Vec<(f64, f64)> = rows
             .iter()
             .filter(|r| r.n == n)
@@ -208,6 +225,7 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
                 alpha,
                 beta,
                 n,
+                time_steps,
                 runs: objects.len(),
                 objects: o,
                 objects_se: o_se,
@@ -269,13 +287,21 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
 /// comparison's sign tests and per-cell changes.
 pub fn markdown(r: &Resolution) -> String {
     let mut out = format!(
-        "Counted as {}.\n\n| α | β | N | runs | objects | largest share (%) |\n|---|---|---|---|---|---|\n",
+        "Counted as {}.\n\n| α | β | N | steps | runs | objects | largest share (%) |\n|---|---|---|---|---|---|---|\n",
         r.rule.describe()
     );
     for c in &r.cells {
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {:.2} ± {:.2} | {:.1} ± {:.1} |\n",
-            c.alpha, c.beta, c.n, c.runs, c.objects, c.objects_se, c.largest_pct, c.largest_pct_se
+            "| {} | {} | {} | {} | {} | {:.2} ± {:.2} | {:.1} ± {:.1} |\n",
+            c.alpha,
+            c.beta,
+            c.n,
+            c.time_steps,
+            c.runs,
+            c.objects,
+            c.objects_se,
+            c.largest_pct,
+            c.largest_pct_se
         ));
     }
     for cmp in &r.comparisons {
@@ -358,7 +384,7 @@ mod tests {
         let two = resolution(&rows, CountingRule::Particles(2)).unwrap();
         assert_eq!(two.comparisons[0].cells[0].objects, 2.0);
         assert_eq!(two.comparisons[0].objects.up, 1);
-        assert!(markdown(&two).contains("| 0.25 | 0.3 | 1500 | 2 | 6.00 ± 0.00 |"));
+        assert!(markdown(&two).contains("| 0.25 | 0.3 | 1500 | global | 2 | 6.00 ± 0.00 |"));
     }
 
     #[test]
@@ -373,5 +399,23 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("f = 0.6"), "{e}");
+        // Block steps at the larger N are accepted, and said per cell; two
+        // kinds at one N are not.
+        let mut block = row(1500, 0.25, 1, "4");
+        block.time_steps = TimeSteps::Block;
+        let r = resolution(
+            &[row(150, 0.25, 1, "4"), block.clone()],
+            CountingRule::Particles(2),
+        )
+        .unwrap();
+        assert_eq!(r.cells[1].time_steps, TimeSteps::Block);
+        assert!(markdown(&r).contains("| 1500 | block |"));
+        let e = resolution(
+            &[row(150, 0.25, 1, "4"), block, row(1500, 0.25, 2, "4")],
+            CountingRule::Particles(2),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("N = 1500 with global steps"), "{e}");
     }
 }
