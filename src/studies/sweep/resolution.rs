@@ -104,6 +104,144 @@ pub struct Resolution {
     pub cells: Vec<CellAtN>,
     /// Consecutive N compared.
     pub comparisons: Vec<Comparison>,
+    /// Per N and β, whether the count follows M/M_J down the column.
+    pub trends: Vec<Trend>,
+}
+
+/// Whether the object count follows M/M_J = (2α)^(−3/2) (the cloud's mass in
+/// initial Jeans masses) over one column's cells (one N, one β, the cells
+/// ordered by α). Two measures:
+/// - the least-squares slope of the cells' mean counts against M/M_J
+///   (objects per Jeans mass), with its standard error from the scatter
+///   about the line (n − 2 degrees of freedom): a count that tracks M/M_J
+///   in proportion has a slope near 1, Larson's Table 1 at β = 0.30 0.61;
+/// - Kendall's τ between M/M_J and the mean count, with its exact
+///   two-sided permutation p-value (every order of the counts over the
+///   cells): whether the count rises with M/M_J at all, with no assumption
+///   on the shape.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Trend {
+    /// Particles.
+    pub n: usize,
+    /// β of the column.
+    pub beta: f64,
+    /// Cells (α values) in the column.
+    pub cells: usize,
+    /// Objects per Jeans mass: the slope of the mean count against M/M_J.
+    pub slope: f64,
+    /// Its standard error (`None` with fewer than three cells).
+    pub slope_se: Option<f64>,
+    /// Kendall's τ (−1 … 1).
+    pub kendall_tau: f64,
+    /// Its exact two-sided permutation p-value (`None` above nine cells).
+    pub p_value: Option<f64>,
+}
+
+/// M/M_J = (2α)^(−3/2): the cloud in initial Jeans masses (Larson's Table 1
+/// column; α = 0.25 gives 2.83).
+pub fn jeans_masses(alpha: f64) -> f64 {
+    (2.0 * alpha).powf(-1.5)
+}
+
+/// Σ sign(xᵢ − xⱼ) sign(yᵢ − yⱼ) over the pairs.
+fn kendall_s(x: &[f64], y: &[f64]) -> i64 {
+    let sign = |d: f64| (d > 0.0) as i64 - (d < 0.0) as i64;
+    let mut s = 0;
+    for i in 0..x.len() {
+        for j in i + 1..x.len() {
+            s += sign(x[i] - x[j]) * sign(y[i] - y[j]);
+        }
+    }
+    s
+}
+
+/// Kendall's τ of (x, y) and its exact two-sided permutation p-value: the
+/// share of the orders of y over x whose |S| is at least the observed
+/// (`None` above nine points).
+pub(crate) fn kendall(x: &[f64], y: &[f64]) -> (f64, Option<f64>) {
+    let n = x.len();
+    let pairs = (n * n.saturating_sub(1) / 2).max(1) as f64;
+    let s = kendall_s(x, y);
+    let tau = s as f64 / pairs;
+    if n > 9 {
+        return (tau, None);
+    }
+    // Heap's algorithm over every order of y.
+    let mut perm = y.to_vec();
+    let (mut at_least, mut total) = (0u64, 0u64);
+    let mut count = |p: &[f64]| {
+        total += 1;
+        if kendall_s(x, p).abs() >= s.abs() {
+            at_least += 1;
+        }
+    };
+    count(&perm);
+    let mut c = vec![0usize; n];
+    let mut i = 0;
+    while i < n {
+        if c[i] < i {
+            let j = if i % 2 == 0 { 0 } else { c[i] };
+            perm.swap(j, i);
+            count(&perm);
+            c[i] += 1;
+            i = 0;
+        } else {
+            c[i] = 0;
+            i += 1;
+        }
+    }
+    (tau, Some(at_least as f64 / total as f64))
+}
+
+/// The least-squares slope of y on x and its standard error (n ≥ 3).
+fn slope(x: &[f64], y: &[f64]) -> (f64, Option<f64>) {
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxx: f64 = x.iter().map(|v| (v - mx).powi(2)).sum();
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    if sxx <= 0.0 {
+        return (0.0, None);
+    }
+    let b = sxy / sxx;
+    let se = (x.len() >= 3).then(|| {
+        let rss: f64 = x
+            .iter()
+            .zip(y)
+            .map(|(a, v)| (v - my - b * (a - mx)).powi(2))
+            .sum();
+        (rss / (n - 2.0) / sxx).sqrt()
+    });
+    (b, se)
+}
+
+fn trends(cells: &[CellAtN]) -> Vec<Trend> {
+    let mut keys: Vec<(usize, f64)> = cells.iter().map(|c| (c.n, c.beta)).collect();
+    keys.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
+    keys.dedup();
+    keys.into_iter()
+        .filter_map(|(n, beta)| {
+            let col: Vec<&CellAtN> = cells
+                .iter()
+                .filter(|c| c.n == n && c.beta == beta)
+                .collect();
+            if col.len() < 3 {
+                return None;
+            }
+            let x: Vec<f64> = col.iter().map(|c| jeans_masses(c.alpha)).collect();
+            let y: Vec<f64> = col.iter().map(|c| c.objects).collect();
+            let (b, se) = slope(&x, &y);
+            let (tau, p) = kendall(&x, &y);
+            Some(Trend {
+                n,
+                beta,
+                cells: col.len(),
+                slope: b,
+                slope_se: se,
+                kendall_tau: tau,
+                p_value: p,
+            })
+        })
+        .collect()
 }
 
 /// The two-sided exact sign test of `up` against `down` (ties left out):
@@ -276,10 +414,12 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
             }
         })
         .collect();
+    let trends = trends(&cells);
     Ok(Resolution {
         rule,
         cells,
         comparisons,
+        trends,
     })
 }
 
@@ -303,6 +443,23 @@ pub fn markdown(r: &Resolution) -> String {
             c.largest_pct,
             c.largest_pct_se
         ));
+    }
+    if !r.trends.is_empty() {
+        out.push_str(
+            "\nThe count against M/M_J = (2α)^(−3/2) down each column: least-squares slope (objects per Jeans mass) and Kendall's τ with its exact permutation p-value.\n\n| N | β | cells | slope | τ | p |\n|---|---|---|---|---|---|\n",
+        );
+        for t in &r.trends {
+            out.push_str(&format!(
+                "| {} | {} | {} | {:.2}{} | {:+.2} | {} |\n",
+                t.n,
+                t.beta,
+                t.cells,
+                t.slope,
+                t.slope_se.map_or(String::new(), |se| format!(" ± {se:.2}")),
+                t.kendall_tau,
+                t.p_value.map_or("-".to_string(), |p| format!("{p:.4}"))
+            ));
+        }
     }
     for cmp in &r.comparisons {
         let line = |name: &str, t: &SignTest, unit: &str| {
@@ -356,6 +513,34 @@ mod tests {
         // Large n does not overflow: 600 of 1000 is far in the tail.
         let p = sign_test_p(600, 400);
         assert!(p > 0.0 && p < 1e-9, "{p}");
+    }
+
+    #[test]
+    fn kendalls_tau_and_its_permutation_p_value_are_the_textbook_ones() {
+        // Perfect order of 5: τ = 1, and of 120 orders only this and its
+        // reverse reach |S| = 10: p = 2/120.
+        let x = [1.0, 2.0, 3.0, 4.0, 5.0];
+        let (tau, p) = kendall(&x, &[1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert_eq!(tau, 1.0);
+        assert!((p.unwrap() - 2.0 / 120.0).abs() < 1e-15);
+        // One swapped pair of 5: S = 8, τ = 0.8; |S| ≥ 8 in 2 × (1 + 4)
+        // orders (the perfect one and the 4 with one adjacent swap): 10/120.
+        let (tau, p) = kendall(&x, &[2.0, 1.0, 3.0, 4.0, 5.0]);
+        assert!((tau - 0.8).abs() < 1e-15);
+        assert!((p.unwrap() - 10.0 / 120.0).abs() < 1e-15);
+        // Seven cells all rising (a β column): p = 2/5040 = 0.0004.
+        let x7: Vec<f64> = (0..7).map(f64::from).collect();
+        assert!((kendall(&x7, &x7).1.unwrap() - 2.0 / 5040.0).abs() < 1e-15);
+        // Larson's own Table 1, β = 0.30 column (α 0.35 … 0.07): M/M_J
+        // 1.7 … 19.1, objects 1.0, 2.1, 2.9, 3.6, 4.8, 8.6, 12: slope
+        // 0.612 ± 0.042 (by hand from the paper's numbers).
+        let alphas = [0.35, 0.30, 0.25, 0.20, 0.15, 0.10, 0.07];
+        let mj: Vec<f64> = alphas.iter().map(|&a| jeans_masses(a)).collect();
+        assert!((mj[2] - 2.83).abs() < 0.005);
+        let counts = [1.0, 2.1, 2.9, 3.6, 4.8, 8.6, 12.0];
+        let (b, se) = slope(&mj, &counts);
+        assert!((b - 0.612).abs() < 0.001, "{b}");
+        assert!((se.unwrap() - 0.042).abs() < 0.001, "{se:?}");
     }
 
     fn row(n: usize, alpha: f64, seed: u64, particles: &str) -> Row {
