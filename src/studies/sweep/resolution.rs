@@ -423,6 +423,15 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
     })
 }
 
+/// A p-value to three decimals, or two significant digits below 0.001.
+fn p_text(p: f64) -> String {
+    if p >= 0.001 {
+        format!("{p:.3}")
+    } else {
+        format!("{p:.1e}")
+    }
+}
+
 /// The study as markdown: a table of the cells against N, then each
 /// comparison's sign tests and per-cell changes.
 pub fn markdown(r: &Resolution) -> String {
@@ -457,14 +466,14 @@ pub fn markdown(r: &Resolution) -> String {
                 t.slope,
                 t.slope_se.map_or(String::new(), |se| format!(" ± {se:.2}")),
                 t.kendall_tau,
-                t.p_value.map_or("-".to_string(), |p| format!("{p:.4}"))
+                t.p_value.map_or("-".to_string(), p_text)
             ));
         }
     }
     for cmp in &r.comparisons {
         let line = |name: &str, t: &SignTest, unit: &str| {
             format!(
-                "N = {} → {}, {name}: up in {}, down in {}, unchanged in {} of {} cells; mean change {:+.2}{unit}; sign test (two-sided, exact) p = {:.3}\n",
+                "N = {} → {}, {name}: up in {}, down in {}, unchanged in {} of {} cells; mean change {:+.2}{unit}; sign test (two-sided, exact) p = {}\n",
                 cmp.n_low,
                 cmp.n_high,
                 t.up,
@@ -472,7 +481,7 @@ pub fn markdown(r: &Resolution) -> String {
                 t.ties,
                 cmp.cells.len(),
                 t.mean_change,
-                t.p_value
+                p_text(t.p_value)
             )
         };
         out.push('\n');
