@@ -22,9 +22,8 @@
 
 use glam::DVec3;
 
-/// Leaves hold at most this many bodies (the full search's leaf size, so
-/// the shape is the full tree's).
-const LEAF: usize = 8;
+// Leaves hold the full search's leaf size, so the shape is the full tree's.
+use super::neighbours::LEAF;
 
 /// A body merged away since the tree was built.
 const GONE: u32 = u32::MAX;

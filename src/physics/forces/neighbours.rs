@@ -179,7 +179,7 @@ pub fn tree_min_n(k: usize) -> usize {
 }
 
 /// Leaves of the tree hold at most this many bodies.
-const LEAF: usize = 8;
+pub(super) const LEAF: usize = 8;
 
 /// The k-d tree search (module docs). Positions must be finite.
 pub fn tree_pairs(
@@ -273,7 +273,7 @@ impl Choices {
 }
 
 /// The k-d tree search for some bodies (`only`, ascending; `None`: every
-/// body), whose positions must be finite and at least [`tree_min_n`]. The
+/// body), whose positions must be finite. The
 /// bodies searched afresh are those of `only`, every body that chose one of
 /// them at its last search, and every body one of them is now within reach
 /// of (closer than that body's k-th choice was): so the pairs that touch a
@@ -286,9 +286,8 @@ impl Choices {
 /// search of [`find_pairs`], to the bit.
 ///
 /// How: few bodies to search (at most [`ROWS_MAX_BODIES`]) are scanned
-/// against every body. Otherwise the tree
-/// of the last full search is kept and its boxes refitted to the drifted
-/// positions ([`BoxTree`]): it answers both whom an active body reaches and
+/// against every body. Otherwise the tree of the last full search is kept
+/// and its boxes refitted to the drifted positions ([`BoxTree`]): it answers both whom an active body reaches and
 /// each search, with no rebuild between full searches.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn tree_pairs_of(
