@@ -360,6 +360,7 @@ fn check_outputs(args: &RunArgs) -> anyhow::Result<RecordOptions> {
         event_window: args.event_window,
         force_diagnostics: !args.no_force_diagnostics,
         checkpoint_every: args.checkpoint_every,
+        checkpoint_dt_tff: None,
     };
     options.validate()?;
     if let Some(mb) = args.budget_mb {
@@ -401,22 +402,34 @@ fn chosen_cadence(args: &RunArgs, options: RecordOptions, sim: &Simulation) -> R
     }
     // The viewer stream is a .rrd.
     let viewer = args.connect.as_ref().map(|_| record::Format::Rrd);
-    let bytes = args
+    let formats: Vec<_> = args
         .out
         .iter()
         .filter_map(|path| record::Format::of("--out", path).ok())
         .chain(viewer)
-        .map(budget::bytes_per_body_step)
+        .collect();
+    let bytes = formats
+        .iter()
+        .map(|&f| budget::bytes_per_body_step(f))
         .fold(0.0, f64::max);
+    let checkpoint_bytes = if options.checkpoint_every == 0 {
+        0.0
+    } else {
+        formats
+            .iter()
+            .map(|&f| budget::bytes_per_body_checkpoint(f))
+            .fold(0.0, f64::max)
+    };
     let bodies = sim.bodies().len();
     let span = sim.params().t_end_tff - sim.time_tff();
     let budget_bytes = args.budget_mb.map_or(budget::BUDGET_BYTES, |mb| mb * 1e6);
-    let chosen = budget::default_cadence(bodies, span, bytes, budget_bytes);
+    let chosen = budget::default_cadence(bodies, span, bytes, checkpoint_bytes, budget_bytes);
     if !args.quiet {
         note!("{}", chosen.describe(bodies));
     }
     RecordOptions {
         log_dt_tff: chosen.log_dt_tff,
+        checkpoint_dt_tff: chosen.checkpoint_dt_tff,
         ..options
     }
 }

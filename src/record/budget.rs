@@ -1,15 +1,23 @@
 //! The default cadence of `larson run`: how often a recording of N bodies
-//! can record a step and stay within a size budget.
+//! can record a step, and how often it can write a checkpoint, and stay
+//! within a size budget.
 //!
 //! A recorded step costs about N × B bytes, B the measured bytes per body per
-//! recorded step of the format ([`bytes_per_body_step`]). A budget of
-//! [`BUDGET_BYTES`] holds S = ⌊budget / (N × B)⌋ recorded steps. A run over
-//! T t_ff recorded at a cadence of Δ t_ff records at most T / Δ + 2 steps (the
+//! recorded step of the format ([`bytes_per_body_step`]). The steps may take
+//! 1 − [`CHECKPOINT_SHARE`] of a budget of [`BUDGET_BYTES`]: it holds
+//! S = ⌊(1 − share) × budget / (N × B)⌋ recorded steps. A run over T t_ff
+//! recorded at a cadence of Δ t_ff records at most T / Δ + 2 steps (the
 //! cadence times, the first and the last), so Δ = T / (S − 2), rounded up to
 //! one significant digit. When S reaches [`EVERY_STEP_PER_TFF`] × T the
-//! budget holds more steps than a run takes: every step is recorded. Steps
-//! with an event (and their window) are recorded whatever the cadence, on top
-//! of the prediction.
+//! budget holds more steps than a run takes: every step is recorded, and
+//! every checkpoint written. Steps with an event (and their window) are
+//! recorded whatever the cadence, on top of the prediction.
+//!
+//! The checkpoints of a cadenced recording take the rest: C = ⌊share ×
+//! budget / (N × B_c)⌋ of [`bytes_per_body_checkpoint`] bytes a body. An event
+//! writes two (the state before it and after it), so the checkpoints are
+//! written at most once every Δ_c = T / ⌊(C − 2) / 2⌋ t_ff, rounded up: at
+//! most C with the first and the last.
 
 use super::Format;
 
@@ -34,44 +42,87 @@ pub fn bytes_per_body_step(format: Format) -> f64 {
     }
 }
 
+/// The share of the budget a cadenced recording's checkpoints may take.
+pub const CHECKPOINT_SHARE: f64 = 0.1;
+
+/// Bytes per body of one checkpoint of a format (the run's full state as
+/// JSON, compressed by the format's writer): N = 15 000 at its first steps,
+/// measured 4.6 MB in the `.rrd` and 2.3 MB in the `.mcap`, 306 and 155
+/// bytes a body (docs/recordings.md, "Sizes and cost").
+pub fn bytes_per_body_checkpoint(format: Format) -> f64 {
+    match format {
+        Format::Rrd => 306.0,
+        Format::Mcap => 155.0,
+    }
+}
+
 /// What the default cadence chose.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DefaultCadence {
     /// The cadence, t_ff; `None`: every step.
     pub log_dt_tff: Option<f64>,
-    /// The bytes the cadence's steps come to (events excluded); for every
-    /// step, the most it may come to (at [`EVERY_STEP_PER_TFF`]).
+    /// The least time between two checkpoints, t_ff (an event's pair counts
+    /// as one); `None`: every checkpoint (at every event, every
+    /// `--checkpoint-every` steps).
+    pub checkpoint_dt_tff: Option<f64>,
+    /// The bytes the cadence's steps and checkpoints come to (event steps
+    /// excluded); for every step, the most its steps may come to (at
+    /// [`EVERY_STEP_PER_TFF`]).
     pub predicted_bytes: f64,
 }
 
 /// The cadence for `bodies` bodies over `span_tff` t_ff at `bytes_per_body`
-/// bytes per body per recorded step: every step when `budget_bytes` holds
-/// [`EVERY_STEP_PER_TFF`] steps a t_ff, otherwise the finest cadence whose
-/// steps stay within it (the module's formula). A span that is not a
+/// bytes per body per recorded step and `checkpoint_bytes_per_body` per
+/// checkpoint: every step when `budget_bytes` holds [`EVERY_STEP_PER_TFF`]
+/// steps a t_ff, otherwise the finest cadence whose steps stay within
+/// 1 − [`CHECKPOINT_SHARE`] of it and the finest spacing of checkpoints that
+/// stays within the rest (the module's formulas). A span that is not a
 /// positive time records every step.
 pub fn default_cadence(
     bodies: usize,
     span_tff: f64,
     bytes_per_body: f64,
+    checkpoint_bytes_per_body: f64,
     budget_bytes: f64,
 ) -> DefaultCadence {
     let step_bytes = bodies as f64 * bytes_per_body;
-    let fits = (budget_bytes / step_bytes).floor();
-    if !(span_tff > 0.0 && span_tff.is_finite()) || fits >= EVERY_STEP_PER_TFF * span_tff {
+    if !(span_tff > 0.0 && span_tff.is_finite())
+        || (budget_bytes / step_bytes).floor() >= EVERY_STEP_PER_TFF * span_tff
+    {
         return DefaultCadence {
             log_dt_tff: None,
+            checkpoint_dt_tff: None,
             predicted_bytes: EVERY_STEP_PER_TFF * span_tff.max(0.0) * step_bytes,
         };
     }
+    let fits = ((1.0 - CHECKPOINT_SHARE) * budget_bytes / step_bytes).floor();
     // Fewer than three steps fit: the first and the last (and the events).
     let dt = if fits > 2.0 {
         round_up(span_tff / (fits - 2.0))
     } else {
         span_tff
     };
+    let steps = ((span_tff / dt).floor() + 2.0) * step_bytes;
+    // No checkpoints (`--checkpoint-every 0`): none to space.
+    if checkpoint_bytes_per_body <= 0.0 {
+        return DefaultCadence {
+            log_dt_tff: Some(dt),
+            checkpoint_dt_tff: None,
+            predicted_bytes: steps,
+        };
+    }
+    let checkpoint_bytes = bodies as f64 * checkpoint_bytes_per_body;
+    let pairs = ((CHECKPOINT_SHARE * budget_bytes / checkpoint_bytes).floor() - 2.0) / 2.0;
+    let checkpoint_dt = if pairs >= 1.0 {
+        round_up(span_tff / pairs.floor())
+    } else {
+        span_tff
+    };
+    let checkpoints = 2.0 * (span_tff / checkpoint_dt).floor() + 2.0;
     DefaultCadence {
         log_dt_tff: Some(dt),
-        predicted_bytes: ((span_tff / dt).floor() + 2.0) * step_bytes,
+        checkpoint_dt_tff: Some(checkpoint_dt),
+        predicted_bytes: steps + checkpoints * checkpoint_bytes,
     }
 }
 
@@ -99,9 +150,15 @@ impl DefaultCadence {
             None => format!(
                 "recording every step (N = {n}: at most about {size}; --log-dt T_FF or --log-every K for fewer)"
             ),
-            Some(dt) => format!(
-                "recording every {dt} t_ff (N = {n}: about {size}, and every event step; --log-every 1 for every step)"
-            ),
+            Some(dt) => {
+                let checkpoints = match self.checkpoint_dt_tff {
+                    Some(c) => format!(", checkpoints to branch from {c} t_ff apart at least"),
+                    None => String::new(),
+                };
+                format!(
+                    "recording every {dt} t_ff (N = {n}: about {size}, and every event step{checkpoints}; --log-every 1 for every step and checkpoint)"
+                )
+            }
         }
     }
 }
@@ -135,53 +192,80 @@ mod tests {
     #[test]
     fn the_papers_n_is_recorded_at_every_step() {
         // N = 150, 4 t_ff, 110 B: 1e9 / 16 500 = 60 606 steps fit, more than
-        // 10 000 × 4 = 40 000.
-        let c = default_cadence(150, 4.0, 110.0, BUDGET_BYTES);
+        // 10 000 × 4 = 40 000; every checkpoint too.
+        let c = default_cadence(150, 4.0, 110.0, 300.0, BUDGET_BYTES);
         assert_eq!(c.log_dt_tff, None);
+        assert_eq!(c.checkpoint_dt_tff, None);
         assert!((c.predicted_bytes - 40_000.0 * 16_500.0).abs() < 1.0);
         assert!(c.predicted_bytes <= BUDGET_BYTES);
     }
 
     #[test]
-    fn n_15000_is_recorded_every_0_007_tff_within_the_budget() {
-        // 1e9 / (15 000 × 110) = 606.06: 606 steps fit; 4 / 604 = 0.00662
-        // rounds up to 0.007; ⌊4 / 0.007⌋ + 2 = 573 steps, 0.945 GB.
-        let c = default_cadence(15_000, 4.0, 110.0, BUDGET_BYTES);
+    fn n_15000_is_recorded_every_0_008_tff_and_checkpointed_every_0_4_within_the_budget() {
+        // Steps: 0.9e9 / (15 000 × 110) = 545.45: 545 fit; 4 / 543 = 0.00737
+        // rounds up to 0.008; ⌊4 / 0.008⌋ + 2 = 502 steps, 828.3 MB.
+        // Checkpoints: 1e8 / (15 000 × 300) = 22.2: 22 fit, (22 − 2) / 2 = 10
+        // pairs, 4 / 10 = 0.4 t_ff; 2 × ⌊4 / 0.4⌋ + 2 = 22 of 4.5 MB, 99 MB.
+        let c = default_cadence(15_000, 4.0, 110.0, 300.0, BUDGET_BYTES);
         let dt = c.log_dt_tff.unwrap();
-        assert!((dt - 0.007).abs() < 1e-15, "{dt}");
-        assert!((c.predicted_bytes - 573.0 * 1.65e6).abs() < 1.0);
+        assert!((dt - 0.008).abs() < 1e-15, "{dt}");
+        let cdt = c.checkpoint_dt_tff.unwrap();
+        assert!((cdt - 0.4).abs() < 1e-15, "{cdt}");
+        assert!((c.predicted_bytes - (502.0 * 1.65e6 + 22.0 * 4.5e6)).abs() < 1.0);
         assert!(c.predicted_bytes <= BUDGET_BYTES);
     }
 
     #[test]
     fn at_the_measured_sizes_150_bodies_take_every_step_and_15000_a_cadence_within_1_gb() {
         for format in [Format::Rrd, Format::Mcap] {
-            let b = bytes_per_body_step(format);
-            assert_eq!(default_cadence(150, 4.0, b, BUDGET_BYTES).log_dt_tff, None);
-            let c = default_cadence(15_000, 4.0, b, BUDGET_BYTES);
+            let (b, bc) = (
+                bytes_per_body_step(format),
+                bytes_per_body_checkpoint(format),
+            );
+            assert_eq!(
+                default_cadence(150, 4.0, b, bc, BUDGET_BYTES).log_dt_tff,
+                None
+            );
+            let c = default_cadence(15_000, 4.0, b, bc, BUDGET_BYTES);
             assert!(c.log_dt_tff.is_some_and(|dt| dt > 1e-3), "{c:?}");
+            assert!(c.checkpoint_dt_tff.is_some_and(|dt| dt <= 0.5), "{c:?}");
             assert!(c.predicted_bytes <= BUDGET_BYTES, "{c:?}");
         }
     }
 
     #[test]
     fn n_1500_is_recorded_at_a_cadence_and_a_shorter_span_more_finely() {
-        // 1e9 / 165 000 = 6 060 fit, fewer than 40 000: 4 / 6 058 = 6.6e-4 → 7e-4.
-        let c = default_cadence(1_500, 4.0, 110.0, BUDGET_BYTES);
-        assert!((c.log_dt_tff.unwrap() - 7e-4).abs() < 1e-15);
-        // N = 15 000 over 0.3 t_ff: 0.3 / 604 = 4.97e-4 → 5e-4.
-        let c = default_cadence(15_000, 0.3, 110.0, BUDGET_BYTES);
-        assert!((c.log_dt_tff.unwrap() - 5e-4).abs() < 1e-15);
+        // 0.9e9 / 165 000 = 5 454 fit, fewer than 40 000: 4 / 5 452 = 7.3e-4
+        // → 8e-4. Checkpoints: 1e8 / 450 000 = 222, 110 pairs: 4 / 110 =
+        // 0.036 → 0.04.
+        let c = default_cadence(1_500, 4.0, 110.0, 300.0, BUDGET_BYTES);
+        assert!((c.log_dt_tff.unwrap() - 8e-4).abs() < 1e-15);
+        assert!((c.checkpoint_dt_tff.unwrap() - 0.04).abs() < 1e-15);
+        // N = 15 000 over 0.3 t_ff: 0.3 / 543 = 5.5e-4 → 6e-4; 0.3 / 10 = 0.03.
+        let c = default_cadence(15_000, 0.3, 110.0, 300.0, BUDGET_BYTES);
+        assert!((c.log_dt_tff.unwrap() - 6e-4).abs() < 1e-15);
+        assert!((c.checkpoint_dt_tff.unwrap() - 0.03).abs() < 1e-15);
         assert!(c.predicted_bytes <= BUDGET_BYTES);
     }
 
     #[test]
+    fn without_checkpoints_the_steps_alone_are_predicted() {
+        // As above, `--checkpoint-every 0`: no checkpoint spacing, 502 steps.
+        let c = default_cadence(15_000, 4.0, 110.0, 0.0, BUDGET_BYTES);
+        assert_eq!(c.checkpoint_dt_tff, None);
+        assert!((c.predicted_bytes - 502.0 * 1.65e6).abs() < 1.0);
+    }
+
+    #[test]
     fn a_body_count_the_budget_cannot_hold_records_the_first_and_the_last() {
-        let c = default_cadence(10_000_000, 4.0, 110.0, BUDGET_BYTES);
+        // Neither a third step nor a checkpoint pair fits: the first and the
+        // last of each.
+        let c = default_cadence(10_000_000, 4.0, 110.0, 300.0, BUDGET_BYTES);
         assert_eq!(c.log_dt_tff, Some(4.0));
-        assert_eq!(c.predicted_bytes, 3.0 * 1.1e9);
+        assert_eq!(c.checkpoint_dt_tff, Some(4.0));
+        assert_eq!(c.predicted_bytes, 3.0 * 1.1e9 + 4.0 * 3e9);
         assert_eq!(
-            default_cadence(150, 0.0, 110.0, BUDGET_BYTES).log_dt_tff,
+            default_cadence(150, 0.0, 110.0, 300.0, BUDGET_BYTES).log_dt_tff,
             None
         );
     }
@@ -202,11 +286,12 @@ mod tests {
     fn the_line_names_the_cadence_the_size_and_the_way_back_to_every_step() {
         let c = DefaultCadence {
             log_dt_tff: Some(0.007),
+            checkpoint_dt_tff: Some(0.5),
             predicted_bytes: 0.953e9,
         };
         assert_eq!(
             c.describe(15_000),
-            "recording every 0.007 t_ff (N = 15 000: about 0.95 GB, and every event step; --log-every 1 for every step)"
+            "recording every 0.007 t_ff (N = 15 000: about 0.95 GB, and every event step, checkpoints to branch from 0.5 t_ff apart at least; --log-every 1 for every step and checkpoint)"
         );
         assert_eq!(human_size(2.4e7), "24 MB");
         assert_eq!(grouped(150), "150");

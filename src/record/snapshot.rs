@@ -231,6 +231,11 @@ pub struct RecordOptions {
     /// step with an event and every K steps otherwise, and at the first and
     /// last step; 0: none. Default [`DEFAULT_CHECKPOINT_EVERY`].
     pub checkpoint_every: u64,
+    /// The least time between two checkpoints, t_ff (an event's pair, the
+    /// state before it and after it, counts as one): checkpoints sooner
+    /// are not written. Default none (every one); `larson run` sets it with
+    /// the cadence it chooses by N ([`super::budget`]).
+    pub checkpoint_dt_tff: Option<f64>,
 }
 
 /// Steps between checkpoints when no event comes sooner. fig2 at N = 150
@@ -247,6 +252,7 @@ impl Default for RecordOptions {
             event_window: 0,
             force_diagnostics: true,
             checkpoint_every: DEFAULT_CHECKPOINT_EVERY,
+            checkpoint_dt_tff: None,
         }
     }
 }
@@ -270,6 +276,15 @@ impl RecordOptions {
             if !(dt > 0.0 && dt.is_finite()) {
                 return Err(crate::Error::invalid(
                     "--log-dt",
+                    dt,
+                    "a finite time > 0 (free-fall times)",
+                ));
+            }
+        }
+        if let Some(dt) = self.checkpoint_dt_tff {
+            if !(dt > 0.0 && dt.is_finite()) {
+                return Err(crate::Error::invalid(
+                    "the checkpoint spacing",
                     dt,
                     "a finite time > 0 (free-fall times)",
                 ));

@@ -75,6 +75,8 @@ pub struct ThreadedRecorder {
     tracker: SystemTracker,
     /// The step of the last checkpoint written.
     last_checkpoint: Option<u64>,
+    /// Its time, t_ff.
+    last_checkpoint_tff: Option<f64>,
     /// A stream to a viewer (`--connect`): batches the writer cannot take at
     /// once are dropped (and counted) rather than waited for, and the close
     /// waits for the writer at most [`LOSSY_CLOSE`].
@@ -133,6 +135,7 @@ impl ThreadedRecorder {
             max_residual: 0.0,
             tracker: SystemTracker::default(),
             last_checkpoint: None,
+            last_checkpoint_tff: None,
             lossy: false,
             dropped: 0,
             previous: None,
@@ -261,6 +264,7 @@ impl ThreadedRecorder {
         let json = super::checkpoint::to_json(cp, tracker)
             .map_err(|e| Error::Recorder(format!("{}: checkpoint: {e}", self.path.display())))?;
         self.last_checkpoint = Some(cp.state.step);
+        self.last_checkpoint_tff = Some(time_tff);
         self.send(Message::Checkpoint(cp.state.step, time_tff, json))
     }
 
@@ -268,29 +272,50 @@ impl ThreadedRecorder {
     ///
     /// Written: at an event step (a merger, a binary or triple that forms or
     /// ends) the state after the step before it, so a branch can replay the
-    /// event, and the state after it; every `checkpoint_every`-th step. The
-    /// first and last states are written by `start` and `finish`.
+    /// event, and the state after it; every `checkpoint_every`-th step. With
+    /// `checkpoint_dt_tff` (a cadenced recording within a budget) either is
+    /// written only that long after the last checkpoint or later. The first
+    /// and last states are written by `start` and `finish`.
     fn checkpoints(&mut self, sim: &Simulation, event: bool) -> Result<()> {
         let k = self.options.checkpoint_every;
         if k == 0 {
             return Ok(());
         }
         let step = sim.step_count();
+        let spacing = self.options.checkpoint_dt_tff.is_some();
+        let mut pair = false;
         if event {
             if let Some((cp, tracker)) = self.previous.take() {
+                let t = crate::physics::units::code_to_tff(cp.state.time);
                 if cp.state.step + 1 == step && self.last_checkpoint != Some(cp.state.step) {
-                    let t = crate::physics::units::code_to_tff(cp.state.time);
-                    self.send_checkpoint(&cp, &tracker, t)?;
+                    // With a spacing, an event's pair is written whole or not at all.
+                    if !spacing || self.spaced(t) {
+                        self.send_checkpoint(&cp, &tracker, t)?;
+                        pair = true;
+                    }
                 }
             }
         }
         let state = sim.checkpoint();
-        if event || step.is_multiple_of(k) {
+        let due = if spacing {
+            pair || ((event || step.is_multiple_of(k)) && self.spaced(sim.time_tff()))
+        } else {
+            event || step.is_multiple_of(k)
+        };
+        if due {
             let tracker = self.tracker.clone();
             self.send_checkpoint(&state, &tracker, sim.time_tff())?;
         }
         self.previous = Some((state, self.tracker.clone()));
         Ok(())
+    }
+
+    /// Whether a checkpoint at `t_tff` is far enough from the last one.
+    fn spaced(&self, t_tff: f64) -> bool {
+        match (self.options.checkpoint_dt_tff, self.last_checkpoint_tff) {
+            (Some(dt), Some(last)) => t_tff >= last + dt * (1.0 - 1e-12),
+            _ => true,
+        }
     }
 
     /// This step's bound systems, and its changes among them.
