@@ -531,10 +531,11 @@ fn print_outcome(
     }
     let worst = summary.max_energy_budget_residual;
     if worst > summary.params.tolerance {
-        // The tolerance picks the integrator and its step; with gas the residual
-        // is set by viscosity and merging, which no step size removes.
+        // With gas the tolerance picks the integrator (leapfrog) but not the
+        // step: the residual is the close encounters' integration error, and
+        // a smaller --eta lowers it (docs/time-steps.md).
         note!(
-            "warning: the energy-budget residual reached {worst:.2e}, above the tolerance {:.0e}: the tolerance chooses the integrator and step, and does not bound viscosity's and merging's share of the residual (docs/speed-and-accuracy.md#auto)",
+            "warning: the energy-budget residual reached {worst:.2e}, above the tolerance {:.0e}: with gas the tolerance chooses the integrator, not the step, and the residual falls with --eta (docs/time-steps.md)",
             summary.params.tolerance
         );
     }

@@ -429,7 +429,7 @@ impl Observer for ThreadedRecorder {
         let tolerance = sim.params().tolerance;
         let warned = if last.is_ok() && self.sender.is_some() && self.max_residual > tolerance {
             let text = format!(
-                "the energy-budget residual reached {:.2e}, above the tolerance {tolerance:.0e}: the tolerance chooses the integrator and step, and does not bound viscosity's and merging's share of the residual",
+                "the energy-budget residual reached {:.2e}, above the tolerance {tolerance:.0e}: with gas the tolerance chooses the integrator, not the step, and the residual falls with --eta",
                 self.max_residual
             );
             self.send(Message::Warning(sim.step_count(), sim.time_tff(), text))
