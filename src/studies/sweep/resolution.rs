@@ -6,7 +6,9 @@
 //! their standard errors. For each pair of consecutive N, over the cells
 //! both hold:
 //! - per cell, the difference of the means and its z = difference /
-//!   √(SE₁² + SE₂²) (a cell with one run at either N has no SE and no z);
+//!   √(SE₁² + SE₂²), given only when each N has [`Z_MIN_RUNS`] runs or more
+//!   (from fewer the SEs are too rough to divide by: two equal counts give
+//!   an SE of 0) and the SEs are not both 0;
 //! - across cells, the **sign test**: under "N makes no difference" each
 //!   cell's difference is as likely up as down, so the number that went up
 //!   is binomial(cells without a tie, ½); the two-sided exact p-value is
@@ -24,6 +26,9 @@ use super::tables::mean_se;
 use super::{MayDiffer, Row};
 use crate::error::{Error, Result};
 use crate::physics::params::TimeSteps;
+
+/// The runs a cell needs at each N for its per-cell z.
+pub const Z_MIN_RUNS: usize = 4;
 
 /// One cell at one N.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -57,7 +62,7 @@ pub struct CellChange {
     pub beta: f64,
     /// Change of the mean count (higher N minus lower).
     pub objects: f64,
-    /// Its z, if both N have two or more runs.
+    /// Its z, if both N have [`Z_MIN_RUNS`] runs or more and a spread.
     pub objects_z: Option<f64>,
     /// Change of the mean largest share, percentage points.
     pub largest_pct: f64,
@@ -373,14 +378,8 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
         }
     }
     let z = |d: f64, a: &CellAtN, b: &CellAtN, se: fn(&CellAtN) -> f64| {
-        (a.runs > 1 && b.runs > 1).then(|| {
-            let s = (se(a).powi(2) + se(b).powi(2)).sqrt();
-            if s > 0.0 {
-                d / s
-            } else {
-                0.0
-            }
-        })
+        let s = (se(a).powi(2) + se(b).powi(2)).sqrt();
+        (a.runs >= Z_MIN_RUNS && b.runs >= Z_MIN_RUNS && s > 0.0).then(|| d / s)
     };
     let comparisons = ns
         .windows(2)
@@ -579,6 +578,34 @@ mod tests {
         assert_eq!(two.comparisons[0].cells[0].objects, 2.0);
         assert_eq!(two.comparisons[0].objects.up, 1);
         assert!(markdown(&two).contains("| 0.25 | 0.3 | 1500 | global | 2 | 6.00 ± 0.00 |"));
+    }
+
+    #[test]
+    fn a_cells_z_needs_four_runs_at_each_n_and_a_spread() {
+        // Counted by 2 particles: "2" is one object, "2;2" two, and so on.
+        let objects = |k: usize| vec!["2"; k].join(";");
+        let rows_of = |low: &[usize], high: &[usize]| -> Vec<Row> {
+            let mut rows = Vec::new();
+            for (i, &k) in low.iter().enumerate() {
+                rows.push(row(150, 0.25, i as u64 + 1, &objects(k)));
+            }
+            for (i, &k) in high.iter().enumerate() {
+                rows.push(row(1500, 0.25, i as u64 + 1, &objects(k)));
+            }
+            rows
+        };
+        let z = |low: &[usize], high: &[usize]| {
+            let r = resolution(&rows_of(low, high), CountingRule::Particles(2)).unwrap();
+            r.comparisons[0].cells[0].objects_z
+        };
+        // Two runs a side: no z, whatever their spread.
+        assert_eq!(z(&[1, 2], &[3, 4]), None);
+        // Four a side, all equal within each N: SEs of 0, no z.
+        assert_eq!(z(&[1, 1, 1, 1], &[2, 2, 2, 2]), None);
+        // Four a side, 1, 2, 1, 2 against 3, 4, 3, 4: a difference of 2, each
+        // SE √(1/3) / 2, so z = 2 / √(1/6) = 2√6.
+        let got = z(&[1, 2, 1, 2], &[3, 4, 3, 4]).unwrap();
+        assert!((got - 2.0 * 6f64.sqrt()).abs() < 1e-12, "{got}");
     }
 
     #[test]
