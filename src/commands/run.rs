@@ -20,6 +20,13 @@ use crate::cli::RunArgs;
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 /// The most steps a fixed `--dt` may take without `--force`.
 const MAX_FIXED_STEPS: f64 = 1e7;
+/// Bodies from which a recorded run keeps both cores for its physics. At
+/// N = 15 000 a block step's physics takes about 0.5 s and its recording
+/// tens of ms, and on one core the recorded run took 1.7–1.8× the
+/// unrecorded one's time (docs/recordings.md, "The default cadence by N");
+/// at fig2's N the writer's threads need the second core. 5 000: where
+/// gravity goes to the tree.
+const RECORDED_TWO_CORES_N: usize = 5_000;
 /// The signal that asked the run to stop (SIGINT, SIGTERM or SIGHUP).
 static STOP_SIGNAL: AtomicI32 = AtomicI32::new(0);
 
@@ -310,8 +317,10 @@ pub fn run(args: Box<RunArgs>) -> anyhow::Result<ExitCode> {
     let mut progress = Progress::new(args.quiet, &plan.params);
     let mut on_step = |s: &Simulation| progress.step(s);
     let run_options = RunOptions {
-        // The recorders' writer threads take the second core.
-        cores: if recorders.is_empty() {
+        // The recorders' writer threads take the second core while a step's
+        // physics is cheaper than its recording; from RECORDED_TWO_CORES_N
+        // bodies the physics is the larger and keeps both.
+        cores: if recorders.is_empty() || sim.bodies().len() >= RECORDED_TWO_CORES_N {
             Cores::Two
         } else {
             Cores::One
