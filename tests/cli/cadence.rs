@@ -6,23 +6,33 @@
 use crate::common::larson;
 use larson::record::Recording;
 
-/// Runs fig2 to `t_end` recorded to `file` with `extra`; the summary's step
-/// count, the recorded steps and stderr.
-fn recorded(file: &std::path::Path, t_end: &str, extra: &[&str]) -> (u64, Vec<u64>, String) {
+/// Runs fig2 recorded to `file` with `args`; its stdout and stderr, and the
+/// recording read back.
+fn fig2_recorded(file: &std::path::Path, args: &[&str]) -> (Vec<u8>, String, Recording) {
     let out = larson()
-        .args(["run", "--scene", "fig2", "--t-end", t_end, "--json"])
-        .args(["--no-force-diagnostics", "--checkpoint-every", "0"])
-        .args(extra)
+        .args(["run", "--scene", "fig2", "--no-force-diagnostics"])
+        .args(args)
         .arg("--out")
         .arg(file)
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr).to_string();
     assert!(out.status.success(), "{stderr}");
+    (out.stdout, stderr, Recording::open(file).unwrap())
+}
+
+/// Runs fig2 to `t_end` recorded to `file` with `extra`; the summary's step
+/// count, the recorded steps and stderr.
+fn recorded(file: &std::path::Path, t_end: &str, extra: &[&str]) -> (u64, Vec<u64>, String) {
+    let args = [
+        &["--t-end", t_end, "--json", "--checkpoint-every", "0"],
+        extra,
+    ]
+    .concat();
+    let (stdout, stderr, rec) = fig2_recorded(file, &args);
     // stdout is the JSON summary and nothing else.
-    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let summary: serde_json::Value = serde_json::from_slice(&stdout).unwrap();
     let steps = summary["steps"].as_u64().unwrap();
-    let rec = Recording::open(file).unwrap();
     (steps, rec.steps.iter().map(|s| s.step).collect(), stderr)
 }
 
@@ -75,23 +85,7 @@ fn a_small_budget_records_at_a_cadence_and_log_every_1_records_every_step() {
 /// fig2 to 3 t_ff recorded to `file` with all its checkpoints and `extra`:
 /// the checkpoints' (step, time) and the event steps, and stderr.
 fn checkpointed(file: &std::path::Path, extra: &[&str]) -> (Vec<(u64, f64)>, Vec<u64>, String) {
-    let out = larson()
-        .args([
-            "run",
-            "--scene",
-            "fig2",
-            "--t-end",
-            "3.0",
-            "--no-force-diagnostics",
-        ])
-        .args(extra)
-        .arg("--out")
-        .arg(file)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(out.status.success(), "{stderr}");
-    let rec = Recording::open(file).unwrap();
+    let (_, stderr, rec) = fig2_recorded(file, &[&["--t-end", "3.0"], extra].concat());
     let checkpoints = rec
         .checkpoints
         .iter()
