@@ -272,19 +272,13 @@ impl RecordOptions {
                 "an integer >= 1",
             ));
         }
-        if let Some(dt) = self.log_dt_tff {
-            if !(dt > 0.0 && dt.is_finite()) {
+        for (name, dt) in [
+            ("--log-dt", self.log_dt_tff),
+            ("the checkpoint spacing", self.checkpoint_dt_tff),
+        ] {
+            if let Some(dt) = dt.filter(|dt| !(*dt > 0.0 && dt.is_finite())) {
                 return Err(crate::Error::invalid(
-                    "--log-dt",
-                    dt,
-                    "a finite time > 0 (free-fall times)",
-                ));
-            }
-        }
-        if let Some(dt) = self.checkpoint_dt_tff {
-            if !(dt > 0.0 && dt.is_finite()) {
-                return Err(crate::Error::invalid(
-                    "the checkpoint spacing",
+                    name,
                     dt,
                     "a finite time > 0 (free-fall times)",
                 ));
