@@ -209,6 +209,11 @@ pub struct GridArgs {
     /// time steps, each its own setup.
     #[arg(long, value_parser = choice::<larson::physics::params::TimeSteps>())]
     pub time_steps: Option<larson::physics::params::TimeSteps>,
+    /// Safety factor of the adaptive step [default: 0.05 with global steps,
+    /// 0.035 with block steps]; recorded per row. `sweep merge` without it
+    /// takes the rows of every η, each its own setup.
+    #[arg(long)]
+    pub eta: Option<f64>,
     /// Comma-separated pressure calibration factors f in (0, 5] (C² = f ×
     /// C²_virial), each run over the whole grid: several make a calibration
     /// scan [default: the scheme's default f].
@@ -696,7 +701,8 @@ pub struct RunArgs {
     /// [default: --max-energy-error if given, else 1e-3].
     #[arg(long)]
     pub tolerance: Option<f64>,
-    /// Safety factor of the adaptive step [default: 0.05].
+    /// Safety factor of the adaptive step [default: 0.05 with global steps,
+    /// 0.035 with block steps; a branch keeps its recording's].
     #[arg(long)]
     pub eta: Option<f64>,
     /// How gravity is summed: `direct` (every pair), `tree` (Barnes–Hut at

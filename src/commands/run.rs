@@ -85,6 +85,15 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
         plan.ic = InitialConditions::Bodies(initial::read_csv(path)?);
         plan.label = path.display().to_string();
     }
+    // Without --eta a run takes the η of the steps it takes (0.035 for block
+    // steps); a branch keeps its recording's unless it changes the steps.
+    if args.eta.is_none() && (plan.from.is_none() || args.time_steps.is_some()) {
+        let n = match &plan.ic {
+            InitialConditions::Bodies(b) => b.len(),
+            _ => plan.params.n,
+        };
+        plan.params.step_control.eta = plan.params.default_eta(n);
+    }
     // A branch from the run's own end, with no later --t-end: nothing to run.
     if let (Some(cp), None) = (&plan.from, args.t_end) {
         let t_now = larson::physics::units::code_to_tff(cp.checkpoint.state.time);

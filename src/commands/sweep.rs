@@ -37,6 +37,7 @@ fn spec(grid: &GridArgs, shard: Option<(u64, u64)>) -> anyhow::Result<SweepSpec>
         merged_pressure: grid.merged_pressure.unwrap_or(1.0),
         capture_radius: grid.capture_radius.unwrap_or(sweep::LEGACY_CAPTURE_RADIUS),
         time_steps: grid.time_steps.unwrap_or_default(),
+        eta: grid.eta,
         shard,
     };
     spec.validate()?;
@@ -162,7 +163,7 @@ pub fn sweep(args: Box<SweepArgs>) -> anyhow::Result<ExitCode> {
     }
     if swept.other_grid > 0 {
         note!(
-            "note: {} rows in {} belong to another grid (another N, k, t_end, min-particles, f, time steps or α, β, seed): kept in the file, left out of these tables",
+            "note: {} rows in {} belong to another grid (another N, k, t_end, min-particles, f, time steps, eta or α, β, seed): kept in the file, left out of these tables",
             swept.other_grid,
             args.out.display()
         );
@@ -325,13 +326,16 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
     let prefix = prefix(&files[0]);
     let rows = sweep::merge(&files)?;
     let spec = spec(&args.grid, None)?;
-    let by_time_steps = args.grid.time_steps.is_some();
-    let code = if report_missing(&spec, &rows, args.shards, by_time_steps) {
+    let by = By {
+        time_steps: args.grid.time_steps.is_some(),
+        eta: args.grid.eta.is_some(),
+    };
+    let code = if report_missing(&spec, &rows, args.shards, by) {
         ExitCode::from(3)
     } else {
         ExitCode::SUCCESS
     };
-    let rows = in_grid(&spec, rows, by_time_steps);
+    let rows = in_grid(&spec, rows, by);
     let rows = match args.count_from {
         Some(k) => sweep::recounted(rows, k)?,
         None => rows,
@@ -344,31 +348,34 @@ fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
     Ok(code)
 }
 
+/// What `sweep merge` was told to select rows by, beside the grid's cells:
+/// `--time-steps` and `--eta`, each only when given.
+#[derive(Debug, Clone, Copy)]
+struct By {
+    time_steps: bool,
+    eta: bool,
+}
+
 /// A run's key as the grid given to `sweep merge` knows it: without
-/// `--time-steps` (`by_time_steps` false), at any time steps.
-fn grid_key(mut k: sweep::Key, by_time_steps: bool) -> sweep::Key {
-    if !by_time_steps {
-        k.11 = 0;
+/// `--time-steps`, at any time steps; without `--eta`, at any η.
+fn grid_key(mut k: sweep::Key, by: By) -> sweep::Key {
+    if !by.time_steps {
+        k.11 .0 = 0;
+    }
+    if !by.eta {
+        k.11 .1 = 0;
     }
     k
 }
 
 /// Names on standard error the grid's runs the rows lack (the first 20) and,
 /// given `--shards`, the shards they belong to; true if any are missing.
-fn report_missing(
-    spec: &SweepSpec,
-    rows: &[Row],
-    shards: Option<u64>,
-    by_time_steps: bool,
-) -> bool {
-    let have: std::collections::BTreeSet<_> = rows
-        .iter()
-        .map(|r| grid_key(r.key(), by_time_steps))
-        .collect();
+fn report_missing(spec: &SweepSpec, rows: &[Row], shards: Option<u64>, by: By) -> bool {
+    let have: std::collections::BTreeSet<_> = rows.iter().map(|r| grid_key(r.key(), by)).collect();
     let missing: Vec<_> = spec
         .jobs_all()
         .into_iter()
-        .filter(|j| !have.contains(&grid_key(j.key(), by_time_steps)))
+        .filter(|j| !have.contains(&grid_key(j.key(), by)))
         .collect();
     if missing.is_empty() {
         return false;
@@ -408,13 +415,13 @@ fn report_missing(
 /// tables, as `larson sweep` does with another grid's rows (a β of 0.999
 /// would otherwise head a "β = 1.00" column of its own). A cell is its
 /// key without the seed: more seeds than --seeds are more runs of the
-/// grid's cells, and are kept. Without `--time-steps` (`by_time_steps`
-/// false) a cell is taken at any time steps, so rows of global and block
-/// runs stay, as two setups. If no row is in the grid at all, the grid
+/// grid's cells, and are kept. Without `--time-steps` a cell is taken at
+/// any time steps, so rows of global and block runs stay, as two setups;
+/// without `--eta`, at any η, likewise. If no row is in the grid at all, the grid
 /// was not given: the rows are taken as they are.
-fn in_grid(spec: &SweepSpec, rows: Vec<Row>, by_time_steps: bool) -> Vec<Row> {
+fn in_grid(spec: &SweepSpec, rows: Vec<Row>, by: By) -> Vec<Row> {
     let cell = |k: sweep::Key| {
-        let mut k = grid_key(k, by_time_steps);
+        let mut k = grid_key(k, by);
         k.2 = 0;
         k
     };

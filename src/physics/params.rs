@@ -82,6 +82,15 @@ pub enum TimeSteps: "time steps" {
 }
 }
 
+/// η of global steps when `--eta` is not given: the value the paper-N
+/// tables and every global sweep were run at.
+pub const DEFAULT_ETA: f64 = 0.05;
+
+/// η of block steps when `--eta` is not given. Chosen from the energy
+/// budget of 16 N = 1 500 runs to 4 t_ff: at 0.05 six of them end above the
+/// 10⁻³ tolerance, at 0.035 none (docs/time-steps.md).
+pub const DEFAULT_BLOCK_ETA: f64 = 0.035;
+
 /// Bodies from which `--time-steps auto` takes block steps: a choice, not
 /// a measured crossover (block steps are faster from N = 150 on, but gain
 /// only 8–15 % there and conserve momentum only to 10⁻³; docs/time-steps.md).
@@ -94,6 +103,17 @@ impl TimeSteps {
             TimeSteps::Auto if n >= BLOCK_FROM_N => TimeSteps::Block,
             TimeSteps::Auto => TimeSteps::Global,
             s => s,
+        }
+    }
+
+    /// The η a run with these (resolved) time steps takes when `--eta` is
+    /// not given: [`DEFAULT_ETA`] for global steps, [`DEFAULT_BLOCK_ETA`]
+    /// for block steps.
+    pub fn default_eta(self) -> f64 {
+        if self.is_block() {
+            DEFAULT_BLOCK_ETA
+        } else {
+            DEFAULT_ETA
         }
     }
 
@@ -196,7 +216,10 @@ impl Default for ForceSwitches {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StepControl {
     /// Courant-like safety factor for the acceleration, approach and sound-crossing
-    /// criteria. Dimensionless, default 0.05, accepted [`range::ETA`].
+    /// criteria. Dimensionless, accepted [`range::ETA`]. Default
+    /// [`DEFAULT_ETA`] (0.05) here; the command line and the sweep take
+    /// [`TimeSteps::default_eta`] of the steps the run takes
+    /// ([`Params::default_eta`]), 0.035 for block steps.
     pub eta: f64,
     /// Fraction of the viscous-overshoot limit r / (Q |u_r|) a step may use.
     /// Dimensionless, default 0.5, accepted [`range::ETA_VISCOUS`].
@@ -223,7 +246,7 @@ fn default_epsilon() -> f64 {
 impl Default for StepControl {
     fn default() -> Self {
         Self {
-            eta: 0.05,
+            eta: DEFAULT_ETA,
             eta_viscous: 0.5,
             viscous_limit: true,
             dt_max: 0.01,
@@ -775,6 +798,15 @@ impl Params {
         if self.time_steps.is_block() {
             self.integrator = Integrator::Leapfrog;
         }
+    }
+
+    /// The η of [`TimeSteps::default_eta`] for the time steps a run of `n`
+    /// bodies with these parameters takes (`auto` resolved as
+    /// [`Params::resolve_time_steps`] does).
+    pub fn default_eta(&self, n: usize) -> f64 {
+        let mut p = self.clone();
+        p.resolve_time_steps(n);
+        p.time_steps.default_eta()
     }
 
     /// Number of Jeans masses in the initial cloud, M/M_J = (2α)^(-3/2).

@@ -12,6 +12,7 @@ mod common;
 mod precision;
 mod slurm;
 mod sweep;
+mod sweep_eta;
 mod sweep_time_steps;
 mod systems;
 mod validate;

@@ -44,13 +44,13 @@ fn a_sweep_at_block_steps_writes_block_rows_and_its_tables_say_so() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(stdout.contains(", block steps)"), "{stdout}");
+    assert!(stdout.contains(", block steps, η = 0.035)"), "{stdout}");
     let rows = sweep::read_rows(&out).unwrap();
     assert_eq!(rows.len(), 1);
     assert_eq!(rows[0].time_steps, TimeSteps::Block);
     let text = std::fs::read_to_string(&out).unwrap();
     assert!(text.starts_with(&sweep::header()), "{text}");
-    assert!(sweep::header().contains(",min_jeans_fraction,time_steps,t_end_tff,"));
+    assert!(sweep::header().contains(",min_jeans_fraction,time_steps,eta,t_end_tff,"));
     assert!(text.lines().nth(1).unwrap().contains(",block,"), "{text}");
     // The row is the run at block steps, and not the global run's key.
     let spec = SweepSpec {
@@ -107,7 +107,7 @@ fn auto_is_recorded_as_the_steps_the_run_took() {
 fn a_file_without_the_column_reads_as_global_and_is_not_appended_to() {
     let dir = tempfile::tempdir().unwrap();
     let old = dir.path().join("old.csv");
-    let header = sweep::header().replace(",time_steps", "");
+    let header = sweep::header().replace(",time_steps,eta", "");
     assert_ne!(header, sweep::header());
     let text =
         format!("{header}\n0.25,0.3,1,150,1,3,0.6,union,1,0.005,0,0.5,0,0,0,,100,0.001,0,0,0\n");
@@ -150,8 +150,11 @@ fn a_merge_of_a_global_and_a_block_file_keeps_two_setups() {
         [TimeSteps::Global, TimeSteps::Block]
     );
     assert!(!groups[0].0.describe().contains("steps"));
-    assert!(groups[1].0.describe().ends_with(", block steps"));
-    assert_eq!(groups[1].0.file_part(&[groups[0].0, groups[1].0]), "block");
+    assert!(groups[1].0.describe().ends_with(", block steps, η = 0.035"));
+    assert_eq!(
+        groups[1].0.file_part(&[groups[0].0, groups[1].0]),
+        "block-eta0.035"
+    );
     // On the command line: both kept without --time-steps, one table each.
     let merged = dir.path().join("merged.csv");
     let o = common::larson()
@@ -170,7 +173,7 @@ fn a_merge_of_a_global_and_a_block_file_keeps_two_setups() {
     assert_eq!(o.status.code(), Some(0), "{stderr}");
     assert_eq!(stdout.matches("Table 1.").count(), 2, "{stdout}");
     // Each block table says so, each global one reads as before.
-    let labelled = stdout.matches(", block steps)").count();
+    let labelled = stdout.matches(", block steps, η = 0.035)").count();
     assert!(
         labelled > 0 && labelled == stdout.matches("k = 1)").count(),
         "{stdout}"

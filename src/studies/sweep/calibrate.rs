@@ -281,9 +281,9 @@ fn scan(rows: &[Row], source: &Path) -> Result<Scan> {
         .find(|r| !r.same_setup(&first, MayDiffer::PressureCalibration))
     {
         return Err(bad(format!(
-            "rows of two setups (N = {}, k = {}, {} pairs, merged pressure × {}, r_c = {}, {} steps, t_end {:.2} and N = {}, k = {}, {} pairs, merged pressure × {}, r_c = {}, {} steps, t_end {:.2})",
-            first.n, first.neighbours, first.pair_rule, first.merged_pressure, first.capture_radius, first.time_steps, first.t_end_tff,
-            r.n, r.neighbours, r.pair_rule, r.merged_pressure, r.capture_radius, r.time_steps, r.t_end_tff
+            "rows of two setups (N = {}, k = {}, {} pairs, merged pressure × {}, r_c = {}, {} steps, eta = {}, t_end {:.2} and N = {}, k = {}, {} pairs, merged pressure × {}, r_c = {}, {} steps, eta = {}, t_end {:.2})",
+            first.n, first.neighbours, first.pair_rule, first.merged_pressure, first.capture_radius, first.time_steps, first.eta, first.t_end_tff,
+            r.n, r.neighbours, r.pair_rule, r.merged_pressure, r.capture_radius, r.time_steps, r.eta, r.t_end_tff
         )));
     }
     let mut fs: Vec<f64> = rows.iter().map(|r| r.pressure_calibration).collect();

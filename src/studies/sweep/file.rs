@@ -91,7 +91,7 @@ impl SweepFile {
                     path,
                     format!(
                         "written by an older larson, without the column(s) {}: its rows still \
-                         read (`larson sweep merge` takes them, at min-particles 3, f = 0.60, the union pair rule, full merged pressure and global time steps where those columns are missing, and no bound-system counts), \
+                         read (`larson sweep merge` takes them, at min-particles 3, f = 0.60, the union pair rule, full merged pressure, global time steps and eta = 0.05 where those columns are missing, and no bound-system counts), \
                          but new rows cannot be appended to it; rewrite it with the columns by \
                          `larson sweep merge {} --out NEW.csv` and resume NEW.csv, or give --out a new file",
                         missing.join(", "),
@@ -155,10 +155,10 @@ impl SweepFile {
 /// The columns an older sweep CSV's header lacks, if it is one: the header
 /// is today's with only columns that have a legacy default left out
 /// (`min_particles`, `pressure_calibration`, `pair_rule`, `merged_pressure`,
-/// `capture_radius`, `min_jeans_fraction`, `time_steps`;
+/// `capture_radius`, `min_jeans_fraction`, `time_steps`, `eta`;
 /// the bound-system columns, empty when missing).
 fn legacy_columns(first: &str) -> Option<Vec<&'static str>> {
-    const DEFAULTED: [&str; 10] = [
+    const DEFAULTED: [&str; 11] = [
         "min_particles",
         "pressure_calibration",
         "pair_rule",
@@ -166,6 +166,7 @@ fn legacy_columns(first: &str) -> Option<Vec<&'static str>> {
         "capture_radius",
         "min_jeans_fraction",
         "time_steps",
+        "eta",
         "binaries",
         "multiplicity",
         "binary_fraction",

@@ -80,6 +80,10 @@ pub struct SweepSpec {
     /// [`SweepSpec::jobs_all`]; default global).
     #[serde(default)]
     pub time_steps: TimeSteps,
+    /// η, the adaptive step's safety factor (`--eta`); `None` takes
+    /// [`TimeSteps::default_eta`] of the steps the runs take.
+    #[serde(default)]
+    pub eta: Option<f64>,
     /// Skip the paper's empty cell (α = 0.07, β = 0.11). True for the default grid.
     pub skip_paper_gap: bool,
     /// Run only the runs of shard I of N (0-based).
@@ -103,6 +107,7 @@ impl Default for SweepSpec {
             merged_pressure: 1.0,
             capture_radius: LEGACY_CAPTURE_RADIUS,
             time_steps: TimeSteps::Global,
+            eta: None,
             skip_paper_gap: true,
             shard: None,
         }
@@ -138,6 +143,9 @@ pub struct Job {
     /// block-no-limiter, never auto; global in jobs written before the field).
     #[serde(default)]
     pub time_steps: TimeSteps,
+    /// η the run takes ([`LEGACY_ETA`] in jobs written before the field).
+    #[serde(default = "legacy_eta")]
+    pub eta: f64,
 }
 
 fn default_min_particles() -> u32 {
@@ -150,6 +158,14 @@ pub const LEGACY_PRESSURE_CALIBRATION: f64 = 0.60;
 
 fn legacy_pressure_calibration() -> f64 {
     LEGACY_PRESSURE_CALIBRATION
+}
+
+/// The η of every row written before the sweep had the column: every sweep
+/// ran at 0.05, the default of its time, with either kind of time steps.
+pub const LEGACY_ETA: f64 = 0.05;
+
+fn legacy_eta() -> f64 {
+    LEGACY_ETA
 }
 
 fn full_merged_pressure() -> f64 {
@@ -206,6 +222,10 @@ pub struct Row {
     /// `block-no-limiter`, never `auto`; `global` in files without the column).
     #[serde(default)]
     pub time_steps: TimeSteps,
+    /// η, the adaptive step's safety factor ([`LEGACY_ETA`], 0.05, in files
+    /// without the column).
+    #[serde(default = "legacy_eta", serialize_with = "shortest")]
+    pub eta: f64,
     /// End time reached, t_ff.
     #[serde(serialize_with = "shortest")]
     pub t_end_tff: f64,
@@ -291,8 +311,22 @@ pub fn recounted(mut rows: Vec<Row>, rule: rule::CountingRule) -> Result<Vec<Row
 
 /// The key a row is known by (for resume, shards and merge): α and β (bits),
 /// seed, N, k, min-particles, f (bits), pair rule (its index), merged-pressure factor (bits),
-/// capture radius (bits), Jeans fraction (bits), time steps (their index, resolved).
-pub type Key = (u64, u64, u64, usize, usize, u32, u64, u8, u64, u64, u64, u8);
+/// capture radius (bits), Jeans fraction (bits), and the step: time steps
+/// (their index, resolved) and η (bits).
+pub type Key = (
+    u64,
+    u64,
+    u64,
+    usize,
+    usize,
+    u32,
+    u64,
+    u8,
+    u64,
+    u64,
+    u64,
+    (u8, u64),
+);
 
 impl Job {
     /// The key, with α and β as their bit patterns.
@@ -309,7 +343,7 @@ impl Job {
             self.merged_pressure.to_bits(),
             self.capture_radius.to_bits(),
             self.min_jeans_fraction.to_bits(),
-            self.time_steps as u8,
+            (self.time_steps as u8, self.eta.to_bits()),
         )
     }
 
@@ -339,6 +373,9 @@ impl Job {
         if !self.time_steps.is_global() {
             text.push_str(&format!("|{}", self.time_steps));
         }
+        if self.eta != LEGACY_ETA {
+            text.push_str(&format!("|e{}", self.eta));
+        }
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
         for b in text.bytes() {
             h ^= b as u64;
@@ -362,6 +399,10 @@ impl Job {
             capture_radius: self.capture_radius,
             min_jeans_fraction: self.min_jeans_fraction,
             time_steps: self.time_steps,
+            step_control: crate::physics::params::StepControl {
+                eta: self.eta,
+                ..Default::default()
+            },
             t_end_tff,
             ..Params::default()
         }
@@ -385,6 +426,7 @@ pub(crate) fn test_row(alpha: f64, beta: f64, seed: u64, particles: &str) -> Row
         capture_radius: LEGACY_CAPTURE_RADIUS,
         min_jeans_fraction: 0.0,
         time_steps: TimeSteps::Global,
+        eta: LEGACY_ETA,
         t_end_tff: 4.0,
         object_count: 0,
         largest_share: 0.0,
@@ -407,8 +449,8 @@ pub enum MayDiffer {
     PressureCalibration,
     /// N (a resolution study).
     N,
-    /// N, and the time steps from one N to another (a resolution study
-    /// whose larger N take block steps); one N still takes one.
+    /// N, and the time steps and η from one N to another (a resolution
+    /// study whose larger N take block steps); one N still takes one of each.
     NAndTimeSteps,
 }
 
@@ -425,6 +467,7 @@ impl Row {
                 MayDiffer::NAndTimeSteps => {
                     s.n = 0;
                     s.time_steps = crate::physics::params::TimeSteps::Global;
+                    s.eta = 0.0;
                 }
             }
             s
@@ -532,6 +575,7 @@ impl Row {
             capture_radius: self.capture_radius,
             min_jeans_fraction: self.min_jeans_fraction,
             time_steps: self.time_steps,
+            eta: self.eta,
         }
         .key()
     }
@@ -651,9 +695,16 @@ impl SweepSpec {
         p.time_steps
     }
 
+    /// The η the runs take: `--eta`, or the default of the steps they take.
+    pub fn resolved_eta(&self) -> f64 {
+        self.eta
+            .unwrap_or_else(|| self.resolved_time_steps().default_eta())
+    }
+
     /// Every job of the grid, in grid order (f, then α, β, seed), ignoring the shard.
     pub fn jobs_all(&self) -> Vec<Job> {
         let time_steps = self.resolved_time_steps();
+        let eta = self.resolved_eta();
         let mut jobs = Vec::new();
         for &pressure_calibration in &self.pressure_calibrations {
             for &alpha in &self.alphas {
@@ -675,6 +726,7 @@ impl SweepSpec {
                             capture_radius: self.capture_radius,
                             min_jeans_fraction: self.min_jeans_fraction,
                             time_steps,
+                            eta,
                         });
                     }
                 }
@@ -727,6 +779,7 @@ pub fn run_job(job: &Job, t_end_tff: f64) -> Result<Row> {
         capture_radius: job.capture_radius,
         min_jeans_fraction: job.min_jeans_fraction,
         time_steps: sim.params().time_steps,
+        eta: sim.params().step_control.eta,
         t_end_tff: s.time_tff,
         object_count: s.object_count,
         largest_share: s.largest_share,
@@ -943,6 +996,7 @@ pub fn header() -> String {
         capture_radius: LEGACY_CAPTURE_RADIUS,
         min_jeans_fraction: 0.0,
         time_steps: TimeSteps::Global,
+        eta: LEGACY_ETA,
         t_end_tff: 0.0,
         object_count: 0,
         largest_share: 0.0,
@@ -975,6 +1029,7 @@ pub fn sort_rows(rows: &mut [Row]) {
             .then((a.pair_rule as u8).cmp(&(b.pair_rule as u8)))
             .then(a.merged_pressure.total_cmp(&b.merged_pressure))
             .then((a.time_steps as u8).cmp(&(b.time_steps as u8)))
+            .then(a.eta.total_cmp(&b.eta))
             .then_with(|| {
                 (a.alpha, a.beta, a.seed, a.n, a.neighbours, a.min_particles)
                     .partial_cmp(&(b.alpha, b.beta, b.seed, b.n, b.neighbours, b.min_particles))
@@ -1037,6 +1092,7 @@ mod tests {
             capture_radius: LEGACY_CAPTURE_RADIUS,
             min_jeans_fraction: 0.0,
             time_steps: TimeSteps::Global,
+            eta: LEGACY_ETA,
             t_end_tff: 4.0,
             object_count: 3,
             largest_share: 0.17333333333333298,
@@ -1054,13 +1110,13 @@ mod tests {
     fn the_columns_are_the_row_fields_and_floats_are_shortest_decimals() {
         assert_eq!(
             header(),
-            "alpha,beta,seed,n,neighbours,min_particles,pressure_calibration,pair_rule,merged_pressure,capture_radius,min_jeans_fraction,time_steps,t_end_tff,object_count,\
+            "alpha,beta,seed,n,neighbours,min_particles,pressure_calibration,pair_rule,merged_pressure,capture_radius,min_jeans_fraction,time_steps,eta,t_end_tff,object_count,\
              largest_share,accreted_share,object_particles,steps,energy_budget_residual,\
              binaries,multiplicity,binary_fraction"
         );
         assert_eq!(
             row_line(&row(0.25, 1)).unwrap(),
-            "0.25,0.3,1,150,1,3,0.6,union,1,0.005,0,global,4,3,0.17333333333333298,0.346666666666666,26;14;12,12970,-0.00000012,1,3,0.6666666666666666"
+            "0.25,0.3,1,150,1,3,0.6,union,1,0.005,0,global,0.05,4,3,0.17333333333333298,0.346666666666666,26;14;12,12970,-0.00000012,1,3,0.6666666666666666"
         );
     }
 

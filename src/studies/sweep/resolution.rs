@@ -41,6 +41,8 @@ pub struct CellAtN {
     pub n: usize,
     /// The time steps of this N's runs.
     pub time_steps: TimeSteps,
+    /// The η of this N's runs.
+    pub eta: f64,
     /// Runs.
     pub runs: usize,
     /// Mean object count.
@@ -334,6 +336,14 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
                 format!("one kind of time steps at one N (the first row of N = {n}: {time_steps})"),
             ));
         }
+        let eta = at_n().next().map_or(super::LEGACY_ETA, |r| r.eta);
+        if let Some(r) = at_n().find(|r| r.eta != eta) {
+            return Err(Error::invalid(
+                "rows",
+                format!("N = {n} at eta = {}", r.eta),
+                format!("one eta at one N (the first row of N = {n}: {eta})"),
+            ));
+        }
         let mut keys: Vec<(f64, f64)> = rows
             .iter()
             .filter(|r| r.n == n)
@@ -369,6 +379,7 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
                 beta,
                 n,
                 time_steps,
+                eta,
                 runs: objects.len(),
                 objects: o,
                 objects_se: o_se,
@@ -435,16 +446,17 @@ fn p_text(p: f64) -> String {
 /// comparison's sign tests and per-cell changes.
 pub fn markdown(r: &Resolution) -> String {
     let mut out = format!(
-        "Counted as {}.\n\n| α | β | N | steps | runs | objects | largest share (%) |\n|---|---|---|---|---|---|---|\n",
+        "Counted as {}.\n\n| α | β | N | steps | η | runs | objects | largest share (%) |\n|---|---|---|---|---|---|---|---|\n",
         r.rule.describe()
     );
     for c in &r.cells {
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {:.2} ± {:.2} | {:.1} ± {:.1} |\n",
+            "| {} | {} | {} | {} | {} | {} | {:.2} ± {:.2} | {:.1} ± {:.1} |\n",
             c.alpha,
             c.beta,
             c.n,
             c.time_steps,
+            c.eta,
             c.runs,
             c.objects,
             c.objects_se,
@@ -577,7 +589,7 @@ mod tests {
         let two = resolution(&rows, CountingRule::Particles(2)).unwrap();
         assert_eq!(two.comparisons[0].cells[0].objects, 2.0);
         assert_eq!(two.comparisons[0].objects.up, 1);
-        assert!(markdown(&two).contains("| 0.25 | 0.3 | 1500 | global | 2 | 6.00 ± 0.00 |"));
+        assert!(markdown(&two).contains("| 0.25 | 0.3 | 1500 | global | 0.05 | 2 | 6.00 ± 0.00 |"));
     }
 
     #[test]

@@ -134,6 +134,14 @@ pub struct Setup {
     /// The time steps the runs took (left out of the JSON when global, as before the field).
     #[serde(skip_serializing_if = "TimeSteps::is_global")]
     pub time_steps: TimeSteps,
+    /// η, the adaptive step's safety factor (left out of the JSON at 0.05,
+    /// as before the field).
+    #[serde(skip_serializing_if = "is_legacy_eta")]
+    pub eta: f64,
+}
+
+fn is_legacy_eta(eta: &f64) -> bool {
+    *eta == super::LEGACY_ETA
 }
 
 impl Setup {
@@ -149,12 +157,13 @@ impl Setup {
             merged_pressure: r.merged_pressure,
             capture_radius: r.capture_radius,
             time_steps: r.time_steps,
+            eta: r.eta,
         }
     }
 
     /// `f = 0.6, objects of ≥ 3 particles, N = 150, k = 1`, and the pair
-    /// rule, merged-pressure factor, r_c and time steps where they are not
-    /// the defaults (`, block steps`).
+    /// rule, merged-pressure factor, r_c, time steps and η where they are
+    /// not the defaults (`, block steps, η = 0.035`).
     pub fn describe(&self) -> String {
         let rule = if self.min_jeans_fraction > 0.0 {
             format!(
@@ -181,6 +190,9 @@ impl Setup {
             TimeSteps::Global => {}
             TimeSteps::BlockNoLimiter => text.push_str(", block steps without the limiter"),
             _ => text.push_str(", block steps"),
+        }
+        if self.eta != super::LEGACY_ETA {
+            text.push_str(&format!(", η = {}", self.eta));
         }
         text
     }
@@ -217,6 +229,9 @@ impl Setup {
         if differs(|s| s.time_steps.to_string()) {
             parts.push(self.time_steps.to_string());
         }
+        if differs(|s| s.eta.to_string()) {
+            parts.push(format!("eta{}", self.eta));
+        }
         parts.join("-")
     }
 }
@@ -235,6 +250,7 @@ pub fn groups(rows: &[Row]) -> Vec<(Setup, Vec<Row>)> {
             .then(a.merged_pressure.total_cmp(&b.merged_pressure))
             .then(a.capture_radius.total_cmp(&b.capture_radius))
             .then((a.time_steps as u8).cmp(&(b.time_steps as u8)))
+            .then(a.eta.total_cmp(&b.eta))
     });
     setups.dedup();
     setups
@@ -437,6 +453,7 @@ mod tests {
             capture_radius: crate::studies::sweep::LEGACY_CAPTURE_RADIUS,
             min_jeans_fraction: 0.0,
             time_steps: TimeSteps::Global,
+            eta: crate::studies::sweep::LEGACY_ETA,
             t_end_tff: 4.0,
             object_count: objects,
             largest_share: largest,
