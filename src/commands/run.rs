@@ -87,11 +87,16 @@ fn plan(args: &RunArgs) -> anyhow::Result<Plan> {
     }
     // Without --eta a run takes the η of the steps it takes (0.035 for block
     // steps); a branch keeps its recording's unless it changes the steps.
-    if args.eta.is_none() && (plan.from.is_none() || args.time_steps.is_some()) {
-        let n = match &plan.ic {
-            InitialConditions::Bodies(b) => b.len(),
-            _ => plan.params.n,
-        };
+    let n = match (&plan.ic, &plan.from) {
+        (InitialConditions::Bodies(b), _) => b.len(),
+        (_, Some(cp)) => cp.checkpoint.state.bodies.len(),
+        _ => plan.params.n,
+    };
+    let steps_changed = plan
+        .from
+        .as_ref()
+        .is_none_or(|cp| plan.params.time_steps_for(n) != cp.checkpoint.state.params.time_steps);
+    if args.eta.is_none() && steps_changed {
         plan.params.step_control.eta = plan.params.default_eta(n);
     }
     // A branch from the run's own end, with no later --t-end: nothing to run.

@@ -804,9 +804,15 @@ impl Params {
     /// bodies with these parameters takes (`auto` resolved as
     /// [`Params::resolve_time_steps`] does).
     pub fn default_eta(&self, n: usize) -> f64 {
+        self.time_steps_for(n).default_eta()
+    }
+
+    /// The time steps a run of `n` bodies with these parameters takes:
+    /// `auto` resolved as [`Params::resolve_time_steps`] does.
+    pub fn time_steps_for(&self, n: usize) -> TimeSteps {
         let mut p = self.clone();
         p.resolve_time_steps(n);
-        p.time_steps.default_eta()
+        p.time_steps
     }
 
     /// Number of Jeans masses in the initial cloud, M/M_J = (2α)^(-3/2).

@@ -90,9 +90,9 @@ fn a_run_takes_the_eta_of_its_steps_and_a_branch_keeps_its_recordings() {
     assert_eq!(eta(&["--time-steps", "auto"]), 0.05);
     assert_eq!(eta(&["--time-steps", "block", "--eta", "0.05"]), 0.05);
     assert_eq!(eta(&["--eta", "0.02"]), 0.02);
-    // A block run recorded at η = 0.05 (as every block run before the
-    // default moved): a branch without --eta keeps it, one that changes the
-    // steps takes theirs.
+    // A block run recorded at another η (0.05, as every block run before
+    // the default moved, or any): a branch without --eta keeps it, also when
+    // it names the same steps; one that changes the steps takes theirs.
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("block.rrd");
     let o = common::larson()
@@ -105,7 +105,7 @@ fn a_run_takes_the_eta_of_its_steps_and_a_branch_keeps_its_recordings() {
             "--time-steps",
             "block",
             "--eta",
-            "0.05",
+            "0.02",
             "--quiet",
             "--out",
         ])
@@ -128,10 +128,11 @@ fn a_run_takes_the_eta_of_its_steps_and_a_branch_keeps_its_recordings() {
             .as_f64()
             .unwrap()
     };
-    assert_eq!(branch(&[]), 0.05);
+    assert_eq!(branch(&[]), 0.02);
+    assert_eq!(branch(&["--time-steps", "block"]), 0.02);
     assert_eq!(branch(&["--time-steps", "global"]), 0.05);
-    assert_eq!(branch(&["--time-steps", "block"]), 0.035);
-    assert_eq!(branch(&["--eta", "0.02"]), 0.02);
+    assert_eq!(branch(&["--time-steps", "block-no-limiter"]), 0.035);
+    assert_eq!(branch(&["--eta", "0.01"]), 0.01);
 }
 
 #[test]
