@@ -801,14 +801,14 @@ impl Params {
     }
 
     /// The η of [`TimeSteps::default_eta`] for the time steps a run of `n`
-    /// bodies with these parameters takes (`auto` resolved as
-    /// [`Params::resolve_time_steps`] does).
+    /// bodies with these parameters takes ([`Params::time_steps_for`]).
     pub fn default_eta(&self, n: usize) -> f64 {
         self.time_steps_for(n).default_eta()
     }
 
     /// The time steps a run of `n` bodies with these parameters takes:
-    /// `auto` resolved as [`Params::resolve_time_steps`] does.
+    /// `auto` resolved as the run resolves it (block from [`BLOCK_FROM_N`]
+    /// bodies, global where block steps are refused).
     pub fn time_steps_for(&self, n: usize) -> TimeSteps {
         let mut p = self.clone();
         p.resolve_time_steps(n);
