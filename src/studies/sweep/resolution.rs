@@ -327,23 +327,14 @@ pub fn resolution(rows: &[Row], rule: CountingRule) -> Result<Resolution> {
     }
     let mut cells = Vec::new();
     for &n in &ns {
-        let at_n = || rows.iter().filter(|r| r.n == n);
-        let time_steps = at_n().next().map_or(TimeSteps::Global, |r| r.time_steps);
-        if let Some(r) = at_n().find(|r| r.time_steps != time_steps) {
-            return Err(Error::invalid(
-                "rows",
-                format!("N = {n} with {} steps", r.time_steps),
-                format!("one kind of time steps at one N (the first row of N = {n}: {time_steps})"),
-            ));
-        }
-        let eta = at_n().next().map_or(super::LEGACY_ETA, |r| r.eta);
-        if let Some(r) = at_n().find(|r| r.eta != eta) {
-            return Err(Error::invalid(
-                "rows",
-                format!("N = {n} at eta = {}", r.eta),
-                format!("one eta at one N (the first row of N = {n}: {eta})"),
-            ));
-        }
+        let time_steps = one_at_n(
+            rows,
+            n,
+            |r| r.time_steps,
+            |t| format!("{t} steps"),
+            "one kind of time steps",
+        )?;
+        let eta = one_at_n(rows, n, |r| r.eta, |e| format!("eta = {e}"), "one eta")?;
         let mut keys: Vec<(f64, f64)> = rows
             .iter()
             .filter(|r| r.n == n)
@@ -439,6 +430,32 @@ fn p_text(p: f64) -> String {
         format!("{p:.3}")
     } else {
         format!("{p:.1e}")
+    }
+}
+
+/// The one value of `get` that the rows of N hold, or a refusal naming the
+/// first row that holds another (`say` words a value, `accepted` what is).
+fn one_at_n<T: PartialEq>(
+    rows: &[Row],
+    n: usize,
+    get: impl Fn(&Row) -> T,
+    say: impl Fn(&T) -> String,
+    accepted: &str,
+) -> Result<T> {
+    let mut at_n = rows.iter().filter(|r| r.n == n).map(get);
+    let first = at_n
+        .next()
+        .ok_or_else(|| Error::invalid("rows", format!("N = {n}"), "rows of that N"))?;
+    match at_n.find(|v| *v != first) {
+        Some(other) => Err(Error::invalid(
+            "rows",
+            format!("N = {n} with {}", say(&other)),
+            format!(
+                "{accepted} at one N (the first row of N = {n}: {})",
+                say(&first)
+            ),
+        )),
+        None => Ok(first),
     }
 }
 
