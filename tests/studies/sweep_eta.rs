@@ -75,15 +75,17 @@ fn the_default_eta_is_the_steps_own_and_a_given_eta_wins() {
     );
 }
 
+/// The η a `larson` run with `base` and then `args` reports in its JSON.
+fn eta_of_run(base: &[&str], args: &[&str]) -> f64 {
+    let all: Vec<&str> = base.iter().chain(args).copied().collect();
+    common::json_of(&all)["params"]["step_control"]["eta"]
+        .as_f64()
+        .unwrap()
+}
+
 #[test]
 fn a_run_takes_the_eta_of_its_steps_and_a_branch_keeps_its_recordings() {
-    let eta = |args: &[&str]| {
-        let mut all = vec!["run", "--n", "150", "--t-end", "0.05", "--json"];
-        all.extend_from_slice(args);
-        common::json_of(&all)["params"]["step_control"]["eta"]
-            .as_f64()
-            .unwrap()
-    };
+    let eta = |args: &[&str]| eta_of_run(&["run", "--n", "150", "--t-end", "0.05", "--json"], args);
     assert_eq!(eta(&[]), 0.05);
     assert_eq!(eta(&["--time-steps", "block"]), 0.035);
     assert_eq!(eta(&["--time-steps", "block-no-limiter"]), 0.035);
@@ -113,21 +115,16 @@ fn a_run_takes_the_eta_of_its_steps_and_a_branch_keeps_its_recordings() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let branch = |args: &[&str]| {
-        let mut all = vec![
-            "run",
-            "--from",
-            rec.to_str().unwrap(),
-            "--at",
-            "0.1",
-            "--json",
-            "--quiet",
-        ];
-        all.extend_from_slice(args);
-        common::json_of(&all)["params"]["step_control"]["eta"]
-            .as_f64()
-            .unwrap()
-    };
+    let from = [
+        "run",
+        "--from",
+        rec.to_str().unwrap(),
+        "--at",
+        "0.1",
+        "--json",
+        "--quiet",
+    ];
+    let branch = |args: &[&str]| eta_of_run(&from, args);
     assert_eq!(branch(&[]), 0.02);
     assert_eq!(branch(&["--time-steps", "block"]), 0.02);
     assert_eq!(branch(&["--time-steps", "global"]), 0.05);

@@ -683,16 +683,15 @@ impl SweepSpec {
     }
 
     /// The time steps the runs take: `auto` resolved as a run of N bodies
-    /// with the sweep's parameters resolves it ([`Params::resolve_time_steps`]),
+    /// with the sweep's parameters resolves it ([`Params::time_steps_for`]),
     /// so a job's key is its row's.
     pub fn resolved_time_steps(&self) -> TimeSteps {
-        let mut p = Params {
+        Params {
             n: self.n,
             time_steps: self.time_steps,
             ..Params::default()
-        };
-        p.resolve_time_steps(self.n);
-        p.time_steps
+        }
+        .time_steps_for(self.n)
     }
 
     /// The η the runs take: `--eta`, or the default of the steps they take.
